@@ -32,12 +32,12 @@ fn bench(c: &mut Criterion) {
             .expect("shipped scenario");
         let problem = problem_of(&sc, None).expect("problem");
         let budget = Budget::from_config(&problem.config);
-        for strategy in Strategy::ALL {
+        for strategy in Strategy::MODEL_FREE {
             c.bench_function(&format!("plan/{name}/{strategy}/noop"), |b| {
                 let mut seed = 0;
                 b.iter(|| {
                     seed += 1;
-                    let s = strategy.sampler(&problem);
+                    let s = strategy.sampler(&problem, None).expect("sampler");
                     let mut p = Planner::new(&problem, s, NoopObserver, seed, budget);
                     p.run().ok()
                 })
@@ -46,7 +46,7 @@ fn bench(c: &mut Criterion) {
                 let mut seed = 0;
                 b.iter(|| {
                     seed += 1;
-                    let s = strategy.sampler(&problem);
+                    let s = strategy.sampler(&problem, None).expect("sampler");
                     let mut p = Planner::new(&problem, s, Counter::default(), seed, budget);
                     p.run().ok()
                 })

@@ -52,6 +52,7 @@ pub fn run_one(
     strategy: Strategy,
     seed: u64,
     max_iterations: u64,
+    models: Option<&crate::nn::Models>,
 ) -> RunRecord {
     let mut rec = RunRecord {
         scenario: scenario.name.clone(),
@@ -78,7 +79,13 @@ pub fn run_one(
     };
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = max_iterations;
-    let sampler = strategy.sampler(&problem);
+    let sampler = match strategy.sampler(&problem, models) {
+        Ok(s) => s,
+        Err(e) => {
+            rec.error = Some(e.to_string());
+            return rec;
+        }
+    };
     let mut planner = Planner::new(&problem, sampler, NoopObserver, seed, budget);
     match planner.run() {
         Ok(out) => {
@@ -221,6 +228,7 @@ pub fn time_per_iteration(
     sizes: &[usize],
     window: usize,
     seed: u64,
+    models: Option<&crate::nn::Models>,
 ) -> Result<Vec<(usize, f64)>, task::TaskError> {
     let problem = task::problem_of(scenario, None)?;
     let max = sizes.iter().copied().max().unwrap_or(0);
@@ -229,7 +237,7 @@ pub fn time_per_iteration(
         refine: 0,
         max_suffix_trees: 1,
     };
-    let sampler = strategy.sampler(&problem);
+    let sampler = strategy.sampler(&problem, models)?;
     let timer = IterationTimer::new(sizes, window);
     let mut planner = Planner::new(&problem, sampler, timer, seed, budget);
     let started = Instant::now();

@@ -15,6 +15,8 @@ pub mod buchi;
 pub mod check;
 pub mod generate;
 pub mod ltl;
+pub mod nn;
+pub mod optimum;
 pub mod planner;
 pub mod progress;
 pub mod recording;

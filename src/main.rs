@@ -114,6 +114,7 @@ fn header(
     path: &Path,
     strategies: &[Strategy],
     automaton: Option<&Path>,
+    models: Option<&nngtl::nn::Models>,
 ) -> Result<RecordingHeader, String> {
     let mut h = RecordingHeader::new(
         sc.name.clone(),
@@ -121,6 +122,9 @@ fn header(
         strategies.iter().map(|s| s.name()),
     );
     h.scenario_path = Some(path.display().to_string());
+    if let Some(m) = models {
+        h.model_hashes = m.hashes();
+    }
     if let Some(a) = automaton {
         h.automaton_source = Some(
             std::fs::read_to_string(a).map_err(|e| format!("{}: cannot read: {e}", a.display()))?,
@@ -190,9 +194,9 @@ enum Command {
     Plan {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Sampling strategy: uniform, biased (nn comes with the shipped models).
-        #[arg(long, default_value = "biased")]
-        strategy: String,
+        /// Sampling strategy.
+        #[arg(long, value_enum, default_value = "biased")]
+        strategy: Strategy,
         #[command(flatten)]
         run: RunArgs,
         /// Write the plan as JSON.
@@ -218,10 +222,13 @@ enum Command {
         /// Scenario file (TOML).
         scenario: PathBuf,
         /// Strategies, comma separated.
-        #[arg(long, default_value = "uniform,biased")]
+        #[arg(long, default_value = "uniform,biased,nn")]
         strategies: String,
         #[command(flatten)]
         run: RunArgs,
+        /// Directory of the neural-network models (NN strategy).
+        #[arg(long, default_value = "models")]
+        models: PathBuf,
         #[command(flatten)]
         record: RecordArgs,
     },
@@ -229,6 +236,9 @@ enum Command {
     Reproduce {
         /// A recording written by `plan --record` or `compare` (an interrupted run's `.rrd.partial` too).
         recording: PathBuf,
+        /// Directory of the neural-network models (NN runs; their hashes must match the recording's).
+        #[arg(long, default_value = "models")]
+        models: PathBuf,
     },
     /// Draw a recording's workspace, trees and plan into a PNG, without a viewer.
     Render {
@@ -265,6 +275,13 @@ enum Command {
         #[arg(long)]
         corpus: Option<PathBuf>,
     },
+    /// The cheapest prefix and plan under the planner's transition rule (a roadmap search).
+    Optimum(OptimumArgs),
+    /// Training data for the networks: `.npz` shards and a `manifest.json`.
+    Dataset(DatasetArgs),
+    /// Model files: check that a models directory loads and runs in tract.
+    #[command(subcommand)]
+    Models(ModelsCommand),
     /// Benchmark the strategies on generated instances and the time per iteration.
     Bench {
         /// Generated instances to run.
@@ -285,7 +302,230 @@ enum Command {
         /// Folder for `runs.jsonl` (one row per run) and `summary.json`.
         #[arg(long, default_value = "bench-out")]
         out: PathBuf,
+        /// Directory of the neural-network models (NN strategy).
+        #[arg(long, default_value = "models")]
+        models: PathBuf,
     },
+}
+
+/// `nngtl models ...`.
+#[derive(Subcommand, Debug)]
+enum ModelsCommand {
+    /// Load PathNet and StateNet of DIR with tract, check their inputs and
+    /// outputs, and run both once on a built-in scenario.
+    Check {
+        /// The models directory.
+        #[arg(default_value = "models")]
+        dir: PathBuf,
+    },
+}
+
+fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
+    let ModelsCommand::Check { dir } = c;
+    let models = nngtl::nn::Models::load(&dir).map_err(|e| e.to_string())?;
+    let sc = Scenario::from_toml_str(
+        include_str!("../scenarios/case_study.toml"),
+        "case_study.toml",
+    )
+    .map_err(|e| e.to_string())?;
+    let problem = task::problem_of(&sc, None).map_err(|e| e.to_string())?;
+    let p = models
+        .predict(&problem, &problem.workspace.start)
+        .map_err(|e| e.to_string())?;
+    let finite = p.heatmap.iter().chain(&p.state_prob).all(|v| v.is_finite());
+    if !finite {
+        return Err(format!(
+            "{}: the models output non-finite values",
+            dir.display()
+        ));
+    }
+    for (file, hash) in models.hashes() {
+        out!("{}: sha256 {hash}", dir.join(file).display());
+    }
+    out!(
+        "both models load and run: case study heatmap max {:.3}, state probabilities {:?}, {:.1} ms",
+        p.heatmap.iter().copied().fold(0.0f32, f32::max),
+        p.state_prob
+            .iter()
+            .map(|v| (v * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        p.seconds * 1e3
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl optimum`.
+#[derive(clap::Args, Debug)]
+struct OptimumArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Write the cheapest plan as JSON (strategy "optimum").
+    #[arg(long)]
+    plan_out: Option<PathBuf>,
+    /// Roadmap points per region edge; default: double from 1 until the prefix
+    /// cost changes by less than 1e-4 (relative).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    resolution: Option<u32>,
+    /// Largest resolution the doubling tries.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    max_resolution: u32,
+}
+
+/// `nngtl dataset`.
+#[derive(clap::Args, Debug)]
+struct DatasetArgs {
+    /// Output directory (created if its parent exists; a rerun with the same
+    /// parameters keeps the finished shards).
+    out_dir: PathBuf,
+    /// Instances in the whole data set.
+    #[arg(long, required_unless_present = "show")]
+    count: Option<usize>,
+    /// Seed of the data set.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Write only the shard files of slice I of N (files f with f mod N = I - 1).
+    #[arg(long)]
+    shard: Option<nngtl::nn::dataset::Slice>,
+    /// Instances per shard file.
+    #[arg(long, default_value_t = 100)]
+    per_shard: usize,
+    /// Shortest expert prefix kept.
+    #[arg(long, default_value_t = 0.5)]
+    min_prefix: f64,
+    /// Largest roadmap resolution of the optimum.
+    #[arg(long, default_value_t = 32)]
+    max_resolution: usize,
+    /// Worker threads (default: all cores; the output does not depend on it).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Draw instance K of an existing data set (map, expert path, path label) into --png, instead of writing.
+    #[arg(long, requires = "png")]
+    show: Option<usize>,
+    /// The picture for --show.
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+fn optimum_cmd(a: OptimumArgs) -> Result<ExitCode, String> {
+    use nngtl::optimum::{OptimumOptions, optimum};
+    let (sc, problem) = task::load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
+    let opts = OptimumOptions {
+        resolution: a.resolution.map(|k| k as usize),
+        max_resolution: a.max_resolution as usize,
+        ..OptimumOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let opt = optimum(&problem, &opts).map_err(|e| format!("{}: {e}", sc.origin))?;
+    let secs = t0.elapsed().as_secs_f64();
+    let how = match (a.resolution, opt.converged) {
+        (Some(_), _) => "as asked".to_string(),
+        (None, true) => "the prefix cost changed by less than 1e-4 from the half resolution".into(),
+        (None, false) => format!(
+            "NOT converged: stopped at --max-resolution {}",
+            a.max_resolution
+        ),
+    };
+    out!(
+        "{}: optimum at resolution K = {} ({how}), {:.3} s",
+        sc.name,
+        opt.resolution,
+        secs
+    );
+    for l in &opt.levels {
+        out!(
+            "  K = {:>4}: {:>5} roadmap points, cheapest prefix {:.6}, cheapest plan {:.6}",
+            l.resolution,
+            l.points,
+            l.prefix_cost,
+            l.total
+        );
+    }
+    let p = &opt.plan;
+    out!(
+        "  cheapest prefix: length {:.6}, {} waypoints\n  cheapest plan: prefix {:.6}, suffix {:.6}, cost {:.6} (lambda {})",
+        opt.prefix.cost,
+        opt.prefix.points.len(),
+        p.prefix_cost,
+        p.suffix_cost,
+        p.total,
+        p.lambda
+    );
+    if let Some(path) = &a.plan_out {
+        let file = PlanFile::new(&sc.name, &sc.formula, "optimum", 0, p, &opt.stats());
+        write_json(path, &file)?;
+        out!("  plan written to {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn dataset_cmd(a: DatasetArgs) -> Result<ExitCode, String> {
+    use nngtl::nn::dataset::{DatasetOptions, write_dataset};
+    if let (Some(k), Some(png_path)) = (a.show, &a.png) {
+        let img = nngtl::nn::show::render_instance(&a.out_dir, k).map_err(|e| e.to_string())?;
+        png::save(&img, png_path).map_err(|e| e.to_string())?;
+        out!(
+            "instance {k} of {} drawn to {}",
+            a.out_dir.display(),
+            png_path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !(a.min_prefix.is_finite() && a.min_prefix >= 0.0) {
+        return Err(format!(
+            "--min-prefix {} must be a number >= 0",
+            a.min_prefix
+        ));
+    }
+    let count = a.count.unwrap_or(0);
+    let opts = DatasetOptions {
+        count,
+        seed: a.seed,
+        per_shard: a.per_shard,
+        min_prefix: a.min_prefix,
+        max_resolution: a.max_resolution.max(1),
+    };
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = a.threads {
+        pool = pool.num_threads(t.max(1));
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| format!("cannot start threads: {e}"))?;
+    let total = match a.shard {
+        Some(s) => (0..count.div_ceil(a.per_shard.max(1)))
+            .filter(|&f| s.owns(f))
+            .map(|f| (count - f * a.per_shard).min(a.per_shard))
+            .sum(),
+        None => count,
+    };
+    let bar = indicatif::ProgressBar::new(total as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} instances, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let t0 = std::time::Instant::now();
+    let report = pool
+        .install(|| write_dataset(&a.out_dir, &opts, a.shard, &|| bar.inc(1)))
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    out!(
+        "{}: {} shard(s) written, {} kept from an earlier run, {} left to other slices, {:.1} s",
+        a.out_dir.display(),
+        report.written,
+        report.kept,
+        report.skipped,
+        t0.elapsed().as_secs_f64()
+    );
+    if report.complete {
+        out!("  complete: manifest.json lists {count} instances");
+    } else {
+        out!(
+            "  not complete yet: run the other slices; the manifest is written when every shard is there"
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn main() -> ExitCode {
@@ -335,17 +575,24 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             png,
             quiet,
         } => {
-            let _ = models;
-            let strategy = Strategy::parse(&strategy).map_err(|e| e.to_string())?;
             let (sc, problem) =
                 task::load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
+            let models = task::models_for(&[strategy], &models).map_err(|e| e.to_string())?;
+            let sampler = strategy
+                .sampler(&problem, models.as_ref())
+                .map_err(|e| format!("{}: {e}", sc.origin))?;
             let budget = run.budget(&problem);
             let seed = run.seed;
-            let rec = record.open(header(&sc, &scenario, &[strategy], automaton.as_deref())?)?;
+            let rec = record.open(header(
+                &sc,
+                &scenario,
+                &[strategy],
+                automaton.as_deref(),
+                models.as_ref(),
+            )?)?;
             let recorder = recorder_for(rec.as_ref(), &problem, strategy, seed, budget);
             let collector = png.as_ref().map(|_| TreeCollector::new());
             let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
-            let sampler = strategy.sampler(&problem);
             let mut planner = Planner::new(&problem, sampler, observer, seed, budget);
             let t0 = std::time::Instant::now();
             let outcome = planner.run();
@@ -408,6 +655,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             scenario,
             strategies,
             run,
+            models,
             record,
         } => {
             let strategies = parse_strategies(&strategies)?;
@@ -415,13 +663,18 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
                 return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
             }
             let (sc, problem) = task::load_problem(&scenario, None).map_err(|e| e.to_string())?;
+            let models = task::models_for(&strategies, &models).map_err(|e| e.to_string())?;
+            let samplers = strategies
+                .iter()
+                .map(|s| s.sampler(&problem, models.as_ref()))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| format!("{}: {e}", sc.origin))?;
             let budget = run.budget(&problem);
             let seed = run.seed;
-            let rec = record.open(header(&sc, &scenario, &strategies, None)?)?;
-            for &strategy in &strategies {
+            let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
+            for (&strategy, sampler) in strategies.iter().zip(samplers) {
                 let recorder = recorder_for(rec.as_ref(), &problem, strategy, seed, budget);
-                let mut planner =
-                    Planner::new(&problem, strategy.sampler(&problem), recorder, seed, budget);
+                let mut planner = Planner::new(&problem, sampler, recorder, seed, budget);
                 match planner.run() {
                     Ok(o) => out!(
                         "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
@@ -436,7 +689,10 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             finish_recording(rec, false)?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Reproduce { recording } => reproduce(&recording),
+        Command::Reproduce { recording, models } => reproduce(&recording, &models),
+        Command::Optimum(a) => optimum_cmd(a),
+        Command::Dataset(a) => dataset_cmd(a),
+        Command::Models(c) => models_cmd(c),
         Command::Render {
             recording,
             png: out,
@@ -517,6 +773,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             max_iterations,
             tree_sizes,
             out,
+            models,
         } => bench(
             instances,
             seed,
@@ -524,11 +781,12 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             max_iterations,
             &tree_sizes,
             &out,
+            &models,
         ),
     }
 }
 
-fn reproduce(path: &Path) -> Result<ExitCode, String> {
+fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
     let md = read_metadata(path).map_err(|e| e.to_string())?;
     let sc = Scenario::from_toml_str(
         &md.scenario_source,
@@ -553,21 +811,28 @@ fn reproduce(path: &Path) -> Result<ExitCode, String> {
         md.scenario_name,
         md.runs.len()
     );
+    let strategies = md
+        .runs
+        .iter()
+        .map(|r| Strategy::parse(&r.strategy))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let models = task::models_for(&strategies, models_dir).map_err(|e| e.to_string())?;
+    if let Some(m) = &models {
+        m.check_hashes(&md.model_hashes)
+            .map_err(|e| e.to_string())?;
+    }
     let mut all_same = true;
-    for run in &md.runs {
-        let strategy = Strategy::parse(&run.strategy).map_err(|e| e.to_string())?;
+    for (run, &strategy) in md.runs.iter().zip(&strategies) {
         run.config
             .validate()
             .map_err(|(key, e)| format!("{}: recorded planner.{key}: {e}", path.display()))?;
         problem.config = run.config.clone();
         let budget = Budget::from(run.budget);
-        let mut planner = Planner::new(
-            &problem,
-            strategy.sampler(&problem),
-            NoopObserver,
-            run.seed,
-            budget,
-        );
+        let sampler = strategy
+            .sampler(&problem, models.as_ref())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        let mut planner = Planner::new(&problem, sampler, NoopObserver, run.seed, budget);
         let result = planner.run();
         let verdict = match (&run.outcome, &result) {
             (None, _) => {
@@ -637,9 +902,11 @@ fn bench(
     max_iterations: u64,
     tree_sizes: &str,
     out: &Path,
+    models_dir: &Path,
 ) -> Result<ExitCode, String> {
     use nngtl::bench::{self, RunRecord};
     let strategies = parse_strategies(strategies)?;
+    let models = task::models_for(&strategies, models_dir).map_err(|e| e.to_string())?;
     let sizes = parse_sizes(tree_sizes)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
     let scenarios = nngtl::generate::generate(nngtl::generate::SHIPPED_CORPUS, instances, seed)
@@ -648,7 +915,7 @@ fn bench(
     let progress = indicatif::ProgressBar::new((scenarios.len() * strategies.len()) as u64);
     for (_, sc) in &scenarios {
         for &s in &strategies {
-            records.push(bench::run_one(sc, s, seed, max_iterations));
+            records.push(bench::run_one(sc, s, seed, max_iterations, models.as_ref()));
             progress.inc(1);
         }
     }
@@ -700,7 +967,7 @@ fn bench(
             .map_err(|e| e.to_string())?;
         out!("time per iteration (median of 200 iterations) on a tree of:");
         for &s in &strategies {
-            let t = bench::time_per_iteration(&walled, s, &sizes, 200, seed)
+            let t = bench::time_per_iteration(&walled, s, &sizes, 200, seed, models.as_ref())
                 .map_err(|e| e.to_string())?;
             for (size, secs) in &t {
                 out!(

@@ -7,51 +7,96 @@ use thiserror::Error;
 
 use crate::buchi::{self, Buchi, TranslateOptions};
 use crate::ltl;
+use crate::nn::{ModelError, Models};
 use crate::planner::{PlanError, Problem};
 use crate::sampling::{BiasedSampler, Sampler, UniformSampler};
 use crate::workspace::{Scenario, ScenarioError};
+use serde::{Deserialize, Serialize};
 
-/// A sampling strategy, as named on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+/// A sampling strategy, as named on the command line and in recordings.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    clap::ValueEnum,
+    Serialize,
+    Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
 pub enum Strategy {
     /// Uniform over the free space.
     Uniform,
     /// Biased toward the automaton's accepting states (S-1 to S-6).
     Biased,
+    /// NN-guided: the biased steps with StateNet and PathNet (C-1, C-2).
+    Nn,
 }
 
 impl Strategy {
-    /// Every strategy available in this build.
-    pub const ALL: [Strategy; 2] = [Strategy::Uniform, Strategy::Biased];
+    /// Every strategy.
+    pub const ALL: [Strategy; 3] = [Strategy::Uniform, Strategy::Biased, Strategy::Nn];
+    /// The strategies that need no model files.
+    pub const MODEL_FREE: [Strategy; 2] = [Strategy::Uniform, Strategy::Biased];
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
         match self {
             Strategy::Uniform => "uniform",
             Strategy::Biased => "biased",
+            Strategy::Nn => "nn",
         }
     }
 
-    /// Parses a command-line name.
+    /// Parses a name (as in `--strategies` lists and recordings).
     pub fn parse(s: &str) -> Result<Strategy, TaskError> {
         match s.trim() {
             "uniform" => Ok(Strategy::Uniform),
             "biased" => Ok(Strategy::Biased),
-            "nn" => Err(TaskError::StrategyUnavailable(
-                "nn: the neural-network-guided strategy is not in this version yet (no models are shipped); use uniform or biased".into(),
-            )),
+            "nn" => Ok(Strategy::Nn),
             other => Err(TaskError::StrategyUnavailable(format!(
                 "unknown strategy '{other}' (expected uniform, biased or nn)"
             ))),
         }
     }
 
-    /// The sampler of this strategy for `problem`.
-    pub fn sampler(self, problem: &Problem) -> Box<dyn Sampler> {
-        match self {
+    /// Whether the strategy runs the networks of a models directory.
+    pub fn needs_models(self) -> bool {
+        self == Strategy::Nn
+    }
+
+    /// The sampler of this strategy for `problem`; the NN strategy needs
+    /// `models` (see [`Models::load`]) and a problem that fits the networks.
+    pub fn sampler(
+        self,
+        problem: &Problem,
+        models: Option<&Models>,
+    ) -> Result<Box<dyn Sampler>, TaskError> {
+        Ok(match self {
             Strategy::Uniform => Box::new(UniformSampler),
             Strategy::Biased => Box::new(BiasedSampler::new(problem)),
-        }
+            Strategy::Nn => {
+                let models = models.ok_or_else(|| {
+                    TaskError::StrategyUnavailable(
+                        "nn: no models loaded (pass --models DIR)".into(),
+                    )
+                })?;
+                Box::new(BiasedSampler::guided(problem, models.clone())?)
+            }
+        })
+    }
+}
+
+/// Loads the models of `dir` when any of `strategies` needs them.
+pub fn models_for(strategies: &[Strategy], dir: &Path) -> Result<Option<Models>, TaskError> {
+    if strategies.iter().any(|s| s.needs_models()) {
+        Ok(Some(Models::load(dir)?))
+    } else {
+        Ok(None)
     }
 }
 
@@ -96,6 +141,9 @@ pub enum TaskError {
     /// The planner refused the problem.
     #[error(transparent)]
     Plan(#[from] PlanError),
+    /// A model file is missing, corrupt or incompatible.
+    #[error(transparent)]
+    Model(#[from] ModelError),
     /// Strategy not known or not available.
     #[error("{0}")]
     StrategyUnavailable(String),

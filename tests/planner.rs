@@ -32,7 +32,7 @@ fn plan_file(
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = max_iterations;
     budget.refine = refine;
-    let sampler = strategy.sampler(&problem);
+    let sampler = strategy.sampler(&problem, None).expect("sampler");
     let mut planner = Planner::new(&problem, sampler, NoopObserver, seed, budget);
     let out = planner
         .run()
@@ -57,8 +57,8 @@ fn generated_scenarios_every_plan_passes_check() {
     assert_eq!(scenarios.len(), count);
     let mut records = Vec::new();
     for (_, sc) in &scenarios {
-        for strategy in Strategy::ALL {
-            let rec = run_one(sc, strategy, seed, budget);
+        for strategy in Strategy::MODEL_FREE {
+            let rec = run_one(sc, strategy, seed, budget, None);
             if let Some(plan) = &rec.plan
                 && let Err(e) = check_plan(&sc.workspace, &sc.formula, plan)
             {
@@ -72,7 +72,7 @@ fn generated_scenarios_every_plan_passes_check() {
             records.push(rec);
         }
     }
-    for strategy in Strategy::ALL {
+    for strategy in Strategy::MODEL_FREE {
         let s = summarize(&records, strategy.name());
         eprintln!(
             "{}: {} of {} runs found a plan within {budget} iterations per tree; {} without; prefix iterations median {} mean {:.1}",
@@ -115,7 +115,7 @@ fn generated_scenarios_every_plan_passes_check() {
 fn same_scenario_strategy_and_seed_give_the_same_plan() {
     for name in ["case_study.toml", "patrol.toml"] {
         let sc = shipped(name);
-        for strategy in Strategy::ALL {
+        for strategy in Strategy::MODEL_FREE {
             let a = plan_file(&sc, strategy, 11, 20_000, 50).without_times();
             let b = plan_file(&sc, strategy, 11, 20_000, 50).without_times();
             assert_eq!(a, b, "{name} with {strategy}");
@@ -136,7 +136,7 @@ fn shipped_scenarios_plan_and_check() {
             continue;
         }
         let sc = Scenario::load(&path).expect("valid");
-        for strategy in Strategy::ALL {
+        for strategy in Strategy::MODEL_FREE {
             let plan = plan_file(&sc, strategy, 1, 20_000, 0);
             check_plan(&sc.workspace, &sc.formula, &plan)
                 .unwrap_or_else(|e| panic!("{}: {strategy}: {e}", path.display()));

@@ -24,7 +24,9 @@ use thiserror::Error;
 use crate::buchi::{Buchi, Letter, PlanningAutomaton, StateId};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
 use crate::workspace::{Geometry, Point, Workspace};
-use observer::{GoalFound, IterationDone, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted};
+use observer::{
+    GoalFound, IterationDone, NnPredictions, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
+};
 use tree::{Node, NodeId, Tree};
 
 /// Which tree is growing.
@@ -71,6 +73,14 @@ pub enum PlanError {
         iterations: u64,
         /// Tree size.
         nodes: usize,
+    },
+    /// The sampler could not prepare a tree (e.g. a network failed to run).
+    #[error("the {strategy} sampler failed: {message}")]
+    Sampler {
+        /// The strategy.
+        strategy: &'static str,
+        /// What went wrong.
+        message: String,
     },
     /// No suffix tree closed a cycle within its budget.
     #[error(
@@ -488,6 +498,7 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     budget: Budget,
     iteration: u64,
     scratch: Scratch,
+    inference_seconds: f64,
 }
 
 impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
@@ -502,6 +513,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             budget,
             iteration: 0,
             scratch: Scratch::default(),
+            inference_seconds: 0.0,
         }
     }
 
@@ -625,6 +637,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 prefix: prefix_first,
                 suffix: suffix_first,
                 total_iterations: self.iteration,
+                inference_seconds: self.inference_seconds,
             },
         })
     }
@@ -639,8 +652,32 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let problem = self.problem;
         let aut = &problem.automaton;
         let ws = &problem.workspace;
-        let started = Instant::now();
         let tree = Tree::new(root, aut.num_states(), ws.min, ws.max);
+        // Models run once per tree root, outside the tree's clock (their time
+        // is reported apart, as `inference_seconds`).
+        let ctx = SampleContext {
+            problem,
+            tree: &tree,
+            phase,
+            cycle,
+        };
+        let strategy = self.sampler.name();
+        // A tree done at its root (a trivial suffix, or a first-feasible
+        // prefix whose start is a goal) draws no sample: no inference.
+        let root_node = tree.node(0);
+        let done_at_root = match cycle {
+            None => self.is_prefix_goal(root_node) && self.budget.refine == 0,
+            Some((q, _)) => aut.has_transition(q, root_node.letter, q),
+        };
+        let predicted = if done_at_root {
+            None
+        } else {
+            self.sampler
+                .tree_started(&ctx)
+                .map_err(|message| PlanError::Sampler { strategy, message })?
+                .cloned()
+        };
+        let started = Instant::now();
         let mut run = TreeRun {
             tree,
             phase,
@@ -656,6 +693,17 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             root: run.tree.node(0),
             cycle_state: cycle.map(|c| c.0),
         });
+        if let Some(p) = &predicted {
+            self.inference_seconds += p.seconds;
+            self.observer.nn_predictions(&NnPredictions {
+                phase,
+                iteration: self.iteration,
+                heatmap: &p.heatmap,
+                width: crate::nn::encode::GRID,
+                height: crate::nn::encode::GRID,
+                state_probabilities: &p.state_prob,
+            });
+        }
         let root = run.tree.node(0);
         match cycle {
             None if self.is_prefix_goal(root) => {

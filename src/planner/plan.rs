@@ -46,6 +46,8 @@ pub struct PlanStats {
     pub suffix: TreeStats,
     /// Iterations over all trees, refinement included.
     pub total_iterations: u64,
+    /// Seconds spent running networks (NN strategy), outside the trees' times.
+    pub inference_seconds: f64,
 }
 
 /// The JSON plan file (`--plan-out`), as in `shared/contracts.md`.
@@ -126,7 +128,8 @@ impl PlanFile {
                 prefix: stats.prefix.clone(),
                 suffix: stats.suffix.clone(),
                 total_iterations: stats.total_iterations,
-                inference_seconds: None,
+                inference_seconds: (stats.inference_seconds > 0.0)
+                    .then_some(stats.inference_seconds),
             },
         }
     }

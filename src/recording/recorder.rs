@@ -826,6 +826,18 @@ impl<'p> RerunRecorder<'p> {
         self.overlay.point(xy(&target.point), TARGET, "x^L");
         self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
         let Some(xc) = xc else { return };
+        if let Some(nn) = &b.nn
+            && let Some((lo, hi)) = nn.rect
+        {
+            // C-2: the rectangle between x^L and x_closest, and the heatmap cell drawn.
+            let (lo, hi) = (xy(&lo), xy(&hi));
+            self.overlay.strip(
+                &[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]], lo],
+                REGION,
+                "C-2: x_rand drawn from PathNet's heatmap inside this rectangle".to_string(),
+            );
+            return;
+        }
         let w = [target.waypoint.x, target.waypoint.y];
         self.overlay.strip(
             &[f32p(xc), f32p(w)],

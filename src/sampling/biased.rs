@@ -15,9 +15,12 @@ use rand_distr::{Distribution, Normal};
 
 use super::{Decision, PlannerRng, Sample, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
+use crate::nn::encode::{self, GRID};
+use crate::nn::{ModelError, Models, Predictions};
 use crate::planner::tree::NodeId;
 use crate::planner::{Phase, Problem, letters_adjacent};
-use crate::workspace::{Point, VisibilityGraph};
+use crate::workspace::raster::rasterize;
+use crate::workspace::{Cell, Point, VisibilityGraph};
 
 /// Where a biased sample was aimed (steps S-4, S-5).
 #[derive(Clone, Debug, PartialEq)]
@@ -74,6 +77,29 @@ pub struct BiasedDecision {
     pub polar: Option<(f64, f64)>,
     /// Why the draw fell back to uniform sampling, if it did.
     pub fallback: Option<&'static str>,
+    /// What the networks decided (NN-guided strategy only).
+    pub nn: Option<NnDecision>,
+}
+
+/// The choices of an NN-guided draw (C-1 and C-2 of the paper).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NnDecision {
+    /// C-1: whether the `alpha` coin let StateNet's probabilities weight the
+    /// choices of S-1 to S-3 (else they are uniform, as in biased).
+    pub statenet: bool,
+    /// StateNet's probability of the accepting state (S-1).
+    pub p_accepting: f32,
+    /// StateNet's probability of `q_closest` (S-2).
+    pub p_closest: f32,
+    /// StateNet's probabilities of the successor states `(s1, s2)` (S-3).
+    pub p_succ: Option<(f32, f32)>,
+    /// C-2: the rectangle between `x^L` and `x_closest` (lower-left, upper-right)
+    /// that x_rand was drawn in, when it was.
+    pub rect: Option<(Point, Point)>,
+    /// C-2: the heatmap cell `(row, col)` drawn.
+    pub cell: Option<(usize, usize)>,
+    /// C-2: that cell's heatmap value, and its share of the rectangle's total weight.
+    pub cell_weight: Option<(f32, f64)>,
 }
 
 impl BiasedDecision {
@@ -126,6 +152,34 @@ impl BiasedDecision {
                 t.waypoint.x, t.waypoint.y
             ));
         }
+        if let Some(nn) = &self.nn {
+            s.push_str(&format!(
+                "; C-1 alpha coin: {} (p accepting {:.2}, p closest {:.2}{})",
+                if nn.statenet {
+                    "states weighted by StateNet"
+                } else {
+                    "states as in biased"
+                },
+                nn.p_accepting,
+                nn.p_closest,
+                nn.p_succ
+                    .map(|(a, b)| format!(", p succ {a:.2}/{b:.2}"))
+                    .unwrap_or_default()
+            ));
+            if let (Some((lo, hi)), Some((r, c)), Some((v, share))) =
+                (nn.rect, nn.cell, nn.cell_weight)
+            {
+                s.push_str(&format!(
+                    "; C-2 PathNet cell ({r}, {c}) of the rectangle ({:.3}, {:.3})-({:.3}, {:.3}), heat {v:.3} ({:.2}% of the rectangle's weight)",
+                    lo.x,
+                    lo.y,
+                    hi.x,
+                    hi.y,
+                    share * 100.0
+                ));
+                return s;
+            }
+        }
         match (self.fallback, self.toward_target, self.polar) {
             (Some(why), _, _) => s.push_str(&format!("; uniform: {why}")),
             (None, true, Some((d, h))) => s.push_str(&format!(
@@ -157,6 +211,20 @@ pub struct BiasedSampler {
     grouped: usize,
     /// The tree `groups` describes: its phase, root point and root state.
     grouped_tree: Option<(Phase, Point, StateId)>,
+    /// The networks, for the NN-guided strategy.
+    guide: Option<Guide>,
+}
+
+/// What the NN-guided strategy adds to the biased steps: the networks, and
+/// their predictions for the current tree root.
+#[derive(Debug)]
+struct Guide {
+    models: Models,
+    alpha: f64,
+    /// Free (non-obstacle) cells of the `GRID x GRID` raster.
+    free: Vec<bool>,
+    /// The tree the predictions are for, and the predictions.
+    current: Option<((Phase, Point), Predictions)>,
 }
 
 impl BiasedSampler {
@@ -176,7 +244,31 @@ impl BiasedSampler {
             groups: vec![Vec::new(); problem.automaton.num_states() * num_letters],
             grouped: 0,
             grouped_tree: None,
+            guide: None,
         }
+    }
+
+    /// The NN-guided sampler (C-1, C-2): the biased steps with StateNet's
+    /// probabilities weighting the state choices (with probability `alpha`)
+    /// and PathNet's heatmap placing x_rand. Fails when the problem does not
+    /// fit the networks.
+    pub fn guided(problem: &Problem, models: Models) -> Result<BiasedSampler, ModelError> {
+        encode::check_fits(problem)?;
+        let raster = rasterize(&problem.workspace, GRID);
+        let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
+        let mut s = BiasedSampler::new(problem);
+        s.guide = Some(Guide {
+            models,
+            alpha: problem.config.alpha,
+            free,
+            current: None,
+        });
+        Ok(s)
+    }
+
+    /// The predictions for the current tree, when NN-guided.
+    pub fn predictions(&self) -> Option<&Predictions> {
+        self.guide.as_ref()?.current.as_ref().map(|c| &c.1)
     }
 
     /// Brings `groups` up to date with `ctx.tree`: starts over for a new tree
@@ -204,6 +296,89 @@ fn pick(rng: &mut PlannerRng, n: usize) -> usize {
     rng.random_range(0..n)
 }
 
+/// An index drawn with probability proportional to `weights` (each at least
+/// a small floor, so that every option stays possible).
+fn pick_weighted(rng: &mut PlannerRng, weights: impl Iterator<Item = f32> + Clone) -> usize {
+    const FLOOR: f64 = 1e-3;
+    let total: f64 = weights.clone().map(|w| f64::from(w).max(FLOOR)).sum();
+    let mut u = rng.random::<f64>() * total;
+    let mut last = 0;
+    for (k, w) in weights.enumerate() {
+        let w = f64::from(w).max(FLOOR);
+        if u < w {
+            return k;
+        }
+        u -= w;
+        last = k;
+    }
+    last
+}
+
+/// C-2: a heatmap cell inside the rectangle spanned by `a` and `b` (at least
+/// the cells they lie in), drawn with probability proportional to PathNet's
+/// value among the free cells, and a point uniform in it. Returns the point,
+/// the rectangle, the cell, its value and its share of the rectangle's weight.
+#[allow(clippy::type_complexity)]
+fn sample_heatmap(
+    problem: &Problem,
+    heatmap: &[f32],
+    free: &[bool],
+    a: &Point,
+    b: &Point,
+    rng: &mut PlannerRng,
+) -> Option<(Point, (Point, Point), (usize, usize), f32, f64)> {
+    let ws = &problem.workspace;
+    let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+    let col = |x: f64| (((x - ws.min.x) / w * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
+    let row = |y: f64| (((ws.max.y - y) / h * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
+    let (c0, c1) = (col(a.x).min(col(b.x)), col(a.x).max(col(b.x)));
+    let (r0, r1) = (row(a.y).min(row(b.y)), row(a.y).max(row(b.y)));
+    let cells = (r0..=r1).flat_map(|r| (c0..=c1).map(move |c| (r, c)));
+    let weight = |&(r, c): &(usize, usize)| {
+        let k = r * GRID + c;
+        if free[k] {
+            f64::from(heatmap[k].max(0.0))
+        } else {
+            0.0
+        }
+    };
+    let total: f64 = cells.clone().map(|rc| weight(&rc)).sum();
+    let count = (r1 - r0 + 1) * (c1 - c0 + 1);
+    let chosen = if total > 0.0 {
+        let mut u = rng.random::<f64>() * total;
+        let mut chosen = None;
+        for rc in cells.clone() {
+            let wt = weight(&rc);
+            if wt > 0.0 {
+                chosen = Some(rc);
+                if u < wt {
+                    break;
+                }
+                u -= wt;
+            }
+        }
+        chosen?
+    } else {
+        let k = pick(rng, count);
+        (r0 + k / (c1 - c0 + 1), c0 + k % (c1 - c0 + 1))
+    };
+    let (r, c) = chosen;
+    let (dx, dy) = (w / GRID as f64, h / GRID as f64);
+    let p = Point::new(
+        ws.min.x + (c as f64 + rng.random::<f64>()) * dx,
+        ws.max.y - (r as f64 + rng.random::<f64>()) * dy,
+    );
+    let lo = Point::new(ws.min.x + c0 as f64 * dx, ws.max.y - (r1 + 1) as f64 * dy);
+    let hi = Point::new(ws.min.x + (c1 + 1) as f64 * dx, ws.max.y - r0 as f64 * dy);
+    let v = heatmap[r * GRID + c];
+    let share = if total > 0.0 {
+        weight(&chosen) / total
+    } else {
+        1.0 / count as f64
+    };
+    Some((p, (lo, hi), (r, c), v, share))
+}
+
 /// One step of a shortest product path: a product successor `(q', l')` of
 /// `(q, l)` whose distance in `dist` is `r - 1`, drawn uniformly among them;
 /// `None` when there is none (`r` is `0` or not `(q, l)`'s distance).
@@ -213,6 +388,7 @@ fn step_closer(
     (q, l): (StateId, Letter),
     r: u32,
     rng: &mut PlannerRng,
+    weights: Option<&[f32]>,
 ) -> Option<(StateId, Letter)> {
     if r == 0 || r == UNREACHABLE {
         return None;
@@ -226,6 +402,14 @@ fn step_closer(
         .sum::<usize>();
     if count == 0 {
         return None;
+    }
+    if let Some(w) = weights {
+        let options: Vec<(StateId, Letter)> = succ
+            .iter()
+            .flat_map(|&q2| (0..nl).filter(move |&b| fits(q2, b)).map(move |b| (q2, b)))
+            .collect();
+        let k = pick_weighted(rng, options.iter().map(|&(q2, _)| w[q2]));
+        return options.get(k).copied();
     }
     let mut k = pick(rng, count);
     for &q2 in succ {
@@ -243,7 +427,23 @@ fn step_closer(
 
 impl Sampler for BiasedSampler {
     fn name(&self) -> &'static str {
-        "biased"
+        if self.guide.is_some() { "nn" } else { "biased" }
+    }
+
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
+        let Some(guide) = self.guide.as_mut() else {
+            return Ok(None);
+        };
+        let root = ctx.tree.node(0).point;
+        let key = (ctx.phase, root);
+        if guide.current.as_ref().is_none_or(|c| c.0 != key) {
+            let p = guide
+                .models
+                .predict(ctx.problem, &root)
+                .map_err(|e| e.to_string())?;
+            guide.current = Some((key, p));
+        }
+        Ok(guide.current.as_ref().map(|c| &c.1))
     }
 
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
@@ -263,6 +463,14 @@ impl Sampler for BiasedSampler {
                 decision: Decision::Uniform,
             };
         }
+        // C-1: the alpha coin decides whether StateNet weights the state choices.
+        let probs_vec: Option<Vec<f32>> = self
+            .guide
+            .as_ref()
+            .and_then(|g| g.current.as_ref().map(|c| (g.alpha, &c.1.state_prob)))
+            .and_then(|(alpha, p)| rng.random_bool(alpha.clamp(0.0, 1.0)).then(|| p.clone()));
+        let probs = probs_vec.as_deref();
+        let guided = self.guide.as_ref().is_some_and(|g| g.current.is_some());
         let accepting = match ctx.cycle {
             Some((q, _)) => q,
             None => {
@@ -270,7 +478,10 @@ impl Sampler for BiasedSampler {
                     [] => aut.feasible_accepting(),
                     f => f,
                 };
-                f[pick(rng, f.len())]
+                match probs {
+                    Some(p) => f[pick_weighted(rng, f.iter().map(|&q| p[q]))],
+                    None => f[pick(rng, f.len())],
+                }
             }
         };
         // Distances to the goal: a prefix goal in `accepting`, or back to the
@@ -299,16 +510,30 @@ impl Sampler for BiasedSampler {
                     .filter(|&(k, _)| d_of(k) == d_min)
             };
             let total: usize = level().map(|(_, g)| g.len()).sum();
-            let mut k = pick(rng, total);
-            let mut chosen = 0;
-            for (_, nodes) in level() {
-                if k < nodes.len() {
-                    chosen = nodes[k];
-                    break;
+            match probs {
+                Some(p) => {
+                    // Each node of D_min weighted by its state's probability.
+                    let groups: Vec<&Vec<NodeId>> = level().map(|(_, g)| g).collect();
+                    let weights = groups
+                        .iter()
+                        .map(|g| p[tree.node(g[0]).state] * g.len() as f32);
+                    let gk = pick_weighted(rng, weights);
+                    let g = groups[gk];
+                    g[pick(rng, g.len())]
                 }
-                k -= nodes.len();
+                None => {
+                    let mut k = pick(rng, total);
+                    let mut chosen = 0;
+                    for (_, nodes) in level() {
+                        if k < nodes.len() {
+                            chosen = nodes[k];
+                            break;
+                        }
+                        k -= nodes.len();
+                    }
+                    chosen
+                }
             }
-            chosen
         } else {
             pick(rng, tree.len())
         };
@@ -328,6 +553,15 @@ impl Sampler for BiasedSampler {
             toward_target: false,
             polar: None,
             fallback: None,
+            nn: guided.then(|| NnDecision {
+                statenet: probs.is_some(),
+                p_accepting: self.predictions().map_or(0.0, |p| p.state_prob[accepting]),
+                p_closest: self.predictions().map_or(0.0, |p| p.state_prob[q_closest]),
+                p_succ: None,
+                rect: None,
+                cell: None,
+                cell_weight: None,
+            }),
         };
         // S-3 to S-5: what to aim at.
         let x_c = node.point;
@@ -361,7 +595,7 @@ impl Sampler for BiasedSampler {
             let mut found: Option<(Letter, u32)> = None;
             let mut taken = 0u32;
             while r > end && (s2.is_none() || found.is_none()) {
-                let Some(next) = step_closer(problem, dist, cur, r, rng) else {
+                let Some(next) = step_closer(problem, dist, cur, r, rng, probs) else {
                     break;
                 };
                 taken += 1;
@@ -377,7 +611,11 @@ impl Sampler for BiasedSampler {
                 }
             }
             if let Some(s1) = s1 {
-                decision.succ = Some((s1, s2.unwrap_or(accepting)));
+                let pair = (s1, s2.unwrap_or(accepting));
+                decision.succ = Some(pair);
+                if let (Some(nn), Some(p)) = (decision.nn.as_mut(), self.predictions()) {
+                    nn.p_succ = Some((p.state_prob[pair.0], p.state_prob[pair.1]));
+                }
             }
             // S-4: a region with that letter. The region the node is in when
             // the robot should stay in it; another one of the same label when it
@@ -438,7 +676,31 @@ impl Sampler for BiasedSampler {
         // S-6: toward the waypoint with probability y_rand.
         if let Some(t) = &decision.target {
             decision.toward_target = rng.random_bool(cfg.y_rand);
-            if decision.toward_target {
+            if let (true, Some(guide)) = (decision.toward_target, self.guide.as_ref())
+                && let Some((_, pred)) = guide.current.as_ref()
+            {
+                // C-2: x_rand from PathNet's heatmap over the rectangle
+                // between x^L and x_closest (S-5 and S-6 replaced).
+                for _ in 0..16 {
+                    let Some((p, rect, cell, v, share)) =
+                        sample_heatmap(problem, &pred.heatmap, &guide.free, &t.point, &x_c, rng)
+                    else {
+                        break;
+                    };
+                    if problem.workspace.is_free(&p) {
+                        if let Some(nn) = decision.nn.as_mut() {
+                            nn.rect = Some(rect);
+                            nn.cell = Some(cell);
+                            nn.cell_weight = Some((v, share));
+                        }
+                        return Sample {
+                            point: p,
+                            decision: Decision::Biased(Box::new(decision)),
+                        };
+                    }
+                }
+                decision.fallback = Some("16 heatmap draws left the free space");
+            } else if decision.toward_target {
                 let width = problem.workspace.width();
                 let dir = t.waypoint - x_c;
                 let heading0 = dir.y.atan2(dir.x);

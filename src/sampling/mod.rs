@@ -5,10 +5,11 @@
 mod biased;
 mod uniform;
 
-pub use biased::{BiasedDecision, BiasedSampler, Target};
+pub use biased::{BiasedDecision, BiasedSampler, NnDecision, Target};
 pub use uniform::UniformSampler;
 
 use crate::buchi::StateId;
+use crate::nn::Predictions;
 use crate::planner::{Phase, Problem, tree::Tree};
 use crate::workspace::Point;
 
@@ -63,11 +64,21 @@ pub trait Sampler {
 
     /// Draws `x_rand` for the next iteration.
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample;
+
+    /// Called once per tree, holding only its root, before the tree's clock
+    /// starts: a strategy with networks runs them here and returns what they
+    /// predicted (the planner passes it to the observer).
+    fn tree_started(&mut self, _ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
+        Ok(None)
+    }
 }
 
 impl<S: Sampler + ?Sized> Sampler for &mut S {
     fn name(&self) -> &'static str {
         (**self).name()
+    }
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
+        (**self).tree_started(ctx)
     }
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
         (**self).sample(ctx, rng)
@@ -77,6 +88,9 @@ impl<S: Sampler + ?Sized> Sampler for &mut S {
 impl<S: Sampler + ?Sized> Sampler for Box<S> {
     fn name(&self) -> &'static str {
         (**self).name()
+    }
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
+        (**self).tree_started(ctx)
     }
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
         (**self).sample(ctx, rng)

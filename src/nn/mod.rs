@@ -1,0 +1,13 @@
+//! The neural networks of NNgTL: their inputs ([`encode`]), the training data
+//! set ([`dataset`]) and `.npy`/`.npz` files ([`npy`]).
+//!
+//! May import: `buchi`, `workspace`, `planner` (the problem), `optimum`.
+
+pub mod dataset;
+pub mod encode;
+pub mod model;
+pub mod npy;
+pub mod show;
+
+pub use encode::{EncodeError, GraphEncoding, encode_automaton, encode_map, path_mask};
+pub use model::{ModelError, Models, Predictions};

@@ -513,12 +513,10 @@ impl Sampler for BiasedSampler {
             match probs {
                 Some(p) => {
                     // Each node of D_min weighted by its state's probability.
-                    let groups: Vec<&Vec<NodeId>> = level().map(|(_, g)| g).collect();
-                    let weights = groups
-                        .iter()
-                        .map(|g| p[tree.node(g[0]).state] * g.len() as f32);
-                    let gk = pick_weighted(rng, weights);
-                    let g = groups[gk];
+                    let groups: Vec<(usize, &Vec<NodeId>)> =
+                        level().filter(|(_, g)| !g.is_empty()).collect();
+                    let weights = groups.iter().map(|(k, g)| p[k / nl] * g.len() as f32);
+                    let (_, g) = groups[pick_weighted(rng, weights)];
                     g[pick(rng, g.len())]
                 }
                 None => {

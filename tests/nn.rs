@@ -1,0 +1,135 @@
+//! The shipped networks in Rust: the golden test against PyTorch, the
+//! errors for missing, corrupt and incompatible model files, and the
+//! NN-guided strategy end to end.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use nngtl::check::check_plan;
+use nngtl::nn::encode::{GRID, MAX_NODES};
+use nngtl::nn::model::{Net, PATHNET_FILE, STATENET_FILE};
+use nngtl::nn::npy::Array;
+use nngtl::nn::{ModelError, Models};
+use nngtl::planner::plan::PlanFile;
+use nngtl::planner::{Budget, NoopObserver, Planner};
+use nngtl::task::{Strategy, problem_of};
+use nngtl::workspace::Scenario;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn models() -> Models {
+    Models::load(&root().join("models")).unwrap_or_else(|e| panic!("shipped models: {e}"))
+}
+
+fn npy(name: &str) -> Vec<f32> {
+    let path = root().join("tests/golden").join(name);
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    Array::from_npy(&bytes)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_f32()
+}
+
+/// Fixed inputs give PyTorch's outputs (written by `training/nngtl_train/golden.py`).
+#[test]
+fn golden_outputs_match_pytorch() {
+    let m = models();
+    let (map, feat, adj, mask) = (
+        npy("map.npy"),
+        npy("node_feat.npy"),
+        npy("adj.npy"),
+        npy("node_mask.npy"),
+    );
+    let heat = m.pathnet.run(&map, &feat, &adj, &mask).expect("pathnet runs");
+    let want = npy("heatmap.npy");
+    assert_eq!(heat.len(), GRID * GRID);
+    assert_eq!(want.len(), heat.len());
+    let worst = heat
+        .iter()
+        .zip(&want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "PathNet differs from PyTorch by {worst}");
+    let probs = m.statenet.run(&map, &feat, &adj, &mask).expect("statenet runs");
+    let want = npy("state_prob.npy");
+    assert_eq!(probs.len(), MAX_NODES);
+    let real = mask.iter().filter(|&&v| v > 0.5).count();
+    let worst = probs[..real]
+        .iter()
+        .zip(&want[..real])
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "StateNet differs from PyTorch by {worst}");
+}
+
+fn copy_models(to: &Path) {
+    std::fs::create_dir_all(to).expect("dir");
+    for f in [PATHNET_FILE, STATENET_FILE] {
+        std::fs::copy(root().join("models").join(f), to.join(f)).expect("copy");
+    }
+}
+
+#[test]
+fn missing_corrupt_and_incompatible_models_are_named() {
+    let dir = std::env::temp_dir().join(format!("nngtl-models-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let e = Models::load(&dir).expect_err("missing");
+    assert!(matches!(e, ModelError::Missing { .. }), "{e}");
+    assert!(e.to_string().contains(PATHNET_FILE), "{e}");
+    copy_models(&dir);
+    // Truncated: not an ONNX model any more.
+    let bytes = std::fs::read(dir.join(STATENET_FILE)).expect("read");
+    std::fs::write(dir.join(STATENET_FILE), &bytes[..bytes.len() / 3]).expect("write");
+    let e = Models::load(&dir).expect_err("corrupt");
+    assert!(matches!(e, ModelError::Corrupt { .. }), "{e}");
+    assert!(e.to_string().contains(STATENET_FILE), "{e}");
+    // PathNet where StateNet should be: the metadata says so.
+    std::fs::copy(dir.join(PATHNET_FILE), dir.join(STATENET_FILE)).expect("copy");
+    let e = Models::load(&dir).expect_err("wrong kind");
+    assert!(matches!(e, ModelError::Incompatible { .. }), "{e}");
+    // A model whose output shape differs from what nngtl reads.
+    let e = Net::load(&dir.join(PATHNET_FILE), "pathnet", &[1, 100, 100]).expect_err("shape");
+    assert!(e.to_string().contains("output"), "{e}");
+    // The CLI stops before planning, naming the file.
+    let out = Command::new(env!("CARGO_BIN_EXE_nngtl"))
+        .arg("plan")
+        .arg(root().join("scenarios/case_study.toml"))
+        .args(["--strategy", "nn", "--models"])
+        .arg(&dir)
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(STATENET_FILE) && err.contains("incompatible"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn nn_strategy_plans_validly_and_deterministically() {
+    let m = models();
+    for name in ["case_study.toml", "maze.toml", "patrol.toml", "corridor.toml"] {
+        let sc = Scenario::load(&root().join("scenarios").join(name)).expect("scenario");
+        let p = problem_of(&sc, None).expect("problem");
+        let run = || {
+            let s = Strategy::Nn.sampler(&p, Some(&m)).expect("sampler");
+            Planner::new(&p, s, NoopObserver, 5, Budget::from_config(&p.config))
+                .run()
+                .unwrap_or_else(|e| panic!("{name}: {e}"))
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a.plan, b.plan, "{name}: same seed, same plan");
+        assert!(a.stats.inference_seconds > 0.0, "{name}: the networks ran");
+        let file = PlanFile::new(&sc.name, &sc.formula, "nn", 5, &a.plan, &a.stats);
+        check_plan(&sc.workspace, &sc.formula, &file).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn a_problem_over_the_maxima_is_refused_by_the_nn_strategy() {
+    let text = "formula = \"<> p1 && <> p2 && <> p3 && <> p4 && <> p5 && <> p6 && <> p7 && <> p8\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.5, 0.5]\n[planner]\nallow_unbacked = true\n";
+    let sc = Scenario::from_toml_str(text, "eight.toml").expect("scenario");
+    let p = problem_of(&sc, None).expect("problem");
+    let e = Strategy::Nn.sampler(&p, Some(&models())).err().expect("refused");
+    assert!(e.to_string().contains("at most 7"), "{e}");
+}

@@ -1,0 +1,1 @@
+"""Training, export and evaluation of PathNet and StateNet for nngtl (see training/README.md)."""

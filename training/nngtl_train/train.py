@@ -1,0 +1,360 @@
+"""Trains StateNet, then PathNet, and exports both to ONNX.
+
+    python -m nngtl_train.train --data DATA_DIR --out MODELS_DIR
+        [--epochs-state E1] [--epochs-path E2] [--batch B] [--seed S] [--threads 2]
+
+Writes MODELS_DIR/{statenet,pathnet}.onnx, {statenet,pathnet}.pt and
+metrics.json. Deterministic for a given --seed, data and thread count.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from . import data as D
+from . import evaluate as E
+from . import export as X
+from . import models as NN
+
+# Defaults sized for ~5,000 instances on two free CPU cores (README "Timing"):
+# measured in this loop on real data, 2 threads: StateNet 8.6 ms/sample,
+# PathNet 17.0 ms/sample (loading included), so for 4,500 training instances
+# 15 x ~40 s + 30 x ~80 s (epochs incl. the held-out pass) ~ 50 minutes.
+DEFAULT_EPOCHS_STATE = 15
+DEFAULT_EPOCHS_PATH = 30
+DEFAULT_BATCH = 16
+POS_FRACTION_FOR_PLAIN_BCE = 0.1
+PILOT_NOTE = (
+    "Pilot measurement behind this rule: first 1,000 instances of `nngtl dataset --count 6000 --seed 1` "
+    "(positive share 1.43%), StateNet 3 + PathNet 3 epochs, seed 0: held-out top-10% coverage 0.231 with "
+    "pos_weight 8.29 vs 0.141 with plain BCE (chance 0.10); the weighted loss also lowered the plain BCE "
+    "about as much (0.440 vs 0.436).")
+
+
+def log(msg: str) -> None:
+    print(msg, flush=True)
+
+
+def seed_everything(seed: int) -> None:
+    os.environ.setdefault("CUBLAS_WORKSPACE_CONFIG", ":4096:8")  # deterministic cuBLAS on CUDA
+    torch.manual_seed(seed)
+    np.random.seed(seed % (2**32))
+    torch.use_deterministic_algorithms(True, warn_only=True)
+    if torch.backends.cudnn.is_available():
+        torch.backends.cudnn.benchmark = False
+
+
+def to_device(batch: dict, device: torch.device) -> dict:
+    return {k: v.to(device, non_blocking=True) for k, v in batch.items()}
+
+
+def crop_nodes(batch: dict, states: int) -> dict:
+    """Drops the trailing padding nodes that no instance of the batch uses.
+
+    Real nodes are a prefix of the padded node set, and both nets are
+    invariant to the amount of padding (tests/test_training.py checks it), so
+    training on the cropped graphs gives the same outputs as on the full
+    NMAX ones; it only skips the O(N^2) attention work on padding. At least
+    `states` nodes are kept so that the first S nodes still line up with
+    state_label. The exported models always take the full NMAX.
+    """
+    used = batch["node_mask"].amax(dim=0)  # [N]
+    real = torch.nonzero(used > 0)
+    n = max(int(real.max()) + 1 if len(real) else 0, states)
+    if n >= batch["node_mask"].shape[1]:
+        return batch
+    out = dict(batch)
+    out["node_feat"] = batch["node_feat"][:, :n]
+    out["adj"] = batch["adj"][:, :n, :n]
+    out["node_mask"] = batch["node_mask"][:, :n]
+    return out
+
+
+def inputs(b: dict):
+    return b["map"], b["node_feat"], b["adj"], b["node_mask"]
+
+
+def state_loss(model, b: dict, states: int) -> torch.Tensor:
+    """Cross entropy over the real automaton-state nodes only."""
+    logits = model.logits(*inputs(b))[:, :states]  # [B, S, 2]
+    mask = D.state_node_mask(b["node_feat"], states)
+    ce = F.cross_entropy(logits.reshape(-1, 2), b["state_label"].reshape(-1).long(), reduction="none")
+    return (ce * mask.reshape(-1)).sum() / torch.clamp(mask.sum(), min=1.0)
+
+
+def make_path_loss(kind: str, pos_weight: float, gamma: float = 2.0):
+    pw = None
+
+    def loss(model, b: dict, states: int) -> torch.Tensor:
+        nonlocal pw
+        logits = model.logits(*inputs(b))
+        y = b["path"]
+        if kind == "focal":
+            bce = F.binary_cross_entropy_with_logits(logits, y, reduction="none")
+            p = torch.sigmoid(logits)
+            pt = p * y + (1 - p) * (1 - y)
+            return ((1 - pt) ** gamma * bce).mean()
+        if kind == "weighted":
+            if pw is None or pw.device != logits.device:
+                pw = torch.tensor(pos_weight, device=logits.device)
+            return F.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
+        return F.binary_cross_entropy_with_logits(logits, y)
+
+    return loss
+
+
+def choose_path_loss(requested: str, pos_frac: float) -> tuple[str, float, str]:
+    """(kind, pos_weight, reason). 'auto' decides from the measured positive share."""
+    odds = (1 - pos_frac) / pos_frac if pos_frac > 0 else 1.0
+    if requested == "auto":
+        if pos_frac >= POS_FRACTION_FOR_PLAIN_BCE:
+            return "bce", 1.0, (
+                f"measured positive share of the training path masks = {pos_frac:.4%} "
+                f">= {POS_FRACTION_FOR_PLAIN_BCE:.0%}: plain BCE (no reweighting needed)")
+        w = math.sqrt(odds)
+        return "weighted", w, (
+            f"measured positive share of the training path masks = {pos_frac:.4%} (negatives:positives = "
+            f"{odds:.1f}:1): with plain BCE the positives would carry only that share of the gradient and the "
+            f"net drifts to predicting ~0 everywhere, so BCE with pos_weight = sqrt(neg/pos) = {w:.2f}; the "
+            "square root rebalances the gradient without the full neg/pos weight, which would make the heatmap "
+            "broad (the sampler uses it as a distribution, so ranking and peakedness matter, not calibration). "
+            + PILOT_NOTE)
+    if requested == "weighted":
+        w = math.sqrt(odds)
+        return "weighted", w, f"requested; pos_weight = sqrt(neg/pos) = {w:.2f} at positive share {pos_frac:.4%}"
+    return requested, 1.0, f"requested ({requested}); positive share {pos_frac:.4%}"
+
+
+def run_epochs(name, model, loss_fn, data, train_idx, held_idx, epochs, batch, lr, seed, device, log_every):
+    """Adam + cosine decay to lr/10; returns the per-epoch history."""
+    states = data.maxima.states
+    ds = D.NngtlDataset(data, train_idx, augment=True, seed=seed)
+    gen = torch.Generator().manual_seed(seed)
+    loader = torch.utils.data.DataLoader(ds, batch_size=batch, shuffle=True, generator=gen, num_workers=0)
+    opt = torch.optim.Adam(model.parameters(), lr=lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, epochs), eta_min=lr / 10)
+    history = []
+    t_start = time.perf_counter()
+    for epoch in range(epochs):
+        ds.set_epoch(epoch)
+        model.train()
+        t0 = time.perf_counter()
+        total, n_seen = 0.0, 0
+        for it, b in enumerate(loader):
+            b = to_device(crop_nodes(b, states), device)
+            loss = loss_fn(model, b, states)
+            if not torch.isfinite(loss):
+                raise FloatingPointError(f"{name}: non-finite loss at epoch {epoch + 1} batch {it + 1}")
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            bs = b["map"].shape[0]
+            total += loss.item() * bs
+            n_seen += bs
+            if log_every and (it + 1) % log_every == 0:
+                el = time.perf_counter() - t0
+                log(f"[{name}] epoch {epoch + 1}/{epochs} batch {it + 1}/{len(loader)} "
+                    f"loss {total / n_seen:.5f} {1000 * el / n_seen:.1f} ms/sample")
+        train_wall = time.perf_counter() - t0
+        lr_now = opt.param_groups[0]["lr"]
+        sched.step()
+        held = held_loss(model, loss_fn, data, held_idx, batch, device) if len(held_idx) else float("nan")
+        wall = time.perf_counter() - t0
+        rec = {"epoch": epoch + 1, "train_loss": total / max(1, n_seen), "held_out_loss": held, "lr": lr_now,
+               "train_seconds": train_wall, "epoch_seconds": wall,
+               "train_ms_per_sample": 1000 * train_wall / max(1, n_seen)}
+        history.append(rec)
+        log(f"[{name}] epoch {epoch + 1}/{epochs} train_loss {rec['train_loss']:.5f} held_out_loss {held:.5f} "
+            f"lr {lr_now:.2e} wall {wall:.1f}s ({rec['train_ms_per_sample']:.1f} ms/sample) "
+            f"total {time.perf_counter() - t_start:.1f}s")
+    return history
+
+
+def held_loss(model, loss_fn, data, held_idx, batch, device) -> float:
+    model.eval()
+    tot, n = 0.0, 0
+    with torch.no_grad():
+        for b in E.batches(data, held_idx, batch):
+            b = to_device(crop_nodes(b, data.maxima.states), device)
+            bs = b["map"].shape[0]
+            tot += float(loss_fn(model, b, data.maxima.states)) * bs
+            n += bs
+    return tot / max(1, n)
+
+
+def checkpoint(model, kind, data, args, extra) -> dict:
+    return {
+        "kind": kind,
+        "config": model.config,
+        "state_dict": {k: v.detach().cpu() for k, v in model.state_dict().items()},
+        "maxima": data.maxima.as_dict(),
+        "data_manifest_sha256": data.manifest_sha256,
+        "data_count": len(data),
+        "seed": args.seed,
+        **extra,
+    }
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def file_size(path: str) -> int:
+    return os.path.getsize(path) if os.path.exists(path) else 0
+
+
+def export_cpu(model, kind, path, data):
+    X.export_onnx(model, kind, path, data.maxima.as_dict(),
+                  {"data_manifest_sha256": data.manifest_sha256, "data_count": len(data)})
+
+
+def parse_args(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m nngtl_train.train", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", required=True, help="dataset directory written by `nngtl dataset`")
+    ap.add_argument("--out", required=True, help="models directory to write")
+    ap.add_argument("--epochs-state", type=int, default=DEFAULT_EPOCHS_STATE, help="StateNet epochs (default %(default)s)")
+    ap.add_argument("--epochs-path", type=int, default=DEFAULT_EPOCHS_PATH, help="PathNet epochs (default %(default)s)")
+    ap.add_argument("--batch", type=int, default=DEFAULT_BATCH, help="batch size (default %(default)s)")
+    ap.add_argument("--seed", type=int, default=0, help="seed of initialisation, shuffling, augmentation, dropout")
+    ap.add_argument("--threads", type=int, default=2,
+                    help="torch CPU threads (default 2; use 1 while the machine is busy with other work)")
+    ap.add_argument("--lr-state", type=float, default=1e-3, help="StateNet Adam learning rate (default %(default)s)")
+    ap.add_argument("--lr-path", type=float, default=1e-3, help="PathNet Adam learning rate (default %(default)s)")
+    ap.add_argument("--path-loss", choices=["auto", "bce", "weighted", "focal"], default="auto",
+                    help="auto: weighted BCE (pos_weight sqrt(neg/pos)) when under 10%% of the mask cells are positive")
+    ap.add_argument("--no-init-from-statenet", action="store_true",
+                    help="do not copy StateNet attention layers into PathNet's graph encoder")
+    ap.add_argument("--log-every", type=int, default=50, help="progress line every N batches (0 = off)")
+    ap.add_argument("--device", default="auto", help="auto (cuda if available), cpu or cuda")
+    return ap.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(argv)
+    t_all = time.perf_counter()
+    torch.set_num_threads(args.threads)
+    try:
+        torch.set_num_interop_threads(min(args.threads, 2))
+    except RuntimeError:
+        pass  # already set in this process
+    device = torch.device("cuda" if (args.device == "auto" and torch.cuda.is_available()) else
+                          ("cpu" if args.device == "auto" else args.device))
+    seed_everything(args.seed)
+    os.makedirs(args.out, exist_ok=True)
+
+    t0 = time.perf_counter()
+    data = D.load_dataset(args.data)
+    train_idx, held_idx = D.split_indices(len(data))
+    log(f"data: {len(data)} instances from {args.data} ({len(data.shard_files)} shards, "
+        f"maxima {data.maxima.as_dict()}), train {len(train_idx)} / held-out {len(held_idx)} "
+        f"(last {len(held_idx)} by index), loaded in {time.perf_counter() - t0:.1f}s; device {device}")
+
+    # ---- StateNet
+    torch.manual_seed(args.seed)
+    state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
+    log(f"statenet: {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, batch {args.batch}")
+    t0 = time.perf_counter()
+    hist_state = run_epochs("statenet", state, state_loss, data, train_idx, held_idx, args.epochs_state,
+                            args.batch, args.lr_state, args.seed, device, args.log_every)
+    wall_state = time.perf_counter() - t0
+    torch.save(checkpoint(state, "statenet", data, args, {"epochs": args.epochs_state}),
+               os.path.join(args.out, "statenet.pt"))
+    export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
+
+    # ---- PathNet
+    torch.manual_seed(args.seed + 1)
+    path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
+    copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
+    pos_frac = D.positive_fraction(data, train_idx)
+    loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac)
+    log(f"pathnet: {NN.count_parameters(path)} parameters, {args.epochs_path} epochs, batch {args.batch}; "
+        f"graph layers initialised from StateNet: {copied or 'none'}; loss {loss_kind} "
+        f"(pos_weight {pos_weight:.2f}): {reason}")
+    t0 = time.perf_counter()
+    hist_path = run_epochs("pathnet", path, make_path_loss(loss_kind, pos_weight), data, train_idx, held_idx,
+                           args.epochs_path, args.batch, args.lr_path, args.seed, device, args.log_every)
+    wall_path = time.perf_counter() - t0
+    torch.save(checkpoint(path, "pathnet", data, args,
+                          {"epochs": args.epochs_path, "loss": loss_kind, "pos_weight": pos_weight}),
+               os.path.join(args.out, "pathnet.pt"))
+    export_cpu(path, "pathnet", os.path.join(args.out, "pathnet.onnx"), data)
+
+    # ---- held-out metrics (PyTorch, eval mode; evaluate.py recomputes them from the ONNX files)
+    t0 = time.perf_counter()
+    held = E.evaluate(data, held_idx, E.torch_fn(state, device), E.torch_fn(path, device), args.batch)
+    log(f"held-out: {json.dumps({k: held[k] for k in ('statenet', 'pathnet')})} "
+        f"({time.perf_counter() - t0:.1f}s)")
+
+    files = {n: os.path.join(args.out, n) for n in ("statenet.onnx", "pathnet.onnx", "statenet.pt", "pathnet.pt")}
+    seeds = data.seed
+    metrics = {
+        "held_out": held,
+        "held_out_source": "PyTorch checkpoints in eval mode at the end of training",
+        "models": {
+            "statenet": {"parameters": NN.count_parameters(state), "onnx_bytes": file_size(files["statenet.onnx"]),
+                         "pt_bytes": file_size(files["statenet.pt"]), "config": state.config,
+                         "epochs": args.epochs_state, "lr": args.lr_state, "wall_seconds": wall_state,
+                         "history": hist_state, "loss": "cross entropy over real state nodes"},
+            "pathnet": {"parameters": NN.count_parameters(path), "onnx_bytes": file_size(files["pathnet.onnx"]),
+                        "pt_bytes": file_size(files["pathnet.pt"]), "config": path.config,
+                        "epochs": args.epochs_path, "lr": args.lr_path, "wall_seconds": wall_path,
+                        "history": hist_path, "loss": loss_kind, "pos_weight": pos_weight,
+                        "loss_reason": reason, "train_positive_fraction": pos_frac,
+                        "initialised_from_statenet": copied},
+        },
+        "batch": args.batch,
+        "seed": args.seed,
+        "lr_schedule": "Adam, cosine decay per epoch from lr to lr/10",
+        "augmentation": "one of 8 dihedral transforms per sample, drawn from numpy default_rng((seed, epoch, index))",
+        "data": {
+            "directory": os.path.abspath(args.data),
+            "manifest_sha256": data.manifest_sha256,
+            "count": len(data),
+            "maxima": data.maxima.as_dict(),
+            "manifest_seed": data.manifest.get("seed"),
+            "nngtl_version": data.manifest.get("nngtl_version"),
+            "instance_seed_range": [int(seeds.min()), int(seeds.max())] if len(seeds) else None,
+            "split": {"rule": "held-out = last ceil(10%) of instances by index", "train": len(train_idx),
+                      "held_out": len(held_idx),
+                      "held_out_first_index": int(held_idx[0]) if len(held_idx) else None},
+            "train_path_positive_fraction": pos_frac,
+        },
+        "environment": {
+            "torch": torch.__version__, "numpy": np.__version__, "python": platform.python_version(),
+            "processor": platform.processor(), "cpu_model": cpu_model(), "machine": platform.machine(),
+            "cpu_count": os.cpu_count(),
+            "threads": args.threads, "device": str(device),
+            "cuda_device": torch.cuda.get_device_name(0) if device.type == "cuda" else None,
+        },
+        "wall_seconds_total": time.perf_counter() - t_all,
+    }
+    with open(os.path.join(args.out, "metrics.json"), "w") as f:
+        json.dump(metrics, f, indent=2)
+    log(f"wrote {', '.join(sorted(files))} and metrics.json to {args.out} "
+        f"in {metrics['wall_seconds_total']:.1f}s")
+    return 0
+
+
+if __name__ == "__main__":
+    try:
+        sys.exit(main())
+    except D.DatasetError as e:
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)

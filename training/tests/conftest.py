@@ -1,0 +1,9 @@
+import os
+import sys
+
+# make `nngtl_train` importable when pytest runs from the repository root
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+import torch  # noqa: E402
+
+torch.set_num_threads(2)

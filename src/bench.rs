@@ -41,6 +41,18 @@ pub struct RunRecord {
     pub suffix_iterations: u64,
     /// Weighted total cost.
     pub total_cost: f64,
+    /// Seconds spent running networks (NN strategy), not in `prefix_seconds`.
+    #[serde(default)]
+    pub inference_seconds: f64,
+    /// Whether the plan passes `nngtl check` (when found).
+    #[serde(default)]
+    pub valid: Option<bool>,
+    /// The optimal prefix length of the instance (`nngtl optimum`), when known.
+    #[serde(default)]
+    pub optimum_prefix: Option<f64>,
+    /// `prefix_cost / optimum_prefix`.
+    #[serde(default)]
+    pub length_over_optimum: Option<f64>,
     /// The plan, when found.
     #[serde(skip)]
     pub plan: Option<PlanFile>,
@@ -68,6 +80,10 @@ pub fn run_one(
         prefix_cost: 0.0,
         suffix_iterations: 0,
         total_cost: 0.0,
+        inference_seconds: 0.0,
+        valid: None,
+        optimum_prefix: None,
+        length_over_optimum: None,
         plan: None,
     };
     let problem = match task::problem_of(scenario, None) {
@@ -96,18 +112,41 @@ pub fn run_one(
             rec.prefix_cost = out.plan.prefix_cost;
             rec.suffix_iterations = out.stats.suffix.iterations;
             rec.total_cost = out.plan.total;
-            rec.plan = Some(PlanFile::new(
+            rec.inference_seconds = out.stats.inference_seconds;
+            let file = PlanFile::new(
                 &scenario.name,
                 &scenario.formula,
                 strategy.name(),
                 seed,
                 &out.plan,
                 &out.stats,
-            ));
+            );
+            rec.valid = Some(
+                crate::check::check_plan(&scenario.workspace, &scenario.formula, &file).is_ok(),
+            );
+            rec.plan = Some(file);
         }
         Err(e) => rec.error = Some(e.to_string()),
     }
     rec
+}
+
+/// The optimal prefix length of `scenario` (`nngtl optimum` at its default
+/// resolution), `None` when there is none.
+pub fn optimum_prefix(scenario: &Scenario) -> Option<f64> {
+    let p = task::problem_of(scenario, None).ok()?;
+    crate::optimum::optimum(&p, &crate::optimum::OptimumOptions::default())
+        .ok()
+        .map(|o| o.prefix.cost)
+}
+
+/// Sets the optimum of a record's instance and its length ratio.
+pub fn set_optimum(rec: &mut RunRecord, optimum: Option<f64>) {
+    rec.optimum_prefix = optimum;
+    rec.length_over_optimum = match (rec.found, optimum) {
+        (true, Some(o)) if o > 0.0 => Some(rec.prefix_cost / o),
+        _ => None,
+    };
 }
 
 /// Median and mean of a sample.
@@ -159,6 +198,12 @@ pub struct Summary {
     pub seconds: Center,
     /// Prefix length.
     pub length: Center,
+    /// Prefix seconds plus inference seconds.
+    pub seconds_with_inference: Center,
+    /// First-prefix length over the optimal prefix.
+    pub length_over_optimum: Center,
+    /// Plans that pass `nngtl check`.
+    pub valid: usize,
 }
 
 /// Summarises the records of `strategy`.
@@ -179,6 +224,12 @@ pub fn summarize(records: &[RunRecord], strategy: &str) -> Summary {
         nodes: col(&|r| r.prefix_nodes as f64),
         seconds: col(&|r| r.prefix_seconds),
         length: col(&|r| r.prefix_cost),
+        seconds_with_inference: col(&|r| r.prefix_seconds + r.inference_seconds),
+        length_over_optimum: {
+            let mut v: Vec<f64> = ok.iter().filter_map(|r| r.length_over_optimum).collect();
+            Center::of(&mut v)
+        },
+        valid: ok.iter().filter(|r| r.valid == Some(true)).count(),
     }
 }
 

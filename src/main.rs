@@ -914,8 +914,11 @@ fn bench(
     let mut records: Vec<RunRecord> = Vec::new();
     let progress = indicatif::ProgressBar::new((scenarios.len() * strategies.len()) as u64);
     for (_, sc) in &scenarios {
+        let optimum = bench::optimum_prefix(sc);
         for &s in &strategies {
-            records.push(bench::run_one(sc, s, seed, max_iterations, models.as_ref()));
+            let mut rec = bench::run_one(sc, s, seed, max_iterations, models.as_ref());
+            bench::set_optimum(&mut rec, optimum);
+            records.push(rec);
             progress.inc(1);
         }
     }
@@ -932,32 +935,38 @@ fn bench(
         "{instances} generated instances (seed {seed}), budget {max_iterations} iterations per tree, first feasible prefix:"
     );
     out!(
-        "{:<8} {:>7} {:>12} {:>12} {:>12} {:>12} {:>14} {:>14} {:>9}",
+        "{:<8} {:>7} {:>7} {:>12} {:>12} {:>12} {:>12} {:>14} {:>14} {:>16} {:>9} {:>14}",
         "strategy",
         "found",
+        "valid",
         "iter median",
         "iter mean",
         "nodes median",
         "nodes mean",
         "seconds median",
         "seconds mean",
-        "length"
+        "s+infer median",
+        "length",
+        "len/opt median"
     );
     let mut summaries = Vec::new();
     for &s in &strategies {
         let m = bench::summarize(&records, s.name());
         out!(
-            "{:<8} {:>3}/{:<3} {:>12.1} {:>12.1} {:>12.1} {:>12.1} {:>14.6} {:>14.6} {:>9.3}",
+            "{:<8} {:>3}/{:<3} {:>7} {:>12.1} {:>12.1} {:>12.1} {:>12.1} {:>14.6} {:>14.6} {:>16.6} {:>9.3} {:>14.3}",
             m.strategy,
             m.found,
             m.runs,
+            m.valid,
             m.iterations.median,
             m.iterations.mean,
             m.nodes.median,
             m.nodes.mean,
             m.seconds.median,
             m.seconds.mean,
-            m.length.mean
+            m.seconds_with_inference.median,
+            m.length.mean,
+            m.length_over_optimum.median
         );
         summaries.push(m);
     }

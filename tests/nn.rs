@@ -41,7 +41,10 @@ fn golden_outputs_match_pytorch() {
         npy("adj.npy"),
         npy("node_mask.npy"),
     );
-    let heat = m.pathnet.run(&map, &feat, &adj, &mask).expect("pathnet runs");
+    let heat = m
+        .pathnet
+        .run(&map, &feat, &adj, &mask)
+        .expect("pathnet runs");
     let want = npy("heatmap.npy");
     assert_eq!(heat.len(), GRID * GRID);
     assert_eq!(want.len(), heat.len());
@@ -51,7 +54,10 @@ fn golden_outputs_match_pytorch() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "PathNet differs from PyTorch by {worst}");
-    let probs = m.statenet.run(&map, &feat, &adj, &mask).expect("statenet runs");
+    let probs = m
+        .statenet
+        .run(&map, &feat, &adj, &mask)
+        .expect("statenet runs");
     let want = npy("state_prob.npy");
     assert_eq!(probs.len(), MAX_NODES);
     let real = mask.iter().filter(|&&v| v > 0.5).count();
@@ -101,14 +107,22 @@ fn missing_corrupt_and_incompatible_models_are_named() {
         .expect("run");
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains(STATENET_FILE) && err.contains("incompatible"), "{err}");
+    assert!(
+        err.contains(STATENET_FILE) && err.contains("incompatible"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn nn_strategy_plans_validly_and_deterministically() {
     let m = models();
-    for name in ["case_study.toml", "maze.toml", "patrol.toml", "corridor.toml"] {
+    for name in [
+        "case_study.toml",
+        "maze.toml",
+        "patrol.toml",
+        "corridor.toml",
+    ] {
         let sc = Scenario::load(&root().join("scenarios").join(name)).expect("scenario");
         let p = problem_of(&sc, None).expect("problem");
         let run = || {
@@ -130,6 +144,70 @@ fn a_problem_over_the_maxima_is_refused_by_the_nn_strategy() {
     let text = "formula = \"<> p1 && <> p2 && <> p3 && <> p4 && <> p5 && <> p6 && <> p7 && <> p8\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.5, 0.5]\n[planner]\nallow_unbacked = true\n";
     let sc = Scenario::from_toml_str(text, "eight.toml").expect("scenario");
     let p = problem_of(&sc, None).expect("problem");
-    let e = Strategy::Nn.sampler(&p, Some(&models())).err().expect("refused");
+    let e = Strategy::Nn
+        .sampler(&p, Some(&models()))
+        .err()
+        .expect("refused");
     assert!(e.to_string().contains("at most 7"), "{e}");
+}
+
+/// `reproduce` checks the recording's model hashes before planning.
+#[test]
+fn reproduce_refuses_models_other_than_the_recorded_ones() {
+    let dir = std::env::temp_dir().join(format!("nngtl-nn-repro-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_models(&dir);
+    let rrd = dir.join("cs.rrd");
+    let nngtl = |args: &[&std::ffi::OsStr]| {
+        Command::new(env!("CARGO_BIN_EXE_nngtl"))
+            .args(args)
+            .output()
+            .expect("run")
+    };
+    let sc = root().join("scenarios/case_study.toml");
+    let out = nngtl(&[
+        "plan".as_ref(),
+        sc.as_os_str(),
+        "--strategy".as_ref(),
+        "nn".as_ref(),
+        "--models".as_ref(),
+        dir.as_os_str(),
+        "--record".as_ref(),
+        rrd.as_os_str(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let repro = |models: &Path| {
+        nngtl(&[
+            "reproduce".as_ref(),
+            rrd.as_os_str(),
+            "--models".as_ref(),
+            models.as_os_str(),
+        ])
+    };
+    let out = repro(&dir);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("nn seed 0: same plan"));
+    // The same network with one unknown protobuf field appended: it loads,
+    // but its hash is not the recording's.
+    let path = dir.join(STATENET_FILE);
+    let mut bytes = std::fs::read(&path).expect("read");
+    bytes.extend_from_slice(&[0xA2, 0x06, 0x01, b'x']);
+    std::fs::write(&path, &bytes).expect("write");
+    Models::load(&dir).expect("still a valid model");
+    let out = repro(&dir);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains(STATENET_FILE) && err.contains("differs from the recording"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -5,7 +5,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rerun::external::arrow::array::{
-    ArrayRef, FixedSizeListArray, Float32Array, Float64Array, ListArray, UInt16Array, UInt32Array,
+    ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, ListArray, UInt16Array,
+    UInt32Array,
 };
 use rerun::external::arrow::buffer::OffsetBuffer;
 use rerun::external::arrow::datatypes::{DataType, FieldRef};
@@ -232,6 +233,7 @@ struct Paths {
     plan_final: EntityPath,
     heatmap: EntityPath,
     probabilities: EntityPath,
+    nn_sample: EntityPath,
     checkpoint: EntityPath,
 }
 
@@ -253,6 +255,7 @@ impl Paths {
             plan_final: p("world/plan/final"),
             heatmap: p("world/nn/heatmap"),
             probabilities: p("nn/state_probabilities"),
+            nn_sample: p("nn/sample"),
             checkpoint: EntityPath::from(format!("meta/runs/{prefix}/checkpoint")),
         }
     }
@@ -878,6 +881,30 @@ impl<'p> RerunRecorder<'p> {
         }
     }
 
+    /// The numbers of an NN-guided draw as data (C-1, C-2), beside the "why" text.
+    fn log_nn_sample(&mut self, nn: &crate::sampling::NnDecision) {
+        let f = |v: f64| Arc::new(Float64Array::from(vec![v])) as ArrayRef;
+        let nan = f64::NAN;
+        let (s1, s2) = nn.p_succ.map_or((nan, nan), |(a, b)| (a as f64, b as f64));
+        let (row, col) = nn.cell.map_or((nan, nan), |(r, c)| (r as f64, c as f64));
+        let (heat, share) = nn.cell_weight.map_or((nan, nan), |(v, w)| (v as f64, w));
+        let values = rerun::AnyValues::default()
+            .with_component_from_data(
+                "alpha_coin_statenet",
+                Arc::new(BooleanArray::from(vec![nn.statenet])) as ArrayRef,
+            )
+            .with_component_from_data("p_accepting", f(nn.p_accepting as f64))
+            .with_component_from_data("p_closest", f(nn.p_closest as f64))
+            .with_component_from_data("p_succ1", f(s1))
+            .with_component_from_data("p_succ2", f(s2))
+            .with_component_from_data("heatmap_row", f(row))
+            .with_component_from_data("heatmap_col", f(col))
+            .with_component_from_data("heatmap_value", f(heat))
+            .with_component_from_data("heatmap_share", f(share));
+        let r = self.rec.log(self.paths.nn_sample.clone(), &values);
+        self.ok(r);
+    }
+
     fn fallback_explain(&self, d: &Decision) -> String {
         match d {
             Decision::Uniform => "uniform over the free space".to_string(),
@@ -1027,6 +1054,9 @@ impl Observer for RerunRecorder<'_> {
         }
         if let Decision::Biased(b) = &ev.sample.decision {
             self.describe_biased(b);
+            if let Some(nn) = &b.nn {
+                self.log_nn_sample(nn);
+            }
         }
         let explanation = match self.problem {
             Some(p) => ev.sample.decision.explain(p),

@@ -225,6 +225,8 @@ struct Guide {
     free: Vec<bool>,
     /// The tree the predictions are for, and the predictions.
     current: Option<((Phase, Point), Predictions)>,
+    /// Row prefix sums of the current heatmap (see [`row_prefix_sums`]).
+    cum: Vec<f64>,
 }
 
 impl BiasedSampler {
@@ -262,6 +264,7 @@ impl BiasedSampler {
             alpha: problem.config.alpha,
             free,
             current: None,
+            cum: Vec::new(),
         });
         Ok(s)
     }
@@ -314,55 +317,76 @@ fn pick_weighted(rng: &mut PlannerRng, weights: impl Iterator<Item = f32> + Clon
     last
 }
 
+/// Per-row prefix sums of PathNet's heatmap over the free cells:
+/// `cum[r * (GRID + 1) + c]` is the weight of cells `(r, 0..c)`. Built once
+/// per tree root, so that C-2 draws in O(rows + log columns).
+fn row_prefix_sums(heatmap: &[f32], free: &[bool]) -> Vec<f64> {
+    let mut cum = vec![0.0; GRID * (GRID + 1)];
+    for r in 0..GRID {
+        let mut acc = 0.0;
+        for c in 0..GRID {
+            let k = r * GRID + c;
+            if free[k] {
+                acc += f64::from(heatmap[k].max(0.0));
+            }
+            cum[r * (GRID + 1) + c + 1] = acc;
+        }
+    }
+    cum
+}
+
+/// What a C-2 draw chose: the point, the rectangle (lower-left,
+/// upper-right), the cell, its heatmap value and its share of the rectangle's weight.
+type HeatmapDraw = (Point, (Point, Point), (usize, usize), f32, f64);
+
 /// C-2: a heatmap cell inside the rectangle spanned by `a` and `b` (at least
 /// the cells they lie in), drawn with probability proportional to PathNet's
-/// value among the free cells, and a point uniform in it. Returns the point,
-/// the rectangle, the cell, its value and its share of the rectangle's weight.
-#[allow(clippy::type_complexity)]
+/// value among the free cells (uniformly when they are all 0), and a point
+/// uniform in it.
 fn sample_heatmap(
     problem: &Problem,
     heatmap: &[f32],
-    free: &[bool],
+    cum: &[f64],
     a: &Point,
     b: &Point,
     rng: &mut PlannerRng,
-) -> Option<(Point, (Point, Point), (usize, usize), f32, f64)> {
+) -> HeatmapDraw {
     let ws = &problem.workspace;
     let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
     let col = |x: f64| (((x - ws.min.x) / w * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
     let row = |y: f64| (((ws.max.y - y) / h * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
     let (c0, c1) = (col(a.x).min(col(b.x)), col(a.x).max(col(b.x)));
     let (r0, r1) = (row(a.y).min(row(b.y)), row(a.y).max(row(b.y)));
-    let cells = (r0..=r1).flat_map(|r| (c0..=c1).map(move |c| (r, c)));
-    let weight = |&(r, c): &(usize, usize)| {
-        let k = r * GRID + c;
-        if free[k] {
-            f64::from(heatmap[k].max(0.0))
-        } else {
-            0.0
-        }
-    };
-    let total: f64 = cells.clone().map(|rc| weight(&rc)).sum();
+    let stride = GRID + 1;
+    let row_weight = |r: usize| cum[r * stride + c1 + 1] - cum[r * stride + c0];
+    let total: f64 = (r0..=r1).map(row_weight).sum();
     let count = (r1 - r0 + 1) * (c1 - c0 + 1);
-    let chosen = if total > 0.0 {
+    let (r, c) = if total > 0.0 {
         let mut u = rng.random::<f64>() * total;
-        let mut chosen = None;
-        for rc in cells.clone() {
-            let wt = weight(&rc);
-            if wt > 0.0 {
-                chosen = Some(rc);
-                if u < wt {
-                    break;
-                }
-                u -= wt;
+        let mut r = r1;
+        for rr in r0..=r1 {
+            let wr = row_weight(rr);
+            if u < wr {
+                r = rr;
+                break;
             }
+            u -= wr;
         }
-        chosen?
+        // The first column whose prefix passes u, within the row's range.
+        let base = cum[r * stride + c0];
+        let target = base + u;
+        let slice = &cum[r * stride + c0 + 1..=r * stride + c1 + 1];
+        let k = slice.partition_point(|&v| v <= target).min(c1 - c0);
+        // Skip zero-weight cells the partition may land on at the edge.
+        let mut c = c0 + k;
+        while c > c0 && cum[r * stride + c + 1] - cum[r * stride + c] <= 0.0 {
+            c -= 1;
+        }
+        (r, c)
     } else {
         let k = pick(rng, count);
         (r0 + k / (c1 - c0 + 1), c0 + k % (c1 - c0 + 1))
     };
-    let (r, c) = chosen;
     let (dx, dy) = (w / GRID as f64, h / GRID as f64);
     let p = Point::new(
         ws.min.x + (c as f64 + rng.random::<f64>()) * dx,
@@ -370,13 +394,13 @@ fn sample_heatmap(
     );
     let lo = Point::new(ws.min.x + c0 as f64 * dx, ws.max.y - (r1 + 1) as f64 * dy);
     let hi = Point::new(ws.min.x + (c1 + 1) as f64 * dx, ws.max.y - r0 as f64 * dy);
-    let v = heatmap[r * GRID + c];
+    let cell_w = cum[r * stride + c + 1] - cum[r * stride + c];
     let share = if total > 0.0 {
-        weight(&chosen) / total
+        cell_w / total
     } else {
         1.0 / count as f64
     };
-    Some((p, (lo, hi), (r, c), v, share))
+    (p, (lo, hi), (r, c), heatmap[r * GRID + c], share)
 }
 
 /// One step of a shortest product path: a product successor `(q', l')` of
@@ -441,6 +465,7 @@ impl Sampler for BiasedSampler {
                 .models
                 .predict(ctx.problem, &root)
                 .map_err(|e| e.to_string())?;
+            guide.cum = row_prefix_sums(&p.heatmap, &guide.free);
             guide.current = Some((key, p));
         }
         Ok(guide.current.as_ref().map(|c| &c.1))
@@ -680,11 +705,8 @@ impl Sampler for BiasedSampler {
                 // C-2: x_rand from PathNet's heatmap over the rectangle
                 // between x^L and x_closest (S-5 and S-6 replaced).
                 for _ in 0..16 {
-                    let Some((p, rect, cell, v, share)) =
-                        sample_heatmap(problem, &pred.heatmap, &guide.free, &t.point, &x_c, rng)
-                    else {
-                        break;
-                    };
+                    let (p, rect, cell, v, share) =
+                        sample_heatmap(problem, &pred.heatmap, &guide.cum, &t.point, &x_c, rng);
                     if problem.workspace.is_free(&p) {
                         if let Some(nn) = decision.nn.as_mut() {
                             nn.rect = Some(rect);
@@ -725,5 +747,78 @@ impl Sampler for BiasedSampler {
             point: problem.workspace.sample_free(rng),
             decision: Decision::Biased(Box::new(decision)),
         }
+    }
+}
+
+#[cfg(test)]
+mod heatmap_tests {
+    use super::*;
+    use crate::workspace::Scenario;
+    use rand::SeedableRng;
+
+    fn problem() -> Problem {
+        let text = "formula = \"<> l1\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.1, 0.1]\n[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]\n";
+        let sc = Scenario::from_toml_str(text, "t.toml").expect("scenario");
+        crate::task::problem_of(&sc, None).expect("problem")
+    }
+
+    #[test]
+    fn draws_follow_the_heatmap_inside_the_rectangle_only() {
+        let p = problem();
+        let mut heat = vec![0.0f32; GRID * GRID];
+        // Hot cells: (50, 60) inside the rectangle, (150, 150) outside it.
+        heat[50 * GRID + 60] = 0.9;
+        heat[150 * GRID + 150] = 1.0;
+        let free = vec![true; GRID * GRID];
+        let cum = row_prefix_sums(&heat, &free);
+        let (a, b) = (Point::new(0.1, 0.9), Point::new(0.5, 0.5));
+        let mut rng = PlannerRng::seed_from_u64(1);
+        for _ in 0..50 {
+            let (pt, (lo, hi), cell, v, share) = sample_heatmap(&p, &heat, &cum, &a, &b, &mut rng);
+            assert_eq!(cell, (50, 60));
+            assert_eq!(v, 0.9);
+            assert!((share - 1.0).abs() < 1e-12);
+            // The point lies in that cell: x in [0.3, 0.305], y in [0.745, 0.75].
+            assert!(
+                (0.3..=0.305).contains(&pt.x) && (0.745..=0.75).contains(&pt.y),
+                "{pt}"
+            );
+            assert!(lo.x <= 0.1 && lo.y <= 0.5 && hi.x >= 0.5 && hi.y >= 0.9);
+        }
+        // The same cell behind an obstacle weighs nothing: uniform over the rectangle.
+        let mut blocked = free.clone();
+        blocked[50 * GRID + 60] = false;
+        let cum = row_prefix_sums(&heat, &blocked);
+        let mut seen = std::collections::HashSet::new();
+        for _ in 0..200 {
+            let (_, _, cell, _, _) = sample_heatmap(&p, &heat, &cum, &a, &b, &mut rng);
+            assert!(
+                (19..=100).contains(&cell.0) && (20..=100).contains(&cell.1),
+                "{cell:?}"
+            );
+            seen.insert(cell);
+        }
+        assert!(
+            seen.len() > 150,
+            "spread over the rectangle: {}",
+            seen.len()
+        );
+    }
+
+    #[test]
+    fn two_hot_cells_are_drawn_in_proportion() {
+        let p = problem();
+        let mut heat = vec![0.0f32; GRID * GRID];
+        heat[10 * GRID + 10] = 0.75;
+        heat[12 * GRID + 14] = 0.25;
+        let cum = row_prefix_sums(&heat, &vec![true; GRID * GRID]);
+        let (a, b) = (Point::new(0.0, 1.0), Point::new(0.2, 0.8));
+        let mut rng = PlannerRng::seed_from_u64(7);
+        let n = 4000;
+        let first = (0..n)
+            .filter(|_| sample_heatmap(&p, &heat, &cum, &a, &b, &mut rng).2 == (10, 10))
+            .count();
+        let share = first as f64 / n as f64;
+        assert!((share - 0.75).abs() < 0.03, "{share}");
     }
 }

@@ -55,9 +55,26 @@ fn bench(c: &mut Criterion) {
     }
 }
 
+/// Both networks once (what the NN strategy pays per tree root): encoding
+/// included, on the case study, one thread (tract runs single-threaded).
+fn inference(c: &mut Criterion) {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&format!("{root}/models"))) else {
+        eprintln!("no models in {root}/models: inference benchmark skipped");
+        return;
+    };
+    let sc = Scenario::load(std::path::Path::new(&format!("{root}/scenarios/case_study.toml")))
+        .expect("shipped scenario");
+    let problem = problem_of(&sc, None).expect("problem");
+    let start = problem.workspace.start;
+    c.bench_function("nn/case_study/pathnet+statenet", |b| {
+        b.iter(|| models.predict(&problem, &start).expect("inference"))
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = bench
+    targets = bench, inference
 }
 criterion_main!(benches);

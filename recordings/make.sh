@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 run() { cargo run --quiet -- "$@"; }
 run plan scenarios/case_study.toml --strategy biased --seed 1 --refine 300 \
     --record recordings/case_study_biased.rrd --png recordings/case_study_biased.png --quiet
+run compare scenarios/case_study.toml --strategies uniform,biased,nn --seed 1 \
+    --record recordings/case_study_compare.rrd
+run render recordings/case_study_compare.rrd --strategy nn --png recordings/case_study_nn.png
 run compare scenarios/patrol.toml --strategies uniform,biased --seed 2 \
     --record recordings/patrol_compare.rrd
 run render recordings/patrol_compare.rrd --strategy biased --png recordings/patrol_biased.png

@@ -505,9 +505,20 @@ impl<'p> RerunRecorder<'p> {
         self.at(ev.iteration);
         let (w, h) = (ev.width, ev.height);
         if w > 0 && h > 0 && ev.heatmap.len() == w * h {
-            let mut rgb = Vec::with_capacity(w * h * 3);
+            // Scaled to the heatmap's maximum and see-through where it is
+            // cold, so the tree stays visible and the predicted path stands out.
+            let max = ev
+                .heatmap
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(0.0f32, f32::max)
+                .max(1e-6);
+            let mut rgba = Vec::with_capacity(w * h * 4);
             for &v in ev.heatmap {
-                rgb.extend_from_slice(&heat_color(v));
+                let t = (v / max).clamp(0.0, 1.0);
+                rgba.extend_from_slice(&heat_color(t));
+                rgba.push((40.0 + 200.0 * t) as u8);
             }
             if !self.heatmap_placed {
                 self.heatmap_placed = true;
@@ -525,9 +536,7 @@ impl<'p> RerunRecorder<'p> {
             }
             let r = self.rec.log(
                 self.paths.heatmap.clone(),
-                &rerun::Image::from_rgb24(rgb, [w as u32, h as u32])
-                    .with_opacity(0.6)
-                    .with_draw_order(-10.0),
+                &rerun::Image::from_rgba32(rgba, [w as u32, h as u32]).with_draw_order(-10.0),
             );
             self.ok(r);
         } else if !ev.heatmap.is_empty() {

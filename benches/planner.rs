@@ -59,12 +59,15 @@ fn bench(c: &mut Criterion) {
 /// included, on the case study, one thread (tract runs single-threaded).
 fn inference(c: &mut Criterion) {
     let root = env!("CARGO_MANIFEST_DIR");
-    let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&format!("{root}/models"))) else {
+    let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&format!("{root}/models")))
+    else {
         eprintln!("no models in {root}/models: inference benchmark skipped");
         return;
     };
-    let sc = Scenario::load(std::path::Path::new(&format!("{root}/scenarios/case_study.toml")))
-        .expect("shipped scenario");
+    let sc = Scenario::load(std::path::Path::new(&format!(
+        "{root}/scenarios/case_study.toml"
+    )))
+    .expect("shipped scenario");
     let problem = problem_of(&sc, None).expect("problem");
     let start = problem.workspace.start;
     c.bench_function("nn/case_study/pathnet+statenet", |b| {

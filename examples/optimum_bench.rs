@@ -43,6 +43,7 @@ fn main() {
     let mut first = Vec::new();
     let mut refined = Vec::new();
     let mut failed = 0;
+    let mut zero = 0;
     for (_, sc) in &scenarios {
         let Ok(p) = problem_of(sc, None) else {
             failed += 1;
@@ -56,7 +57,11 @@ fn main() {
             continue;
         };
         ks.push(opt.resolution as f64);
-        let best = opt.prefix.cost.max(1e-12);
+        if opt.prefix.cost < 1e-6 {
+            zero += 1;
+            continue;
+        }
+        let best = opt.prefix.cost;
         for (k, out) in [(0u64, &mut first), (refine, &mut refined)] {
             let mut budget = Budget::from_config(&p.config);
             budget.refine = k;
@@ -70,7 +75,7 @@ fn main() {
     }
     let ms = |mut v: Vec<f64>, q: f64| quantile(&mut v, q) * 1e3;
     println!(
-        "{} instances (seed {seed}); optimum failed on {failed} (no plan exists in the roadmap)",
+        "{} instances (seed {seed}); optimum failed on {failed} (no plan exists in the roadmap); {zero} met at the start (optimal prefix 0, left out of the ratios)",
         scenarios.len()
     );
     println!(

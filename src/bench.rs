@@ -144,7 +144,7 @@ pub fn optimum_prefix(scenario: &Scenario) -> Option<f64> {
 pub fn set_optimum(rec: &mut RunRecord, optimum: Option<f64>) {
     rec.optimum_prefix = optimum;
     rec.length_over_optimum = match (rec.found, optimum) {
-        (true, Some(o)) if o > 0.0 => Some(rec.prefix_cost / o),
+        (true, Some(o)) if o > 1e-6 => Some(rec.prefix_cost / o),
         _ => None,
     };
 }

@@ -318,6 +318,7 @@ fn cli_budget_exhausted_and_bad_formula_fail_clearly() {
 fn shipped_recordings_reproduce() {
     for name in [
         "case_study_biased.rrd",
+        "case_study_compare.rrd",
         "patrol_compare.rrd",
         "corridor_compare.rrd",
     ] {

@@ -159,7 +159,7 @@ pub fn optimum(problem: &Problem, opts: &OptimumOptions) -> Result<Optimum, Opti
     if opts.resolution == Some(0) {
         return Err(OptimumError::BadResolution);
     }
-    check_feasible(problem)?;
+    problem.check_feasible()?;
     let mut levels = Vec::new();
     let mut results = Vec::new();
     match opts.resolution {
@@ -208,23 +208,6 @@ pub fn optimum(problem: &Problem, opts: &OptimumOptions) -> Result<Optimum, Opti
             }
         }
     }
-}
-
-/// The planner's own refusals, before any search.
-fn check_feasible(problem: &Problem) -> Result<(), OptimumError> {
-    if problem.goal_states().is_empty() {
-        return Err(PlanError::NoFeasibleAcceptingState.into());
-    }
-    let x0 = problem.workspace.start;
-    let l0 = problem.letter_at(&x0);
-    if !problem.can_reach_goal_after(problem.automaton.initial(), l0) {
-        let label = match problem.workspace.region_at(&x0) {
-            Some(r) if l0 != 0 => format!("(in region {})", problem.workspace.regions[r].label),
-            _ => "(outside every region of the formula)".to_string(),
-        };
-        return Err(PlanError::InfeasibleStart(label).into());
-    }
-    Ok(())
 }
 
 struct Solved {

@@ -21,6 +21,8 @@ use std::path::{Path, PathBuf};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
+
+use crate::util::hex;
 use thiserror::Error;
 
 use super::encode::{
@@ -525,10 +527,6 @@ fn prepare_dir(dir: &Path, opts: &DatasetOptions) -> Result<(), DatasetError> {
         }
     }
     Ok(())
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Reads instance `index` of a data set directory: its arrays by name.

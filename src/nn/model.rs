@@ -15,6 +15,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use sha2::{Digest, Sha256};
+
+use crate::util::hex;
 use thiserror::Error;
 use tract_onnx::prelude::*;
 
@@ -332,8 +334,4 @@ impl Models {
             seconds: t0.elapsed().as_secs_f64(),
         })
     }
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes.iter().map(|b| format!("{b:02x}")).collect()
 }

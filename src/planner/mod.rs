@@ -293,6 +293,25 @@ impl Problem {
         })
     }
 
+    /// The refusals before any search: no prefix goal state at all
+    /// ([`PlanError::NoFeasibleAcceptingState`]), or a start whose label
+    /// already rules the task out ([`PlanError::InfeasibleStart`]).
+    pub fn check_feasible(&self) -> Result<(), PlanError> {
+        if self.goal_states.is_empty() {
+            return Err(PlanError::NoFeasibleAcceptingState);
+        }
+        let x0 = self.workspace.start;
+        let l0 = self.letter_at(&x0);
+        if !self.can_reach_goal_after(self.automaton.initial(), l0) {
+            let label = match self.workspace.region_at(&x0) {
+                Some(r) if l0 != 0 => format!("(in region {})", self.workspace.regions[r].label),
+                _ => "(outside every region of the formula)".to_string(),
+            };
+            return Err(PlanError::InfeasibleStart(label));
+        }
+        Ok(())
+    }
+
     /// The feasible accepting states that can be prefix goals at some label
     /// (S-1's choices for the prefix tree).
     pub fn goal_states(&self) -> &[StateId] {
@@ -542,9 +561,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
     fn run_inner(&mut self) -> Result<Outcome, PlanError> {
         let problem = self.problem;
         let aut = &problem.automaton;
-        if problem.goal_states().is_empty() {
-            return Err(PlanError::NoFeasibleAcceptingState);
-        }
+        problem.check_feasible()?;
         let ws = &problem.workspace;
         let x0 = ws.start;
         let root = Node {
@@ -554,15 +571,6 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             parent: None,
             cost: 0.0,
         };
-        if !problem.can_reach_goal_after(root.state, root.letter) {
-            let label = match problem.workspace.region_at(&x0) {
-                Some(r) if root.letter != 0 => {
-                    format!("(in region {})", problem.workspace.regions[r].label)
-                }
-                _ => "(outside every region of the formula)".to_string(),
-            };
-            return Err(PlanError::InfeasibleStart(label));
-        }
         let prefix = self.grow(Phase::Prefix, root, None)?;
         let Some(prefix_first) = prefix.first.clone() else {
             return Err(PlanError::PrefixBudget {

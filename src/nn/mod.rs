@@ -1,7 +1,9 @@
 //! The neural networks of NNgTL: their inputs ([`encode`]), the training data
 //! set ([`dataset`]) and `.npy`/`.npz` files ([`npy`]).
 //!
-//! May import: `buchi`, `workspace`, `planner` (the problem), `optimum`.
+//! May import: `buchi`, `workspace`, `planner` (the problem); `dataset` also
+//! `generate`, `task` and `optimum` (it draws instances and their optima).
+//! `sampling` imports `nn` (the NN-guided sampler), never the other way round.
 
 pub mod dataset;
 pub mod encode;

@@ -5,7 +5,9 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 
 use nngtl::planner::observer::{IterationDone, NodeAdded};
-use nngtl::planner::{Budget, NoopObserver, Observer, Planner};
+use std::ops::ControlFlow;
+
+use nngtl::planner::{Budget, NoopObserver, Observer, Planner, Stop};
 use nngtl::task::{Strategy, problem_of};
 use nngtl::workspace::Scenario;
 
@@ -20,8 +22,9 @@ impl Observer for Counter {
     fn node_added(&mut self, _: &NodeAdded<'_>) {
         self.nodes += 1;
     }
-    fn iteration_done(&mut self, _: &IterationDone) {
+    fn iteration_done(&mut self, _: &IterationDone) -> ControlFlow<Stop> {
         self.iterations += 1;
+        ControlFlow::Continue(())
     }
 }
 

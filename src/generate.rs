@@ -14,6 +14,19 @@ use crate::workspace::{Scenario, generate::random_workspace};
 /// The formula pool shipped with nngtl (a copy of `shared/corpus/spot-randltl.txt`).
 pub const SHIPPED_CORPUS: &str = include_str!("../data/spot-randltl.txt");
 
+/// The seed of attempt `attempt` at instance `k` of a set seeded `seed`
+/// (`nngtl dataset`, `nngtl bench`): splitmix64 three times, so that
+/// neighbouring seeds and indices give unrelated streams.
+pub fn instance_seed(seed: u64, k: usize, attempt: usize) -> u64 {
+    let mix = |mut z: u64| {
+        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    mix(mix(mix(seed) ^ k as u64) ^ attempt as u64)
+}
+
 /// Why generation failed.
 #[derive(Debug, Error)]
 pub enum GenerateError {

@@ -282,29 +282,75 @@ enum Command {
     /// Model files: check that a models directory loads and runs in tract.
     #[command(subcommand)]
     Models(ModelsCommand),
-    /// Benchmark the strategies on generated instances and the time per iteration.
-    Bench {
-        /// Generated instances to run.
-        #[arg(long, default_value_t = 200)]
-        instances: usize,
-        /// Seed of the instances and of the planners.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Strategies, comma separated.
-        #[arg(long, default_value = "uniform,biased")]
-        strategies: String,
-        /// Iteration budget of each tree.
-        #[arg(long, default_value_t = 4000)]
-        max_iterations: u64,
-        /// Tree sizes at which to time iterations (comma separated; empty: skip).
-        #[arg(long, default_value = "1000,10000,100000")]
-        tree_sizes: String,
-        /// Folder for `runs.jsonl` (one row per run) and `summary.json`.
-        #[arg(long, default_value = "bench-out")]
+    /// The paper's Table I on generated instances, against each instance's
+    /// optimum; `bench merge` combines shards.
+    Bench(BenchArgs),
+}
+
+/// `nngtl bench`.
+#[derive(clap::Args, Debug)]
+#[command(args_conflicts_with_subcommands = true)]
+struct BenchArgs {
+    #[command(subcommand)]
+    action: Option<BenchAction>,
+    /// Generated instances to run (drawn independently of the training set).
+    #[arg(long, default_value_t = 240)]
+    instances: usize,
+    /// Seed of the instances and of the planners.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Strategies, comma separated.
+    #[arg(long, default_value = "uniform,biased,nn")]
+    strategies: String,
+    /// Planner seeds per instance and strategy (seed, seed+1, ...).
+    #[arg(long, default_value_t = 1)]
+    repeats: usize,
+    /// Iteration budget of each tree.
+    #[arg(long, default_value_t = 10000)]
+    max_iterations: u64,
+    /// Wall-clock cap of one run, in seconds; a run it stops is recorded as `time-cap`.
+    #[arg(long, default_value_t = 600.0)]
+    time_cap: f64,
+    /// Uniform iterations that still make an instance simple (the paper's 180 s; see docs/benchmark.md).
+    #[arg(long, default_value_t = 3000)]
+    simple_threshold: u64,
+    /// The shortest optimal prefix an instance may have (as `dataset --min-prefix`: the training distribution).
+    #[arg(long, default_value_t = 0.5)]
+    min_optimum: f64,
+    /// Instances (the first ones) with an anytime run (`--refine` cost against iterations).
+    #[arg(long, default_value_t = 24)]
+    anytime_instances: usize,
+    /// Prefix iterations of each anytime run (0: no anytime curve).
+    #[arg(long, default_value_t = 2000)]
+    anytime_iterations: u64,
+    /// Run one slice of the instances, I of N (instances k with k % N == I - 1).
+    #[arg(long)]
+    shard: Option<nngtl::util::Slice>,
+    /// Worker threads (default: every core). Results do not depend on it; times do.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Tree sizes at which to time iterations, e.g. 1000,10000,100000 (empty: skip).
+    #[arg(long, default_value = "")]
+    tree_sizes: String,
+    /// Output folder: bench.json, runs.csv, anytime.csv, summary.json, table.txt, plots.
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// Directory of the neural-network models (NN strategy).
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+}
+
+/// `nngtl bench ...` subcommands.
+#[derive(Subcommand, Debug)]
+enum BenchAction {
+    /// Combine the directories of `bench --shard I/N` runs into the unsharded result.
+    Merge {
+        /// The shard directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long)]
         out: PathBuf,
-        /// Directory of the neural-network models (NN strategy).
-        #[arg(long, default_value = "models")]
-        models: PathBuf,
     },
 }
 
@@ -766,23 +812,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench {
-            instances,
-            seed,
-            strategies,
-            max_iterations,
-            tree_sizes,
-            out,
-            models,
-        } => bench(
-            instances,
-            seed,
-            &strategies,
-            max_iterations,
-            &tree_sizes,
-            &out,
-            &models,
-        ),
+        Command::Bench(a) => bench_cmd(a),
     }
 }
 
@@ -895,88 +925,100 @@ fn parse_sizes(list: &str) -> Result<Vec<usize>, String> {
         .collect()
 }
 
-fn bench(
-    instances: usize,
-    seed: u64,
-    strategies: &str,
-    max_iterations: u64,
-    tree_sizes: &str,
-    out: &Path,
-    models_dir: &Path,
-) -> Result<ExitCode, String> {
-    use nngtl::bench::{self, RunRecord};
-    let strategies = parse_strategies(strategies)?;
-    let models = task::models_for(&strategies, models_dir).map_err(|e| e.to_string())?;
-    let sizes = parse_sizes(tree_sizes)?;
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
-    let scenarios = nngtl::generate::generate(nngtl::generate::SHIPPED_CORPUS, instances, seed)
-        .map_err(|e| e.to_string())?;
-    let mut records: Vec<RunRecord> = Vec::new();
-    let progress = indicatif::ProgressBar::new((scenarios.len() * strategies.len()) as u64);
-    for (_, sc) in &scenarios {
-        let optimum = bench::optimum_prefix(sc);
-        for &s in &strategies {
-            let mut rec = bench::run_one(sc, s, seed, max_iterations, models.as_ref());
-            bench::set_optimum(&mut rec, optimum);
-            records.push(rec);
-            progress.inc(1);
-        }
-    }
-    progress.finish_and_clear();
-    let mut rows = String::new();
-    for r in &records {
-        rows.push_str(&serde_json::to_string(r).map_err(|e| e.to_string())?);
-        rows.push('\n');
-    }
-    let runs_path = out.join("runs.jsonl");
-    write_atomic(&runs_path, rows.as_bytes())
-        .map_err(|e| format!("{}: cannot write: {e}", runs_path.display()))?;
-    out!(
-        "{instances} generated instances (seed {seed}), budget {max_iterations} iterations per tree, first feasible prefix:"
-    );
-    out!(
-        "{:<8} {:>7} {:>7} {:>12} {:>12} {:>12} {:>12} {:>14} {:>14} {:>16} {:>9} {:>14}",
-        "strategy",
-        "found",
-        "valid",
-        "iter median",
-        "iter mean",
-        "nodes median",
-        "nodes mean",
-        "seconds median",
-        "seconds mean",
-        "s+infer median",
-        "length",
-        "len/opt median"
-    );
-    let mut summaries = Vec::new();
-    for &s in &strategies {
-        let m = bench::summarize(&records, s.name());
+fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
+    use nngtl::bench::{self, BenchParams};
+    if let Some(BenchAction::Merge { dirs, out }) = a.action {
+        let (params, rows) = bench::merge(&dirs).map_err(|e| e.to_string())?;
+        let rep = bench::write_outputs(&out, &params, None, &rows).map_err(|e| e.to_string())?;
+        out!("{}", bench::report::table_text(&rep).trim_end());
         out!(
-            "{:<8} {:>3}/{:<3} {:>7} {:>12.1} {:>12.1} {:>12.1} {:>12.1} {:>14.6} {:>14.6} {:>16.6} {:>9.3} {:>14.3}",
-            m.strategy,
-            m.found,
-            m.runs,
-            m.valid,
-            m.iterations.median,
-            m.iterations.mean,
-            m.nodes.median,
-            m.nodes.mean,
-            m.seconds.median,
-            m.seconds.mean,
-            m.seconds_with_inference.median,
-            m.length.mean,
-            m.length_over_optimum.median
+            "merged {} shard(s): {} runs; outputs in {}",
+            dirs.len(),
+            rows.runs.len(),
+            out.display()
         );
-        summaries.push(m);
+        return Ok(ExitCode::SUCCESS);
     }
-    let mut timings = Vec::new();
+    let strategies = parse_strategies(&a.strategies)?;
+    let sizes = parse_sizes(&a.tree_sizes)?;
+    if a.shard.is_some() && !sizes.is_empty() {
+        return Err("--tree-sizes times one tree on this machine and is not sharded: run it without --shard".into());
+    }
+    if a.instances == 0 {
+        return Err("--instances must be at least 1".into());
+    }
+    if a.repeats == 0 {
+        return Err("--repeats must be at least 1".into());
+    }
+    if a.time_cap.is_nan() || a.time_cap <= 0.0 {
+        return Err(format!(
+            "--time-cap {}: must be a positive number of seconds",
+            a.time_cap
+        ));
+    }
+    let models = task::models_for(&strategies, &a.models).map_err(|e| e.to_string())?;
+    let params = BenchParams {
+        instances: a.instances,
+        seed: a.seed,
+        strategies: strategies.clone(),
+        repeats: a.repeats,
+        max_iterations: a.max_iterations,
+        time_cap_seconds: a.time_cap,
+        simple_threshold: a.simple_threshold,
+        min_optimum: a.min_optimum,
+        anytime_instances: a.anytime_instances,
+        anytime_iterations: a.anytime_iterations,
+        models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
+    };
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(t) = a.threads {
+            if t == 0 {
+                return Err("--threads must be at least 1".into());
+            }
+            b = b.num_threads(t);
+        }
+        b.build()
+            .map_err(|e| format!("cannot start worker threads: {e}"))?
+    };
+    let rows = pool.install(|| -> Result<_, String> {
+        let instances = bench::instances(&params, a.shard).map_err(|e| e.to_string())?;
+        match bench::training_seeds(&a.models).map_err(|e| e.to_string())? {
+            Some(seeds) => bench::check_unseen(
+                &instances,
+                a.seed,
+                &seeds,
+                &a.models.join(bench::TRAINING_SEEDS_FILE),
+            )
+            .map_err(|e| e.to_string())?,
+            None if models.is_some() => eprintln!(
+                "note: {} has no {}: cannot check that the instances are unseen",
+                a.models.display(),
+                bench::TRAINING_SEEDS_FILE
+            ),
+            None => {}
+        }
+        let bar = indicatif::ProgressBar::new(bench::job_count(&params, &instances) as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ~{eta} left",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        let rows = bench::run(&params, &instances, models.as_ref(), &|| bar.inc(1))
+            .map_err(|e| e.to_string())?;
+        bar.finish_and_clear();
+        Ok(rows)
+    })?;
+    let rep = bench::write_outputs(&a.out, &params, a.shard, &rows).map_err(|e| e.to_string())?;
+    out!("{}", bench::report::table_text(&rep).trim_end());
     if !sizes.is_empty() {
-        let walled = Scenario::from_toml_str(nngtl::bench::WALLED_SCENARIO, "<walled>")
+        let walled = Scenario::from_toml_str(bench::WALLED_SCENARIO, "<walled>")
             .map_err(|e| e.to_string())?;
         out!("time per iteration (median of 200 iterations) on a tree of:");
+        let mut timings = Vec::new();
         for &s in &strategies {
-            let t = bench::time_per_iteration(&walled, s, &sizes, 200, seed, models.as_ref())
+            let t = bench::time_per_iteration(&walled, s, &sizes, 200, a.seed, models.as_ref())
                 .map_err(|e| e.to_string())?;
             for (size, secs) in &t {
                 out!(
@@ -988,18 +1030,16 @@ fn bench(
             }
             timings.push(serde_json::json!({"strategy": s.name(), "per_iteration_seconds": t}));
         }
+        write_json(&a.out.join("timing.json"), &timings)?;
     }
-    write_json(
-        &out.join("summary.json"),
-        &serde_json::json!({
-            "instances": instances, "seed": seed, "max_iterations": max_iterations,
-            "summaries": summaries, "time_per_iteration": timings,
-        }),
-    )?;
     out!(
-        "rows in {}, summary in {}",
-        runs_path.display(),
-        out.join("summary.json").display()
+        "{} runs{}; rows in {}, summary in {}, plots *.svg",
+        rows.runs.len(),
+        a.shard
+            .map(|s| format!(" (shard {}/{})", s.index, s.of))
+            .unwrap_or_default(),
+        a.out.join("runs.csv").display(),
+        a.out.join("summary.json").display()
     );
     Ok(ExitCode::SUCCESS)
 }

@@ -1,11 +1,12 @@
 //! A progress bar for long runs: an [`Observer`] like any other.
 
+use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::planner::Observer;
 use crate::planner::observer::{IterationDone, TreeStarted};
+use crate::planner::{Observer, Stop};
 
 /// Shows a spinner with the tree and its size once a run has taken a second.
 #[derive(Debug)]
@@ -40,9 +41,9 @@ impl Observer for Progress {
         self.phase = ev.phase.to_string();
     }
 
-    fn iteration_done(&mut self, ev: &IterationDone) {
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         if self.quiet || !ev.iteration.is_multiple_of(64) {
-            return;
+            return ControlFlow::Continue(());
         }
         if self.bar.is_none() && self.started.elapsed() > Duration::from_secs(1) {
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
@@ -64,5 +65,6 @@ impl Observer for Progress {
             ));
             bar.tick();
         }
+        ControlFlow::Continue(())
     }
 }

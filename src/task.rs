@@ -64,6 +64,16 @@ impl Strategy {
         }
     }
 
+    /// The strategy's colour wherever strategies are told apart (benchmark
+    /// plots, compare recordings): grey, blue, purple.
+    pub fn color(self) -> [u8; 3] {
+        match self {
+            Strategy::Uniform => [112, 112, 112],
+            Strategy::Biased => [31, 119, 180],
+            Strategy::Nn => [148, 52, 160],
+        }
+    }
+
     /// Whether the strategy runs the networks of a models directory.
     pub fn needs_models(self) -> bool {
         self == Strategy::Nn

@@ -32,3 +32,33 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
 pub fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
+
+/// One slice of a sharded run: `index` in `1..=of`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slice {
+    /// This slice, from 1.
+    pub index: usize,
+    /// Number of slices.
+    pub of: usize,
+}
+
+impl std::str::FromStr for Slice {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Slice, String> {
+        let err = || format!("'{s}' is not a shard I/N with 1 <= I <= N (e.g. 2/4)");
+        let (i, n) = s.split_once('/').ok_or_else(err)?;
+        let index: usize = i.trim().parse().map_err(|_| err())?;
+        let of: usize = n.trim().parse().map_err(|_| err())?;
+        if index == 0 || of == 0 || index > of {
+            return Err(err());
+        }
+        Ok(Slice { index, of })
+    }
+}
+
+impl Slice {
+    /// Whether item `f` (a shard file, a benchmark instance) belongs to this slice.
+    pub fn owns(&self, f: usize) -> bool {
+        f % self.of == self.index - 1
+    }
+}

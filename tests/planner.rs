@@ -58,7 +58,7 @@ fn generated_scenarios_every_plan_passes_check() {
     let mut records = Vec::new();
     for (_, sc) in &scenarios {
         for strategy in Strategy::MODEL_FREE {
-            let rec = run_one(sc, strategy, seed, budget, None);
+            let rec = run_one(sc, strategy, seed, budget, f64::INFINITY, None);
             if let Some(plan) = &rec.plan
                 && let Err(e) = check_plan(&sc.workspace, &sc.formula, plan)
             {
@@ -73,7 +73,7 @@ fn generated_scenarios_every_plan_passes_check() {
         }
     }
     for strategy in Strategy::MODEL_FREE {
-        let s = summarize(&records, strategy.name());
+        let s = summarize(&records, strategy, None);
         eprintln!(
             "{}: {} of {} runs found a plan within {budget} iterations per tree; {} without; prefix iterations median {} mean {:.1}",
             s.strategy,
@@ -85,7 +85,7 @@ fn generated_scenarios_every_plan_passes_check() {
         );
         for r in records
             .iter()
-            .filter(|r| r.strategy == strategy.name() && !r.found)
+            .filter(|r| r.strategy == strategy && !r.found)
         {
             eprintln!(
                 "  no plan: {} [{}]: {}",
@@ -95,8 +95,8 @@ fn generated_scenarios_every_plan_passes_check() {
             );
         }
     }
-    let uniform = summarize(&records, "uniform");
-    let biased = summarize(&records, "biased");
+    let uniform = summarize(&records, Strategy::Uniform, None);
+    let biased = summarize(&records, Strategy::Biased, None);
     // Biased sampling exists to find plans faster: it must do at least as well.
     assert!(
         biased.found >= uniform.found,

@@ -9,6 +9,7 @@
 //! `cargo test --test recording -- --ignored --nocapture bench`.
 
 use std::collections::BTreeMap;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -17,7 +18,7 @@ use nngtl::planner::observer::{
     IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use nngtl::planner::tree::{Node, Tree};
-use nngtl::planner::{Budget, NoopObserver, Outcome, Phase, Planner, Problem};
+use nngtl::planner::{Budget, NoopObserver, Outcome, Phase, Planner, Problem, Stop};
 use nngtl::recording::reader::{RecordedNode, RecordingReader};
 use nngtl::recording::{
     LiveViewer, NnPredictions, Recording, RecordingHeader, RunOutcome, RunSpec, SceneRef, TIMELINE,
@@ -230,11 +231,12 @@ impl Observer for Probe {
         let (_, tree) = self.trees.last_mut().expect("a tree");
         tree.rewire(ev.node, ev.new_parent, ev.new_cost);
     }
-    fn iteration_done(&mut self, ev: &IterationDone) {
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         self.iterations += 1;
         if ev.iteration.is_multiple_of(self.every) {
             self.snap(ev.iteration);
         }
+        ControlFlow::Continue(())
     }
     fn tree_finished(&mut self, ev: &TreeFinished) {
         self.snap(ev.iteration);
@@ -823,7 +825,7 @@ fn synthetic_events_without_a_problem() {
                 old_cost: old,
             });
         }
-        recorder.iteration_done(&IterationDone {
+        let _ = recorder.iteration_done(&IterationDone {
             phase: Phase::Prefix,
             iteration: it,
             tree_size: tree.len(),
@@ -1069,8 +1071,9 @@ fn png_of_a_recorded_tree_and_plan() {
 struct Count(u64);
 
 impl Observer for Count {
-    fn iteration_done(&mut self, _: &IterationDone) {
+    fn iteration_done(&mut self, _: &IterationDone) -> ControlFlow<Stop> {
         self.0 += 1;
+        ControlFlow::Continue(())
     }
 }
 

@@ -97,46 +97,8 @@ impl Default for DatasetOptions {
     }
 }
 
-/// One slice of a sharded run: `index` in `1..=of`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Slice {
-    /// This slice, from 1.
-    pub index: usize,
-    /// Number of slices.
-    pub of: usize,
-}
-
-impl std::str::FromStr for Slice {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Slice, String> {
-        let err = || format!("'{s}' is not a shard I/N with 1 <= I <= N (e.g. 2/4)");
-        let (i, n) = s.split_once('/').ok_or_else(err)?;
-        let index: usize = i.trim().parse().map_err(|_| err())?;
-        let of: usize = n.trim().parse().map_err(|_| err())?;
-        if index == 0 || of == 0 || index > of {
-            return Err(err());
-        }
-        Ok(Slice { index, of })
-    }
-}
-
-impl Slice {
-    /// Whether shard file `f` belongs to this slice.
-    pub fn owns(&self, f: usize) -> bool {
-        f % self.of == self.index - 1
-    }
-}
-
-/// The seed of attempt `attempt` at instance `k` of a data set seeded `seed`.
-pub fn instance_seed(seed: u64, k: usize, attempt: usize) -> u64 {
-    let mix = |mut z: u64| {
-        z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    };
-    mix(mix(mix(seed) ^ k as u64) ^ attempt as u64)
-}
+pub use crate::generate::instance_seed;
+pub use crate::util::Slice;
 
 /// One training instance, encoded.
 #[derive(Clone, Debug)]

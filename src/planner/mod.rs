@@ -13,9 +13,10 @@ pub mod plan;
 pub mod tree;
 
 pub use config::PlannerConfig;
-pub use observer::{NoopObserver, Observer};
+pub use observer::{NoopObserver, Observer, Stop};
 pub use plan::{Plan, PlanStats, TreeStats};
 
+use std::ops::ControlFlow;
 use std::time::Instant;
 
 use rand::SeedableRng;
@@ -81,6 +82,16 @@ pub enum PlanError {
         strategy: &'static str,
         /// What went wrong.
         message: String,
+    },
+    /// An observer stopped the run (a time cap, an interrupt).
+    #[error("stopped in the {phase} tree at iteration {iteration}: {reason}")]
+    Stopped {
+        /// The tree growing then.
+        phase: Phase,
+        /// Global iteration counter then.
+        iteration: u64,
+        /// The observer's reason.
+        reason: String,
     },
     /// No suffix tree closed a cycle within its budget.
     #[error(
@@ -572,6 +583,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             cost: 0.0,
         };
         let prefix = self.grow(Phase::Prefix, root, None)?;
+        let prefix_inference_seconds = self.inference_seconds;
         let Some(prefix_first) = prefix.first.clone() else {
             return Err(PlanError::PrefixBudget {
                 iterations: prefix.iterations,
@@ -646,6 +658,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 suffix: suffix_first,
                 total_iterations: self.iteration,
                 inference_seconds: self.inference_seconds,
+                prefix_inference_seconds,
             },
         })
     }
@@ -724,13 +737,17 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             _ => {}
         }
         let mut extra = 0u64;
+        let mut stopped = None;
         while run.iterations < self.budget.max_iterations
             && (run.first.is_none() || (!run.trivial && extra < self.budget.refine))
         {
             if run.first.is_some() {
                 extra += 1;
             }
-            self.iterate(&mut run, started);
+            if let ControlFlow::Break(stop) = self.iterate(&mut run, started) {
+                stopped = Some(stop);
+                break;
+            }
         }
         self.observer.tree_finished(&TreeFinished {
             phase,
@@ -739,7 +756,14 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             nodes: run.tree.len(),
             goals: run.goals.len(),
         });
-        Ok(run)
+        match stopped {
+            Some(stop) => Err(PlanError::Stopped {
+                phase,
+                iteration: self.iteration,
+                reason: stop.reason,
+            }),
+            None => Ok(run),
+        }
     }
 
     /// A prefix goal: a feasible accepting state at a point from which its
@@ -769,7 +793,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
 
     /// One TL-RRT* iteration: sample, steer, extend with the cheapest valid
     /// parent for each reachable automaton state, rewire, detect goals.
-    fn iterate(&mut self, run: &mut TreeRun, started: Instant) {
+    fn iterate(&mut self, run: &mut TreeRun, started: Instant) -> ControlFlow<Stop> {
         let t0 = Instant::now();
         let problem = self.problem;
         self.iteration += 1;
@@ -806,7 +830,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree_size: run.tree.len(),
             best_cost: run.best_goal().map(|g| g.1),
             seconds: t0.elapsed().as_secs_f64(),
-        });
+        })
     }
 
     fn extend(&mut self, run: &mut TreeRun, x_new: Point, nearest: NodeId, started: Instant) {

@@ -4,6 +4,8 @@
 //! the benchmark's counters and the tests' probes are all observers; the
 //! planner never knows which.
 
+use std::ops::ControlFlow;
+
 use super::tree::{Node, NodeId};
 use super::{Phase, Plan, Problem};
 use crate::sampling::Sample;
@@ -136,6 +138,13 @@ pub struct NnPredictions<'a> {
     pub state_probabilities: &'a [f32],
 }
 
+/// Why an observer stopped a run (see [`Observer::iteration_done`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stop {
+    /// In words, for the user: "time cap of 600 s reached".
+    pub reason: String,
+}
+
 /// Receives the planner's events. Every method defaults to doing nothing.
 pub trait Observer {
     /// Once, before planning: the problem (workspace, automaton, parameters).
@@ -150,8 +159,12 @@ pub trait Observer {
     fn rewired(&mut self, _ev: &Rewired) {}
     /// A goal was found.
     fn goal_found(&mut self, _ev: &GoalFound) {}
-    /// An iteration ended.
-    fn iteration_done(&mut self, _ev: &IterationDone) {}
+    /// An iteration ended. Returning [`ControlFlow::Break`] stops the run: the
+    /// planner ends it with [`PlanError::Stopped`](super::PlanError::Stopped),
+    /// carrying the reason (a time cap, a user's interrupt).
+    fn iteration_done(&mut self, _ev: &IterationDone) -> ControlFlow<Stop> {
+        ControlFlow::Continue(())
+    }
     /// A tree stopped growing.
     fn tree_finished(&mut self, _ev: &TreeFinished) {}
     /// The best complete plan improved (also called for the first plan).
@@ -187,7 +200,7 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     fn goal_found(&mut self, ev: &GoalFound) {
         (**self).goal_found(ev)
     }
-    fn iteration_done(&mut self, ev: &IterationDone) {
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         (**self).iteration_done(ev)
     }
     fn tree_finished(&mut self, ev: &TreeFinished) {
@@ -230,9 +243,14 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
         self.0.goal_found(ev);
         self.1.goal_found(ev);
     }
-    fn iteration_done(&mut self, ev: &IterationDone) {
-        self.0.iteration_done(ev);
-        self.1.iteration_done(ev);
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+        // Both see the event; the first to stop gives the reason.
+        let a = self.0.iteration_done(ev);
+        let b = self.1.iteration_done(ev);
+        match (a, b) {
+            (ControlFlow::Break(s), _) | (_, ControlFlow::Break(s)) => ControlFlow::Break(s),
+            _ => ControlFlow::Continue(()),
+        }
     }
     fn tree_finished(&mut self, ev: &TreeFinished) {
         self.0.tree_finished(ev);
@@ -284,9 +302,10 @@ impl<O: Observer> Observer for Option<O> {
             o.goal_found(ev)
         }
     }
-    fn iteration_done(&mut self, ev: &IterationDone) {
-        if let Some(o) = self {
-            o.iteration_done(ev)
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+        match self {
+            Some(o) => o.iteration_done(ev),
+            None => ControlFlow::Continue(()),
         }
     }
     fn tree_finished(&mut self, ev: &TreeFinished) {

@@ -48,6 +48,9 @@ pub struct PlanStats {
     pub total_iterations: u64,
     /// Seconds spent running networks (NN strategy), outside the trees' times.
     pub inference_seconds: f64,
+    /// The part of `inference_seconds` spent for the prefix tree (the
+    /// benchmark's T to the first feasible prefix includes it).
+    pub prefix_inference_seconds: f64,
 }
 
 /// The JSON plan file (`--plan-out`), as in `shared/contracts.md`.

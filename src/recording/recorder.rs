@@ -1,6 +1,7 @@
 //! [`RerunRecorder`]: the planner observer that logs a run into a Rerun recording.
 
 use std::fmt::Write as _;
+use std::ops::ControlFlow;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -22,7 +23,7 @@ use crate::planner::observer::{
     GoalFound, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use crate::planner::tree::NodeId;
-use crate::planner::{Phase, Plan, Problem};
+use crate::planner::{Phase, Plan, Problem, Stop};
 use crate::sampling::{BiasedDecision, Decision};
 
 /// How the tree is split into entities (see the module documentation).
@@ -1201,7 +1202,7 @@ impl Observer for RerunRecorder<'_> {
         self.log_text(rerun::TextLogLevel::INFO, &line);
     }
 
-    fn iteration_done(&mut self, ev: &IterationDone) {
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         self.at(ev.iteration);
         self.stats.iterations += 1;
         self.flush_tree();
@@ -1271,6 +1272,7 @@ impl Observer for RerunRecorder<'_> {
             self.ok(r);
         }
         self.log_plan_cost(ev.iteration);
+        ControlFlow::Continue(())
     }
 
     fn tree_finished(&mut self, ev: &TreeFinished) {

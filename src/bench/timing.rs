@@ -1,0 +1,108 @@
+//! The time per iteration against the tree size (`nngtl bench --tree-sizes`),
+//! on a scenario whose tree never reaches its goal.
+
+use std::ops::ControlFlow;
+
+use super::report::Center;
+use crate::planner::observer::IterationDone;
+use crate::planner::{Budget, Observer, Planner, Stop};
+use crate::task::{self, Strategy};
+use crate::workspace::Scenario;
+
+/// Records the time of each iteration against the tree size, in windows
+/// starting at given sizes.
+#[derive(Debug)]
+pub struct IterationTimer {
+    sizes: Vec<usize>,
+    window: usize,
+    /// `(size, seconds of each iteration in the window)`.
+    pub samples: Vec<(usize, Vec<f64>)>,
+}
+
+impl IterationTimer {
+    /// Times `window` iterations from each size in `sizes` (ascending).
+    pub fn new(sizes: &[usize], window: usize) -> IterationTimer {
+        IterationTimer {
+            sizes: sizes.to_vec(),
+            window,
+            samples: sizes.iter().map(|&s| (s, Vec::new())).collect(),
+        }
+    }
+
+    /// Whether every window is full.
+    pub fn done(&self) -> bool {
+        self.samples.iter().all(|(_, v)| v.len() >= self.window)
+    }
+}
+
+impl Observer for IterationTimer {
+    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+        for (k, &s) in self.sizes.iter().enumerate() {
+            let v = &mut self.samples[k].1;
+            if ev.tree_size >= s && v.len() < self.window {
+                v.push(ev.seconds);
+            }
+        }
+        if self.done() {
+            ControlFlow::Break(Stop {
+                reason: "every timing window is full".into(),
+            })
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+/// Grows one prefix tree of `scenario` (whose task should not be met, so the
+/// tree keeps growing) with `strategy` and returns the median seconds per
+/// iteration once the tree holds each of `sizes` nodes.
+pub fn time_per_iteration(
+    scenario: &Scenario,
+    strategy: Strategy,
+    sizes: &[usize],
+    window: usize,
+    seed: u64,
+    models: Option<&crate::nn::Models>,
+) -> Result<Vec<(usize, f64)>, task::TaskError> {
+    let problem = task::problem_of(scenario, None)?;
+    let max = sizes.iter().copied().max().unwrap_or(0);
+    let budget = Budget {
+        max_iterations: (max as u64 + window as u64) * 4,
+        refine: 0,
+        max_suffix_trees: 1,
+    };
+    let sampler = strategy.sampler(&problem, models)?;
+    let timer = IterationTimer::new(sizes, window);
+    let mut planner = Planner::new(&problem, sampler, timer, seed, budget);
+    // The timer stops the run once its windows are full (`PlanError::Stopped`).
+    let _ = planner.run();
+    let timer = planner.into_observer();
+    Ok(timer
+        .samples
+        .into_iter()
+        .map(|(s, mut v)| (s, Center::of(&mut v).median))
+        .collect())
+}
+
+/// A scenario whose only region is walled in, so the prefix tree never finds a
+/// goal and keeps growing: the workload for [`time_per_iteration`].
+pub const WALLED_SCENARIO: &str = r#"name = "walled"
+formula = "<> l1"
+
+[workspace]
+bounds = [[0.0, 0.0], [1.0, 1.0]]
+start = [0.1, 0.1]
+
+[[workspace.obstacles]]
+polygon = [[0.6, 0.6], [1.0, 0.6], [1.0, 0.65], [0.6, 0.65]]
+
+[[workspace.obstacles]]
+polygon = [[0.6, 0.65], [0.65, 0.65], [0.65, 1.0], [0.6, 1.0]]
+
+[[workspace.obstacles]]
+polygon = [[0.2, 0.2], [0.4, 0.2], [0.4, 0.3], [0.2, 0.3]]
+
+[[workspace.regions]]
+label = "l1"
+polygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]
+"#;

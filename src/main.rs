@@ -639,6 +639,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             let recorder = recorder_for(rec.as_ref(), &problem, strategy, seed, budget);
             let collector = png.as_ref().map(|_| TreeCollector::new());
             let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
+            let (budget_refine, budget_max) = (budget.refine, budget.max_iterations);
             let mut planner = Planner::new(&problem, sampler, observer, seed, budget);
             let t0 = std::time::Instant::now();
             let outcome = planner.run();
@@ -673,6 +674,13 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
                     outcome.plan.total,
                     outcome.plan.lambda,
                 );
+                if budget_refine > 0 {
+                    out!(
+                        "  refined: {} iterations past the first goals (--refine {budget_refine} per tree, apart from the {} of --max-iterations)",
+                        s.refine_iterations,
+                        budget_max
+                    );
+                }
             }
             // The recording is the bug report: finish it whether or not a plan was found.
             finish_recording(rec, quiet)?;
@@ -1013,22 +1021,35 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
     let rep = bench::write_outputs(&a.out, &params, a.shard, &rows).map_err(|e| e.to_string())?;
     out!("{}", bench::report::table_text(&rep).trim_end());
     if !sizes.is_empty() {
-        let walled = Scenario::from_toml_str(bench::WALLED_SCENARIO, "<walled>")
-            .map_err(|e| e.to_string())?;
-        out!("time per iteration (median of 200 iterations) on a tree of:");
         let mut timings = Vec::new();
-        for &s in &strategies {
-            let t = bench::time_per_iteration(&walled, s, &sizes, 200, a.seed, models.as_ref())
-                .map_err(|e| e.to_string())?;
-            for (size, secs) in &t {
-                out!(
-                    "  {:<8} {:>7} nodes: {:>9.2} us",
-                    s.name(),
-                    size,
-                    secs * 1e6
-                );
+        for (what, text, refine) in [
+            (
+                "a tree that never reaches its goal",
+                bench::WALLED_SCENARIO,
+                false,
+            ),
+            (
+                "a refining tree, about half its nodes goals",
+                bench::GOALS_SCENARIO,
+                true,
+            ),
+        ] {
+            let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
+            out!("time per iteration (median of 200 iterations), {what}:");
+            for &s in &strategies {
+                let t =
+                    bench::time_per_iteration(&sc, s, &sizes, 200, a.seed, models.as_ref(), refine)
+                        .map_err(|e| e.to_string())?;
+                for (size, secs) in &t {
+                    out!(
+                        "  {:<8} {:>7} nodes: {:>9.2} us",
+                        s.name(),
+                        size,
+                        secs * 1e6
+                    );
+                }
+                timings.push(serde_json::json!({"workload": sc.name, "strategy": s.name(), "per_iteration_seconds": t}));
             }
-            timings.push(serde_json::json!({"strategy": s.name(), "per_iteration_seconds": t}));
         }
         write_json(&a.out.join("timing.json"), &timings)?;
     }

@@ -6,7 +6,8 @@
 // Needs Debian's `chromium` and `npm install playwright-core`, run from the
 // folder that holds its node_modules. Writes OUT_PREFIX-<fraction>.png for each fraction of
 // the time line (0 = the first iteration, 1 = the end), seeking with the
-// time panel's keyboard shortcuts (Home / End / arrow keys).
+// time panel's keyboard shortcuts (Home / End / arrow keys); `iN` steps N
+// times from the start.
 import { createRequire } from 'module';
 // playwright-core from the current directory's node_modules (or NODE_PATH).
 const require = createRequire(process.cwd() + '/');
@@ -32,6 +33,10 @@ for (const f of fs) {
     await page.keyboard.press('Home');
   } else if (f === 'end') {
     await page.keyboard.press('End');
+  } else if (/^i\d+$/.test(f)) {
+    // iN: N steps of the time cursor from the first iteration.
+    await page.keyboard.press('Home');
+    for (let k = 0; k < Number(f.slice(1)); k++) await page.keyboard.press('ArrowRight');
   }
   await page.waitForTimeout(3000);
   await page.screenshot({ path: `${out}-${f}.png` });

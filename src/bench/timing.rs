@@ -53,9 +53,11 @@ impl Observer for IterationTimer {
     }
 }
 
-/// Grows one prefix tree of `scenario` (whose task should not be met, so the
-/// tree keeps growing) with `strategy` and returns the median seconds per
-/// iteration once the tree holds each of `sizes` nodes.
+/// Grows one prefix tree of `scenario` with `strategy` and returns the
+/// median seconds per iteration once the tree holds each of `sizes` nodes.
+/// For [`WALLED_SCENARIO`] (`refine` false) the tree never finds a goal; for
+/// [`GOALS_SCENARIO`] (`refine` true) it refines past its first goal while
+/// goals pile up, so the cost of goal bookkeeping shows.
 pub fn time_per_iteration(
     scenario: &Scenario,
     strategy: Strategy,
@@ -63,12 +65,14 @@ pub fn time_per_iteration(
     window: usize,
     seed: u64,
     models: Option<&crate::nn::Models>,
+    refine: bool,
 ) -> Result<Vec<(usize, f64)>, task::TaskError> {
     let problem = task::problem_of(scenario, None)?;
     let max = sizes.iter().copied().max().unwrap_or(0);
+    let enough = (max as u64 + window as u64) * 4;
     let budget = Budget {
-        max_iterations: (max as u64 + window as u64) * 4,
-        refine: 0,
+        max_iterations: enough,
+        refine: if refine { enough } else { 0 },
         max_suffix_trees: 1,
     };
     let sampler = strategy.sampler(&problem, models)?;
@@ -105,4 +109,22 @@ polygon = [[0.2, 0.2], [0.4, 0.2], [0.4, 0.3], [0.2, 0.3]]
 [[workspace.regions]]
 label = "l1"
 polygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]
+"#;
+
+/// A scenario whose goal region covers the right half of the workspace, so a
+/// refining prefix tree keeps finding goals (about half its nodes): the
+/// workload for [`time_per_iteration`] with `refine`.
+pub const GOALS_SCENARIO: &str = r#"name = "many-goals"
+formula = "<> l1"
+
+[workspace]
+bounds = [[0.0, 0.0], [1.0, 1.0]]
+start = [0.1, 0.1]
+
+[[workspace.obstacles]]
+polygon = [[0.2, 0.2], [0.4, 0.2], [0.4, 0.3], [0.2, 0.3]]
+
+[[workspace.regions]]
+label = "l1"
+polygon = [[0.5, 0.0], [1.0, 0.0], [1.0, 1.0], [0.5, 1.0]]
 "#;

@@ -485,7 +485,15 @@ pub struct Outcome {
 struct Scratch {
     near: Vec<(NodeId, f64)>,
     valid: Vec<bool>,
+    /// Per state: the cheapest cost and parent found for a node at the new point.
     best: Vec<Option<(f64, NodeId)>>,
+    /// Per state: reached by re-reading the new point's label from this
+    /// state's node at the same point (the stutter closure).
+    via: Vec<Option<StateId>>,
+    /// Per state: its node at the new point, once created.
+    id_of: Vec<Option<NodeId>>,
+    /// States with a candidate, not yet settled.
+    open: Vec<StateId>,
     added: Vec<NodeId>,
 }
 
@@ -495,6 +503,14 @@ struct TreeRun {
     /// Suffix: the state and point the cycle returns to.
     cycle: Option<(StateId, Point)>,
     goals: Vec<NodeId>,
+    /// Per node: for a goal, what its goal cost adds to its node cost (the
+    /// closing segment of a suffix cycle; 0 for a prefix goal).
+    goal_extra: Vec<Option<f64>>,
+    /// The cheapest goal, kept as a running minimum: goal costs only drop
+    /// (rewiring), so the minimum is updated where a goal is found or a
+    /// rewiring reaches one, and an iteration costs the same however many
+    /// goals there are.
+    best: Option<(NodeId, f64)>,
     iterations: u64,
     first: Option<TreeStats>,
     /// A suffix whose root loops on its own label needs no tree.
@@ -511,11 +527,53 @@ impl TreeRun {
         }
     }
 
+    /// The cheapest goal and its cost (ties: the lower id).
     fn best_goal(&self) -> Option<(NodeId, f64)> {
-        self.goals
-            .iter()
-            .map(|&g| (g, self.goal_cost(g)))
-            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+        self.best
+    }
+
+    /// Offers goal `g` at cost `c` to the running minimum.
+    fn offer(&mut self, g: NodeId, c: f64) {
+        if self
+            .best
+            .is_none_or(|(b, bc)| c.total_cmp(&bc).then(g.cmp(&b)).is_lt())
+        {
+            self.best = Some((g, c));
+        }
+    }
+
+    /// Marks `g` a goal and offers it.
+    fn add_goal(&mut self, g: NodeId) {
+        self.goals.push(g);
+        let n = self.tree.node(g);
+        let extra = match self.cycle {
+            Some((_, root)) => (n.point - root).norm(),
+            None => 0.0,
+        };
+        if self.goal_extra.len() <= g {
+            self.goal_extra.resize(g + 1, None);
+        }
+        self.goal_extra[g] = Some(extra);
+        self.offer(g, n.cost + extra);
+    }
+
+    /// [`Tree::rewire`], keeping the running minimum.
+    fn rewire(&mut self, id: NodeId, new_parent: NodeId, new_cost: f64) {
+        if self.goals.is_empty() {
+            self.tree.rewire(id, new_parent, new_cost);
+            return;
+        }
+        let extra = &self.goal_extra;
+        let mut best = self.best;
+        self.tree.rewire_visit(id, new_parent, new_cost, |n, c| {
+            if let Some(Some(e)) = extra.get(n) {
+                let c = c + e;
+                if best.is_none_or(|(b, bc)| c.total_cmp(&bc).then(n.cmp(&b)).is_lt()) {
+                    best = Some((n, c));
+                }
+            }
+        });
+        self.best = best;
     }
 }
 
@@ -529,6 +587,8 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     iteration: u64,
     scratch: Scratch,
     inference_seconds: f64,
+    /// Iterations run past a tree's first goal (`--refine`), over all trees.
+    refine_iterations: u64,
 }
 
 impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
@@ -544,6 +604,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             iteration: 0,
             scratch: Scratch::default(),
             inference_seconds: 0.0,
+            refine_iterations: 0,
         }
     }
 
@@ -659,6 +720,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 total_iterations: self.iteration,
                 inference_seconds: self.inference_seconds,
                 prefix_inference_seconds,
+                refine_iterations: self.refine_iterations,
             },
         })
     }
@@ -686,9 +748,21 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // A tree done at its root (a trivial suffix, or a first-feasible
         // prefix whose start is a goal) draws no sample: no inference.
         let root_node = tree.node(0);
+        let closure = stutter_states(aut, root_node.state, root_node.letter);
         let done_at_root = match cycle {
-            None => self.is_prefix_goal(root_node) && self.budget.refine == 0,
-            Some((q, _)) => aut.has_transition(q, root_node.letter, q),
+            None => {
+                self.budget.refine == 0
+                    && (self.is_prefix_goal(root_node)
+                        || closure
+                            .iter()
+                            .any(|&q| problem.is_goal_letter(q, root_node.letter)))
+            }
+            Some((q, _)) => {
+                aut.has_transition(q, root_node.letter, q)
+                    || closure
+                        .iter()
+                        .any(|&p| aut.has_transition(p, root_node.letter, q))
+            }
         };
         let predicted = if done_at_root {
             None
@@ -704,6 +778,8 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             phase,
             cycle,
             goals: Vec::new(),
+            goal_extra: Vec::new(),
+            best: None,
             iterations: 0,
             first: None,
             trivial: false,
@@ -736,13 +812,33 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             }
             _ => {}
         }
+        // The root's stutter closure: where the start (or a suffix root)
+        // already meets more of the task than its own state says.
+        if !run.trivial {
+            let mut s = std::mem::take(&mut self.scratch);
+            s.best.clear();
+            s.best.resize(aut.num_states(), None);
+            let (x, letter) = (run.tree.node(0).point, run.tree.node(0).letter);
+            self.add_closed(&mut run, x, letter, &mut s, Some(0));
+            let added = std::mem::take(&mut s.added);
+            self.goals_among(&mut run, &added, started);
+            s.added = added;
+            self.scratch = s;
+        }
+        // Two budgets: `max_iterations` to the first goal, then `refine`
+        // more, whatever the first one left (`--refine N` means N).
         let mut extra = 0u64;
         let mut stopped = None;
-        while run.iterations < self.budget.max_iterations
-            && (run.first.is_none() || (!run.trivial && extra < self.budget.refine))
-        {
-            if run.first.is_some() {
+        loop {
+            if run.first.is_none() {
+                if run.iterations >= self.budget.max_iterations {
+                    break;
+                }
+            } else if run.trivial || extra >= self.budget.refine {
+                break;
+            } else {
                 extra += 1;
+                self.refine_iterations += 1;
             }
             if let ControlFlow::Break(stop) = self.iterate(&mut run, started) {
                 stopped = Some(stop);
@@ -773,7 +869,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
     }
 
     fn goal(&mut self, run: &mut TreeRun, id: NodeId, started: Instant) {
-        run.goals.push(id);
+        run.add_goal(id);
         let first = run.first.is_none();
         if first {
             run.first = Some(TreeStats {
@@ -863,28 +959,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 }
             }
         }
-        s.added.clear();
-        for q in 0..aut.num_states() {
-            let Some((cost, parent)) = s.best[q] else {
-                continue;
-            };
-            let node = Node {
-                point: x_new,
-                state: q,
-                letter,
-                parent: Some(parent),
-                cost,
-            };
-            let id = run.tree.add(node);
-            s.added.push(id);
-            self.observer.node_added(&NodeAdded {
-                phase: run.phase,
-                iteration: self.iteration,
-                id,
-                node: run.tree.node(id),
-                parent_point: run.tree.node(parent).point,
-            });
-        }
+        self.add_closed(run, x_new, letter, &mut s, None);
         // Rewire the near nodes through the new ones where that is cheaper.
         for &new_id in &s.added {
             let q_new = run.tree.node(new_id).state;
@@ -903,7 +978,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 if c < old_cost - 1e-9 * (1.0 + old_cost.abs())
                     && aut.has_transition(q_new, letter, n.state)
                 {
-                    run.tree.rewire(id, new_id, c);
+                    run.rewire(id, new_id, c);
                     self.observer.rewired(&Rewired {
                         phase: run.phase,
                         iteration: self.iteration,
@@ -916,9 +991,16 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 }
             }
         }
-        // Goals among the new nodes.
-        for i in 0..s.added.len() {
-            let id = s.added[i];
+        self.goals_among(run, &s.added, started);
+        self.scratch = s;
+    }
+
+    /// Goal nodes among `ids`: accepting prefix nodes, or nodes that close
+    /// the suffix cycle.
+    fn goals_among(&mut self, run: &mut TreeRun, ids: &[NodeId], started: Instant) {
+        let problem = self.problem;
+        let aut = &problem.automaton;
+        for &id in ids {
             let n = run.tree.node(id);
             let is_goal = match run.cycle {
                 None => self.is_prefix_goal(n),
@@ -930,8 +1012,112 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 self.goal(run, id, started);
             }
         }
-        self.scratch = s;
     }
+
+    /// Adds the nodes at `x` (label `letter`): the candidates of `s.best`
+    /// (state -> cheapest cost and parent), closed under stuttering. LTL
+    /// without next is stutter-invariant, so re-reading `x`'s own label is a
+    /// product transition of length 0: every state it reaches from a node at
+    /// `x` gets a node at `x` too, at the same cost, its parent the node it
+    /// was reached from. Goals and trivial suffixes then appear where the
+    /// task is met, not one step past it. `existing` is a node already at
+    /// `x` (a tree's root) to close from. The created ids go to `s.added`.
+    fn add_closed(
+        &mut self,
+        run: &mut TreeRun,
+        x: Point,
+        letter: Letter,
+        s: &mut Scratch,
+        existing: Option<NodeId>,
+    ) {
+        let aut = &self.problem.automaton;
+        let n = aut.num_states();
+        s.via.clear();
+        s.via.resize(n, None);
+        s.id_of.clear();
+        s.id_of.resize(n, None);
+        s.open.clear();
+        s.added.clear();
+        if let Some(id) = existing {
+            let node = run.tree.node(id);
+            s.best[node.state] = Some((node.cost, id));
+            s.id_of[node.state] = Some(id);
+        }
+        s.open.extend((0..n).filter(|&q| s.best[q].is_some()));
+        // Dijkstra over the states at `x`; stutter steps cost 0, so a state
+        // keeps the cost it was reached with and settles in cost order
+        // (ties by state id, for determinism).
+        while !s.open.is_empty() {
+            let mut k = 0;
+            for j in 1..s.open.len() {
+                let (cj, ck) = (s.best[s.open[j]], s.best[s.open[k]]);
+                if let (Some((cj, _)), Some((ck, _))) = (cj, ck)
+                    && (cj < ck || (cj == ck && s.open[j] < s.open[k]))
+                {
+                    k = j;
+                }
+            }
+            let q = s.open.swap_remove(k);
+            let Some((cost, parent)) = s.best[q] else {
+                continue;
+            };
+            if s.id_of[q].is_none() {
+                let parent = match s.via[q] {
+                    Some(p) => s.id_of[p].unwrap_or(parent),
+                    None => parent,
+                };
+                let id = run.tree.add(Node {
+                    point: x,
+                    state: q,
+                    letter,
+                    parent: Some(parent),
+                    cost,
+                });
+                s.id_of[q] = Some(id);
+                s.added.push(id);
+                self.observer.node_added(&NodeAdded {
+                    phase: run.phase,
+                    iteration: self.iteration,
+                    id,
+                    node: run.tree.node(id),
+                    parent_point: run.tree.node(parent).point,
+                });
+            }
+            for &q2 in aut.successors(q, letter) {
+                if s.id_of[q2].is_some() {
+                    continue;
+                }
+                if s.best[q2].is_none_or(|(c2, _)| cost < c2) {
+                    if s.best[q2].is_none() {
+                        s.open.push(q2);
+                    }
+                    s.best[q2] = Some((cost, parent));
+                    s.via[q2] = Some(q);
+                }
+            }
+        }
+    }
+}
+
+/// The states that re-reading `letter` reaches from `q` (not `q` itself
+/// unless it is on a stutter cycle), in breadth-first order.
+fn stutter_states(aut: &PlanningAutomaton, q: StateId, letter: Letter) -> Vec<StateId> {
+    let mut seen = vec![false; aut.num_states()];
+    let mut out = Vec::new();
+    let mut at = 0;
+    let mut frontier = vec![q];
+    while at < frontier.len() {
+        let p = frontier[at];
+        at += 1;
+        for &r in aut.successors(p, letter) {
+            if !seen[r] {
+                seen[r] = true;
+                out.push(r);
+                frontier.push(r);
+            }
+        }
+    }
+    out
 }
 
 /// Moves from `from` toward `to` by at most `step`.
@@ -1034,12 +1220,20 @@ mod tests {
     }
 
     fn corridor() -> Problem {
+        corridor_from(None)
+    }
+
+    /// The corridor with `<> l1`, started at `start` when given.
+    fn corridor_from(start: Option<Point>) -> Problem {
         let text = std::fs::read_to_string(concat!(
             env!("CARGO_MANIFEST_DIR"),
             "/scenarios/corridor.toml"
         ))
         .expect("scenario");
-        let sc = Scenario::from_toml_str(&text, "corridor.toml").expect("valid");
+        let mut sc = Scenario::from_toml_str(&text, "corridor.toml").expect("valid");
+        if let Some(x) = start {
+            sc.workspace.start = x;
+        }
         Problem::new(
             sc.name,
             sc.formula,
@@ -1080,5 +1274,83 @@ mod tests {
             );
             eprintln!("{name}: {:?} cost {}", out.stats, out.plan.total);
         }
+    }
+
+    fn strategies(p: &Problem) -> [Box<dyn Sampler>; 2] {
+        [Box::new(UniformSampler), Box::new(BiasedSampler::new(p))]
+    }
+
+    #[test]
+    fn first_plans_stop_where_the_task_is_met() {
+        // `<> l1`: the prefix ends inside l1 (its last node is the stutter
+        // closure's accepting copy), not one step past it.
+        let p = corridor();
+        let budget = Budget {
+            max_iterations: 20_000,
+            refine: 0,
+            max_suffix_trees: 1,
+        };
+        for s in strategies(&p) {
+            let name = s.name();
+            let out = Planner::new(&p, s, NoopObserver, 5, budget)
+                .run()
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            let last = out.plan.prefix.last().expect("a prefix");
+            assert_eq!(p.letter_at(last), 1, "{name}: ends in l1 at {last:?}");
+            assert_eq!(out.plan.suffix_cost, 0.0, "{name}: stays in l1");
+        }
+        // Started inside l1 the task is met at the start: no iteration, length 0.
+        let p = corridor_from(Some(Point::new(0.89, 0.49)));
+        for s in strategies(&p) {
+            let name = s.name();
+            let out = Planner::new(&p, s, NoopObserver, 5, budget)
+                .run()
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(out.stats.prefix.iterations, 0, "{name}");
+            assert_eq!(out.plan.prefix_cost, 0.0, "{name}");
+            let file = PlanFile::new("c", "<> l1", name, 5, &out.plan, &out.stats);
+            crate::check::check_plan(&p.workspace, "<> l1", &file)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+
+    #[test]
+    fn refine_runs_its_own_budget_past_the_first_goal() {
+        let p = corridor();
+        let first = Planner::new(
+            &p,
+            Box::new(BiasedSampler::new(&p)),
+            NoopObserver,
+            9,
+            Budget {
+                max_iterations: 20_000,
+                refine: 0,
+                max_suffix_trees: 1,
+            },
+        )
+        .run()
+        .expect("plan");
+        let f = first.stats.prefix.iterations;
+        assert!(f > 0);
+        // The first-goal budget is used up exactly at the first goal:
+        // --refine 300 still gets its 300 iterations.
+        let refined = Planner::new(
+            &p,
+            Box::new(BiasedSampler::new(&p)),
+            NoopObserver,
+            9,
+            Budget {
+                max_iterations: f,
+                refine: 300,
+                max_suffix_trees: 1,
+            },
+        )
+        .run()
+        .expect("plan");
+        assert_eq!(refined.stats.prefix.iterations, f, "same first goal");
+        assert_eq!(refined.stats.refine_iterations, 300);
+        // The suffix is trivial (l1 loops on true): no tree, no refinement.
+        assert_eq!(refined.stats.total_iterations, f + 300);
+        assert!(refined.plan.prefix_cost <= first.plan.prefix_cost + 1e-12);
     }
 }

@@ -51,6 +51,8 @@ pub struct PlanStats {
     /// The part of `inference_seconds` spent for the prefix tree (the
     /// benchmark's T to the first feasible prefix includes it).
     pub prefix_inference_seconds: f64,
+    /// Iterations run past each tree's first goal (`--refine`), over all trees.
+    pub refine_iterations: u64,
 }
 
 /// The JSON plan file (`--plan-out`), as in `shared/contracts.md`.
@@ -98,6 +100,9 @@ pub struct PlanFileStats {
     /// Iterations over all trees, refinement included.
     #[serde(default)]
     pub total_iterations: u64,
+    /// Of those, the iterations run past each tree's first goal (`--refine`).
+    #[serde(default)]
+    pub refine_iterations: u64,
     /// Seconds spent in model inference (NN strategy), reported apart.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inference_seconds: Option<f64>,
@@ -131,6 +136,7 @@ impl PlanFile {
                 prefix: stats.prefix.clone(),
                 suffix: stats.suffix.clone(),
                 total_iterations: stats.total_iterations,
+                refine_iterations: stats.refine_iterations,
                 inference_seconds: (stats.inference_seconds > 0.0)
                     .then_some(stats.inference_seconds),
             },

@@ -100,6 +100,18 @@ impl Tree {
     /// Moves `id` under `new_parent` with cost `new_cost`, lowering the cost of its
     /// whole subtree by the same amount.
     pub fn rewire(&mut self, id: NodeId, new_parent: NodeId, new_cost: f64) {
+        self.rewire_visit(id, new_parent, new_cost, |_, _| {});
+    }
+
+    /// [`Tree::rewire`], calling `visit(node, new cost)` for `id` and every
+    /// node of its subtree (whose costs all drop).
+    pub fn rewire_visit(
+        &mut self,
+        id: NodeId,
+        new_parent: NodeId,
+        new_cost: f64,
+        mut visit: impl FnMut(NodeId, f64),
+    ) {
         if let Some(old) = self.nodes[id].parent {
             let siblings = &mut self.children[old];
             if let Some(pos) = siblings.iter().position(|&c| c == id) {
@@ -110,9 +122,11 @@ impl Tree {
         self.nodes[id].parent = Some(new_parent);
         let delta = self.nodes[id].cost - new_cost;
         self.nodes[id].cost = new_cost;
+        visit(id, new_cost);
         let mut stack: Vec<NodeId> = self.children[id].clone();
         while let Some(c) = stack.pop() {
             self.nodes[c].cost -= delta;
+            visit(c, self.nodes[c].cost);
             stack.extend_from_slice(&self.children[c]);
         }
     }

@@ -696,6 +696,19 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
                     out!("  picture written to {}", path.display());
                 }
             }
+            // With a given automaton nothing ties it to the formula: the
+            // plan must pass the formula's own check before it counts.
+            if let (Some(hoa), Some(file)) = (&automaton, &file)
+                && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
+            {
+                return Err(format!(
+                    "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
+                    sc.origin,
+                    hoa.display(),
+                    sc.formula,
+                    hoa.display()
+                ));
+            }
             if let (Some(out), Some(file)) = (plan_out, &file) {
                 write_json(&out, file)?;
                 if !quiet {

@@ -194,11 +194,12 @@ pub fn problem_with(scenario: &Scenario, buchi: Buchi) -> Result<Problem, TaskEr
 }
 
 fn automaton_of(scenario: &Scenario, hoa: &str, origin: &Path) -> Result<Buchi, TaskError> {
-    let aut = buchi::hoa::parse(hoa).map_err(|e| TaskError::Automaton {
+    let limit = TranslateOptions::default().max_states;
+    // The cap applies while reading: nothing per state is allocated beyond it.
+    let aut = buchi::hoa::parse_limited(hoa, limit).map_err(|e| TaskError::Automaton {
         path: origin.to_path_buf(),
         message: e.to_string(),
     })?;
-    let limit = TranslateOptions::default().max_states;
     if aut.num_states() > limit {
         return Err(TaskError::Automaton {
             path: origin.to_path_buf(),

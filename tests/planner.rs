@@ -565,6 +565,47 @@ fn cli_plan_with_an_automaton_from_hoa() {
         err.contains("case.hoa") && !err.contains("panicked"),
         "{err}"
     );
+    // An automaton of another formula over the scenario's propositions: the
+    // planner meets it, but the plan is checked against the scenario's
+    // formula and refused, naming both; no plan file is written.
+    let out = nngtl()
+        .args(["nba", "F l2", "--format", "hoa"])
+        .output()
+        .expect("run");
+    std::fs::write(&hoa, &out.stdout).expect("write");
+    let wrong_plan = tmp("case-wrong.json");
+    let out = nngtl()
+        .arg("plan")
+        .arg(&sc)
+        .arg("--automaton")
+        .arg(&hoa)
+        .arg("--plan-out")
+        .arg(&wrong_plan)
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("case.hoa") && err.contains("[]<> l1 && (!l1 U l2) && <> l3"),
+        "{err}"
+    );
+    assert!(!wrong_plan.exists(), "no plan file for a rejected plan");
+    // The size cap holds while reading: a huge `States:` is refused at once.
+    std::fs::write(
+        &hoa,
+        "HOA: v1\nStates: 99999999\nStart: 0\nAP: 1 \"l1\"\nAcceptance: 1 Inf(0)\n--BODY--\n--END--\n",
+    )
+    .expect("write");
+    let out = nngtl()
+        .arg("plan")
+        .arg(&sc)
+        .arg("--automaton")
+        .arg(&hoa)
+        .output()
+        .expect("run");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("line 2") && err.contains("10000"), "{err}");
 }
 
 #[test]

@@ -428,6 +428,16 @@ struct RawState {
 /// (`&` between states), a state or AP index out of range, more than 64
 /// propositions, or an unknown header whose name starts with a capital.
 pub fn parse(text: &str) -> Result<Buchi, HoaError> {
+    parse_limited(text, READER_MAX_STATES)
+}
+
+/// The most states [`parse`] accepts.
+pub const READER_MAX_STATES: usize = 10_000_000;
+
+/// [`parse`], refusing more than `max_states` states (from the `States:`
+/// header or the state ids used) before anything per state is allocated.
+pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
+    let max_states = max_states.min(READER_MAX_STATES);
     let toks = lex(text)?;
     let last_line = text.lines().count().max(1);
     let mut p = Parser {
@@ -462,10 +472,12 @@ pub fn parse(text: &str) -> Result<Buchi, HoaError> {
             Some(Tok::Header(h)) => match h.as_str() {
                 "States" => {
                     let n = p.int("a number of states")?;
-                    if n > 10_000_000 {
+                    if n > max_states as u64 {
                         return Err(HoaError {
                             line,
-                            message: format!("{n} states is more than this reader accepts"),
+                            message: format!(
+                                "States: {n} is more than the {max_states} states accepted here"
+                            ),
                         });
                     }
                     num_states = Some(n);
@@ -708,6 +720,14 @@ pub fn parse(text: &str) -> Result<Buchi, HoaError> {
             if states.is_empty() && starts.is_empty() {
                 0
             } else {
+                if max_id >= max_states as u64 {
+                    return Err(HoaError {
+                        line: last_line,
+                        message: format!(
+                            "state id {max_id} needs more than the {max_states} states accepted here"
+                        ),
+                    });
+                }
                 max_id as usize + 1
             }
         }

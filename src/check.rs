@@ -84,6 +84,13 @@ pub struct Verdict {
     pub prefix_trace: Vec<String>,
     /// The cycle trace.
     pub cycle_trace: Vec<String>,
+    /// The formula's propositions, bit `i` of a letter standing for `props[i]`.
+    pub props: Vec<String>,
+    /// The prefix trace as letters (what the judge read; tests judge it again
+    /// with the formula's automaton).
+    pub prefix_word: Vec<u64>,
+    /// The cycle trace as letters.
+    pub cycle_word: Vec<u64>,
 }
 
 const TOL: f64 = 1e-6;
@@ -228,5 +235,8 @@ pub fn check_plan(ws: &Workspace, formula: &str, plan: &PlanFile) -> Result<Verd
             .split(' ')
             .map(str::to_string)
             .collect(),
+        props,
+        prefix_word: pre_word,
+        cycle_word: cyc_word,
     })
 }

@@ -55,6 +55,7 @@ fn cross_check(name: &str, default_seed: u64, count: usize, exclusive: bool) {
         ..TranslateOptions::default()
     };
     let mut states = 0usize;
+    let (mut run_lassos, mut accepted, mut rejected) = (0usize, 0usize, 0usize);
     for i in 0..count {
         let num_props = rng.random_range(1..=7usize);
         let size = rng.random_range(1..=15usize);
@@ -76,6 +77,51 @@ fn cross_check(name: &str, default_seed: u64, count: usize, exclusive: bool) {
                 props.push(p);
             }
         }
+        // Lassos from the automaton's own accepting runs (the formula must
+        // hold on them), and two mutants of each (one letter changed).
+        if let Some((prefix, cycle)) = accepting_run_lasso(&ba, props.len(), exclusive, &mut rng) {
+            run_lassos += 1;
+            assert!(
+                ba.accepts_lasso(&prefix, &cycle),
+                "{name}: formula #{i}: the run lasso {} is not accepted",
+                word_text(&props, &prefix, &cycle)
+            );
+            let mut words = vec![(prefix.clone(), cycle.clone())];
+            for _ in 0..2 {
+                let (mut p, mut c) = (prefix.clone(), cycle.clone());
+                let k = rng.random_range(0..p.len() + c.len());
+                let l = if exclusive {
+                    match rng.random_range(0..=props.len()) {
+                        0 => 0,
+                        j => 1u64 << (j - 1),
+                    }
+                } else {
+                    rng.random::<u64>() & ((1u64 << props.len()) - 1)
+                };
+                if k < p.len() {
+                    p[k] = l;
+                } else {
+                    c[k - p.len()] = l;
+                }
+                words.push((p, c));
+            }
+            for (prefix, cycle) in words {
+                let expected = lasso::holds(&f, &props, &prefix, &cycle).expect("valid lasso");
+                let got = ba.accepts_lasso(&prefix, &cycle);
+                assert_eq!(
+                    got,
+                    expected,
+                    "{name}: seed {s}, formula #{i}: `{f}`\nword (from an accepting run or its mutant): {}\nautomaton accepts: {got}, formula holds: {expected}\n{}",
+                    word_text(&props, &prefix, &cycle),
+                    ba.to_text()
+                );
+                if expected {
+                    accepted += 1;
+                } else {
+                    rejected += 1;
+                }
+            }
+        }
         for _ in 0..LASSOS_PER_FORMULA {
             let (prefix, cycle) = if exclusive {
                 random::random_exclusive_lasso(&mut rng, props.len(), 4, 4)
@@ -84,6 +130,11 @@ fn cross_check(name: &str, default_seed: u64, count: usize, exclusive: bool) {
             };
             let expected = lasso::holds(&f, &props, &prefix, &cycle).expect("valid lasso");
             let got = ba.accepts_lasso(&prefix, &cycle);
+            if expected {
+                accepted += 1;
+            } else {
+                rejected += 1;
+            }
             assert_eq!(
                 got,
                 expected,
@@ -93,7 +144,118 @@ fn cross_check(name: &str, default_seed: u64, count: usize, exclusive: bool) {
             );
         }
     }
-    println!("{name}: {count} formulas passed, {states} automaton states in total");
+    println!(
+        "{name}: {count} formulas passed, {states} automaton states in total; \
+         {run_lassos} lassos from accepting runs, {accepted} accepted and {rejected} rejected words judged"
+    );
+    // Random lassos alone are mostly rejected: the runs drawn from the
+    // automaton make sure both answers were compared, many times.
+    // (About 1 in 5 random formulas has an empty language: no run lasso.)
+    assert!(
+        run_lassos * 10 >= count * 7,
+        "{run_lassos} run lassos for {count} formulas"
+    );
+    assert!(accepted >= run_lassos, "{accepted} accepted < {run_lassos}");
+    assert!(rejected * 10 >= count, "only {rejected} rejected words");
+}
+
+/// A random letter over `n` propositions that `guard` takes (for an
+/// exclusive automaton: at most one proposition), if any.
+fn letter_for(guard: &buchi::Guard, n: usize, exclusive: bool, rng: &mut impl Rng) -> Option<u64> {
+    if exclusive {
+        let ok: Vec<u64> = std::iter::once(0)
+            .chain((0..n).map(|i| 1u64 << i))
+            .filter(|&l| guard.eval(l))
+            .collect();
+        (!ok.is_empty()).then(|| ok[rng.random_range(0..ok.len())])
+    } else {
+        let c = guard
+            .cubes
+            .get(rng.random_range(0..guard.cubes.len().max(1)))?;
+        let mask = if n >= 64 { u64::MAX } else { (1u64 << n) - 1 };
+        let l = (rng.random::<u64>() & mask | c.pos) & !c.neg;
+        guard.eval(l).then_some(l)
+    }
+}
+
+/// Letters along a shortest path (random tie order) from `from` to `to`
+/// over edges some letter takes, at least one step; `None` when there is none.
+fn path_letters(
+    ba: &Buchi,
+    from: usize,
+    to: usize,
+    n: usize,
+    exclusive: bool,
+    rng: &mut impl Rng,
+) -> Option<Vec<u64>> {
+    let mut parent: Vec<Option<(usize, u64)>> = vec![None; ba.num_states()];
+    let mut seen = vec![false; ba.num_states()];
+    // `from` is not marked when it is the target: a cycle back to it is wanted.
+    seen[from] = from != to;
+    let mut queue = std::collections::VecDeque::from([from]);
+    'search: while let Some(q) = queue.pop_front() {
+        let mut order: Vec<usize> = (0..ba.edges[q].len()).collect();
+        for k in (1..order.len()).rev() {
+            order.swap(k, rng.random_range(0..=k));
+        }
+        for k in order {
+            let e = &ba.edges[q][k];
+            if seen[e.to] {
+                continue;
+            }
+            let Some(l) = letter_for(&e.guard, n, exclusive, rng) else {
+                continue;
+            };
+            seen[e.to] = true;
+            parent[e.to] = Some((q, l));
+            if e.to == to {
+                break 'search;
+            }
+            queue.push_back(e.to);
+        }
+    }
+    parent[to]?;
+    let mut letters = Vec::new();
+    let mut cur = to;
+    loop {
+        let (p, l) = parent[cur]?;
+        letters.push(l);
+        if p == from {
+            break;
+        }
+        cur = p;
+    }
+    letters.reverse();
+    Some(letters)
+}
+
+/// A lasso the automaton accepts by construction: a path to an accepting
+/// state on a cycle, then that cycle (random choices all along).
+fn accepting_run_lasso(
+    ba: &Buchi,
+    n: usize,
+    exclusive: bool,
+    rng: &mut impl Rng,
+) -> Option<(Vec<u64>, Vec<u64>)> {
+    let mut acc: Vec<usize> = (0..ba.num_states()).filter(|&q| ba.accepting[q]).collect();
+    for k in (1..acc.len()).rev() {
+        acc.swap(k, rng.random_range(0..=k));
+    }
+    for q in acc {
+        let Some(cycle) = path_letters(ba, q, q, n, exclusive, rng) else {
+            continue;
+        };
+        let prefix = if q == ba.initial {
+            Vec::new()
+        } else {
+            match path_letters(ba, ba.initial, q, n, exclusive, rng) {
+                Some(p) => p,
+                None => continue,
+            }
+        };
+        return Some((prefix, cycle));
+    }
+    None
 }
 
 fn check_well_formed(ba: &Buchi, f: &Formula) {
@@ -144,19 +306,12 @@ fn random_formulas_agree_with_lasso_evaluator_exclusive() {
     cross_check("exclusive cross-check", 0x5eed_0002, formulas(10_000), true);
 }
 
-fn corpus_path() -> Option<std::path::PathBuf> {
-    let p =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/spot-randltl.txt");
-    p.exists().then_some(p)
-}
-
 #[test]
 fn every_corpus_formula_translates() {
-    let Some(path) = corpus_path() else {
-        println!("../shared/corpus/spot-randltl.txt is not present: corpus test skipped");
-        return;
-    };
-    let text = std::fs::read_to_string(&path).expect("corpus readable");
+    // The shipped copy of shared/corpus/spot-randltl.txt (tests/ltl.rs checks
+    // that the two are the same), so the test never skips.
+    let text = nngtl::generate::SHIPPED_CORPUS;
+    assert!(text.lines().count() > 29_000, "the whole corpus");
     let mut count = 0usize;
     let mut states = [0usize; 2];
     for (i, line) in text.lines().enumerate() {
@@ -183,12 +338,10 @@ fn every_corpus_formula_translates() {
         count += 1;
     }
     println!(
-        "corpus {}: {count} formulas translated, {} states in total, {} with --exclusive",
-        path.display(),
-        states[0],
-        states[1]
+        "corpus: {count} formulas translated, {} states in total, {} with --exclusive",
+        states[0], states[1]
     );
-    assert!(count > 0);
+    assert!(count > 29_000, "only {count} corpus formulas");
 }
 
 #[test]

@@ -573,14 +573,9 @@ fn print_parse_round_trips_on_random_formulas() {
 
 #[test]
 fn corpus_formulas_parse_and_round_trip() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/spot-randltl.txt");
-    let Ok(text) = std::fs::read_to_string(&path) else {
-        println!(
-            "skipped: the corpus {} is absent (../shared is not checked out)",
-            path.display()
-        );
-        return;
-    };
+    // The shipped copy: the same bytes as shared/corpus (next test).
+    let text = nngtl::generate::SHIPPED_CORPUS;
+    assert!(text.lines().count() > 29_000, "the whole corpus");
     let allowed = names(7);
     let mut count = 0;
     for (line_no, line) in text.lines().enumerate() {
@@ -1142,4 +1137,25 @@ fn random_lassos() {
     }
     let (_, cyc) = random::random_lasso(&mut rng, 0, 0, 0);
     assert_eq!(cyc, [0]);
+}
+
+#[test]
+fn shipped_corpus_is_the_shared_one() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/corpus/spot-randltl.txt");
+    match std::fs::read_to_string(&path) {
+        Ok(text) => assert!(
+            text == nngtl::generate::SHIPPED_CORPUS,
+            "data/spot-randltl.txt differs from {}",
+            path.display()
+        ),
+        // Under CI the shared folder must be there: a missing one is a
+        // broken checkout, not a reason to pass.
+        Err(e) if std::env::var_os("CI").is_some_and(|v| v == "true") => {
+            panic!("CI=true but {} cannot be read: {e}", path.display())
+        }
+        Err(e) => println!(
+            "skipped: {} cannot be read ({e}); under CI=true this fails",
+            path.display()
+        ),
+    }
 }

@@ -12,6 +12,7 @@ use nngtl::planner::plan::PlanFile;
 use nngtl::planner::{Budget, NoopObserver, Planner};
 use nngtl::task::{Strategy, problem_of};
 use nngtl::workspace::Scenario;
+use rand::{Rng, SeedableRng};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -47,6 +48,71 @@ fn plan_file(
     )
 }
 
+/// What [`second_judge`] saw.
+#[derive(Debug, Default)]
+struct Judged {
+    plans: usize,
+    mutants_accepted: usize,
+    mutants_rejected: usize,
+}
+
+/// Judges a checked plan's trace again with the formula's Büchi automaton (a
+/// structurally different evaluator than `check`'s lasso evaluator), then two
+/// mutants of it (one letter changed) with both; they must agree.
+fn second_judge(formula: &str, v: &nngtl::check::Verdict, rng: &mut impl Rng, j: &mut Judged) {
+    let f = nngtl::ltl::parse(formula).expect("formula");
+    let ba = nngtl::buchi::translate(&f, &nngtl::buchi::TranslateOptions::default())
+        .expect("translates");
+    // Letters over check's propositions -> letters over the automaton's.
+    let remap = |w: &[u64]| -> Vec<u64> {
+        w.iter()
+            .map(|&l| {
+                let mut out = 0u64;
+                for (i, p) in v.props.iter().enumerate() {
+                    if l >> i & 1 == 1
+                        && let Some(k) = ba.props.iter().position(|q| q == p)
+                    {
+                        out |= 1 << k;
+                    }
+                }
+                out
+            })
+            .collect()
+    };
+    assert!(
+        ba.accepts_lasso(&remap(&v.prefix_word), &remap(&v.cycle_word)),
+        "`{formula}`: check accepted {:?} ({:?})^w, the automaton rejects it",
+        v.prefix_trace,
+        v.cycle_trace
+    );
+    j.plans += 1;
+    let n = v.props.len();
+    for _ in 0..2 {
+        let (mut pre, mut cyc) = (v.prefix_word.clone(), v.cycle_word.clone());
+        let k = rng.random_range(0..pre.len() + cyc.len());
+        let letter = match rng.random_range(0..=n) {
+            0 => 0,
+            i => 1u64 << (i - 1),
+        };
+        if k < pre.len() {
+            pre[k] = letter;
+        } else {
+            cyc[k - pre.len()] = letter;
+        }
+        let by_check = nngtl::ltl::lasso::holds(&f, &v.props, &pre, &cyc).expect("lasso");
+        let by_automaton = ba.accepts_lasso(&remap(&pre), &remap(&cyc));
+        assert_eq!(
+            by_check, by_automaton,
+            "`{formula}`: the judges disagree on a mutant {pre:?} ({cyc:?})^w"
+        );
+        if by_check {
+            j.mutants_accepted += 1;
+        } else {
+            j.mutants_rejected += 1;
+        }
+    }
+}
+
 #[test]
 fn generated_scenarios_every_plan_passes_check() {
     let seed = 2024;
@@ -56,22 +122,32 @@ fn generated_scenarios_every_plan_passes_check() {
     let scenarios = generate(SHIPPED_CORPUS, count, seed).expect("generate");
     assert_eq!(scenarios.len(), count);
     let mut records = Vec::new();
+    let mut judged = Judged::default();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     for (_, sc) in &scenarios {
         for strategy in Strategy::MODEL_FREE {
             let rec = run_one(sc, strategy, seed, budget, f64::INFINITY, None);
-            if let Some(plan) = &rec.plan
-                && let Err(e) = check_plan(&sc.workspace, &sc.formula, plan)
-            {
-                panic!(
-                    "{} ({}) with {strategy}: the planner's plan fails check: {e}\n{}",
-                    sc.name,
-                    sc.formula,
-                    serde_json::to_string(plan).unwrap_or_default()
-                );
+            if let Some(plan) = &rec.plan {
+                match check_plan(&sc.workspace, &sc.formula, plan) {
+                    Ok(v) => second_judge(&sc.formula, &v, &mut rng, &mut judged),
+                    Err(e) => panic!(
+                        "{} ({}) with {strategy}: the planner's plan fails check: {e}\n{}",
+                        sc.name,
+                        sc.formula,
+                        serde_json::to_string(plan).unwrap_or_default()
+                    ),
+                }
             }
             records.push(rec);
         }
     }
+    eprintln!("second judge: {judged:?}");
+    // Both judges saw accepted and rejected words, so agreement means something.
+    assert!(judged.plans > 300, "{judged:?}");
+    assert!(
+        judged.mutants_accepted > 50 && judged.mutants_rejected > 50,
+        "{judged:?}"
+    );
     for strategy in Strategy::MODEL_FREE {
         let s = summarize(&records, strategy, None);
         eprintln!(

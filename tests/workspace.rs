@@ -1130,39 +1130,3 @@ fn next_waypoint_to_region_centroids_uses_trees() {
         }
     }
 }
-
-#[test]
-fn segment_ok_speed() {
-    // Not a benchmark: prints the per-call cost on generated workspaces
-    // (debug build of this crate) so regressions are visible in the log.
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let ws = random_workspace(&mut rng);
-    let g = Geometry::new(&ws, vec![true; 7]);
-    let pts: Vec<Point> = (0..2000).map(|_| ws.sample_free(&mut rng)).collect();
-    let t = std::time::Instant::now();
-    let mut n_ok = 0usize;
-    for w in pts.windows(2) {
-        for k in 0..50 {
-            let b = p(
-                (w[0].x + (w[1].x - w[0].x) * k as f64 / 50.0).clamp(0.0, 1.0),
-                w[0].y + (w[1].y - w[0].y) * k as f64 / 50.0,
-            );
-            n_ok += g.segment_ok(&w[0], &b) as usize;
-        }
-    }
-    let calls = 1999 * 50;
-    eprintln!(
-        "segment_ok: {:.0} ns/call over {calls} calls ({n_ok} ok)",
-        t.elapsed().as_nanos() as f64 / calls as f64
-    );
-    let vg = VisibilityGraph::new(&ws);
-    let t = std::time::Instant::now();
-    for (i, from) in pts.iter().enumerate() {
-        let to = ws.regions[i % 7].polygon.centroid();
-        let _ = vg.next_waypoint(from, &to);
-    }
-    eprintln!(
-        "next_waypoint: {:.0} ns/call",
-        t.elapsed().as_nanos() as f64 / pts.len() as f64
-    );
-}

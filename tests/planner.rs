@@ -701,3 +701,117 @@ fn unbacked_propositions_are_refused_unless_allowed() {
     let plan = plan_file(&sc, Strategy::Biased, 1, 20_000, 0);
     check_plan(&sc.workspace, &sc.formula, &plan).expect("l9 is never true: the plan is valid");
 }
+
+/// Checks the growing tree after every iteration against a fresh
+/// recomputation from the problem (never the tree's own bookkeeping): each
+/// node's label is its point's, its state a successor of its parent's for the
+/// parent's label, its segment allowed (or of length 0: the stutter closure),
+/// its cost its parent's plus the edge length, and no parent chain loops.
+struct InvariantProbe<'p> {
+    problem: &'p nngtl::planner::Problem,
+    iterations: u64,
+    nodes_checked: u64,
+    stutter_edges: u64,
+    rewired: u64,
+}
+
+impl nngtl::planner::Observer for InvariantProbe<'_> {
+    fn rewired(&mut self, _ev: &nngtl::planner::observer::Rewired) {
+        self.rewired += 1;
+    }
+
+    fn iteration_done(
+        &mut self,
+        ev: &nngtl::planner::observer::IterationDone,
+    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+        self.iterations += 1;
+        let p = self.problem;
+        let nodes = ev.tree.nodes();
+        let n = nodes.len();
+        let mut fresh: Vec<Option<f64>> = vec![None; n];
+        fresh[0] = Some(0.0);
+        assert!(nodes[0].parent.is_none() && nodes[0].cost == 0.0, "root");
+        for i in 0..n {
+            let node = &nodes[i];
+            assert_eq!(node.letter, p.letter_at(&node.point), "node {i}: label");
+            // Walk up to the first node with a fresh cost; no more than n steps.
+            let mut chain = vec![i];
+            while fresh[*chain.last().expect("non-empty")].is_none() {
+                let at = *chain.last().expect("non-empty");
+                let parent = nodes[at].parent.expect("only the root has no parent");
+                chain.push(parent);
+                assert!(chain.len() <= n + 1, "node {i}: its parent chain loops");
+            }
+            let mut cost = fresh[*chain.last().expect("non-empty")].expect("fresh");
+            for w in chain.windows(2).rev() {
+                let (child, parent) = (&nodes[w[0]], &nodes[w[1]]);
+                cost += (child.point - parent.point).norm();
+                fresh[w[0]] = Some(cost);
+            }
+            if let Some(pid) = node.parent {
+                let parent = &nodes[pid];
+                assert!(
+                    p.automaton
+                        .has_transition(parent.state, parent.letter, node.state),
+                    "node {i}: no transition {} -{}-> {}",
+                    parent.state,
+                    parent.letter,
+                    node.state
+                );
+                if parent.point == node.point {
+                    self.stutter_edges += 1;
+                } else {
+                    assert!(
+                        p.segment_ok(&parent.point, &node.point),
+                        "node {i}: its segment breaks the transition rule"
+                    );
+                }
+                let f = fresh[i].expect("computed");
+                assert!(
+                    (node.cost - f).abs() <= 1e-9 * (1.0 + f),
+                    "node {i}: cost {} but the path from the root is {f}",
+                    node.cost
+                );
+            }
+            self.nodes_checked += 1;
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+#[test]
+fn tree_invariants_hold_after_every_iteration() {
+    let scenarios = generate(SHIPPED_CORPUS, 12, 77).expect("generate");
+    let mut total = (0u64, 0u64, 0u64, 0u64);
+    for (_, sc) in &scenarios {
+        let problem = problem_of(sc, None).expect("problem");
+        for strategy in Strategy::MODEL_FREE {
+            let probe = InvariantProbe {
+                problem: &problem,
+                iterations: 0,
+                nodes_checked: 0,
+                stutter_edges: 0,
+                rewired: 0,
+            };
+            let budget = Budget {
+                max_iterations: 600,
+                refine: 300,
+                max_suffix_trees: 2,
+            };
+            let sampler = strategy.sampler(&problem, None).expect("sampler");
+            let mut planner = Planner::new(&problem, sampler, probe, 3, budget);
+            let _ = planner.run();
+            let probe = planner.into_observer();
+            total.0 += probe.iterations;
+            total.1 += probe.nodes_checked;
+            total.2 += probe.stutter_edges;
+            total.3 += probe.rewired;
+        }
+    }
+    eprintln!(
+        "invariants: {} iterations, {} node checks, {} stutter edges seen, {} rewirings",
+        total.0, total.1, total.2, total.3
+    );
+    // The runs exercised what the invariants are about.
+    assert!(total.0 > 5_000 && total.2 > 0 && total.3 > 100, "{total:?}");
+}

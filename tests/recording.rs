@@ -827,6 +827,7 @@ fn synthetic_events_without_a_problem() {
         }
         let _ = recorder.iteration_done(&IterationDone {
             phase: Phase::Prefix,
+            tree: &tree,
             iteration: it,
             tree_size: tree.len(),
             best_cost: None,

@@ -922,6 +922,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         }
         self.observer.iteration_done(&IterationDone {
             phase: run.phase,
+            tree: &run.tree,
             iteration: self.iteration,
             tree_size: run.tree.len(),
             best_cost: run.best_goal().map(|g| g.1),

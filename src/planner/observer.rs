@@ -89,11 +89,14 @@ pub struct GoalFound {
     pub first: bool,
 }
 
-/// The end of an iteration, with running figures for time series.
+/// The end of an iteration, with running figures for time series and the
+/// growing tree lent for inspection (tests check its invariants on it).
 #[derive(Debug)]
-pub struct IterationDone {
+pub struct IterationDone<'a> {
     /// Which tree.
     pub phase: Phase,
+    /// The growing tree as it is now.
+    pub tree: &'a super::tree::Tree,
     /// Global iteration counter.
     pub iteration: u64,
     /// Nodes in the growing tree.

@@ -815,3 +815,86 @@ fn tree_invariants_hold_after_every_iteration() {
     // The runs exercised what the invariants are about.
     assert!(total.0 > 5_000 && total.2 > 0 && total.3 > 100, "{total:?}");
 }
+
+/// Counts what a run with failing suffix trees does.
+#[derive(Default)]
+struct ResumeProbe {
+    resumed: u64,
+    suffix_trees: u64,
+    prefix_goals_after_resume: u64,
+    in_resumed_prefix: bool,
+    prefix_iterations: u64,
+}
+
+impl nngtl::planner::Observer for ResumeProbe {
+    fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) {
+        match ev.phase {
+            nngtl::planner::Phase::Prefix if ev.resumed => {
+                self.resumed += 1;
+                self.in_resumed_prefix = true;
+                assert!(ev.tree.len() > 1, "a resumed tree comes with its nodes");
+            }
+            nngtl::planner::Phase::Prefix => {}
+            nngtl::planner::Phase::Suffix(_) => {
+                self.suffix_trees += 1;
+                self.in_resumed_prefix = false;
+            }
+        }
+    }
+    fn goal_found(&mut self, ev: &nngtl::planner::observer::GoalFound) {
+        if self.in_resumed_prefix && ev.phase == nngtl::planner::Phase::Prefix {
+            self.prefix_goals_after_resume += 1;
+        }
+    }
+    fn iteration_done(
+        &mut self,
+        ev: &nngtl::planner::observer::IterationDone,
+    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+        if ev.phase == nngtl::planner::Phase::Prefix {
+            self.prefix_iterations += 1;
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+#[test]
+fn failed_suffixes_resume_the_prefix_tree() {
+    // The patrol's suffix needs a real cycle around a wall; with 150
+    // iterations per tree most suffix trees fail, and the prefix tree must
+    // then grow on for further goals instead of giving up.
+    let sc = shipped("patrol.toml");
+    let problem = problem_of(&sc, None).expect("problem");
+    let mut resumed_runs = 0;
+    for seed in 0..6 {
+        let budget = Budget {
+            max_iterations: 150,
+            refine: 0,
+            max_suffix_trees: 0,
+        };
+        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let mut planner = Planner::new(&problem, sampler, ResumeProbe::default(), seed, budget);
+        let out = planner.run();
+        let probe = planner.into_observer();
+        if probe.resumed > 0 {
+            resumed_runs += 1;
+            assert!(probe.suffix_trees >= 2, "seed {seed}: a suffix per goal");
+            // It resumed only with budget left, and found another goal each time
+            // (or used the prefix budget up).
+            assert!(
+                probe.prefix_goals_after_resume >= 1 || probe.prefix_iterations >= 150,
+                "seed {seed}"
+            );
+        }
+        match out {
+            Ok(o) => {
+                let file = PlanFile::new(&sc.name, &sc.formula, "uniform", seed, &o.plan, &o.stats);
+                check_plan(&sc.workspace, &sc.formula, &file).expect("valid plan");
+            }
+            // Giving up only once the prefix budget is spent.
+            Err(e) => {
+                assert!(probe.prefix_iterations >= 150, "seed {seed}: {e}");
+            }
+        }
+    }
+    assert!(resumed_runs > 0, "no run needed a resumed prefix tree");
+}

@@ -218,7 +218,22 @@ impl Probe {
 
 impl Observer for Probe {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        let tree = Tree::new(ev.root.clone(), self.num_states, self.min, self.max);
+        let mut tree = Tree::new(ev.root.clone(), self.num_states, self.min, self.max);
+        // A resumed tree comes with every node it has (parents before children
+        // need not hold after rewiring: add all, then set the parents).
+        if ev.resumed {
+            for n in &ev.tree.nodes()[1..] {
+                tree.add(Node {
+                    parent: Some(0),
+                    ..n.clone()
+                });
+            }
+            for (id, n) in ev.tree.nodes().iter().enumerate().skip(1) {
+                if let Some(p) = n.parent {
+                    tree.rewire(id, p, n.cost);
+                }
+            }
+        }
         self.trees.push((ev.phase, tree));
         self.snap(ev.iteration);
     }
@@ -785,6 +800,8 @@ fn synthetic_events_without_a_problem() {
         iteration: 0,
         root: &root,
         cycle_state: None,
+        tree: &tree,
+        resumed: false,
     });
     expected.insert(0, tree.nodes().to_vec());
     // A chain 0 <- 1 <- 2 <- ... <- 9, one node per iteration.

@@ -27,6 +27,10 @@ pub struct PlannerConfig {
     pub distance_sd: f64,
     /// Standard deviation of the biased sample's heading, in radians.
     pub heading_sd: f64,
+    /// Suffix trees to grow at most, one per prefix goal in the order of
+    /// `lambda * prefix + (1 - lambda) * (a lower bound of the suffix)`;
+    /// 0 means every prefix goal.
+    pub max_suffix_trees: usize,
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
     pub allow_unbacked: bool,
@@ -75,6 +79,7 @@ impl Default for PlannerConfig {
             lambda: 0.2,
             max_iterations: 4000,
             max_seconds: 200.0,
+            max_suffix_trees: 8,
             step_size: 0.8,
             p_closest: 0.9,
             y_rand: 0.8,

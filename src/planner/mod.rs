@@ -122,7 +122,7 @@ impl Budget {
         Budget {
             max_iterations: cfg.max_iterations as u64,
             refine: 0,
-            max_suffix_trees: 8,
+            max_suffix_trees: cfg.max_suffix_trees,
         }
     }
 }
@@ -346,6 +346,26 @@ impl Problem {
         &self.letter_regions[l]
     }
 
+    /// The Euclidean distance from `p` to the nearest point with letter `l`
+    /// (0 when `p` has it; for letter 0, the way out of `p`'s region;
+    /// infinite when no point has it): a lower bound of any path's length.
+    pub fn distance_to_letter(&self, p: &Point, l: Letter) -> f64 {
+        if self.letter_at(p) == l {
+            return 0.0;
+        }
+        let regions = &self.workspace.regions;
+        if l == 0 {
+            return self
+                .workspace
+                .region_at(p)
+                .map_or(0.0, |r| regions[r].polygon.boundary_distance(p));
+        }
+        self.letter_regions[l]
+            .iter()
+            .map(|&r| regions[r].polygon.boundary_distance(p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// The transition rule of the paper: no obstacle, at most one relevant boundary crossing.
     pub fn segment_ok(&self, a: &Point, b: &Point) -> bool {
         self.rule.segment_ok(a, b)
@@ -515,6 +535,8 @@ struct TreeRun {
     first: Option<TreeStats>,
     /// A suffix whose root loops on its own label needs no tree.
     trivial: bool,
+    /// When the tree started (its clock: `TreeStats::seconds`).
+    started: Instant,
 }
 
 impl TreeRun {
@@ -643,7 +665,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             parent: None,
             cost: 0.0,
         };
-        let prefix = self.grow(Phase::Prefix, root, None)?;
+        let mut prefix = self.grow(Phase::Prefix, root, None)?;
         let prefix_inference_seconds = self.inference_seconds;
         let Some(prefix_first) = prefix.first.clone() else {
             return Err(PlanError::PrefixBudget {
@@ -651,60 +673,94 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 nodes: prefix.tree.len(),
             });
         };
-        let mut goals: Vec<(NodeId, f64)> = prefix
-            .goals
-            .iter()
-            .map(|&g| (g, prefix.goal_cost(g)))
-            .collect();
-        goals.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        goals.truncate(self.budget.max_suffix_trees.max(1));
+        // Every prefix goal is a candidate, cheapest first by `lambda * pre`
+        // plus a lower bound of the suffix's share; at most
+        // `max_suffix_trees` suffix trees (the `[planner]` key; 0: no limit).
+        // When every suffix fails, the prefix tree resumes for another goal.
         let lambda = problem.config.lambda;
+        let limit = match self.budget.max_suffix_trees {
+            0 => usize::MAX,
+            n => n,
+        };
+        let mut tried: Vec<NodeId> = Vec::new();
         let mut best: Option<(f64, Plan, TreeStats)> = None;
-        for (k, &(g, pre_cost)) in goals.iter().enumerate() {
-            let gnode = prefix.tree.node(g).clone();
-            let root = Node {
-                parent: None,
-                cost: 0.0,
-                ..gnode.clone()
-            };
-            let suffix = self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point)))?;
-            let Some(first) = suffix.first.clone() else {
-                continue;
-            };
-            let (suffix_points, suffix_states, suf_cost) = if suffix.trivial {
-                (vec![gnode.point], vec![gnode.state], 0.0)
-            } else {
-                let Some((sg, c)) = suffix.best_goal() else {
+        loop {
+            let mut candidates: Vec<(NodeId, f64, f64)> = prefix
+                .goals
+                .iter()
+                .filter(|g| !tried.contains(g))
+                .map(|&g| {
+                    let pre = prefix.goal_cost(g);
+                    let lb = self.suffix_lower_bound(prefix.tree.node(g));
+                    (g, pre, lambda * pre + (1.0 - lambda) * lb)
+                })
+                .collect();
+            candidates.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
+            for (g, pre_cost, key) in candidates {
+                if tried.len() >= limit
+                    || best.as_ref().is_some_and(|(t, _, _)| key >= *t)
+                    || (self.budget.refine == 0 && best.is_some())
+                {
+                    break;
+                }
+                let k = tried.len();
+                tried.push(g);
+                let gnode = prefix.tree.node(g).clone();
+                let root = Node {
+                    parent: None,
+                    cost: 0.0,
+                    ..gnode.clone()
+                };
+                let suffix = self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point)))?;
+                let Some(first) = suffix.first.clone() else {
                     continue;
                 };
-                let path = suffix.tree.path_to(sg);
-                let mut pts: Vec<Point> = path.iter().map(|&i| suffix.tree.node(i).point).collect();
-                let mut sts: Vec<StateId> =
-                    path.iter().map(|&i| suffix.tree.node(i).state).collect();
-                pts.push(gnode.point);
-                sts.push(gnode.state);
-                (pts, sts, c)
-            };
-            let total = lambda * pre_cost + (1.0 - lambda) * suf_cost;
-            if best.as_ref().is_none_or(|(t, _, _)| total < *t) {
-                let path = prefix.tree.path_to(g);
-                let plan = Plan {
-                    prefix: path.iter().map(|&i| prefix.tree.node(i).point).collect(),
-                    prefix_states: path.iter().map(|&i| prefix.tree.node(i).state).collect(),
-                    suffix: suffix_points,
-                    suffix_states,
-                    prefix_cost: pre_cost,
-                    suffix_cost: suf_cost,
-                    lambda,
-                    total,
+                let (suffix_points, suffix_states, suf_cost) = if suffix.trivial {
+                    (vec![gnode.point], vec![gnode.state], 0.0)
+                } else {
+                    let Some((sg, c)) = suffix.best_goal() else {
+                        continue;
+                    };
+                    let path = suffix.tree.path_to(sg);
+                    let mut pts: Vec<Point> =
+                        path.iter().map(|&i| suffix.tree.node(i).point).collect();
+                    let mut sts: Vec<StateId> =
+                        path.iter().map(|&i| suffix.tree.node(i).state).collect();
+                    pts.push(gnode.point);
+                    sts.push(gnode.state);
+                    (pts, sts, c)
                 };
-                self.observer.plan_improved(self.iteration, &plan);
-                best = Some((total, plan, first));
+                let total = lambda * pre_cost + (1.0 - lambda) * suf_cost;
+                if best.as_ref().is_none_or(|(t, _, _)| total < *t) {
+                    let path = prefix.tree.path_to(g);
+                    let plan = Plan {
+                        prefix: path.iter().map(|&i| prefix.tree.node(i).point).collect(),
+                        prefix_states: path.iter().map(|&i| prefix.tree.node(i).state).collect(),
+                        suffix: suffix_points,
+                        suffix_states,
+                        prefix_cost: pre_cost,
+                        suffix_cost: suf_cost,
+                        lambda,
+                        total,
+                    };
+                    self.observer.plan_improved(self.iteration, &plan);
+                    best = Some((total, plan, first));
+                }
             }
-            if self.budget.refine == 0 {
+            if best.is_some()
+                || tried.len() >= limit
+                || prefix.iterations >= self.budget.max_iterations
+            {
+                break;
+            }
+            // Every suffix failed for the goals found so far: look for another.
+            let before = prefix.goals.len();
+            self.resume(&mut prefix)?;
+            if prefix.goals.len() == before {
                 break;
             }
         }
+        let goals = tried;
         let iterations = self.budget.max_iterations;
         let Some((_, plan, suffix_first)) = best else {
             return Err(PlanError::SuffixBudget {
@@ -783,12 +839,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             iterations: 0,
             first: None,
             trivial: false,
+            started,
         };
         self.observer.tree_started(&TreeStarted {
             phase,
             iteration: self.iteration,
             root: run.tree.node(0),
             cycle_state: cycle.map(|c| c.0),
+            tree: &run.tree,
+            resumed: false,
         });
         if let Some(p) = &predicted {
             self.inference_seconds += p.seconds;
@@ -825,12 +884,27 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             s.added = added;
             self.scratch = s;
         }
+        self.advance(&mut run, None)?;
+        Ok(run)
+    }
+
+    /// Grows `run` until its first goal plus `refine` iterations, or its
+    /// budget; with `until_goals = Some(g)` (a resumed prefix tree), until it
+    /// holds more than `g` goals or its budget is used up. Ends the tree
+    /// (`tree_finished`).
+    fn advance(&mut self, run: &mut TreeRun, until_goals: Option<usize>) -> Result<(), PlanError> {
+        let started = run.started;
+        let phase = run.phase;
         // Two budgets: `max_iterations` to the first goal, then `refine`
         // more, whatever the first one left (`--refine N` means N).
         let mut extra = 0u64;
         let mut stopped = None;
         loop {
-            if run.first.is_none() {
+            if let Some(g) = until_goals {
+                if run.goals.len() > g || run.iterations >= self.budget.max_iterations {
+                    break;
+                }
+            } else if run.first.is_none() {
                 if run.iterations >= self.budget.max_iterations {
                     break;
                 }
@@ -840,7 +914,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 extra += 1;
                 self.refine_iterations += 1;
             }
-            if let ControlFlow::Break(stop) = self.iterate(&mut run, started) {
+            if let ControlFlow::Break(stop) = self.iterate(run, started) {
                 stopped = Some(stop);
                 break;
             }
@@ -858,8 +932,78 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 iteration: self.iteration,
                 reason: stop.reason,
             }),
-            None => Ok(run),
+            None => Ok(()),
         }
+    }
+
+    /// Resumes the prefix tree after every suffix failed: the sampler
+    /// prepares the tree again (its guidance may have moved on to a suffix
+    /// tree), the observer is told, and the tree grows until a new goal.
+    fn resume(&mut self, run: &mut TreeRun) -> Result<(), PlanError> {
+        let problem = self.problem;
+        let strategy = self.sampler.name();
+        let ctx = SampleContext {
+            problem,
+            tree: &run.tree,
+            phase: run.phase,
+            cycle: run.cycle,
+        };
+        let predicted = self
+            .sampler
+            .tree_started(&ctx)
+            .map_err(|message| PlanError::Sampler { strategy, message })?
+            .cloned();
+        self.observer.tree_started(&TreeStarted {
+            phase: run.phase,
+            iteration: self.iteration,
+            root: run.tree.node(0),
+            cycle_state: None,
+            tree: &run.tree,
+            resumed: true,
+        });
+        if let Some(p) = &predicted {
+            self.inference_seconds += p.seconds;
+            self.observer.nn_predictions(&NnPredictions {
+                phase: run.phase,
+                iteration: self.iteration,
+                heatmap: &p.heatmap,
+                width: crate::nn::encode::GRID,
+                height: crate::nn::encode::GRID,
+                state_probabilities: &p.state_prob,
+            });
+        }
+        let goals = run.goals.len();
+        self.advance(run, Some(goals))
+    }
+
+    /// A lower bound on the suffix cycle of prefix goal `n`: 0 when it can
+    /// stay (its state loops on its label, possibly through the stutter
+    /// closure); otherwise the cycle must read another letter on some cycle
+    /// of the automaton through its state, so it goes to a point with that
+    /// label and back: twice the distance to the nearest such point.
+    fn suffix_lower_bound(&self, n: &Node) -> f64 {
+        let problem = self.problem;
+        let aut = &problem.automaton;
+        let q = n.state;
+        let stays = aut.has_transition(q, n.letter, q)
+            || stutter_states(aut, q, n.letter)
+                .iter()
+                .any(|&p| aut.has_transition(p, n.letter, q));
+        if stays {
+            return 0.0;
+        }
+        let reach = |a: StateId, b: StateId| a == b || aut.rho(a, b) != crate::buchi::UNREACHABLE;
+        let nl = aut.buchi().props.len() + 1;
+        let available = aut.available_letters();
+        let mut best = f64::INFINITY;
+        for l in (0..nl).filter(|&l| l != n.letter && available >> l & 1 == 1) {
+            let on_cycle = (0..aut.num_states())
+                .any(|p| reach(q, p) && aut.successors(p, l).iter().any(|&p2| reach(p2, q)));
+            if on_cycle {
+                best = best.min(problem.distance_to_letter(&n.point, l));
+            }
+        }
+        if best.is_finite() { 2.0 * best } else { 0.0 }
     }
 
     /// A prefix goal: a feasible accepting state at a point from which its

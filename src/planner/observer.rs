@@ -21,6 +21,11 @@ pub struct TreeStarted<'a> {
     pub root: &'a Node,
     /// For a suffix tree: the automaton state the cycle must return to.
     pub cycle_state: Option<usize>,
+    /// The tree: its root alone, or for a resumed tree every node so far.
+    pub tree: &'a super::tree::Tree,
+    /// Whether an earlier tree is growing again (the prefix tree after every
+    /// suffix failed), not a new one.
+    pub resumed: bool,
 }
 
 /// One sample drawn by the sampler.

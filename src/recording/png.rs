@@ -413,14 +413,21 @@ impl TreeCollector {
 
 impl Observer for TreeCollector {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        let r = ev.root;
+        // A resumed tree replaces its earlier copy, whole.
+        if ev.resumed {
+            self.trees.retain(|(p, _)| *p != ev.phase);
+        }
         self.trees.push((
             ev.phase,
-            vec![CollectedNode {
-                point: [r.point.x, r.point.y],
-                parent: None,
-                state: r.state,
-            }],
+            ev.tree
+                .nodes()
+                .iter()
+                .map(|n| CollectedNode {
+                    point: [n.point.x, n.point.y],
+                    parent: n.parent,
+                    state: n.state,
+                })
+                .collect(),
         ));
     }
 

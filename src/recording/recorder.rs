@@ -1007,6 +1007,28 @@ impl Observer for RerunRecorder<'_> {
         t.dirty_flag.push(false);
         t.stale_flag.push(false);
         t.mark(0);
+        // A resumed tree comes back whole: mirror every node it has.
+        if ev.resumed {
+            for (id, n) in ev.tree.nodes().iter().enumerate().skip(1) {
+                let parent = n.parent.map_or(NONE, |p| p as u32);
+                t.nodes.push(MNode {
+                    point: [n.point.x, n.point.y],
+                    state: n.state as u32,
+                    letter: n.letter as u32,
+                    parent,
+                    cost: n.cost,
+                });
+                t.children.push(Vec::new());
+                t.dirty_flag.push(false);
+                t.stale_flag.push(false);
+                t.mark(id as u32);
+            }
+            for (id, n) in ev.tree.nodes().iter().enumerate().skip(1) {
+                if let Some(p) = n.parent {
+                    t.children[p].push(id as u32);
+                }
+            }
+        }
         self.tree = Some(t);
         self.flush_tree();
         let phase = match ev.phase {
@@ -1019,8 +1041,13 @@ impl Observer for RerunRecorder<'_> {
         );
         self.ok(r);
         let mut line = format!(
-            "{} tree started at ({:.3}, {:.3}) in state {}",
+            "{} tree {} at ({:.3}, {:.3}) in state {}",
             phase,
+            if ev.resumed {
+                "resumed (every suffix failed for the goals so far; it grows for another goal), rooted"
+            } else {
+                "started"
+            },
             root.point.x,
             root.point.y,
             self.state_name(root.state)

@@ -156,6 +156,24 @@ impl Polygon {
         Aabb::of_points(&self.vertices)
     }
 
+    /// The distance from `p` to the polygon's boundary (its edges).
+    pub fn boundary_distance(&self, p: &Point) -> f64 {
+        let n = self.vertices.len();
+        (0..n)
+            .map(|i| {
+                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+                let ab = b - a;
+                let len2 = ab.norm_squared();
+                let t = if len2 > 0.0 {
+                    ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (p - (a + ab * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Signed area (positive when counter-clockwise), shoelace formula.
     pub fn signed_area(&self) -> f64 {
         let n = self.vertices.len();

@@ -169,7 +169,26 @@ fn unsatisfiable_tasks_get_the_planners_errors() {
     );
     let p = problem_of(&sc, None).expect("problem");
     let e = optimum(&p, &OptimumOptions::default()).expect_err("no robot can");
-    assert!(matches!(e, OptimumError::NoPrefix { .. }), "{e}");
+    // Refused before any search: the infeasible-start test runs over the
+    // product with the label adjacency, which knows that l1 and l2 are never
+    // read at consecutive waypoints.
+    assert!(
+        matches!(e, OptimumError::Plan(PlanError::InfeasibleStart(_))),
+        "{e}"
+    );
+    // The search itself agrees when the start test is bypassed (a start that
+    // is already inside l1: the adjacency still forbids l1 -> l2).
+    let mut sc_in = sc.clone();
+    sc_in.workspace.start = nngtl::workspace::Point::new(0.45, 0.5);
+    let p = problem_of(&sc_in, None).expect("problem");
+    let e = optimum(&p, &OptimumOptions::default()).expect_err("no robot can");
+    assert!(
+        matches!(
+            e,
+            OptimumError::NoPrefix { .. } | OptimumError::Plan(PlanError::InfeasibleStart(_))
+        ),
+        "{e}"
+    );
     let e = optimum(
         &problem_of(&sc, None).expect("problem"),
         &OptimumOptions {

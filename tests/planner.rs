@@ -898,3 +898,105 @@ fn failed_suffixes_resume_the_prefix_tree() {
     }
     assert!(resumed_runs > 0, "no run needed a resumed prefix tree");
 }
+
+/// Keeps a copy of the prefix tree at a given iteration.
+struct TreeAt {
+    at: u64,
+    tree: Option<nngtl::planner::tree::Tree>,
+}
+
+impl nngtl::planner::Observer for TreeAt {
+    fn iteration_done(
+        &mut self,
+        ev: &nngtl::planner::observer::IterationDone,
+    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+        if ev.phase == nngtl::planner::Phase::Prefix && ev.iteration == self.at {
+            self.tree = Some(ev.tree.clone());
+        }
+        std::ops::ControlFlow::Continue(())
+    }
+}
+
+#[test]
+fn each_biased_step_does_what_the_paper_says() {
+    use nngtl::buchi::UNREACHABLE;
+    use nngtl::sampling::{BiasedSampler, Decision, SampleContext, Sampler};
+    let scenarios = generate(SHIPPED_CORPUS, 20, 31).expect("generate");
+    let (mut draws, mut in_d_min, mut with_succ, mut with_region) = (0, 0, 0, 0);
+    for (_, sc) in &scenarios {
+        let problem = problem_of(sc, None).expect("problem");
+        // A prefix tree as the planner grew it after 60 uniform iterations.
+        let budget = Budget {
+            max_iterations: 60,
+            refine: 0,
+            max_suffix_trees: 1,
+        };
+        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let mut planner = Planner::new(&problem, sampler, TreeAt { at: 60, tree: None }, 1, budget);
+        let _ = planner.run();
+        let Some(tree) = planner.into_observer().tree else {
+            continue; // met before 60 iterations
+        };
+        let ctx = SampleContext {
+            problem: &problem,
+            tree: &tree,
+            phase: nngtl::planner::Phase::Prefix,
+            cycle: None,
+        };
+        let nl = problem.num_letters();
+        let aut = &problem.automaton;
+        let mut biased = BiasedSampler::new(&problem);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..200 {
+            let s = biased.sample(&ctx, &mut rng);
+            let Decision::Biased(d) = &s.decision else {
+                panic!("the biased sampler always explains a draw");
+            };
+            draws += 1;
+            // S-1: a prefix-goal state.
+            assert!(problem.goal_states().contains(&d.accepting));
+            let dist = problem.approach_distances(d.accepting).expect("goal state");
+            let d_of = |i: usize| {
+                let n = tree.node(i);
+                dist[n.state * nl + n.letter]
+            };
+            // S-2: D_min recomputed from the tree; the chosen node is in it
+            // when the p_closest coin says so.
+            let d_min = (0..tree.len()).map(d_of).min().unwrap_or(UNREACHABLE);
+            assert_eq!(d.d_min, d_min);
+            let node = tree.node(d.closest);
+            assert_eq!((d.q_closest, d.letter_closest), (node.state, node.letter));
+            if d.from_d_min && d_min != UNREACHABLE {
+                assert_eq!(d_of(d.closest), d_min, "the node is in D_min");
+                in_d_min += 1;
+            }
+            // S-3: s1 follows q_closest on its own label, s2 follows s1 on some letter.
+            if let Some((s1, s2)) = d.succ {
+                assert!(aut.successors(d.q_closest, d.letter_closest).contains(&s1));
+                let next_ok =
+                    s2 == d.accepting || (0..nl).any(|l| aut.successors(s1, l).contains(&s2));
+                assert!(next_ok, "s2 is a successor of s1");
+                with_succ += 1;
+            }
+            // S-4, S-5: the region carries the letter; the waypoint is the target
+            // when the visibility graph has no path.
+            if let Some(t) = &d.target {
+                if let (Some(r), Some(l)) = (t.region, t.letter) {
+                    assert_eq!(problem.region_letter(r), l, "the region carries the letter");
+                    with_region += 1;
+                }
+                if !t.path {
+                    assert_eq!(t.waypoint, t.point);
+                }
+            }
+            // S-6: a free sample.
+            assert!(problem.workspace.is_free(&s.point));
+        }
+    }
+    eprintln!(
+        "{draws} draws: {in_d_min} from D_min, {with_succ} with S-3, {with_region} with a region"
+    );
+    assert!(
+        draws >= 2000 && in_d_min > draws / 2 && with_succ > draws / 3 && with_region > draws / 4
+    );
+}

@@ -14,7 +14,8 @@ pub struct PlannerConfig {
     /// Reserved: a wall-clock budget in seconds. Runs stop on iteration budgets
     /// only, so that they are deterministic; this value is checked and recorded.
     pub max_seconds: f64,
-    /// Steering step size as a fraction of the workspace width (0.8 in the unit square).
+    /// Steering step size as a fraction of the workspace's length scale, the
+    /// square root of its free area ([`crate::planner::Problem::length_scale`]).
     pub step_size: f64,
     /// Probability of picking `q_closest` among the tree nodes closest (in the
     /// automaton) to the chosen accepting state (biased sampling, S-2).
@@ -23,7 +24,8 @@ pub struct PlannerConfig {
     pub y_rand: f64,
     /// Probability of following the networks' predictions (NN-guided, C-1).
     pub alpha: f64,
-    /// Standard deviation of the biased sample's distance, as a fraction of the workspace width.
+    /// Standard deviation of the biased sample's distance, as a fraction of the
+    /// workspace's length scale (the square root of its free area).
     pub distance_sd: f64,
     /// Standard deviation of the biased sample's heading, in radians.
     pub heading_sd: f64,

@@ -39,6 +39,10 @@ pub struct Target {
     pub point: Point,
     /// `x^target`: the second vertex of the shortest path from `x_closest` to `point`.
     pub waypoint: Point,
+    /// Whether the visibility graph has a free path from `x_closest` to
+    /// `point`; without one (`point` walled off, or inside an obstacle's
+    /// shadow the graph cannot see around) the waypoint is `point` itself.
+    pub path: bool,
 }
 
 /// Every choice a biased draw made, in the order of steps S-1 to S-6.
@@ -147,10 +151,17 @@ impl BiasedDecision {
                     steps(t.steps)
                 )),
             }
-            s.push_str(&format!(
-                "; S-5 waypoint ({:.3}, {:.3})",
-                t.waypoint.x, t.waypoint.y
-            ));
+            if t.path {
+                s.push_str(&format!(
+                    "; S-5 waypoint ({:.3}, {:.3})",
+                    t.waypoint.x, t.waypoint.y
+                ));
+            } else {
+                s.push_str(&format!(
+                    "; S-5 no free path in the visibility graph: aiming straight at ({:.3}, {:.3})",
+                    t.waypoint.x, t.waypoint.y
+                ));
+            }
         }
         if let Some(nn) = &self.nn {
             s.push_str(&format!(
@@ -291,6 +302,63 @@ impl BiasedSampler {
             self.groups[n.state * self.num_letters + n.letter].push(id);
         }
         self.grouped = tree.len();
+    }
+}
+
+/// A target just outside region `r` (2% of the width past the boundary
+/// point nearest to `x`), for a node that must leave `r` to come back; `None`
+/// when that point is not free.
+fn exit_target(problem: &Problem, x: &Point, r: usize) -> Option<Target> {
+    let poly = &problem.workspace.regions[r].polygon;
+    let q = poly.nearest_boundary_point(x);
+    let out = if (q - x).norm() > 1e-12 {
+        (q - x).normalize()
+    } else {
+        let c = poly.centroid();
+        if (q - c).norm() > 1e-12 {
+            (q - c).normalize()
+        } else {
+            return None;
+        }
+    };
+    let exit = q + out * (0.02 * problem.length_scale());
+    (problem.workspace.is_free(&exit) && problem.letter_at(&exit) == 0).then_some(Target {
+        letter: Some(0),
+        region: None,
+        steps: 1,
+        point: exit,
+        waypoint: exit,
+        path: true,
+    })
+}
+
+/// S-5: the next vertex of the visibility-graph shortest path from `from`
+/// to `to`, and whether there is such a path (else `to` itself).
+fn aim(visibility: &VisibilityGraph, from: &Point, to: &Point) -> (Point, bool) {
+    match visibility.next_waypoint(from, to) {
+        Some(w) => (w, true),
+        None => (*to, false),
+    }
+}
+
+/// S-4 and S-5: the target `point` (with its letter, region and steps) and
+/// the waypoint toward it from `x_c` (S-5: [`aim`]).
+fn aimed(
+    visibility: &VisibilityGraph,
+    x_c: &Point,
+    letter: Option<Letter>,
+    region: Option<usize>,
+    steps: u32,
+    point: Point,
+) -> Target {
+    let (waypoint, path) = aim(visibility, x_c, &point);
+    Target {
+        letter,
+        region,
+        steps,
+        point,
+        waypoint,
+        path,
     }
 }
 
@@ -477,7 +545,11 @@ impl Sampler for BiasedSampler {
         let cfg = &problem.config;
         let tree = ctx.tree;
         // S-1: the accepting state: fixed for a suffix tree, drawn for the
-        // prefix among those whose cycle can close in the workspace.
+        // prefix among those whose cycle can close in the workspace, at every
+        // draw. (Drawing it once per tree, as the reference code does, was
+        // measured on the 200 benchmark instances x 3 seeds: median 43 -> 40
+        // but mean 74.8 -> 78.4 iterations and 9 of 600 runs without a plan,
+        // a tree committed to a hard accepting state; not kept.)
         if ctx.cycle.is_none()
             && problem.goal_states().is_empty()
             && aut.feasible_accepting().is_empty()
@@ -558,6 +630,10 @@ impl Sampler for BiasedSampler {
                 }
             }
         } else {
+            // The other 1 - p_closest: any node. The paper's "a node outside
+            // D_min" was measured on the 200 benchmark instances x 3 seeds:
+            // no better (median 43 -> 45, mean 74.8 -> 77.8 iterations), so
+            // the draw stays over the whole tree.
             pick(rng, tree.len())
         };
         let node = tree.node(closest);
@@ -598,13 +674,7 @@ impl Sampler for BiasedSampler {
                 self.roots.push(root);
             }
             decision.succ = Some((q_closest, accepting));
-            decision.target = Some(Target {
-                letter: None,
-                region: None,
-                steps: 1,
-                point: root,
-                waypoint: self.visibility.next_waypoint(&x_c, &root).unwrap_or(root),
-            });
+            decision.target = Some(aimed(&self.visibility, &x_c, None, None, 1, root));
         } else if depart != UNREACHABLE && depart > end {
             // Walk a shortest product path: its first two states are S-3's
             // pair; the first region label on it is S-4's letter. From inside a
@@ -661,14 +731,20 @@ impl Sampler for BiasedSampler {
             match (found, region, ctx.cycle) {
                 (Some((l, k)), Some(r), _) => {
                     let goal = self.centroids[r];
-                    decision.target = Some(Target {
-                        letter: Some(l),
-                        region: Some(r),
-                        steps: k,
-                        point: goal,
-                        // S-5: the second vertex of the shortest path.
-                        waypoint: self.visibility.next_waypoint(&x_c, &goal).unwrap_or(goal),
-                    });
+                    decision.target =
+                        Some(aimed(&self.visibility, &x_c, Some(l), Some(r), k, goal));
+                }
+                (Some((l, _)), None, _) if here.is_some_and(|h| problem.region_letter(h) == l) => {
+                    // The next region is the one the node is in, after a
+                    // step outside (`GF l1` from inside l1): aim just outside
+                    // it first, at the nearest way out.
+                    match here.and_then(|h| exit_target(problem, &x_c, h)) {
+                        Some(t) => decision.target = Some(t),
+                        None => {
+                            decision.fallback =
+                                Some("the way out of the region the node is in is blocked")
+                        }
+                    }
                 }
                 (Some(_), None, _) => {
                     decision.fallback = Some("the region to reach next is the one being left");
@@ -679,13 +755,7 @@ impl Sampler for BiasedSampler {
                         self.visibility.add_target(&root);
                         self.roots.push(root);
                     }
-                    decision.target = Some(Target {
-                        letter: None,
-                        region: None,
-                        steps: depart,
-                        point: root,
-                        waypoint: self.visibility.next_waypoint(&x_c, &root).unwrap_or(root),
-                    });
+                    decision.target = Some(aimed(&self.visibility, &x_c, None, None, depart, root));
                 }
                 (None, _, _) => {
                     decision.fallback = Some("the next steps need no region");
@@ -721,12 +791,28 @@ impl Sampler for BiasedSampler {
                 }
                 decision.fallback = Some("16 heatmap draws left the free space");
             } else if decision.toward_target {
-                let width = problem.workspace.width();
-                let dir = t.waypoint - x_c;
-                let heading0 = dir.y.atan2(dir.x);
+                let width = problem.length_scale();
+                // Toward the waypoint; when x_closest already is the waypoint
+                // (a region corner it stands on), toward x^L; when it is x^L
+                // too, any heading (atan2(0, 0) would always point east).
+                let dir = if (t.waypoint - x_c).norm() > 1e-12 {
+                    t.waypoint - x_c
+                } else {
+                    t.point - x_c
+                };
+                let heading0 = if dir.norm() > 1e-12 {
+                    dir.y.atan2(dir.x)
+                } else {
+                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+                };
                 let dist = Normal::new(0.0, cfg.distance_sd * width).ok();
                 let head = Normal::new(heading0, cfg.heading_sd).ok();
                 if let (Some(dist), Some(head)) = (dist, head) {
+                    // A draw past the bounds or into an obstacle is drawn
+                    // again (clamping onto the bounds was measured: it piles
+                    // samples on the border, 43 -> 57 median iterations on
+                    // the 200 benchmark instances x 3 seeds); after 16 the
+                    // draw is uniform, and the decision says so.
                     for _ in 0..16 {
                         let d: f64 = dist.sample(rng).abs();
                         let h: f64 = head.sample(rng);

@@ -158,20 +158,30 @@ impl Polygon {
 
     /// The distance from `p` to the polygon's boundary (its edges).
     pub fn boundary_distance(&self, p: &Point) -> f64 {
+        (p - self.nearest_boundary_point(p)).norm()
+    }
+
+    /// The point of the polygon's boundary nearest to `p` (the first vertex
+    /// for a polygon without edges).
+    pub fn nearest_boundary_point(&self, p: &Point) -> Point {
         let n = self.vertices.len();
-        (0..n)
-            .map(|i| {
-                let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
-                let ab = b - a;
-                let len2 = ab.norm_squared();
-                let t = if len2 > 0.0 {
-                    ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                (p - (a + ab * t)).norm()
-            })
-            .fold(f64::INFINITY, f64::min)
+        let mut best = (f64::INFINITY, self.vertices.first().copied().unwrap_or(*p));
+        for i in 0..n {
+            let (a, b) = (self.vertices[i], self.vertices[(i + 1) % n]);
+            let ab = b - a;
+            let len2 = ab.norm_squared();
+            let t = if len2 > 0.0 {
+                ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let q = a + ab * t;
+            let d = (p - q).norm();
+            if d < best.0 {
+                best = (d, q);
+            }
+        }
+        best.1
     }
 
     /// Signed area (positive when counter-clockwise), shoelace formula.

@@ -791,6 +791,12 @@ impl Sampler for BiasedSampler {
                 }
                 decision.fallback = Some("16 heatmap draws left the free space");
             } else if decision.toward_target {
+                // The distance sd is a fraction of the same length scale as
+                // the step (sqrt of the free area, not the width). Measured
+                // against the width, x 3 seeds: 200 instances (seed 2024)
+                // mean 74.6 -> 68.2 iterations, 240 instances (seed 4242)
+                // 122.0 -> 130.8: no clear effect; kept for workspaces that
+                // are not squares.
                 let width = problem.length_scale();
                 // Toward the waypoint; when x_closest already is the waypoint
                 // (a region corner it stands on), toward x^L; when it is x^L

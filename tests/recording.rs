@@ -1354,3 +1354,77 @@ fn live_streaming_to_a_rerun_server() {
             .same_as(&outcome.plan)
     );
 }
+
+/// The blueprint store of a recording: `(entity, component, value)` rows.
+fn blueprint_rows(path: &Path) -> Vec<(String, String, String)> {
+    let file = std::fs::File::open(path).unwrap();
+    let mut db: Option<EntityDb> = None;
+    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = msg.unwrap();
+        if msg.store_id().kind() != rerun::StoreKind::Blueprint {
+            continue;
+        }
+        db.get_or_insert_with(|| EntityDb::new(msg.store_id().clone()))
+            .add_log_msg(&msg)
+            .unwrap();
+    }
+    let db = db.expect("a blueprint");
+    let mut rows = Vec::new();
+    for chunk in db.storage_engine().store().iter_physical_chunks() {
+        let chunk: &Chunk = chunk.as_ref();
+        for (component, column) in chunk.components().iter() {
+            let list = &column.list_array;
+            for row in 0..list.len() {
+                if !list.is_null(row) {
+                    rows.push((
+                        chunk.entity_path().to_string(),
+                        component.to_string(),
+                        format!("{:?}", list.value(row)),
+                    ));
+                }
+            }
+        }
+    }
+    rows
+}
+
+#[test]
+fn the_recording_opens_paused_with_the_panels_collapsed() {
+    let path = tmp("layout.rrd");
+    let p = problem(case_study_buchi());
+    let budget = Budget {
+        max_iterations: 50,
+        refine: 0,
+        max_suffix_trees: 1,
+    };
+    let rec = Recording::save(&path, header(&["biased"])).unwrap();
+    let recorder = rec.recorder(spec("biased", 1, budget), Some(&p));
+    let _ = Planner::new(&p, BiasedSampler::new(&p), recorder, 1, budget).run();
+    rec.finish().unwrap();
+    let rows = blueprint_rows(&path);
+    let find = |entity: &str, component: &str| -> Vec<String> {
+        rows.iter()
+            .filter(|(e, c, _)| e.ends_with(entity) && c.contains(component))
+            .map(|(_, _, v)| v.clone())
+            .collect()
+    };
+    // PlayState: Paused = 1; PanelState: Collapsed = 2 (rerun's enums).
+    let value = |v: &str| -> String { v.split_whitespace().collect::<String>() };
+    let play = find("time_panel", "play_state");
+    assert!(
+        play.iter().any(|v| value(v).contains("[1,]")),
+        "play state {play:?}"
+    );
+    for panel in ["time_panel", "blueprint_panel", "selection_panel"] {
+        let state = find(panel, ":state");
+        assert!(
+            state.iter().any(|v| value(v).contains("[2,]")),
+            "{panel}: {state:?} in {rows:#?}"
+        );
+    }
+    let timeline = find("time_panel", "timeline");
+    assert!(
+        timeline.iter().any(|v| v.contains("iteration")),
+        "{timeline:?}"
+    );
+}

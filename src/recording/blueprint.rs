@@ -10,9 +10,11 @@
 //! `GraphView` does), so [`send`] adds that property to the blueprint's own
 //! store, next to the views, before sending it.
 
+use rerun::blueprint::components::{PanelState, PlayState};
 use rerun::blueprint::{
-    Blueprint, BlueprintActivation, ContainerLike, GraphView, Horizontal, Spatial2DView,
-    StateTimelineView, Tabs, TextDocumentView, TextLogView, TimeSeriesView, Vertical,
+    Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, GraphView, Horizontal,
+    SelectionPanel, Spatial2DView, StateTimelineView, Tabs, TextDocumentView, TextLogView,
+    TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::external::re_log_types::StoreKind;
 use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
@@ -158,10 +160,21 @@ fn build(strategies: &[&str]) -> (Blueprint, Vec<EntityPath>) {
             Blueprint::new(Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.2]))
         }
     };
-    (
-        blueprint.with_auto_views(false).with_auto_layout(false),
-        views,
-    )
+    // Opens paused on the `iteration` timeline, with the side panels and
+    // the time panel collapsed so that the views get the room (a collapsed
+    // time panel keeps its play controls and scrubber on one line).
+    let blueprint = blueprint
+        .with_auto_views(false)
+        .with_auto_layout(false)
+        .with_time_panel(
+            TimePanel::new()
+                .with_state(PanelState::Collapsed)
+                .with_timeline(super::TIMELINE)
+                .with_play_state(PlayState::Paused),
+        )
+        .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
+        .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed));
+    (blueprint, views)
 }
 
 /// The blueprint of a recording holding `strategies`: for one strategy, the

@@ -130,6 +130,9 @@ pub enum RecordingError {
     /// Data could not be logged (a serialization failure).
     #[error("cannot log to the recording: {0}")]
     Log(String),
+    /// The live viewer asked for does not answer (and there is no file).
+    #[error("{0}")]
+    Viewer(String),
     /// The data did not reach the sink.
     #[error("cannot flush the recording: {0}")]
     Flush(String),
@@ -284,6 +287,38 @@ pub struct Recording {
     stream: rerun::RecordingStream,
     target: Target,
     shared: Arc<Shared>,
+    /// Why the live viewer given to [`Recording::create`] was left out.
+    live_unreachable: Option<String>,
+}
+
+/// How long [`Recording::create`] waits for a live viewer to accept a connection.
+pub const CONNECT_PROBE_SECONDS: u64 = 2;
+
+/// Whether something listens at the host and port of a `rerun+http(s)://`
+/// URL: the gRPC client queues a bounded number of messages for a viewer it
+/// cannot reach and then blocks the run, so an absent viewer is found out
+/// before any data is sent to it.
+fn probe_viewer(url: &str) -> Result<(), String> {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let rest = url
+        .split_once("://")
+        .map_or(url, |(_, r)| r)
+        .split('/')
+        .next()
+        .unwrap_or("");
+    let addrs: Vec<_> = rest
+        .to_socket_addrs()
+        .map_err(|e| format!("no viewer at {url}: cannot resolve '{rest}': {e}"))?
+        .collect();
+    let timeout = std::time::Duration::from_secs(CONNECT_PROBE_SECONDS);
+    for a in &addrs {
+        if TcpStream::connect_timeout(a, timeout).is_ok() {
+            return Ok(());
+        }
+    }
+    Err(format!(
+        "no viewer listening at {url} (start one with `rerun`, or use --spawn)"
+    ))
 }
 
 /// The partial name a file recording is written under until it is finished.
@@ -346,6 +381,7 @@ impl Recording {
         header: RecordingHeader,
     ) -> Result<Recording, RecordingError> {
         let url = url.unwrap_or(rerun::DEFAULT_CONNECT_URL).to_string();
+        probe_viewer(&url).map_err(RecordingError::Viewer)?;
         let stream = builder(&header, LIVE_FLUSH_SECONDS).connect_grpc_opts(url)?;
         Ok(Recording::with_target(stream, Target::Stream, header))
     }
@@ -365,6 +401,7 @@ impl Recording {
         header: RecordingHeader,
     ) -> Result<Recording, RecordingError> {
         let mut sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
+        let mut live_unreachable = None;
         let target = match file {
             Some(path) => {
                 let partial = partial_path(path);
@@ -391,7 +428,12 @@ impl Recording {
             };
             let uri: rerun::external::re_uri::ProxyUri =
                 url.parse().map_err(rerun::RecordingStreamError::from)?;
-            sinks.push(Box::new(rerun::sink::GrpcSink::new(uri)));
+            match probe_viewer(&url) {
+                Ok(()) => sinks.push(Box::new(rerun::sink::GrpcSink::new(uri))),
+                // Without a file there is nothing to record into.
+                Err(why) if sinks.is_empty() => return Err(RecordingError::Viewer(why)),
+                Err(why) => live_unreachable = Some(why),
+            }
         }
         if sinks.is_empty() {
             return Err(RecordingError::NoSink);
@@ -402,7 +444,9 @@ impl Recording {
             FLUSH_SECONDS
         };
         let stream = builder(&header, tick).set_sinks(sinks)?;
-        Ok(Recording::with_target(stream, target, header))
+        let mut rec = Recording::with_target(stream, target, header);
+        rec.live_unreachable = live_unreachable;
+        Ok(rec)
     }
 
     /// Records into a stream the caller set up (memory sink, several sinks...).
@@ -428,6 +472,7 @@ impl Recording {
                 blueprint_sent: Default::default(),
                 first_error: Default::default(),
             }),
+            live_unreachable: None,
         };
         rec.log_header();
         rec
@@ -525,7 +570,10 @@ impl Recording {
             }
             Target::Stream => None,
         };
-        let live_error = flushed.err().map(|e| e.to_string());
+        let live_error = self
+            .live_unreachable
+            .clone()
+            .or_else(|| flushed.err().map(|e| e.to_string()));
         if path.is_none()
             && let Some(e) = &live_error
         {

@@ -394,6 +394,14 @@ const GOAL: [u8; 4] = [255, 215, 0, 255];
 const STATE_RADIUS: f32 = 10.0;
 /// Above the trees (Rerun's default draw order of 2D lines is 20, of points 30).
 const PLAN_DRAW_ORDER: f32 = 40.0;
+
+/// Draw order of a finished tree's edges (its points one above): below the
+/// growing tree, so that the tree being grown is always in front.
+const FINISHED_TREE_DRAW_ORDER: f32 = 5.0;
+
+/// Draw order of a resumed tree's edges, back in front (Rerun's default for
+/// line strips is 20, for points 30).
+const GROWING_TREE_DRAW_ORDER: f32 = 20.0;
 const GOAL_BUCKET: usize = 32;
 
 impl<'p> RerunRecorder<'p> {
@@ -670,6 +678,43 @@ impl<'p> RerunRecorder<'p> {
         }
         t.slots = slots;
         self.tree = Some(t);
+    }
+
+    /// A finished tree is drawn faded and below the growing one (`faded`), or
+    /// back in its state colours when it grows again (a resumed prefix tree).
+    /// Only the colour and draw order of its entities are logged, not its nodes.
+    fn fade_tree(&mut self, t: &TreeMirror, faded: bool) {
+        let paths: Vec<EntityPath> = t
+            .bucket_paths
+            .iter()
+            .chain(if t.tails_live { &t.tail_paths[..] } else { &[] })
+            .cloned()
+            .collect();
+        for path in paths {
+            let (points, lines) = if faded {
+                (
+                    rerun::Points2D::update_fields()
+                        .with_colors([scene::FINISHED_TREE_COLOR])
+                        .with_draw_order(FINISHED_TREE_DRAW_ORDER + 1.0),
+                    rerun::LineStrips2D::update_fields()
+                        .with_colors([scene::FINISHED_TREE_COLOR])
+                        .with_draw_order(FINISHED_TREE_DRAW_ORDER),
+                )
+            } else {
+                (
+                    rerun::Points2D::update_fields()
+                        .with_colors(Vec::<rerun::Color>::new())
+                        .with_draw_order(GROWING_TREE_DRAW_ORDER + 1.0),
+                    rerun::LineStrips2D::update_fields()
+                        .with_colors(Vec::<rerun::Color>::new())
+                        .with_draw_order(GROWING_TREE_DRAW_ORDER),
+                )
+            };
+            let r = self.rec.log(path.clone(), &points);
+            self.ok(r);
+            let r = self.rec.log(path, &lines);
+            self.ok(r);
+        }
     }
 
     /// Logs nodes `lo..hi` of the tree (points, edges to their parents, extra components).
@@ -1031,6 +1076,12 @@ impl Observer for RerunRecorder<'_> {
         }
         self.tree = Some(t);
         self.flush_tree();
+        if ev.resumed
+            && let Some(t) = self.tree.take()
+        {
+            self.fade_tree(&t, false);
+            self.tree = Some(t);
+        }
         let phase = match ev.phase {
             Phase::Prefix => "prefix".to_string(),
             Phase::Suffix(k) => format!("suffix {k}"),
@@ -1309,6 +1360,10 @@ impl Observer for RerunRecorder<'_> {
         }
         self.flush_tree();
         self.clear_overlay();
+        if let Some(t) = self.tree.take() {
+            self.fade_tree(&t, true);
+            self.tree = Some(t);
+        }
         let line = format!(
             "{} tree finished: {} iterations, {} nodes, {} goal(s)",
             ev.phase, ev.iterations, ev.nodes, ev.goals
@@ -1365,7 +1420,8 @@ impl Observer for RerunRecorder<'_> {
                         .with_labels([
                             format!("final prefix (length {:.4})", plan.prefix_cost),
                             format!("final suffix (length {:.4})", plan.suffix_cost),
-                        ]),
+                        ])
+                        .with_show_labels(true),
                 );
                 self.ok(r);
                 let line = format!("finished: plan of total cost {:.4}", plan.total);

@@ -60,6 +60,9 @@ pub(crate) const BOUNDS_COLOR: [u8; 4] = [160, 160, 160, 255];
 /// Green: readable on the viewer's dark and light backgrounds alike.
 pub(crate) const START_COLOR: [u8; 4] = [0, 200, 110, 255];
 pub(crate) const PREFIX_COLOR: [u8; 4] = [60, 140, 255, 255];
+
+/// A finished tree, faded behind the growing one.
+pub(crate) const FINISHED_TREE_COLOR: [u8; 4] = [190, 190, 190, 255];
 pub(crate) const SUFFIX_COLOR: [u8; 4] = [255, 150, 40, 255];
 
 fn hsv(h: f64, s: f64, v: f64) -> (u8, u8, u8) {

@@ -80,7 +80,7 @@ pub use metadata::{
     BudgetRecord, RecordedPlan, RecordingMetadata, RunOutcome, RunRecord, read_metadata,
 };
 pub use recorder::{RecorderStats, RerunRecorder, TreeLayout};
-pub use scene::{SceneRef, guard_text, state_color};
+pub use scene::{SceneRef, exclusive_guard_text, guard_text, state_color};
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

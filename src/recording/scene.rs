@@ -82,6 +82,49 @@ fn hsv(h: f64, s: f64, v: f64) -> (u8, u8, u8) {
     (to(r), to(g), to(b))
 }
 
+/// A transition's guard in its shortest exclusive form: the robot is in at
+/// most one region, so a guard is the set of letters `letters` (bit 0: no
+/// region, bit `i + 1`: region `props[i]`) among the `available` ones, shown
+/// as `true`, the letters it takes (`l3`, `l1 | l2`, `∅` for no region), or
+/// the ones it refuses (`!l1`, `!(l1 | ∅)`), whichever is shorter.
+/// (`!l1 & !l2 & l3` is just `l3` when regions are disjoint.)
+pub fn exclusive_guard_text(letters: u64, available: u64, props: &[String]) -> String {
+    let letters = letters & available;
+    if letters == available {
+        return "true".to_string();
+    }
+    if letters == 0 {
+        return "false".to_string();
+    }
+    let name = |l: usize| {
+        if l == 0 {
+            "∅".to_string()
+        } else {
+            props.get(l - 1).cloned().unwrap_or_else(|| format!("p{l}"))
+        }
+    };
+    let list = |mask: u64| -> Vec<String> {
+        // Regions first, then the empty letter.
+        let mut v: Vec<String> = (1..64).filter(|&l| mask >> l & 1 == 1).map(name).collect();
+        if mask & 1 == 1 {
+            v.push(name(0));
+        }
+        v
+    };
+    let taken = list(letters).join(" | ");
+    let refused = list(available & !letters);
+    let refused = if refused.len() == 1 {
+        format!("!{}", refused[0])
+    } else {
+        format!("!({})", refused.join(" | "))
+    };
+    if refused.chars().count() < taken.chars().count() {
+        refused
+    } else {
+        taken
+    }
+}
+
 /// A guard as text over the proposition names: cubes joined by `|`, literals
 /// by `&`, `true` and `false` for the constants.
 pub fn guard_text(guard: &Guard, props: &[String]) -> String {
@@ -304,7 +347,9 @@ fn formula_markdown(scene: &SceneRef<'_>) -> String {
         "# Task\n\n`{}`\n\nPropositions: {}.\n\nBüchi automaton: {} states, {} transitions \
          ({} usable with exclusive region labels), initial `{}`, accepting {}; feasible \
          accepting (reachable and on a cycle, step S-1): {}.\n\nThe graph \
-         `<strategy>/automaton` draws each usable transition as `state → [guard] → state`.\n",
+         `<strategy>/automaton` draws each usable transition as `state → [guard] → state`, \
+         the guard in its shortest form over the letters a robot can read (it is in at most \
+         one region): `l3`, `l1 | l2`, `!l1` (anything but l1), `∅` (no region), `true`.\n",
         scene.formula,
         b.props
             .iter()
@@ -422,7 +467,7 @@ pub(crate) fn log_strategy_static(
     let mut positions = pos.clone();
     let mut edges: Vec<(String, String)> = Vec::new();
     for q in 0..n {
-        for (k, (to, _letters, guard)) in aut.edges_from(q).enumerate() {
+        for (k, (to, letters, _guard)) in aut.edges_from(q).enumerate() {
             let id = format!("e{q}_{k}");
             let p = if to == q {
                 let (x, y) = (pos[q][0], pos[q][1]);
@@ -444,7 +489,11 @@ pub(crate) fn log_strategy_static(
             edges.push((state_node_id(q), id.clone()));
             edges.push((id.clone(), state_node_id(to)));
             ids.push(id);
-            labels.push(guard_text(guard, &b.props));
+            labels.push(exclusive_guard_text(
+                letters,
+                aut.available_letters(),
+                &b.props,
+            ));
             positions.push(p);
         }
     }
@@ -522,4 +571,27 @@ pub(crate) fn strategy_color(i: usize) -> [u8; 4] {
 /// The colours of the automaton graph's state nodes when nothing is highlighted.
 pub(crate) fn graph_state_colors(n: usize) -> Vec<[u8; 4]> {
     (0..n).map(state_color).collect()
+}
+
+#[cfg(test)]
+mod guard_tests {
+    use super::exclusive_guard_text;
+
+    #[test]
+    fn guards_in_their_shortest_exclusive_form() {
+        let props: Vec<String> = ["l1", "l2", "l3"].iter().map(|s| s.to_string()).collect();
+        let all = 0b1111; // ∅, l1, l2, l3
+        assert_eq!(exclusive_guard_text(all, all, &props), "true");
+        assert_eq!(exclusive_guard_text(0b1000, all, &props), "l3");
+        assert_eq!(exclusive_guard_text(0b0110, all, &props), "l1 | l2");
+        assert_eq!(exclusive_guard_text(0b0001, all, &props), "∅");
+        // Everything but l1: shorter as a refusal.
+        assert_eq!(exclusive_guard_text(0b1101, all, &props), "!l1");
+        assert_eq!(exclusive_guard_text(0b1001, all, &props), "l3 | ∅");
+        // With five regions, all but two is shorter as a refusal.
+        let five: Vec<String> = (1..=5).map(|i| format!("l{i}")).collect();
+        assert_eq!(exclusive_guard_text(0b111001, 0b111111, &five), "!(l1 | l2)");
+        // Letters the workspace cannot produce do not count.
+        assert_eq!(exclusive_guard_text(0b1011, 0b0011, &props), "true");
+    }
 }

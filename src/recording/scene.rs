@@ -590,7 +590,10 @@ mod guard_tests {
         assert_eq!(exclusive_guard_text(0b1001, all, &props), "l3 | ∅");
         // With five regions, all but two is shorter as a refusal.
         let five: Vec<String> = (1..=5).map(|i| format!("l{i}")).collect();
-        assert_eq!(exclusive_guard_text(0b111001, 0b111111, &five), "!(l1 | l2)");
+        assert_eq!(
+            exclusive_guard_text(0b111001, 0b111111, &five),
+            "!(l1 | l2)"
+        );
         // Letters the workspace cannot produce do not count.
         assert_eq!(exclusive_guard_text(0b1011, 0b0011, &props), "true");
     }

@@ -380,10 +380,13 @@ impl std::fmt::Debug for RerunRecorder<'_> {
     }
 }
 
-const X_RAND: [u8; 4] = [255, 255, 255, 255];
-const NEAREST: [u8; 4] = [150, 150, 150, 255];
-const X_NEW: [u8; 4] = [0, 230, 230, 255];
-const Q_CLOSEST: [u8; 4] = [255, 230, 0, 255];
+// The per-iteration markers (documented in recordings/README.md, "Palette"):
+// each its own colour, none white or yellow (invisible on the light
+// background, or taken by the goals).
+const X_RAND: [u8; 4] = [240, 120, 0, 255];
+const NEAREST: [u8; 4] = [80, 80, 80, 255];
+const X_NEW: [u8; 4] = [0, 150, 150, 255];
+const Q_CLOSEST: [u8; 4] = [120, 60, 20, 255];
 const TARGET: [u8; 4] = [255, 60, 200, 255];
 const REGION: [u8; 4] = [255, 60, 200, 160];
 const STEER: [u8; 4] = [200, 200, 200, 120];
@@ -881,8 +884,15 @@ impl<'p> RerunRecorder<'p> {
             self.overlay.highlight.push((s2, STATE_RADIUS * 1.4));
         }
         let Some(target) = &b.target else { return };
-        self.overlay.point(xy(&target.point), TARGET, "x^L");
-        self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
+        // The waypoint is often x^L itself (a straight line of sight): one
+        // marker then, not two labels on top of each other.
+        if target.waypoint == target.point {
+            self.overlay
+                .point(xy(&target.point), TARGET, "x^L = waypoint");
+        } else {
+            self.overlay.point(xy(&target.point), TARGET, "x^L");
+            self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
+        }
         let Some(xc) = xc else { return };
         if let Some(nn) = &b.nn
             && let Some((lo, hi)) = nn.rect
@@ -1127,7 +1137,14 @@ impl Observer for RerunRecorder<'_> {
         self.at(ev.iteration);
         self.overlay.clear();
         let x_rand = xy(&ev.sample.point);
-        self.overlay.point(x_rand, X_RAND, "x_rand");
+        // x_new is usually x_rand itself (the step rarely cuts): one marker
+        // saying so, not two labels on top of each other.
+        let same = ev.x_new.is_some_and(|x| xy(&x) == x_rand);
+        self.overlay.point(
+            x_rand,
+            X_RAND,
+            if same { "x_rand = x_new" } else { "x_rand" },
+        );
         let nearest = self.tree.as_ref().and_then(|t| t.point(ev.nearest));
         if let Some(p) = nearest {
             self.overlay.point(f32p(p), NEAREST, "x_nearest");
@@ -1137,7 +1154,9 @@ impl Observer for RerunRecorder<'_> {
                 "steering toward x_rand".to_string(),
             );
         }
-        if let Some(x) = &ev.x_new {
+        if let Some(x) = &ev.x_new
+            && !same
+        {
             self.overlay.point(xy(x), X_NEW, "x_new");
         }
         if let Decision::Biased(b) = &ev.sample.decision {

@@ -140,10 +140,11 @@ impl BiasedDecision {
         }
         if let Some(t) = &self.target {
             match t.region {
+                // Regions by their label only: the label is how the task,
+                // the node data (`letter`) and the workspace name them.
                 Some(r) => s.push_str(&format!(
-                    "; S-4 region {} ({}), read after {}",
+                    "; S-4 region {}, read after {}",
                     problem.workspace.regions[r].label,
-                    r,
                     steps(t.steps)
                 )),
                 None => s.push_str(&format!(

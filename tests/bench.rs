@@ -31,6 +31,14 @@ fn nngtl(args: &[&str], ok: bool) -> Output {
     out
 }
 
+/// `nngtl bench merge DIRS... --out OUT`.
+fn merge(dirs: &[&Path], out: &Path, ok: bool) -> Output {
+    let mut args = vec!["bench", "merge"];
+    args.extend(dirs.iter().map(|d| d.to_str().expect("utf-8 path")));
+    args.extend(["--out", out.to_str().expect("utf-8 path")]);
+    nngtl(&args, ok)
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("nngtl-bench-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -244,17 +252,7 @@ fn shards_merge_into_the_unsharded_result_whatever_the_threads() {
     small(&s1, &["--shard", "1/2", "--threads", "1"]);
     small(&s2, &["--shard", "2/2", "--threads", "1"]);
     let merged = tmp("merged");
-    nngtl(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().expect("path"),
-            s2.to_str().expect("path"),
-            "--out",
-            merged.to_str().expect("path"),
-        ],
-        true,
-    );
+    merge(&[&s1, &s2], &merged, true);
     assert_same_result(&whole, &merged);
     // The shards hold their own instances only.
     let r1 = parse(&read(&s1.join("runs.csv"))).expect("csv");
@@ -265,39 +263,11 @@ fn shards_merge_into_the_unsharded_result_whatever_the_threads() {
     );
 
     // Errors name the directory or file and exit non-zero.
-    let e = nngtl(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().expect("p"),
-            "--out",
-            merged.to_str().expect("p"),
-        ],
-        false,
-    );
+    let e = merge(&[&s1], &merged, false);
     assert!(stderr(&e).contains("2/2 missing"), "{}", stderr(&e));
-    let e = nngtl(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().expect("p"),
-            s1.to_str().expect("p"),
-            "--out",
-            merged.to_str().expect("p"),
-        ],
-        false,
-    );
+    let e = merge(&[&s1, &s1], &merged, false);
     assert!(stderr(&e).contains("is also in"), "{}", stderr(&e));
-    let e = nngtl(
-        &[
-            "bench",
-            "merge",
-            whole.to_str().expect("p"),
-            "--out",
-            merged.to_str().expect("p"),
-        ],
-        false,
-    );
+    let e = merge(&[&whole], &merged, false);
     assert!(stderr(&e).contains("not a shard"), "{}", stderr(&e));
     // A corrupt runs.csv: the file and the line.
     let broken = tmp("broken");
@@ -309,17 +279,7 @@ fn shards_merge_into_the_unsharded_result_whatever_the_threads() {
     let mut lines: Vec<&str> = text.lines().collect();
     lines[1] = "1,bench-913-0001,F l1";
     std::fs::write(broken.join("runs.csv"), lines.join("\n")).expect("write");
-    let e = nngtl(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().expect("p"),
-            broken.to_str().expect("p"),
-            "--out",
-            merged.to_str().expect("p"),
-        ],
-        false,
-    );
+    let e = merge(&[&s1, &broken], &merged, false);
     let msg = stderr(&e);
     assert!(
         msg.contains("runs.csv: line 2: 3 fields, expected 21"),
@@ -333,17 +293,7 @@ fn shards_merge_into_the_unsharded_result_whatever_the_threads() {
     args.extend_from_slice(&["--anytime-iterations", "200", "--shard", "2/2", "--out"]);
     args.push(other.to_str().expect("p"));
     nngtl(&args, true);
-    let e = nngtl(
-        &[
-            "bench",
-            "merge",
-            s1.to_str().expect("p"),
-            other.to_str().expect("p"),
-            "--out",
-            merged.to_str().expect("p"),
-        ],
-        false,
-    );
+    let e = merge(&[&s1, &other], &merged, false);
     assert!(stderr(&e).contains("other parameters"), "{}", stderr(&e));
 }
 

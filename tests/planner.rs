@@ -267,6 +267,18 @@ fn nngtl() -> Command {
     Command::new(env!("CARGO_BIN_EXE_nngtl"))
 }
 
+/// `nngtl plan SCENARIO --automaton HOA [EXTRA...]`.
+fn plan_with_automaton(sc: &Path, hoa: &Path, extra: &[&std::ffi::OsStr]) -> std::process::Output {
+    nngtl()
+        .arg("plan")
+        .arg(sc)
+        .arg("--automaton")
+        .arg(hoa)
+        .args(extra)
+        .output()
+        .expect("run")
+}
+
 fn tmp(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("nngtl-planner-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("tmp dir");
@@ -585,15 +597,7 @@ fn cli_plan_with_an_automaton_from_hoa() {
     let hoa = tmp("case.hoa");
     std::fs::write(&hoa, &out.stdout).expect("write");
     let plan = tmp("case-hoa.json");
-    let out = nngtl()
-        .arg("plan")
-        .arg(&sc)
-        .arg("--automaton")
-        .arg(&hoa)
-        .arg("--plan-out")
-        .arg(&plan)
-        .output()
-        .expect("run");
+    let out = plan_with_automaton(&sc, &hoa, &["--plan-out".as_ref(), plan.as_os_str()]);
     assert!(
         out.status.success(),
         "{}",
@@ -616,25 +620,13 @@ fn cli_plan_with_an_automaton_from_hoa() {
         .output()
         .expect("run");
     std::fs::write(&hoa, &out.stdout).expect("write");
-    let out = nngtl()
-        .arg("plan")
-        .arg(&sc)
-        .arg("--automaton")
-        .arg(&hoa)
-        .output()
-        .expect("run");
+    let out = plan_with_automaton(&sc, &hoa, &[]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("zz"), "{err}");
     // A file that is not HOA is refused with its name.
     std::fs::write(&hoa, "HOA: v2\n--BODY--\n").expect("write");
-    let out = nngtl()
-        .arg("plan")
-        .arg(&sc)
-        .arg("--automaton")
-        .arg(&hoa)
-        .output()
-        .expect("run");
+    let out = plan_with_automaton(&sc, &hoa, &[]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -650,15 +642,7 @@ fn cli_plan_with_an_automaton_from_hoa() {
         .expect("run");
     std::fs::write(&hoa, &out.stdout).expect("write");
     let wrong_plan = tmp("case-wrong.json");
-    let out = nngtl()
-        .arg("plan")
-        .arg(&sc)
-        .arg("--automaton")
-        .arg(&hoa)
-        .arg("--plan-out")
-        .arg(&wrong_plan)
-        .output()
-        .expect("run");
+    let out = plan_with_automaton(&sc, &hoa, &["--plan-out".as_ref(), wrong_plan.as_os_str()]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
@@ -672,13 +656,7 @@ fn cli_plan_with_an_automaton_from_hoa() {
         "HOA: v1\nStates: 99999999\nStart: 0\nAP: 1 \"l1\"\nAcceptance: 1 Inf(0)\n--BODY--\n--END--\n",
     )
     .expect("write");
-    let out = nngtl()
-        .arg("plan")
-        .arg(&sc)
-        .arg("--automaton")
-        .arg(&hoa)
-        .output()
-        .expect("run");
+    let out = plan_with_automaton(&sc, &hoa, &[]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("line 2") && err.contains("10000"), "{err}");

@@ -663,22 +663,27 @@ fn same_seed_same_logical_content() {
     }
 }
 
-/// Every row of the recording store, decoded with the rerun crates directly:
-/// `(entity, iteration or static, component, value)`, sorted; wall-clock data
-/// (`*/stats/iteration_ms`) and the recording properties (`__properties`) aside.
-fn content(path: &Path) -> Vec<(String, Option<i64>, String, String)> {
+/// The first store of `kind` in an `.rrd` file, decoded with the rerun crates.
+fn store_of(path: &Path, kind: rerun::StoreKind) -> Option<EntityDb> {
     let file = std::fs::File::open(path).unwrap();
     let mut db: Option<EntityDb> = None;
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.unwrap();
-        if msg.store_id().kind() != rerun::StoreKind::Recording {
+        if msg.store_id().kind() != kind {
             continue;
         }
         db.get_or_insert_with(|| EntityDb::new(msg.store_id().clone()))
             .add_log_msg(&msg)
             .unwrap();
     }
-    let db = db.unwrap();
+    db
+}
+
+/// Every row of the recording store, decoded with the rerun crates directly:
+/// `(entity, iteration or static, component, value)`, sorted; wall-clock data
+/// (`*/stats/iteration_ms`) and the recording properties (`__properties`) aside.
+fn content(path: &Path) -> Vec<(String, Option<i64>, String, String)> {
+    let db = store_of(path, rerun::StoreKind::Recording).expect("a recording store");
     let engine = db.storage_engine();
     let mut rows = Vec::new();
     let timeline = rerun::TimelineName::from(TIMELINE);
@@ -1357,18 +1362,7 @@ fn live_streaming_to_a_rerun_server() {
 
 /// The blueprint store of a recording: `(entity, component, value)` rows.
 fn blueprint_rows(path: &Path) -> Vec<(String, String, String)> {
-    let file = std::fs::File::open(path).unwrap();
-    let mut db: Option<EntityDb> = None;
-    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
-        let msg = msg.unwrap();
-        if msg.store_id().kind() != rerun::StoreKind::Blueprint {
-            continue;
-        }
-        db.get_or_insert_with(|| EntityDb::new(msg.store_id().clone()))
-            .add_log_msg(&msg)
-            .unwrap();
-    }
-    let db = db.expect("a blueprint");
+    let db = store_of(path, rerun::StoreKind::Blueprint).expect("a blueprint");
     let mut rows = Vec::new();
     for chunk in db.storage_engine().store().iter_physical_chunks() {
         let chunk: &Chunk = chunk.as_ref();

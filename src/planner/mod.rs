@@ -873,17 +873,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree: &run.tree,
             resumed: false,
         });
-        if let Some(p) = &predicted {
-            self.inference_seconds += p.seconds;
-            self.observer.nn_predictions(&NnPredictions {
-                phase,
-                iteration: self.iteration,
-                heatmap: &p.heatmap,
-                width: crate::nn::encode::GRID,
-                height: crate::nn::encode::GRID,
-                state_probabilities: &p.state_prob,
-            });
-        }
+        self.report_predictions(phase, predicted.as_ref());
         let root = run.tree.node(0);
         match cycle {
             None if self.is_prefix_goal(root) => {
@@ -985,10 +975,17 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree: &run.tree,
             resumed: true,
         });
-        if let Some(p) = &predicted {
+        self.report_predictions(run.phase, predicted.as_ref());
+        let goals = run.goals.len();
+        self.advance(run, Some(goals))
+    }
+
+    /// Counts a tree root's network time and hands its predictions to the observer.
+    fn report_predictions(&mut self, phase: Phase, predicted: Option<&crate::nn::Predictions>) {
+        if let Some(p) = predicted {
             self.inference_seconds += p.seconds;
             self.observer.nn_predictions(&NnPredictions {
-                phase: run.phase,
+                phase,
                 iteration: self.iteration,
                 heatmap: &p.heatmap,
                 width: crate::nn::encode::GRID,
@@ -996,8 +993,6 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 state_probabilities: &p.state_prob,
             });
         }
-        let goals = run.goals.len();
-        self.advance(run, Some(goals))
     }
 
     /// A lower bound on the suffix cycle of prefix goal `n`: 0 when it can

@@ -150,23 +150,19 @@ fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
 }
 
 /// A recorder for one run, when there is a recording.
-fn recorder_for<'p>(
+fn recorder_for(
     rec: Option<&Recording>,
-    problem: &'p nngtl::planner::Problem,
     strategy: Strategy,
     seed: u64,
     budget: Budget,
-) -> Option<nngtl::recording::RerunRecorder<'p>> {
+) -> Option<nngtl::recording::RerunRecorder> {
     rec.map(|r| {
-        r.recorder(
-            RunSpec {
-                strategy: strategy.name().to_string(),
-                seed,
-                budget,
-                command_line: Some(command_line()),
-            },
-            Some(problem),
-        )
+        r.recorder(RunSpec {
+            strategy: strategy.name().to_string(),
+            seed,
+            budget,
+            command_line: Some(command_line()),
+        })
     })
 }
 
@@ -636,7 +632,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
                 automaton.as_deref(),
                 models.as_ref(),
             )?)?;
-            let recorder = recorder_for(rec.as_ref(), &problem, strategy, seed, budget);
+            let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
             let collector = png.as_ref().map(|_| TreeCollector::new());
             let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
             let (budget_refine, budget_max) = (budget.refine, budget.max_iterations);
@@ -740,7 +736,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
             let seed = run.seed;
             let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
             for (&strategy, sampler) in strategies.iter().zip(samplers) {
-                let recorder = recorder_for(rec.as_ref(), &problem, strategy, seed, budget);
+                let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
                 let mut planner = Planner::new(&problem, sampler, recorder, seed, budget);
                 match planner.run() {
                     Ok(o) => out!(

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use nngtl::buchi::{Buchi, Cube, Edge, Guard};
 use nngtl::planner::observer::{
-    IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
+    Extension, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use nngtl::planner::tree::{Node, Tree};
 use nngtl::planner::{Budget, NoopObserver, Outcome, Phase, Planner, Problem, Stop};
@@ -320,7 +320,7 @@ fn record_run(
 ) -> (Result<Outcome, nngtl::planner::PlanError>, Probe) {
     let p = problem(buchi);
     let rec = Recording::save(path, header(&[strategy])).expect("recording");
-    let recorder = rec.recorder_with_layout(spec(strategy, seed, budget), Some(&p), layout);
+    let recorder = rec.recorder_with_layout(spec(strategy, seed, budget), layout);
     let mut planner = Planner::new(
         &p,
         sampler(strategy, &p),
@@ -474,15 +474,61 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
             .expect("tree");
         assert_same_tree(&end, tree.nodes(), &format!("{phase} at the end"));
     }
-    // One explanation line per iteration, in words.
+    // Two levels of "why" per iteration: a short headline in the log, and
+    // a Markdown document with every step.
     let lines = r.log_lines("biased");
-    let per_iteration = lines.iter().filter(|(_, l)| l.starts_with('[')).count() as u64;
-    assert_eq!(per_iteration, probe.iterations);
+    let headlines: Vec<&(i64, String)> = lines.iter().filter(|(_, l)| l.starts_with('[')).collect();
+    assert_eq!(headlines.len() as u64, probe.iterations);
+    let docs = r.documents("biased");
+    assert_eq!(
+        docs.len() as u64,
+        probe.iterations,
+        "one document per iteration"
+    );
+    let mut nothing_added = 0;
+    for ((t, headline), (td, doc)) in headlines.iter().zip(&docs) {
+        assert_eq!(t, td, "headline and document of the same iteration");
+        assert!(headline.len() < 160, "a short headline at {t}: {headline}");
+        let text = headline.split_once("] ").expect("[phase #k] headline").1;
+        assert!(
+            doc.contains(text),
+            "the document repeats its headline at {t}"
+        );
+        assert!(
+            doc.contains("- **S-1 · the goal.**") || doc.contains("uniform"),
+            "{doc}"
+        );
+        assert_eq!(
+            doc.matches("- **Extend.**").count(),
+            1,
+            "one outcome at {t}: {doc}"
+        );
+        assert!(
+            doc.lines().all(|l| l.len() < 400),
+            "bullets, not one long line: {doc}"
+        );
+        if doc.contains("**Extend.** Nothing added") {
+            // Every iteration that adds nothing says which check failed.
+            nothing_added += 1;
+            assert!(headline.contains("; nothing added: "), "{headline}");
+            assert!(
+                ["obstacle", "label", "workspace", "tree node", "automaton"]
+                    .iter()
+                    .any(|w| doc.contains(w)),
+                "{doc}"
+            );
+        } else {
+            assert!(headline.contains("; added "), "{headline}");
+        }
+    }
+    if std::env::var_os("NNGTL_PRINT_DOCS").is_some() {
+        for (t, d) in docs.iter().take(12) {
+            eprintln!("--- {t}\n{d}");
+        }
+    }
     assert!(
-        lines
-            .iter()
-            .any(|(_, l)| l.contains("S-1 aim at accepting")),
-        "explanations from the sampler"
+        nothing_added > 0,
+        "some iterations add nothing (the patrol's wall)"
     );
     assert!(
         lines.iter().any(|(_, l)| l.starts_with("[suffix_0")),
@@ -725,7 +771,7 @@ fn compare_puts_strategies_side_by_side_in_one_recording() {
     let rec = Recording::save(&path, header(&strategies)).unwrap();
     let mut plans = Vec::new();
     for s in strategies {
-        let recorder = rec.recorder(spec(s, 1, first_feasible()), Some(&p));
+        let recorder = rec.recorder(spec(s, 1, first_feasible()));
         let mut planner = Planner::new(&p, sampler(s, &p), recorder, 1, first_feasible());
         plans.push(planner.run().expect("plan").plan);
     }
@@ -783,7 +829,7 @@ fn synthetic_events_without_a_problem() {
         exact_costs: true,
     };
     let budget = first_feasible();
-    let mut recorder = rec.recorder_with_layout(spec("uniform", 0, budget), None, layout);
+    let mut recorder = rec.recorder_with_layout(spec("uniform", 0, budget), layout);
     recorder.begin(&scene);
     let n = |x: f64, parent: Option<usize>, cost: f64| Node {
         point: Point::new(x, 0.5),
@@ -851,6 +897,10 @@ fn synthetic_events_without_a_problem() {
             phase: Phase::Prefix,
             tree: &tree,
             iteration: it,
+            outcome: Extension::Added {
+                nodes: 1,
+                rewired: 0,
+            },
             tree_size: tree.len(),
             best_cost: None,
             seconds: 0.0,
@@ -885,7 +935,14 @@ fn synthetic_events_without_a_problem() {
     assert!(
         lines
             .iter()
-            .any(|(t, l)| *t == 3 && l.contains("uniform over the free space"))
+            .any(|(t, l)| *t == 3 && l.contains("uniform sample over the free space; added 1 node"))
+    );
+    let docs = r.documents("uniform");
+    assert!(
+        docs.iter().any(|(t, d)| *t == 3
+            && d.contains("- **Uniform.**")
+            && d.contains("- **Extend.** Added")),
+        "{docs:?}"
     );
     // The run never finished: no outcome.
     let md = read_metadata(&path).unwrap();
@@ -943,7 +1000,7 @@ fn killed_child_process() {
         max_suffix_trees: 1,
     };
     let rec = Recording::save(&path, header(&["uniform"])).unwrap();
-    let recorder = rec.recorder(spec("uniform", 1, budget), Some(&p));
+    let recorder = rec.recorder(spec("uniform", 1, budget));
     let _ = Planner::new(&p, UniformSampler, recorder, 1, budget).run();
     unreachable!("the parent kills this process");
 }
@@ -1138,7 +1195,7 @@ fn bench_run(iterations: u64, what: &Bench, name: &str) -> (f64, u64, u64, u64) 
             )
         }
     };
-    let recorder = rec.recorder_with_layout(spec("uniform", 9, budget), Some(&p), layout);
+    let recorder = rec.recorder_with_layout(spec("uniform", 9, budget), layout);
     let mut planner = Planner::new(&p, UniformSampler, recorder, 9, budget);
     let _ = planner.run();
     let stats = planner.into_observer().stats();
@@ -1244,7 +1301,7 @@ fn bench_bytes_by_entity() {
         tail_size: env("T", 8),
         exact_costs: env("EXACT", 1) == 1,
     };
-    let recorder = rec.recorder_with_layout(spec("uniform", 1, budget), Some(&p), layout);
+    let recorder = rec.recorder_with_layout(spec("uniform", 1, budget), layout);
     let mut planner = Planner::new(&p, UniformSampler, recorder, 1, budget);
     let _ = planner.run();
     let it = planner.observer_mut().stats();
@@ -1293,7 +1350,7 @@ fn bench_bytes_by_entity() {
 
 fn short_run(rec: &Recording) -> Outcome {
     let p = problem(case_study_buchi());
-    let recorder = rec.recorder(spec("biased", 4, first_feasible()), Some(&p));
+    let recorder = rec.recorder(spec("biased", 4, first_feasible()));
     Planner::new(&p, BiasedSampler::new(&p), recorder, 4, first_feasible())
         .run()
         .expect("plan")
@@ -1392,7 +1449,7 @@ fn the_recording_opens_paused_with_the_panels_collapsed() {
         max_suffix_trees: 1,
     };
     let rec = Recording::save(&path, header(&["biased"])).unwrap();
-    let recorder = rec.recorder(spec("biased", 1, budget), Some(&p));
+    let recorder = rec.recorder(spec("biased", 1, budget));
     let _ = Planner::new(&p, BiasedSampler::new(&p), recorder, 1, budget).run();
     rec.finish().unwrap();
     let rows = blueprint_rows(&path);

@@ -26,7 +26,8 @@ use crate::buchi::{Buchi, Letter, PlanningAutomaton, StateId};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
 use crate::workspace::{Geometry, Point, Workspace};
 use observer::{
-    GoalFound, IterationDone, NnPredictions, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
+    Extension, GoalFound, IterationDone, NnPredictions, NodeAdded, Rewired, Sampled, TreeFinished,
+    TreeStarted,
 };
 use tree::{Node, NodeId, Tree};
 
@@ -141,6 +142,7 @@ pub struct Problem {
     /// Parameters.
     pub config: PlannerConfig,
     rule: Geometry,
+    region_labels: Vec<String>,
     region_letter: Vec<Letter>,
     letter_regions: Vec<Vec<usize>>,
     /// `goal_letters[q]`: bit `l` set when `q` is feasible accepting and a
@@ -232,6 +234,7 @@ impl Problem {
             }
         }
         let length_scale = free_length_scale(&workspace);
+        let region_labels = workspace.regions.iter().map(|r| r.label.clone()).collect();
         Ok(Problem {
             name: name.into(),
             formula: formula.into(),
@@ -239,6 +242,7 @@ impl Problem {
             automaton,
             config,
             rule,
+            region_labels,
             region_letter,
             letter_regions,
             goal_letters,
@@ -379,6 +383,16 @@ impl Problem {
     /// The transition rule of the paper: no obstacle, at most one relevant boundary crossing.
     pub fn segment_ok(&self, a: &Point, b: &Point) -> bool {
         self.rule.segment_ok(a, b)
+    }
+
+    /// The regions' labels, by region index.
+    pub fn region_labels(&self) -> &[String] {
+        &self.region_labels
+    }
+
+    /// Why the move `a -> b` breaks the transition rule, or `None` when it is allowed.
+    pub fn segment_fault(&self, a: &Point, b: &Point) -> Option<crate::workspace::SegmentFault> {
+        self.rule.segment_fault(a, b)
     }
 
     /// Near radius for a tree of `n` nodes: `min(gamma (ln(n+1)/n)^(1/2), step)`
@@ -1076,20 +1090,30 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             nearest,
             x_new,
         });
-        if let Some(x_new) = x_new {
-            self.extend(run, x_new, nearest, started);
-        }
+        let outcome = match x_new {
+            Some(x_new) => self.extend(run, x_new, nearest, started),
+            None => Extension::NotFree,
+        };
         self.observer.iteration_done(&IterationDone {
             phase: run.phase,
             tree: &run.tree,
             iteration: self.iteration,
+            outcome,
             tree_size: run.tree.len(),
             best_cost: run.best_goal().map(|g| g.1),
             seconds: t0.elapsed().as_secs_f64(),
         })
     }
 
-    fn extend(&mut self, run: &mut TreeRun, x_new: Point, nearest: NodeId, started: Instant) {
+    /// Adds the nodes at `x_new`, rewires through them and detects goals;
+    /// says what came of it (why nothing, when nothing was added).
+    fn extend(
+        &mut self,
+        run: &mut TreeRun,
+        x_new: Point,
+        nearest: NodeId,
+        started: Instant,
+    ) -> Extension {
         let problem = self.problem;
         let aut = &problem.automaton;
         let letter = problem.letter_at(&x_new);
@@ -1131,6 +1155,24 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             }
         }
         self.add_closed(run, x_new, letter, &mut s, None);
+        if s.added.is_empty() {
+            let near = s.near.len();
+            let valid = s.valid.iter().filter(|&&v| v).count();
+            let x_near = run.tree.node(nearest).point;
+            let outcome = if valid > 0 {
+                Extension::NoTransition { valid }
+            } else if x_near == x_new {
+                Extension::Duplicate
+            } else {
+                Extension::NoValidSegment {
+                    near,
+                    nearest: problem.segment_fault(&x_near, &x_new),
+                }
+            };
+            self.scratch = s;
+            return outcome;
+        }
+        let mut rewired = 0;
         // Rewire the near nodes through the new ones where that is cheaper.
         for &new_id in &s.added {
             let q_new = run.tree.node(new_id).state;
@@ -1150,6 +1192,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     && aut.has_transition(q_new, letter, n.state)
                 {
                     run.rewire(id, new_id, c);
+                    rewired += 1;
                     self.observer.rewired(&Rewired {
                         phase: run.phase,
                         iteration: self.iteration,
@@ -1163,7 +1206,9 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             }
         }
         self.goals_among(run, &s.added, started);
+        let nodes = s.added.len();
         self.scratch = s;
+        Extension::Added { nodes, rewired }
     }
 
     /// Goal nodes among `ids`: accepting prefix nodes, or nodes that close

@@ -104,12 +104,47 @@ pub struct IterationDone<'a> {
     pub tree: &'a super::tree::Tree,
     /// Global iteration counter.
     pub iteration: u64,
+    /// What came of the sample: nodes added, or why none was.
+    pub outcome: Extension,
     /// Nodes in the growing tree.
     pub tree_size: usize,
     /// Best goal cost of this tree so far.
     pub best_cost: Option<f64>,
     /// Wall-clock seconds spent in this iteration (not logical content: differs run to run).
     pub seconds: f64,
+}
+
+/// What an iteration made of its sample: the nodes it added, or which check
+/// stopped it from adding any.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Extension {
+    /// Nodes added at `x_new` (one per automaton state reached), and how many
+    /// near nodes were rewired through them.
+    Added {
+        /// Nodes added.
+        nodes: usize,
+        /// Near nodes that got a new, cheaper parent.
+        rewired: usize,
+    },
+    /// `x_new` (the step from the nearest node toward `x_rand`) is inside an
+    /// obstacle or outside the workspace.
+    NotFree,
+    /// `x_new` is a point the tree already has: nothing new.
+    Duplicate,
+    /// No near node (the nearest included) may move to `x_new`: every segment
+    /// crosses an obstacle or changes the label more than once.
+    NoValidSegment {
+        /// Near nodes tried (the nearest included).
+        near: usize,
+        /// What is wrong with the nearest node's segment.
+        nearest: Option<crate::workspace::SegmentFault>,
+    },
+    /// Some segments are valid, but the automaton has no transition from
+    /// those nodes' states on their labels.
+    NoTransition {
+        /// Near nodes with a valid segment.
+        valid: usize,
+    },
 }
 
 /// The end of one tree.

@@ -87,7 +87,7 @@ use std::sync::{Arc, Mutex};
 
 use thiserror::Error;
 
-use crate::planner::{Budget, Problem};
+use crate::planner::Budget;
 
 /// The name of the sequence timeline every temporal entity is logged on.
 pub const TIMELINE: &str = "iteration";
@@ -505,33 +505,14 @@ impl Recording {
         }
     }
 
-    /// A recorder for one run, logging under the subtree `spec.strategy`. With
-    /// `problem`, sample explanations are the sampler's own
-    /// ([`Decision::explain`](crate::sampling::Decision::explain)).
-    pub fn recorder<'p>(&self, spec: RunSpec, problem: Option<&'p Problem>) -> RerunRecorder<'p> {
-        RerunRecorder::new(
-            self.stream.clone(),
-            spec,
-            problem,
-            TreeLayout::default(),
-            Arc::clone(&self.shared),
-        )
+    /// A recorder for one run, logging under the subtree `spec.strategy`.
+    pub fn recorder(&self, spec: RunSpec) -> RerunRecorder {
+        self.recorder_with_layout(spec, TreeLayout::default())
     }
 
     /// Like [`Recording::recorder`], with a chosen tree layout (benchmarks).
-    pub fn recorder_with_layout<'p>(
-        &self,
-        spec: RunSpec,
-        problem: Option<&'p Problem>,
-        layout: TreeLayout,
-    ) -> RerunRecorder<'p> {
-        RerunRecorder::new(
-            self.stream.clone(),
-            spec,
-            problem,
-            layout,
-            Arc::clone(&self.shared),
-        )
+    pub fn recorder_with_layout(&self, spec: RunSpec, layout: TreeLayout) -> RerunRecorder {
+        RerunRecorder::new(self.stream.clone(), spec, layout, Arc::clone(&self.shared))
     }
 
     /// Logs the shared scene (workspace, task, description) now, if no recorder has yet.

@@ -300,12 +300,23 @@ impl RecordingReader {
 
     /// Every line a strategy's text log holds, with its iteration, in order.
     pub fn log_lines(&self, strategy: &str) -> Vec<(i64, String)> {
-        let path = as_entity(&format!("{strategy}/log"));
+        self.texts(&format!("{strategy}/log"), "TextLog:text")
+    }
+
+    /// Every per-iteration document (`<strategy>/why`, Markdown) with its
+    /// iteration, in order.
+    pub fn documents(&self, strategy: &str) -> Vec<(i64, String)> {
+        self.texts(&format!("{strategy}/why"), "TextDocument:text")
+    }
+
+    /// Every value of a text `component` of `entity`, with its iteration, in order.
+    fn texts(&self, entity: &str, component: &'static str) -> Vec<(i64, String)> {
+        let path = as_entity(entity);
         let engine = self.db.storage_engine();
         let store = engine.store();
         let mut out = Vec::new();
         let timeline = TimelineName::from(TIMELINE);
-        let component = "TextLog:text".into();
+        let component = component.into();
         for chunk in store.iter_physical_chunks() {
             if chunk.entity_path() != &path {
                 continue;

@@ -18,13 +18,15 @@ use rerun::{
 use super::metadata::{self, RecordedPlan, RunOutcome};
 use super::scene::{self, SceneRef, state_color, xy};
 use super::{RunSpec, Shared, TIMELINE};
+use crate::planner::observer::Extension;
 use crate::planner::observer::NnPredictions;
 use crate::planner::observer::{
     GoalFound, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use crate::planner::tree::NodeId;
 use crate::planner::{Phase, Plan, Problem, Stop};
-use crate::sampling::{BiasedDecision, Decision};
+use crate::sampling::{BiasedDecision, Decision, Names};
+use crate::workspace::SegmentFault;
 
 /// How the tree is split into entities (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -180,7 +182,12 @@ struct Overlay {
     strip_lens: Vec<usize>,
     strip_colors: Vec<[u8; 4]>,
     strip_labels: Vec<String>,
+    /// The iteration's headline (one log line).
     text: String,
+    /// The iteration's Markdown breakdown (`<S>/why`).
+    doc: String,
+    /// Goals found in this iteration: (node, cost).
+    goals: Vec<(u32, f64)>,
     new_nodes: Vec<(u32, u32)>,
     rewired: usize,
     lines_live: bool,
@@ -198,6 +205,8 @@ impl Overlay {
         self.strip_colors.clear();
         self.strip_labels.clear();
         self.text.clear();
+        self.doc.clear();
+        self.goals.clear();
         self.new_nodes.clear();
         self.rewired = 0;
         self.highlight.clear();
@@ -224,6 +233,7 @@ struct Paths {
     points: EntityPath,
     lines: EntityPath,
     log: EntityPath,
+    why: EntityPath,
     phase: EntityPath,
     automaton: EntityPath,
     tree_size: EntityPath,
@@ -246,6 +256,7 @@ impl Paths {
             points: p("world/iteration/points"),
             lines: p("world/iteration/lines"),
             log: p("log"),
+            why: p("why"),
             phase: p("phase"),
             automaton: p("automaton"),
             tree_size: p("stats/tree_size"),
@@ -266,6 +277,7 @@ impl Paths {
 #[derive(Debug, Default)]
 struct SceneInfo {
     state_names: Vec<String>,
+    props: Vec<String>,
     region_labels: Vec<String>,
     width: f64,
     min: [f64; 2],
@@ -344,10 +356,9 @@ pub struct RecorderStats {
 /// (times the bucket size, a constant); it never re-logs the whole tree.
 /// Logging errors never panic: the first is kept and reported by
 /// [`Recording::finish`](super::Recording::finish).
-pub struct RerunRecorder<'p> {
+pub struct RerunRecorder {
     rec: RecordingStream,
     spec: RunSpec,
-    problem: Option<&'p Problem>,
     layout: TreeLayout,
     shared: Arc<Shared>,
     paths: Paths,
@@ -370,7 +381,7 @@ pub struct RerunRecorder<'p> {
     begun: bool,
 }
 
-impl std::fmt::Debug for RerunRecorder<'_> {
+impl std::fmt::Debug for RerunRecorder {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("RerunRecorder")
             .field("spec", &self.spec)
@@ -407,14 +418,13 @@ const FINISHED_TREE_DRAW_ORDER: f32 = 5.0;
 const GROWING_TREE_DRAW_ORDER: f32 = 20.0;
 const GOAL_BUCKET: usize = 32;
 
-impl<'p> RerunRecorder<'p> {
+impl RerunRecorder {
     pub(crate) fn new(
         rec: RecordingStream,
         spec: RunSpec,
-        problem: Option<&'p Problem>,
         layout: TreeLayout,
         shared: Arc<Shared>,
-    ) -> RerunRecorder<'p> {
+    ) -> RerunRecorder {
         let paths = Paths::new(&spec.strategy);
         let columns = Columns::new();
         if columns.is_none() {
@@ -429,7 +439,6 @@ impl<'p> RerunRecorder<'p> {
         RerunRecorder {
             rec,
             spec,
-            problem,
             layout: layout.normalized(),
             shared,
             paths,
@@ -490,6 +499,7 @@ impl<'p> RerunRecorder<'p> {
         let ws = scene.workspace;
         self.scene = SceneInfo {
             state_names: b.names.clone(),
+            props: b.props.clone(),
             region_labels: ws.regions.iter().map(|r| r.label.clone()).collect(),
             width: (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y),
             min: [ws.min.x, ws.min.y],
@@ -946,6 +956,103 @@ impl<'p> RerunRecorder<'p> {
         }
     }
 
+    /// Ends the iteration's headline and breakdown with what the planner made
+    /// of the sample: the nodes added, or which check kept it from adding any.
+    fn explain_outcome(&mut self, outcome: &Extension) {
+        let suffix = self.tree.as_ref().is_some_and(|t| t.phase != Phase::Prefix);
+        let o = &mut self.overlay;
+        let s = &self.scene;
+        let state = |q: u32| s.state_names.get(q as usize).map_or("?", String::as_str);
+        let (short, long) = match *outcome {
+            Extension::Added { nodes, rewired } => {
+                // One node per automaton state reachable from a near node
+                // with a valid segment, each from its cheapest parent.
+                let mut long = "- **Extend.** Added".to_string();
+                for &(id, q) in &o.new_nodes {
+                    let _ = write!(long, " #{id} (`{}`)", state(q));
+                }
+                let mut short = format!("added {nodes} node{}", if nodes == 1 { "" } else { "s" });
+                if rewired > 0 {
+                    let _ = write!(short, ", rewired {rewired}");
+                    let _ = write!(long, "; rewired {rewired} (a cheaper path through them)");
+                }
+                long.push('.');
+                (short, long)
+            }
+            Extension::NotFree => (
+                "nothing added: x_new is inside an obstacle".to_string(),
+                "- **Extend.** Nothing added: `x_new` is inside an obstacle.".to_string(),
+            ),
+            Extension::Duplicate => (
+                "nothing added: x_new is already a tree node".to_string(),
+                "- **Extend.** Nothing added: `x_new` is the nearest node's own point.".to_string(),
+            ),
+            Extension::NoValidSegment { near, nearest } => {
+                let region = |r: usize| s.region_labels.get(r).map_or("?", String::as_str);
+                let (short, why) = match nearest {
+                    Some(SegmentFault::Obstacle(_)) => (
+                        "the step crosses an obstacle".to_string(),
+                        "the segment from the nearest node crosses an obstacle".to_string(),
+                    ),
+                    Some(SegmentFault::Label(r)) => (
+                        format!("the step would cross {} on the way", region(r)),
+                        format!(
+                            "the segment from the nearest node would change the label twice \
+                             (through or around {}), and the label may change at most once \
+                             per step (the paper's transition rule)",
+                            region(r)
+                        ),
+                    ),
+                    Some(SegmentFault::OutOfBounds) => (
+                        "the step leaves the workspace".to_string(),
+                        "the segment from the nearest node leaves the workspace".to_string(),
+                    ),
+                    None => (
+                        "no near node has a valid segment".to_string(),
+                        "the nearest node's own segment is valid but gives no state".to_string(),
+                    ),
+                };
+                (
+                    format!("nothing added: {short}"),
+                    format!(
+                        "- **Extend.** Nothing added: no valid segment (no obstacle, one label \
+                         change at most) from the {near} near node{}; {why}.",
+                        if near == 1 { "" } else { "s" }
+                    ),
+                )
+            }
+            Extension::NoTransition { valid } => (
+                "nothing added: the automaton allows no move there".to_string(),
+                format!(
+                    "- **Extend.** Nothing added: {valid} near node{} could move to `x_new`, \
+                     but the automaton has no transition from their states on their labels.",
+                    if valid == 1 { "" } else { "s" }
+                ),
+            ),
+        };
+        let _ = write!(o.text, "; {short}");
+        o.doc.push_str(&long);
+        o.doc.push('\n');
+        for &(g, c) in &o.goals {
+            let _ = write!(o.text, "; goal #{g}");
+            let _ = writeln!(
+                o.doc,
+                "- **Goal.** Node #{g} {} (cost {c:.4}).",
+                if suffix {
+                    "closes the cycle back to the suffix root"
+                } else {
+                    "is in an accepting state and can close a cycle there"
+                }
+            );
+        }
+        // The headline also heads the document.
+        if let Some(at) = o.doc.find("@HEADLINE@") {
+            let headline = o.text.split_once("] ").map_or(o.text.as_str(), |x| x.1);
+            let headline = headline.to_string();
+            o.doc.replace_range(at..at + "@HEADLINE@".len(), &headline);
+        }
+    }
+
     /// The numbers of an NN-guided draw as data (C-1, C-2), beside the "why" text.
     fn log_nn_sample(&mut self, nn: &crate::sampling::NnDecision) {
         let f = |v: f64| Arc::new(Float64Array::from(vec![v])) as ArrayRef;
@@ -968,36 +1075,6 @@ impl<'p> RerunRecorder<'p> {
             .with_component_from_data("heatmap_share", f(share));
         let r = self.rec.log(self.paths.nn_sample.clone(), &values);
         self.ok(r);
-    }
-
-    fn fallback_explain(&self, d: &Decision) -> String {
-        match d {
-            Decision::Uniform => "uniform over the free space".to_string(),
-            Decision::Biased(b) => {
-                let mut s = format!(
-                    "biased: aim at accepting {}, from node #{} in {}",
-                    self.state_name(b.accepting),
-                    b.closest,
-                    self.state_name(b.q_closest)
-                );
-                if let Some(region) = b.target.as_ref().and_then(|t| t.region) {
-                    let label = self
-                        .scene
-                        .region_labels
-                        .get(region)
-                        .map_or("?", String::as_str);
-                    let _ = write!(s, ", toward region {label}");
-                }
-                match b.fallback {
-                    Some(why) => {
-                        let _ = write!(s, "; uniform: {why}");
-                    }
-                    None if b.toward_target => s.push_str("; toward the target"),
-                    None => s.push_str("; uniform by the y_rand coin"),
-                }
-                s
-            }
-        }
     }
 }
 
@@ -1037,7 +1114,7 @@ fn plan_strips(plan: &Plan) -> [Vec<[f32; 2]>; 2] {
     ]
 }
 
-impl Observer for RerunRecorder<'_> {
+impl Observer for RerunRecorder {
     fn problem(&mut self, problem: &Problem) {
         self.begin(&SceneRef::of(problem));
     }
@@ -1165,18 +1242,47 @@ impl Observer for RerunRecorder<'_> {
                 self.log_nn_sample(nn);
             }
         }
-        let explanation = match self.problem {
-            Some(p) => ev.sample.decision.explain(p),
-            None => self.fallback_explain(&ev.sample.decision),
+        let names = Names {
+            states: &self.scene.state_names,
+            props: &self.scene.props,
+            regions: &self.scene.region_labels,
         };
+        let decision = &ev.sample.decision;
+        let o = &mut self.overlay;
         let _ = write!(
-            self.overlay.text,
+            o.text,
             "[{} #{}] {}",
-            ev.phase, ev.tree_iteration, explanation
+            ev.phase,
+            ev.tree_iteration,
+            decision.headline(&names)
         );
-        if ev.x_new.is_none() {
-            self.overlay.text.push_str("; x_new outside the free space");
-        }
+        let _ = write!(
+            o.doc,
+            "**[{} #{}] @HEADLINE@**\n\n",
+            ev.phase, ev.tree_iteration
+        );
+        decision.details(&names, &mut o.doc);
+        let (x, y) = (ev.sample.point.x, ev.sample.point.y);
+        let _ = match (&ev.x_new, same) {
+            (Some(_), true) => writeln!(
+                o.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is within a step of the nearest node \
+                 #{}: `x_new` = `x_rand`.",
+                ev.nearest
+            ),
+            (Some(p), false) => writeln!(
+                o.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is over a step from the nearest node \
+                 #{}: `x_new` ({:.3}, {:.3}), one step toward it.",
+                ev.nearest, p.x, p.y
+            ),
+            (None, _) => writeln!(
+                o.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}); a step from the nearest node #{} \
+                 toward it is inside an obstacle.",
+                ev.nearest
+            ),
+        };
     }
 
     fn node_added(&mut self, ev: &NodeAdded<'_>) {
@@ -1267,6 +1373,7 @@ impl Observer for RerunRecorder<'_> {
         self.at(ev.iteration);
         let Some(t) = self.tree.as_mut() else { return };
         t.goals.push((ev.node as u32, ev.cost));
+        self.overlay.goals.push((ev.node as u32, ev.cost));
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         let b = (t.goals.len() - 1) / GOAL_BUCKET;
         let goals = &t.goals[b * GOAL_BUCKET..];
@@ -1304,21 +1411,7 @@ impl Observer for RerunRecorder<'_> {
         self.stats.iterations += 1;
         self.flush_tree();
         self.checkpoint(ev.iteration);
-        let o = &mut self.overlay;
-        if !o.new_nodes.is_empty() {
-            o.text.push_str("; added");
-            for &(id, q) in &o.new_nodes {
-                let name = self
-                    .scene
-                    .state_names
-                    .get(q as usize)
-                    .map_or("?", String::as_str);
-                let _ = write!(o.text, " #{id} ({name})");
-            }
-        }
-        if o.rewired > 0 {
-            let _ = write!(o.text, "; rewired {}", o.rewired);
-        }
+        self.explain_outcome(&ev.outcome);
         let o = &self.overlay;
         let r = self.rec.log(
             self.paths.points.clone(),
@@ -1352,6 +1445,11 @@ impl Observer for RerunRecorder<'_> {
         let text = std::mem::take(&mut self.overlay.text);
         self.log_text(rerun::TextLogLevel::DEBUG, &text);
         self.overlay.text = text;
+        let r = self.rec.log(
+            self.paths.why.clone(),
+            &rerun::TextDocument::from_markdown(self.overlay.doc.as_str()),
+        );
+        self.ok(r);
         self.log_graph_style(false);
         let r = self.rec.log(
             self.paths.tree_size.clone(),

@@ -3,9 +3,11 @@
 //! produced it, so that a recording can say why the sample was drawn.
 
 mod biased;
+mod explain;
 mod uniform;
 
 pub use biased::{BiasedDecision, BiasedSampler, NnDecision, Target};
+pub use explain::Names;
 pub use uniform::UniformSampler;
 
 use crate::buchi::StateId;
@@ -45,16 +47,6 @@ pub enum Decision {
     Uniform,
     /// Biased sampling, steps S-1 to S-6 of the paper.
     Biased(Box<BiasedDecision>),
-}
-
-impl Decision {
-    /// One line of text saying in words why the sample was drawn.
-    pub fn explain(&self, problem: &Problem) -> String {
-        match self {
-            Decision::Uniform => "uniform over the free space".to_string(),
-            Decision::Biased(b) => b.explain(problem),
-        }
-    }
 }
 
 /// A sampling strategy. The planner asks it for points without knowing how they are made.

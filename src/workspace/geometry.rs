@@ -365,6 +365,37 @@ impl Geometry {
             .any(|o| o.segment_hits_interior(a, b, &seg))
     }
 
+    /// Why the move `a -> b` breaks the transition rule of [`segment_ok`](Self::segment_ok),
+    /// or `None` when it does not: for explaining a rejected extension, off the
+    /// hot path (it repeats the checks of `segment_ok`).
+    pub fn segment_fault(&self, a: &Point, b: &Point) -> Option<SegmentFault> {
+        if self.segment_ok(a, b) {
+            return None;
+        }
+        if !self.in_bounds(a) || !self.in_bounds(b) {
+            return Some(SegmentFault::OutOfBounds);
+        }
+        let seg = Aabb::of_segment(a, b);
+        if let Some(i) = self
+            .obstacles
+            .iter()
+            .position(|o| o.segment_hits_interior(a, b, &seg))
+        {
+            return Some(SegmentFault::Obstacle(i));
+        }
+        let la = self.relevant_region_at(a);
+        let lb = self.relevant_region_at(b);
+        let region = self
+            .relevant_idx
+            .iter()
+            .copied()
+            .find(|&i| la != Some(i) && lb != Some(i) && self.regions[i].segment_meets(a, b, &seg))
+            .or(la)
+            .or(lb)
+            .unwrap_or(0);
+        Some(SegmentFault::Label(region))
+    }
+
     /// The paper's transition rule for the move `a -> b`: collision-free
     /// (obstacle boundaries may be touched) and at most one change of the
     /// relevant label along the segment, so the robot's trace along it is
@@ -410,6 +441,19 @@ impl Geometry {
         }
         true
     }
+}
+
+/// Why a segment breaks the transition rule ([`Geometry::segment_fault`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SegmentFault {
+    /// An endpoint lies outside the workspace's bounds.
+    OutOfBounds,
+    /// The segment crosses the interior of this obstacle (index into the workspace's obstacles).
+    Obstacle(usize),
+    /// The label would change more than once along the segment: it passes
+    /// through this region (index into the workspace's regions), or leaves and
+    /// re-enters it, so the robot's trace would not be `L(a) L(b)`.
+    Label(usize),
 }
 
 #[cfg(test)]

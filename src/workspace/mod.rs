@@ -35,7 +35,7 @@ pub mod trace;
 pub mod validate;
 pub mod visibility;
 
-pub use geometry::Geometry;
+pub use geometry::{Geometry, SegmentFault};
 
 /// The planner's name for [`Geometry`]: the paper's transition rule.
 pub type TransitionRule = Geometry;

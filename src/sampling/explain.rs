@@ -1,0 +1,265 @@
+//! Why a sample was drawn, in words, at two levels: a one-line headline in
+//! plain language, and a Markdown breakdown of every step with its numbers and
+//! what the step means in the paper's terms. The recorder writes both for
+//! every iteration; it only adds what the planner did with the sample.
+
+use std::fmt::Write as _;
+
+use super::{BiasedDecision, Decision};
+use crate::buchi::{Letter, StateId, UNREACHABLE};
+use crate::planner::Problem;
+
+/// The names an explanation uses: automaton states, the propositions that
+/// letters stand for, and region labels.
+#[derive(Clone, Copy, Debug)]
+pub struct Names<'a> {
+    /// Automaton state names, by state id.
+    pub states: &'a [String],
+    /// Proposition names: letter `l >= 1` reads proposition `l - 1`.
+    pub props: &'a [String],
+    /// Region labels, by region index in the workspace.
+    pub regions: &'a [String],
+}
+
+impl<'a> Names<'a> {
+    /// The names of a planning problem.
+    pub fn of(problem: &'a Problem) -> Names<'a> {
+        let b = problem.automaton.buchi();
+        Names {
+            states: &b.names,
+            props: &b.props,
+            regions: problem.region_labels(),
+        }
+    }
+
+    /// A state's name (`?` when out of range).
+    pub fn state(&self, q: StateId) -> &str {
+        self.states.get(q).map_or("?", String::as_str)
+    }
+
+    /// A letter in words: the proposition it reads, or "no region".
+    pub fn letter(&self, l: Letter) -> &str {
+        match l {
+            0 => "no region",
+            l => self.props.get(l - 1).map_or("?", String::as_str),
+        }
+    }
+
+    /// A region's label (`?` when out of range).
+    pub fn region(&self, r: usize) -> &str {
+        self.regions.get(r).map_or("?", String::as_str)
+    }
+}
+
+fn steps(d: u32) -> String {
+    match d {
+        UNREACHABLE => "no path".to_string(),
+        1 => "1 step".to_string(),
+        d => format!("{d} steps"),
+    }
+}
+
+impl Decision {
+    /// The headline: one short line in plain words (what was aimed at, how
+    /// `x_rand` was drawn).
+    pub fn headline(&self, names: &Names<'_>) -> String {
+        match self {
+            Decision::Uniform => "uniform sample over the free space".to_string(),
+            Decision::Biased(b) => b.headline(names),
+        }
+    }
+
+    /// Appends the step-by-step breakdown to `out`: one Markdown bullet per
+    /// step, with the numbers and what the step means.
+    pub fn details(&self, names: &Names<'_>, out: &mut String) {
+        match self {
+            Decision::Uniform => out.push_str(
+                "- **Uniform.** `x_rand` uniform over the free space; the automaton plays no part.\n",
+            ),
+            Decision::Biased(b) => b.details(names, out),
+        }
+    }
+}
+
+impl BiasedDecision {
+    /// See [`Decision::headline`].
+    pub fn headline(&self, names: &Names<'_>) -> String {
+        let mut s = String::new();
+        match self.target.as_ref() {
+            Some(t) => match t.region {
+                Some(r) => {
+                    let label = names.region(r);
+                    let _ = write!(
+                        s,
+                        "aim for {label}: the automaton needs {label} to progress"
+                    );
+                }
+                None => s.push_str("head back to the suffix root to close the cycle"),
+            },
+            None => {
+                let _ = write!(s, "aim at {}", names.state(self.accepting));
+            }
+        }
+        if let Some(why) = self.fallback {
+            let _ = write!(s, "; uniform sample ({why})");
+            return s;
+        }
+        if self.nn.as_ref().is_some_and(|nn| nn.rect.is_some()) {
+            s.push_str("; drawn from PathNet's heatmap on the way");
+            return s;
+        }
+        match (&self.target, self.toward_target) {
+            (Some(t), true) if !t.path => s.push_str("; sampled straight toward it (no free path)"),
+            (Some(t), true) if t.waypoint == t.point => {
+                s.push_str("; sampled toward it (in line of sight)")
+            }
+            (Some(_), true) => s.push_str("; sampled toward a corner on the shortest way"),
+            _ => s.push_str("; uniform sample (the y_rand coin)"),
+        }
+        s
+    }
+
+    /// See [`Decision::details`].
+    pub fn details(&self, names: &Names<'_>, out: &mut String) {
+        let _ = writeln!(
+            out,
+            "- **S-1 · the goal.** The accepting state `{}` (drawn among the reachable ones).",
+            names.state(self.accepting)
+        );
+        let _ = writeln!(
+            out,
+            "- **S-2 · where to grow from.** Node #{} (`{}`, at {}), {} from the goal; the \
+             p_closest coin chose {} (D_min: the nodes closest to the goal, {} away).",
+            self.closest,
+            names.state(self.q_closest),
+            names.letter(self.letter_closest),
+            steps(self.d_closest),
+            if self.from_d_min {
+                "among D_min"
+            } else {
+                "among all nodes"
+            },
+            steps(self.d_min)
+        );
+        match self.succ {
+            Some((s1, s2)) => {
+                let _ = writeln!(
+                    out,
+                    "- **S-3 · the next transition.** On a shortest product path: next node in \
+                     `{}`, its label leads to `{}`.",
+                    names.state(s1),
+                    names.state(s2)
+                );
+            }
+            None => out.push_str(
+                "- **S-3 · the next transition.** None: the chosen node cannot reach the goal.\n",
+            ),
+        }
+        if let Some(t) = &self.target {
+            match t.region {
+                Some(r) => {
+                    let _ = writeln!(
+                        out,
+                        "- **S-4 · the region to reach.** `{}`, read after {}; x^L = its centre \
+                         ({:.3}, {:.3}).",
+                        names.region(r),
+                        steps(t.steps),
+                        t.point.x,
+                        t.point.y
+                    );
+                }
+                None => {
+                    let _ = writeln!(
+                        out,
+                        "- **S-4 · the region to reach.** None: x^L = the suffix root ({:.3}, \
+                         {:.3}), closing the cycle after {}.",
+                        t.point.x,
+                        t.point.y,
+                        steps(t.steps)
+                    );
+                }
+            }
+            if t.path {
+                let _ = writeln!(
+                    out,
+                    "- **S-5 · the way there.** The waypoint, next vertex of the visibility \
+                     graph's shortest path from #{} to x^L: ({:.3}, {:.3}){}.",
+                    self.closest,
+                    t.waypoint.x,
+                    t.waypoint.y,
+                    if t.waypoint == t.point {
+                        ", x^L itself (in sight)"
+                    } else {
+                        ", an obstacle's corner"
+                    }
+                );
+            } else {
+                out.push_str(
+                    "- **S-5 · the way there.** No free path to x^L in the visibility graph: the \
+                     waypoint is x^L.\n",
+                );
+            }
+        }
+        if let Some(nn) = &self.nn {
+            let _ = write!(
+                out,
+                "- **C-1 · StateNet.** The alpha coin {}: p(`{}`) = {:.2}, p(`{}`) = {:.2}",
+                if nn.statenet {
+                    "let StateNet's probabilities weight the choices of S-1 to S-3"
+                } else {
+                    "made S-1 to S-3 choose as in biased sampling"
+                },
+                names.state(self.accepting),
+                nn.p_accepting,
+                names.state(self.q_closest),
+                nn.p_closest
+            );
+            if let (Some((a, b)), Some((s1, s2))) = (nn.p_succ, self.succ) {
+                let _ = write!(
+                    out,
+                    ", p(`{}`) = {a:.2}, p(`{}`) = {b:.2}",
+                    names.state(s1),
+                    names.state(s2)
+                );
+            }
+            out.push_str(".\n");
+            if let (Some((lo, hi)), Some((r, c)), Some((v, share))) =
+                (nn.rect, nn.cell, nn.cell_weight)
+            {
+                let _ = writeln!(
+                    out,
+                    "- **C-2 · PathNet.** `x_rand` drawn from PathNet's heatmap inside the \
+                     rectangle ({:.3}, {:.3})-({:.3}, {:.3}) between node #{} and x^L: cell \
+                     ({r}, {c}), heat {v:.3}, {:.2}% of the rectangle's weight.",
+                    lo.x,
+                    lo.y,
+                    hi.x,
+                    hi.y,
+                    self.closest,
+                    share * 100.0
+                );
+                return;
+            }
+        }
+        match (self.fallback, self.toward_target, self.polar) {
+            (Some(why), _, _) => {
+                let _ = writeln!(
+                    out,
+                    "- **Fallback.** `x_rand` is uniform over the free space, because {why}."
+                );
+            }
+            (None, true, Some((d, h))) => {
+                let _ = writeln!(
+                    out,
+                    "- **S-6 · the draw.** The y_rand coin: toward the waypoint, from #{} at \
+                     distance {d:.3} (|N(0, σ_d)|), heading {:.1}° (N(waypoint's heading, σ_h)).",
+                    self.closest,
+                    h.to_degrees()
+                );
+            }
+            _ => out.push_str(
+                "- **S-6 · the draw.** The y_rand coin: uniform over the free space (exploring).\n",
+            ),
+        }
+    }
+}

@@ -66,7 +66,7 @@ impl Strategy {
 
     /// The strategy's colour wherever strategies are told apart (benchmark
     /// plots, compare recordings): grey, blue, purple.
-    pub fn color(self) -> [u8; 3] {
+    pub const fn color(self) -> [u8; 3] {
         match self {
             Strategy::Uniform => [112, 112, 112],
             Strategy::Biased => [31, 119, 180],

@@ -8,7 +8,7 @@
 //! Benchmarks (bytes per iteration, recording overhead) are ignored tests:
 //! `cargo test --test recording -- --ignored --nocapture bench`.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -1478,4 +1478,100 @@ fn the_recording_opens_paused_with_the_panels_collapsed() {
         timeline.iter().any(|v| v.contains("iteration")),
         "{timeline:?}"
     );
+    // The plots' x axes are linked (LinkToGlobal = 2), their legends in a
+    // corner (LeftTop = 1 for the tree size, RightTop = 2 for the costs).
+    let links = find("TimeAxis", "link");
+    assert_eq!(links.len(), 4, "one per plot: {links:?}");
+    assert!(links.iter().all(|v| value(v).contains("[2,]")), "{links:?}");
+    let corners = find("PlotLegend", "corner");
+    assert_eq!(corners.len(), 4, "{corners:?}");
+    // A per-iteration document view shows `<S>/why`.
+    let origins: Vec<String> = rows
+        .iter()
+        .filter(|(_, c, _)| c.contains("space_origin"))
+        .map(|(_, _, v)| v.clone())
+        .collect();
+    assert!(
+        origins.iter().any(|v| v.contains("biased/why")),
+        "{origins:?}"
+    );
+}
+
+/// A file shipped with the project.
+fn shipped(path: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// The documented bound on what one strategy's 2D view draws at once
+/// (`recordings/README.md`, "Entities per view"): the static workspace, the
+/// iteration's overlay, the plans and the heatmap (at most 11 entities), two
+/// per finished tree, and the growing tree's buckets: ceil(n / 64) closed ones,
+/// at most 8 sub-buckets of the open one, ceil(goals / 32) goal buckets.
+fn entity_bound(finished: usize, nodes: usize, goals: usize) -> usize {
+    11 + 2 * finished + nodes.div_ceil(64) + 8 + goals.div_ceil(32)
+}
+
+#[test]
+fn a_view_draws_few_entities_and_a_finished_tree_is_one() {
+    // The shipped recordings, at every iteration.
+    for (file, strategies, limit) in [
+        ("case_study_compare", &["uniform", "biased", "nn"][..], 24),
+        ("patrol_compare", &["uniform", "biased"][..], 40),
+        ("case_study_biased", &["biased"][..], 40),
+    ] {
+        let r = RecordingReader::open(shipped(&format!("recordings/{file}.rrd"))).expect("decodes");
+        let last = r.last_iteration().expect("iterations");
+        for s in strategies {
+            let root = format!("{s}/world/");
+            let mut worst = 0;
+            for t in 0..=last {
+                let drawn = r.drawn_entities(&["world/", &root], t);
+                let finished = drawn
+                    .iter()
+                    .filter(|e| e.ends_with("/finished/tree"))
+                    .count();
+                let buckets: Vec<&String> = drawn.iter().filter(|e| e.contains("/tree/")).collect();
+                let goal_buckets = drawn.iter().filter(|e| e.contains("/goals/")).count();
+                // Buckets belong to one tree: the growing one.
+                let phases: BTreeSet<&str> = buckets
+                    .iter()
+                    .filter_map(|e| e.strip_prefix(&root)?.split('/').next())
+                    .collect();
+                assert!(
+                    phases.len() <= 1,
+                    "{file} {s} at {t}: buckets of {phases:?}"
+                );
+                let nodes = phases
+                    .iter()
+                    .next()
+                    .map_or(0, |ph| r.tree_at(s, ph, t).expect("tree").len());
+                // Each finished tree is one entity (and its goals one more).
+                for e in drawn.iter().filter(|e| e.ends_with("/finished/tree")) {
+                    let ph = e.strip_prefix(&root).unwrap().split('/').next().unwrap();
+                    assert!(
+                        !phases.contains(ph),
+                        "{file} {s} at {t}: {ph} is both finished and in buckets"
+                    );
+                }
+                let bound = entity_bound(finished, nodes, goal_buckets * 32);
+                assert!(
+                    drawn.len() <= bound,
+                    "{file} {s} at {t}: {} entities > {bound}: {drawn:#?}",
+                    drawn.len()
+                );
+                worst = worst.max(drawn.len());
+            }
+            assert!(
+                worst <= limit,
+                "{file} {s}: up to {worst} entities in a view"
+            );
+            // At the end, every tree has collapsed.
+            let end = r.drawn_entities(&["world/", &root], last);
+            assert!(
+                end.iter()
+                    .all(|e| !e.contains("/tree/") && !e.contains("/goals/")),
+                "{file} {s}: {end:#?}"
+            );
+        }
+    }
 }

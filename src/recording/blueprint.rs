@@ -10,14 +10,14 @@
 //! `GraphView` does), so [`send`] adds that property to the blueprint's own
 //! store, next to the views, before sending it.
 
-use rerun::blueprint::components::{PanelState, PlayState};
+use rerun::blueprint::components::{Corner2D, LinkAxis, PanelState, PlayState};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, GraphView, Horizontal,
     SelectionPanel, Spatial2DView, StateTimelineView, Tabs, TextDocumentView, TextLogView,
     TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::external::re_log_types::StoreKind;
-use rerun::external::re_sdk_types::blueprint::archetypes::VisualBounds2D;
+use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, TimeAxis, VisualBounds2D};
 use rerun::log::LogMsg;
 use rerun::{EntityPath, RecordingStream, RecordingStreamResult};
 
@@ -66,9 +66,25 @@ fn workspace_view(strategy: &str) -> (ContainerLike, EntityPath) {
     (view, path)
 }
 
-fn series(name: &str, strategies: &[&str], stat: &str) -> TimeSeriesView {
+/// The views of a blueprint whose properties [`send`] sets: the workspace
+/// views (framed on the workspace) and the time series (linked x axes, the
+/// legend in a corner where the series are not).
+#[derive(Default)]
+struct Properties {
+    workspaces: Vec<EntityPath>,
+    series: Vec<(EntityPath, Corner2D)>,
+}
+
+/// A time series view of `stat` for every strategy, its legend in `corner`.
+fn series(
+    props: &mut Properties,
+    name: &str,
+    strategies: &[&str],
+    stat: &str,
+    corner: Corner2D,
+) -> ContainerLike {
     // `best_cost` has one series per tree below it.
-    TimeSeriesView::new(name)
+    let view: ContainerLike = TimeSeriesView::new(name)
         .with_origin("/")
         .with_contents(strategies.iter().flat_map(|s| {
             [
@@ -76,6 +92,18 @@ fn series(name: &str, strategies: &[&str], stat: &str) -> TimeSeriesView {
                 format!("+ /{s}/stats/{stat}/**"),
             ]
         }))
+        .into();
+    if let ContainerLike::View(v) = &view {
+        props.series.push((v.blueprint_path(), corner));
+    }
+    view
+}
+
+/// The per-iteration explanation of a strategy (`<S>/why`).
+fn this_iteration(s: &str) -> ContainerLike {
+    TextDocumentView::new(format!("{s}: this iteration"))
+        .with_origin(format!("/{s}/why"))
+        .into()
 }
 
 fn automaton(s: &str) -> ContainerLike {
@@ -98,54 +126,107 @@ fn documents() -> Vec<ContainerLike> {
     ]
 }
 
-/// The blueprint of a recording holding `strategies`, and the blueprint paths
-/// of its workspace views.
-fn build(strategies: &[&str]) -> (Blueprint, Vec<EntityPath>) {
-    let mut views = Vec::new();
+/// The blueprint of a recording holding `strategies`, and the views whose
+/// properties [`send`] sets.
+fn build(strategies: &[&str]) -> (Blueprint, Properties) {
+    let mut props = Properties::default();
     let blueprint = match strategies {
-        [] => return (Blueprint::auto(), views),
+        [] => return (Blueprint::auto(), props),
         [s] => {
+            let plots = Tabs::new([
+                series(
+                    &mut props,
+                    "tree size",
+                    strategies,
+                    "tree_size",
+                    Corner2D::LeftTop,
+                ),
+                series(
+                    &mut props,
+                    "best goal cost",
+                    strategies,
+                    "best_cost",
+                    Corner2D::RightTop,
+                ),
+                series(
+                    &mut props,
+                    "plan cost",
+                    strategies,
+                    "plan_cost",
+                    Corner2D::RightTop,
+                ),
+                series(
+                    &mut props,
+                    "ms per iteration",
+                    strategies,
+                    "iteration_ms",
+                    Corner2D::LeftTop,
+                ),
+            ]);
             let side = Vertical::new([
                 automaton(s),
-                Tabs::new([
-                    series("best goal cost", strategies, "best_cost").into(),
-                    series("plan cost", strategies, "plan_cost").into(),
-                    series("tree size", strategies, "tree_size").into(),
-                    series("ms per iteration", strategies, "iteration_ms").into(),
-                ])
+                this_iteration(s),
+                Tabs::new(
+                    [
+                        TextLogView::new(format!("{s}: why each sample"))
+                            .with_origin(format!("/{s}/log"))
+                            .into(),
+                        plots.into(),
+                    ]
+                    .into_iter()
+                    .chain(documents()),
+                )
                 .into(),
-                TextLogView::new(format!("{s}: why each sample"))
-                    .with_origin(format!("/{s}/log"))
-                    .into(),
-                Tabs::new(documents()).into(),
             ])
-            .with_row_shares([3.0, 2.0, 2.0, 1.5]);
+            .with_row_shares([2.4, 2.6, 1.6]);
             let (ws, path) = workspace_view(s);
-            views.push(path);
+            props.workspaces.push(path);
             Blueprint::new(Horizontal::new([ws, side.into()]).with_column_shares([3.0, 2.0]))
         }
         _ => {
-            // One column per strategy: its workspace, then its log (shown) and
-            // its automaton in tabs.
-            let columns = strategies.iter().map(|s| {
-                let (ws, path) = workspace_view(s);
-                views.push(path);
-                let below = Tabs::new([
-                    TextLogView::new(format!("{s}: log"))
-                        .with_origin(format!("/{s}/log"))
-                        .into(),
-                    automaton(s),
-                ]);
-                Vertical::new([ws, below.into()])
-                    .with_row_shares([3.0, 1.2])
-                    .into()
-            });
-            let top = Horizontal::new(columns.collect::<Vec<_>>());
-            // The time series every strategy shares.
+            // One column per strategy: its workspace, then what this
+            // iteration did (shown), its log and its automaton in tabs.
+            let columns: Vec<ContainerLike> = strategies
+                .iter()
+                .map(|s| {
+                    let (ws, path) = workspace_view(s);
+                    props.workspaces.push(path);
+                    let below = Tabs::new([
+                        this_iteration(s),
+                        TextLogView::new(format!("{s}: log"))
+                            .with_origin(format!("/{s}/log"))
+                            .into(),
+                        automaton(s),
+                    ]);
+                    Vertical::new([ws, below.into()])
+                        .with_row_shares([3.0, 1.5])
+                        .into()
+                })
+                .collect();
+            let top = Horizontal::new(columns);
+            // The time series every strategy shares, their x axes linked.
             let bottom = Horizontal::new([
-                series("tree size", strategies, "tree_size").into(),
-                series("best goal cost (growing tree)", strategies, "best_cost").into(),
-                series("plan cost", strategies, "plan_cost").into(),
+                series(
+                    &mut props,
+                    "tree size",
+                    strategies,
+                    "tree_size",
+                    Corner2D::LeftTop,
+                ),
+                series(
+                    &mut props,
+                    "best goal cost (growing tree)",
+                    strategies,
+                    "best_cost",
+                    Corner2D::RightTop,
+                ),
+                series(
+                    &mut props,
+                    "plan cost",
+                    strategies,
+                    "plan_cost",
+                    Corner2D::RightTop,
+                ),
                 Tabs::new(
                     std::iter::once(
                         StateTimelineView::new("phase")
@@ -157,7 +238,7 @@ fn build(strategies: &[&str]) -> (Blueprint, Vec<EntityPath>) {
                 )
                 .into(),
             ]);
-            Blueprint::new(Vertical::new([top.into(), bottom.into()]).with_row_shares([3.0, 1.2]))
+            Blueprint::new(Vertical::new([top.into(), bottom.into()]).with_row_shares([3.3, 1.0]))
         }
     };
     // Opens paused on the `iteration` timeline, with the side panels and
@@ -174,7 +255,7 @@ fn build(strategies: &[&str]) -> (Blueprint, Vec<EntityPath>) {
         )
         .with_blueprint_panel(BlueprintPanel::new().with_state(PanelState::Collapsed))
         .with_selection_panel(SelectionPanel::new().with_state(PanelState::Collapsed));
-    (blueprint, views)
+    (blueprint, props)
 }
 
 /// The blueprint of a recording holding `strategies`: for one strategy, the
@@ -200,10 +281,10 @@ pub(crate) fn send(
         make_active: true,
         make_default: true,
     };
-    let (bp, views) = build(strategies);
-    let Some(extent) = extent.filter(|_| !views.is_empty()) else {
+    let (bp, props) = build(strategies);
+    if props.workspaces.is_empty() && props.series.is_empty() {
         return bp.send(rec, activation);
-    };
+    }
     // The blueprint's messages, as the rerun crate writes them, caught in memory.
     let (mem, storage) = rerun::RecordingStreamBuilder::new(super::APPLICATION_ID)
         .enabled(true)
@@ -230,9 +311,23 @@ pub(crate) fn send(
         .enabled(true)
         .memory()?;
     extra.set_time_sequence("blueprint", 0);
-    let bounds = VisualBounds2D::new(view_range(extent));
-    for view in &views {
-        extra.log(view.join(&EntityPath::from("VisualBounds2D")), &bounds)?;
+    if let Some(extent) = extent {
+        let bounds = VisualBounds2D::new(view_range(extent));
+        for view in &props.workspaces {
+            extra.log(view.join(&EntityPath::from("VisualBounds2D")), &bounds)?;
+        }
+    }
+    // The plots share their x range (one iteration is one place on every
+    // plot); each legend sits where its series are not.
+    for (view, corner) in &props.series {
+        extra.log(
+            view.join(&EntityPath::from("TimeAxis")),
+            &TimeAxis::new().with_link(LinkAxis::LinkToGlobal),
+        )?;
+        extra.log(
+            view.join(&EntityPath::from("PlotLegend")),
+            &PlotLegend::new().with_corner(*corner),
+        )?;
     }
     msgs.extend(
         extra_storage

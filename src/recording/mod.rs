@@ -69,6 +69,7 @@
 
 mod blueprint;
 mod metadata;
+pub mod palette;
 pub mod png;
 pub mod reader;
 mod recorder;
@@ -79,8 +80,9 @@ pub use blueprint::blueprint;
 pub use metadata::{
     BudgetRecord, RecordedPlan, RecordingMetadata, RunOutcome, RunRecord, read_metadata,
 };
+pub use palette::state_color;
 pub use recorder::{RecorderStats, RerunRecorder, TreeLayout};
-pub use scene::{SceneRef, exclusive_guard_text, guard_text, state_color};
+pub use scene::{SceneRef, exclusive_guard_text, guard_text};
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

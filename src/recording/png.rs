@@ -9,8 +9,8 @@ use std::path::Path;
 use image::{Rgb, RgbImage};
 use thiserror::Error;
 
+use super::palette::{self, state_color};
 use super::reader::RecordedNode;
-use super::scene::{self, state_color};
 use crate::planner::observer::{NodeAdded, Observer, Rewired, TreeStarted};
 use crate::planner::{Phase, Plan};
 use crate::workspace::{Point, Polygon, Workspace};
@@ -246,7 +246,7 @@ pub fn render(
         [40, 40, 40, 255]
     };
     for (i, r) in ws.regions.iter().enumerate() {
-        let col = scene::region_color(i);
+        let col = palette::region_color(i);
         c.polygon(&r.polygon, with_alpha(col, 90), col);
     }
     for o in &ws.obstacles {
@@ -276,10 +276,10 @@ pub fn render(
         }
     }
     if let Some(plan) = plan {
-        c.polyline(&plan.prefix, opts.plan_width, scene::PREFIX_COLOR);
-        c.polyline(&plan.suffix, opts.plan_width, scene::SUFFIX_COLOR);
+        c.polyline(&plan.prefix, opts.plan_width, palette::PLAN_PREFIX);
+        c.polyline(&plan.suffix, opts.plan_width, palette::PLAN_SUFFIX);
         if let Some(g) = plan.prefix.last() {
-            c.disc([g.x, g.y], opts.plan_width * 1.5, scene::SUFFIX_COLOR);
+            c.disc([g.x, g.y], opts.plan_width * 1.5, palette::PLAN_SUFFIX);
         }
     }
     c.disc([ws.start.x, ws.start.y], 5.0, ink);

@@ -179,6 +179,18 @@ impl RecordingReader {
             .component_batch_raw(component)
     }
 
+    /// The entities under `roots` (path prefixes, e.g. `world/`) that draw
+    /// something at iteration `at`: points, lines or an image, not cleared.
+    /// What a 2D view with those roots holds then.
+    pub fn drawn_entities(&self, roots: &[&str], at: i64) -> Vec<String> {
+        const DRAWN: [&str; 3] = ["Points2D:positions", "LineStrips2D:strips", "Image:buffer"];
+        self.entity_paths()
+            .into_iter()
+            .filter(|e| roots.iter().any(|r| e.starts_with(r)))
+            .filter(|e| DRAWN.iter().any(|c| self.latest_len(e, c, Some(at)) > 0))
+            .collect()
+    }
+
     /// The latest string of a component (first instance).
     pub fn latest_string(&self, entity: &str, component: &str, at: Option<i64>) -> Option<String> {
         let a = self.latest(entity, component, at)?;
@@ -221,7 +233,8 @@ impl RecordingReader {
     }
 
     /// The tree of `strategy`'s `phase` as the recording shows it at iteration
-    /// `at`: the union of the latest-at contents of its bucket entities, by id.
+    /// `at`: the union of the latest-at contents of its bucket entities (or of
+    /// the one entity it collapsed into when it finished), by id.
     /// Fails if two entities show the same node or a column is malformed.
     pub fn tree_at(
         &self,
@@ -230,9 +243,11 @@ impl RecordingReader {
         at: i64,
     ) -> Result<Vec<RecordedNode>, String> {
         let head = format!("{strategy}/world/{phase}/tree/");
+        // A finished tree is one entity; a growing one is in buckets.
+        let finished = format!("{strategy}/world/{phase}/finished/tree");
         let mut nodes: BTreeMap<u32, RecordedNode> = BTreeMap::new();
         for e in self.entity_paths() {
-            if !e.starts_with(&head) {
+            if !e.starts_with(&head) && e != finished {
                 continue;
             }
             let get = |c: &str| self.latest(&e, c, Some(at));

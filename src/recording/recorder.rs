@@ -16,7 +16,8 @@ use rerun::{
 };
 
 use super::metadata::{self, RecordedPlan, RunOutcome};
-use super::scene::{self, SceneRef, state_color, xy};
+use super::palette::{self, state_color};
+use super::scene::{self, SceneRef, xy};
 use super::{RunSpec, Shared, TIMELINE};
 use crate::planner::observer::Extension;
 use crate::planner::observer::NnPredictions;
@@ -110,6 +111,8 @@ struct TreeMirror {
     tail_paths: Vec<EntityPath>,
     open_path: EntityPath,
     goals_base: String,
+    /// Where the tree collapses when it finishes.
+    finished_base: String,
     goals: Vec<(u32, f64)>,
     /// Nodes whose recorded cost lags (inexact costs), each once (`stale_flag`).
     stale: Vec<u32>,
@@ -134,6 +137,7 @@ impl TreeMirror {
                 .collect(),
             open_path: EntityPath::from(format!("{base}/open")),
             goals_base: format!("{prefix}/world/{phase}/goals"),
+            finished_base: format!("{prefix}/world/{phase}/finished"),
             bucket_paths: Vec::new(),
             base,
             goals: Vec::new(),
@@ -177,11 +181,15 @@ impl TreeMirror {
 struct Overlay {
     points: Vec<[f32; 2]>,
     point_colors: Vec<[u8; 4]>,
-    point_labels: Vec<&'static str>,
+    point_labels: Vec<String>,
+    point_radii: Vec<f32>,
     strip_points: Vec<[f32; 2]>,
     strip_lens: Vec<usize>,
     strip_colors: Vec<[u8; 4]>,
     strip_labels: Vec<String>,
+    strip_radii: Vec<f32>,
+    /// Markers closer than this (workspace units) share one label.
+    merge_distance: f32,
     /// The iteration's headline (one log line).
     text: String,
     /// The iteration's Markdown breakdown (`<S>/why`).
@@ -191,8 +199,8 @@ struct Overlay {
     new_nodes: Vec<(u32, u32)>,
     rewired: usize,
     lines_live: bool,
-    /// Automaton states to enlarge in the graph: (state, radius).
-    highlight: Vec<(usize, f32)>,
+    /// Automaton states the draw chose, for the graph: (state, radius, colour).
+    highlight: Vec<(usize, f32, [u8; 4])>,
 }
 
 impl Overlay {
@@ -200,10 +208,12 @@ impl Overlay {
         self.points.clear();
         self.point_colors.clear();
         self.point_labels.clear();
+        self.point_radii.clear();
         self.strip_points.clear();
         self.strip_lens.clear();
         self.strip_colors.clear();
         self.strip_labels.clear();
+        self.strip_radii.clear();
         self.text.clear();
         self.doc.clear();
         self.goals.clear();
@@ -212,17 +222,41 @@ impl Overlay {
         self.highlight.clear();
     }
 
-    fn point(&mut self, p: [f32; 2], color: [u8; 4], label: &'static str) {
+    /// A marker. One at (about) the place of an earlier marker joins its
+    /// label (`x_nearest = q_closest`) instead of printing over it.
+    fn point(&mut self, p: [f32; 2], color: [u8; 4], label: &str) {
+        let d = self.merge_distance;
+        let near = |q: &[f32; 2]| (q[0] - p[0]).abs() <= d && (q[1] - p[1]).abs() <= d;
+        let radius = match self.points.iter().rposition(near) {
+            Some(i) => {
+                let first = self.points.iter().position(near).unwrap_or(i);
+                let l = &mut self.point_labels[first];
+                l.push_str(" = ");
+                l.push_str(label);
+                self.point_labels.push(String::new());
+                // Smaller, on top: the marker below shows as a ring.
+                (self.point_radii[i] - 1.5).max(1.5)
+            }
+            None => {
+                self.point_labels.push(label.to_string());
+                MARKER_RADIUS
+            }
+        };
         self.points.push(p);
         self.point_colors.push(color);
-        self.point_labels.push(label);
+        self.point_radii.push(radius);
     }
 
     fn strip(&mut self, pts: &[[f32; 2]], color: [u8; 4], label: String) {
+        self.strip_w(pts, color, label, STRIP_RADIUS);
+    }
+
+    fn strip_w(&mut self, pts: &[[f32; 2]], color: [u8; 4], label: String, radius: f32) {
         self.strip_points.extend_from_slice(pts);
         self.strip_lens.push(pts.len());
         self.strip_colors.push(color);
         self.strip_labels.push(label);
+        self.strip_radii.push(radius);
     }
 }
 
@@ -373,10 +407,17 @@ pub struct RerunRecorder {
     /// The growing tree's best-goal-cost series (`<S>/stats/best_cost/<phase>`).
     best_cost_path: Option<EntityPath>,
     graph_radii: Vec<f32>,
+    /// The tree size last logged to `stats/tree_size`.
+    tree_size_logged: Option<usize>,
+    /// Milliseconds and iterations since `stats/iteration_ms` was last logged.
+    ms: (f64, u32),
+    /// The automaton graph's node colours as last logged, and their base
+    /// (state colours, or StateNet's probabilities) under the highlights.
+    graph_colors: Vec<[u8; 4]>,
+    graph_base: Vec<[u8; 4]>,
     heatmap_placed: bool,
     last_checkpoint: Instant,
     checkpoints_off: bool,
-    strategy_index: usize,
     stats: RecorderStats,
     begun: bool,
 }
@@ -391,21 +432,20 @@ impl std::fmt::Debug for RerunRecorder {
     }
 }
 
-// The per-iteration markers (documented in recordings/README.md, "Palette"):
-// each its own colour, none white or yellow (invisible on the light
-// background, or taken by the goals).
-const X_RAND: [u8; 4] = [240, 120, 0, 255];
-const NEAREST: [u8; 4] = [80, 80, 80, 255];
-const X_NEW: [u8; 4] = [0, 150, 150, 255];
-const Q_CLOSEST: [u8; 4] = [120, 60, 20, 255];
-const TARGET: [u8; 4] = [255, 60, 200, 255];
-const REGION: [u8; 4] = [255, 60, 200, 160];
-const STEER: [u8; 4] = [200, 200, 200, 120];
-const REWIRED_OLD: [u8; 4] = [255, 60, 60, 255];
-const REWIRED_NEW: [u8; 4] = [60, 255, 90, 255];
-const GOAL: [u8; 4] = [255, 215, 0, 255];
+use super::palette::{
+    NEAREST, Q_CLOSEST, REWIRED_NEW, REWIRED_OLD, STEER, TARGET, TARGET_AREA as REGION, X_NEW,
+    X_RAND,
+};
 
 const STATE_RADIUS: f32 = 10.0;
+/// `stats/iteration_ms` is the mean of this many iterations.
+const MS_WINDOW: u32 = 10;
+/// Radius of the iteration's first marker (`x_rand`), in UI points.
+const MARKER_RADIUS: f32 = 5.0;
+/// Width of the iteration's lines (steering, S-5, new edges), in UI points.
+const STRIP_RADIUS: f32 = 1.2;
+/// Width of rewired edges: thicker than the tree's (0.6) and the other lines.
+const REWIRE_RADIUS: f32 = 2.2;
 /// Above the trees (Rerun's default draw order of 2D lines is 20, of points 30).
 const PLAN_DRAW_ORDER: f32 = 40.0;
 
@@ -413,9 +453,6 @@ const PLAN_DRAW_ORDER: f32 = 40.0;
 /// growing tree, so that the tree being grown is always in front.
 const FINISHED_TREE_DRAW_ORDER: f32 = 5.0;
 
-/// Draw order of a resumed tree's edges, back in front (Rerun's default for
-/// line strips is 20, for points 30).
-const GROWING_TREE_DRAW_ORDER: f32 = 20.0;
 const GOAL_BUCKET: usize = 32;
 
 impl RerunRecorder {
@@ -430,12 +467,6 @@ impl RerunRecorder {
         if columns.is_none() {
             shared.report("unexpected Arrow datatypes of Rerun's 2D components");
         }
-        let strategy_index = shared
-            .header
-            .strategies
-            .iter()
-            .position(|s| *s == spec.strategy)
-            .unwrap_or(0);
         RerunRecorder {
             rec,
             spec,
@@ -450,10 +481,13 @@ impl RerunRecorder {
             plan_cost: None,
             best_cost_path: None,
             graph_radii: Vec::new(),
+            tree_size_logged: None,
+            ms: (0.0, 0),
+            graph_colors: Vec::new(),
+            graph_base: Vec::new(),
             heatmap_placed: false,
             last_checkpoint: Instant::now(),
             checkpoints_off: false,
-            strategy_index,
             stats: RecorderStats::default(),
             begun: false,
         }
@@ -508,13 +542,13 @@ impl RerunRecorder {
             heading_sd: scene.config.heading_sd,
             num_states: scene.automaton.num_states(),
         };
+        self.overlay.merge_distance = (0.012 * self.scene.width) as f32;
         if self.begun {
             return;
         }
         self.begun = true;
         scene::log_shared_once(&self.rec, &self.shared, scene, &self.shared.header);
-        let r =
-            scene::log_strategy_static(&self.rec, &self.paths.prefix, scene, self.strategy_index);
+        let r = scene::log_strategy_static(&self.rec, &self.paths.prefix, scene);
         self.ok(r);
         let r = metadata::log_run_spec(&self.rec, &self.spec, scene.config);
         self.ok(r);
@@ -573,7 +607,9 @@ impl RerunRecorder {
                 &rerun::BarChart::new(ev.state_probabilities),
             );
             self.ok(r);
-            let colors: Vec<[u8; 4]> = ev
+            // The graph's base colours become the probabilities (the
+            // chosen states still show in their marker colours).
+            self.graph_base = ev
                 .state_probabilities
                 .iter()
                 .map(|&p| {
@@ -581,11 +617,9 @@ impl RerunRecorder {
                     [c[0], c[1], c[2], 255]
                 })
                 .collect();
-            let r = self.rec.log(
-                self.paths.automaton.clone(),
-                &rerun::GraphNodes::update_fields().with_colors(colors),
-            );
-            self.ok(r);
+            self.graph_base
+                .resize(self.scene.num_states, [200, 200, 200, 255]);
+            self.log_graph_style(false);
         }
     }
 
@@ -693,41 +727,54 @@ impl RerunRecorder {
         self.tree = Some(t);
     }
 
-    /// A finished tree is drawn faded and below the growing one (`faded`), or
-    /// back in its state colours when it grows again (a resumed prefix tree).
-    /// Only the colour and draw order of its entities are logged, not its nodes.
-    fn fade_tree(&mut self, t: &TreeMirror, faded: bool) {
-        let paths: Vec<EntityPath> = t
-            .bucket_paths
-            .iter()
-            .chain(if t.tails_live { &t.tail_paths[..] } else { &[] })
-            .cloned()
-            .collect();
-        for path in paths {
-            let (points, lines) = if faded {
-                (
-                    rerun::Points2D::update_fields()
-                        .with_colors([scene::FINISHED_TREE_COLOR])
-                        .with_draw_order(FINISHED_TREE_DRAW_ORDER + 1.0),
-                    rerun::LineStrips2D::update_fields()
-                        .with_colors([scene::FINISHED_TREE_COLOR])
-                        .with_draw_order(FINISHED_TREE_DRAW_ORDER),
-                )
-            } else {
-                (
-                    rerun::Points2D::update_fields()
-                        .with_colors(Vec::<rerun::Color>::new())
-                        .with_draw_order(GROWING_TREE_DRAW_ORDER + 1.0),
-                    rerun::LineStrips2D::update_fields()
-                        .with_colors(Vec::<rerun::Color>::new())
-                        .with_draw_order(GROWING_TREE_DRAW_ORDER),
-                )
-            };
-            let r = self.rec.log(path.clone(), &points);
-            self.ok(r);
-            let r = self.rec.log(path, &lines);
+    /// A finished tree collapses into one entity (`<S>/world/<phase>/finished/tree`,
+    /// its goals into `.../finished/goals`), drawn faded and below the growing
+    /// tree: a 2D view holds few entities whatever the number of trees (the
+    /// viewer offsets every entity's depth, which on WebGL shifts what is drawn,
+    /// rerun-io/rerun#4787). Its buckets are cleared. Logs each node once more.
+    fn collapse_tree(&mut self, t: &TreeMirror) {
+        let r = self.rec.log(
+            EntityPath::from(t.base.as_str()),
+            &rerun::Clear::recursive(),
+        );
+        self.ok(r);
+        let r = self.rec.log(
+            EntityPath::from(t.goals_base.as_str()),
+            &rerun::Clear::recursive(),
+        );
+        self.ok(r);
+        let tree = EntityPath::from(format!("{}/tree", t.finished_base));
+        self.log_nodes(t, &tree, 0, t.nodes.len());
+        let r = self.rec.log(
+            tree.clone(),
+            &rerun::Points2D::update_fields()
+                .with_colors([palette::FINISHED_TREE])
+                .with_draw_order(FINISHED_TREE_DRAW_ORDER + 1.0),
+        );
+        self.ok(r);
+        let r = self.rec.log(
+            tree,
+            &rerun::LineStrips2D::update_fields()
+                .with_colors([palette::FINISHED_TREE])
+                .with_draw_order(FINISHED_TREE_DRAW_ORDER),
+        );
+        self.ok(r);
+        if !t.goals.is_empty() {
+            let r = self.rec.log(
+                EntityPath::from(format!("{}/goals", t.finished_base)),
+                &goal_points(t, &t.goals),
+            );
             self.ok(r);
         }
+    }
+
+    /// A resumed tree grows again: its collapsed entity goes, its buckets come back.
+    fn uncollapse_tree(&mut self, t: &TreeMirror) {
+        let r = self.rec.log(
+            EntityPath::from(t.finished_base.as_str()),
+            &rerun::Clear::recursive(),
+        );
+        self.ok(r);
     }
 
     /// Logs nodes `lo..hi` of the tree (points, edges to their parents, extra components).
@@ -804,31 +851,43 @@ impl RerunRecorder {
         self.stats.tree_rows += 1;
     }
 
-    fn log_graph_style(&mut self, colors: bool) {
+    /// Logs the automaton graph's node colours and sizes where they changed:
+    /// the base colours (the states' own, or StateNet's probabilities), with
+    /// the states the current draw chose in their marker colours and larger.
+    /// `reset` goes back to the states' own colours (a new tree).
+    fn log_graph_style(&mut self, reset: bool) {
         let n = self.scene.num_states;
-        if colors {
-            let r = self.rec.log(
-                self.paths.automaton.clone(),
-                &rerun::GraphNodes::update_fields().with_colors(scene::graph_state_colors(n)),
-            );
-            self.ok(r);
+        if reset || self.graph_base.len() != n {
+            self.graph_base = scene::graph_state_colors(n);
         }
-        // The chosen states are drawn larger; logged only when that changes.
-        let mut changed = colors || self.graph_radii.len() != n;
+        let mut changed = reset || self.graph_radii.len() != n || self.graph_colors.len() != n;
         self.graph_radii.resize(n, 0.0);
+        self.graph_colors.resize(n, [0; 4]);
+        let mut radii_changed = changed;
         for q in 0..n {
-            let r = self
-                .overlay
-                .highlight
-                .iter()
-                .filter(|h| h.0 == q)
-                .fold(STATE_RADIUS, |a, h| a.max(h.1));
+            let (r, c) = self.overlay.highlight.iter().filter(|h| h.0 == q).fold(
+                (STATE_RADIUS, self.graph_base[q]),
+                |a, h| {
+                    if h.1 > a.0 { (h.1, h.2) } else { a }
+                },
+            );
             if self.graph_radii[q] != r {
                 self.graph_radii[q] = r;
+                radii_changed = true;
+            }
+            if self.graph_colors[q] != c {
+                self.graph_colors[q] = c;
                 changed = true;
             }
         }
         if changed {
+            let r = self.rec.log(
+                self.paths.automaton.clone(),
+                &rerun::GraphNodes::update_fields().with_colors(self.graph_colors.iter().copied()),
+            );
+            self.ok(r);
+        }
+        if radii_changed {
             let r = self.rec.log(
                 self.paths.automaton.clone(),
                 &rerun::GraphNodes::update_fields().with_radii(
@@ -836,6 +895,27 @@ impl RerunRecorder {
                         .iter()
                         .map(|&r| rerun::Radius::new_ui_points(r)),
                 ),
+            );
+            self.ok(r);
+        }
+    }
+
+    fn log_tree_size(&mut self, size: usize) {
+        self.tree_size_logged = Some(size);
+        let r = self.rec.log(
+            self.paths.tree_size.clone(),
+            &rerun::Scalars::single(size as f64),
+        );
+        self.ok(r);
+    }
+
+    /// Logs the mean milliseconds per iteration since the last time, if any.
+    fn log_ms(&mut self) {
+        let (sum, n) = std::mem::take(&mut self.ms);
+        if n > 0 {
+            let r = self.rec.log(
+                self.paths.iteration_ms.clone(),
+                &rerun::Scalars::single(sum / n as f64),
             );
             self.ok(r);
         }
@@ -883,26 +963,20 @@ impl RerunRecorder {
         if let Some(p) = xc {
             self.overlay.point(f32p(p), Q_CLOSEST, "q_closest");
         }
-        self.overlay
-            .highlight
-            .push((b.accepting, STATE_RADIUS * 2.0));
-        self.overlay
-            .highlight
-            .push((b.q_closest, STATE_RADIUS * 1.6));
+        // In the graph: the goal (S-1) magenta like x^L, q_closest's state
+        // (S-2) brown like its marker, the next states (S-3) indigo.
+        let h = &mut self.overlay.highlight;
+        h.push((b.accepting, STATE_RADIUS * 2.0, TARGET));
+        h.push((b.q_closest, STATE_RADIUS * 1.6, Q_CLOSEST));
         if let Some((s1, s2)) = b.succ {
-            self.overlay.highlight.push((s1, STATE_RADIUS * 1.4));
-            self.overlay.highlight.push((s2, STATE_RADIUS * 1.4));
+            h.push((s1, STATE_RADIUS * 1.4, palette::SUCCESSOR));
+            h.push((s2, STATE_RADIUS * 1.4, palette::SUCCESSOR));
         }
         let Some(target) = &b.target else { return };
         // The waypoint is often x^L itself (a straight line of sight): one
         // marker then, not two labels on top of each other.
-        if target.waypoint == target.point {
-            self.overlay
-                .point(xy(&target.point), TARGET, "x^L = waypoint");
-        } else {
-            self.overlay.point(xy(&target.point), TARGET, "x^L");
-            self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
-        }
+        self.overlay.point(xy(&target.point), TARGET, "x^L");
+        self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
         let Some(xc) = xc else { return };
         if let Some(nn) = &b.nn
             && let Some((lo, hi)) = nn.rect
@@ -1078,6 +1152,36 @@ impl RerunRecorder {
     }
 }
 
+/// Radii in UI points: one value for all when they are equal (fewer bytes).
+fn splat_or_each(radii: &[f32]) -> Vec<rerun::Radius> {
+    match radii {
+        [first, rest @ ..] if rest.iter().all(|r| r == first) => {
+            vec![rerun::Radius::new_ui_points(*first)]
+        }
+        _ => radii
+            .iter()
+            .map(|&r| rerun::Radius::new_ui_points(r))
+            .collect(),
+    }
+}
+
+/// Goal markers: gold points labelled with their node and cost (shown on hover).
+fn goal_points(t: &TreeMirror, goals: &[(u32, f64)]) -> rerun::Points2D {
+    let pts: Vec<[f32; 2]> = goals
+        .iter()
+        .filter_map(|&(g, _)| t.nodes.get(g as usize).map(|n| f32p(n.point)))
+        .collect();
+    let labels: Vec<String> = goals
+        .iter()
+        .map(|&(g, c)| format!("goal #{g} (cost {c:.4})"))
+        .collect();
+    rerun::Points2D::new(pts)
+        .with_colors([palette::GOAL])
+        .with_radii([rerun::Radius::new_ui_points(4.0)])
+        .with_labels(labels)
+        .with_show_labels(false)
+}
+
 fn f32p(p: [f64; 2]) -> [f32; 2] {
     [p[0] as f32, p[1] as f32]
 }
@@ -1125,6 +1229,7 @@ impl Observer for RerunRecorder {
 
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
         self.at(ev.iteration);
+        self.log_tree_size(ev.tree.len());
         let tails = self.layout.bucket_size / self.layout.tail_size;
         let mut t = TreeMirror::new(&self.paths.prefix, ev.phase, tails);
         let root = ev.root;
@@ -1161,14 +1266,11 @@ impl Observer for RerunRecorder {
                 }
             }
         }
+        if ev.resumed {
+            self.uncollapse_tree(&t);
+        }
         self.tree = Some(t);
         self.flush_tree();
-        if ev.resumed
-            && let Some(t) = self.tree.take()
-        {
-            self.fade_tree(&t, false);
-            self.tree = Some(t);
-        }
         let phase = match ev.phase {
             Phase::Prefix => "prefix".to_string(),
             Phase::Suffix(k) => format!("suffix {k}"),
@@ -1202,7 +1304,6 @@ impl Observer for RerunRecorder {
             &path,
             &self.spec.strategy,
             &ev.phase.to_string(),
-            self.strategy_index,
         );
         self.ok(r);
         self.best_cost_path = Some(path);
@@ -1217,11 +1318,7 @@ impl Observer for RerunRecorder {
         // x_new is usually x_rand itself (the step rarely cuts): one marker
         // saying so, not two labels on top of each other.
         let same = ev.x_new.is_some_and(|x| xy(&x) == x_rand);
-        self.overlay.point(
-            x_rand,
-            X_RAND,
-            if same { "x_rand = x_new" } else { "x_rand" },
-        );
+        self.overlay.point(x_rand, X_RAND, "x_rand");
         let nearest = self.tree.as_ref().and_then(|t| t.point(ev.nearest));
         if let Some(p) = nearest {
             self.overlay.point(f32p(p), NEAREST, "x_nearest");
@@ -1231,9 +1328,8 @@ impl Observer for RerunRecorder {
                 "steering toward x_rand".to_string(),
             );
         }
-        if let Some(x) = &ev.x_new
-            && !same
-        {
+        if let Some(x) = &ev.x_new {
+            // Drawn even when it is x_rand (the label then says `x_rand = x_new`).
             self.overlay.point(xy(x), X_NEW, "x_new");
         }
         if let Decision::Biased(b) = &ev.sample.decision {
@@ -1357,15 +1453,17 @@ impl Observer for RerunRecorder {
         }
         t.stack = stack;
         self.overlay.rewired += 1;
-        self.overlay.strip(
+        self.overlay.strip_w(
             &[f32p(old_p), f32p(p)],
             REWIRED_OLD,
-            format!("old #{old} -> #{id}"),
+            format!("rewired: old #{old} -> #{id}"),
+            REWIRE_RADIUS,
         );
-        self.overlay.strip(
+        self.overlay.strip_w(
             &[f32p(new_p), f32p(p)],
             REWIRED_NEW,
-            format!("new #{new} -> #{id} ({:.4})", ev.new_cost),
+            format!("rewired: new #{new} -> #{id} ({:.4})", ev.new_cost),
+            REWIRE_RADIUS,
         );
     }
 
@@ -1377,24 +1475,9 @@ impl Observer for RerunRecorder {
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         let b = (t.goals.len() - 1) / GOAL_BUCKET;
         let goals = &t.goals[b * GOAL_BUCKET..];
-        let pts: Vec<[f32; 2]> = goals
-            .iter()
-            .filter_map(|&(g, _)| t.nodes.get(g as usize).map(|n| f32p(n.point)))
-            .collect();
-        let labels: Vec<String> = goals
-            .iter()
-            .map(|&(g, c)| format!("goal #{g} (cost {c:.4})"))
-            .collect();
         let path = EntityPath::from(format!("{}/{b}", t.goals_base));
         let phase = t.phase;
-        let r = self.rec.log(
-            path,
-            &rerun::Points2D::new(pts)
-                .with_colors([GOAL])
-                .with_radii([rerun::Radius::new_ui_points(4.0)])
-                .with_labels(labels)
-                .with_show_labels(false),
-        );
+        let r = self.rec.log(path, &goal_points(t, goals));
         self.ok(r);
         let line = format!(
             "{}goal in the {} tree: node #{} (cost {:.4})",
@@ -1417,9 +1500,9 @@ impl Observer for RerunRecorder {
             self.paths.points.clone(),
             &rerun::Points2D::new(o.points.iter().copied())
                 .with_colors(o.point_colors.iter().copied())
-                .with_labels(o.point_labels.iter().copied())
+                .with_labels(o.point_labels.iter().map(String::as_str))
                 .with_show_labels(true)
-                .with_radii([rerun::Radius::new_ui_points(3.5)]),
+                .with_radii(splat_or_each(&o.point_radii)),
         );
         self.ok(r);
         if !o.strip_lens.is_empty() || o.lines_live {
@@ -1436,7 +1519,7 @@ impl Observer for RerunRecorder {
                 &rerun::LineStrips2D::new(strips)
                     .with_colors(o.strip_colors.iter().copied())
                     .with_labels(o.strip_labels.iter().map(String::as_str))
-                    .with_radii([rerun::Radius::new_ui_points(1.2)])
+                    .with_radii(splat_or_each(&o.strip_radii))
                     .with_show_labels(false),
             );
             self.ok(r);
@@ -1451,16 +1534,17 @@ impl Observer for RerunRecorder {
         );
         self.ok(r);
         self.log_graph_style(false);
-        let r = self.rec.log(
-            self.paths.tree_size.clone(),
-            &rerun::Scalars::single(ev.tree_size as f64),
-        );
-        self.ok(r);
-        let r = self.rec.log(
-            self.paths.iteration_ms.clone(),
-            &rerun::Scalars::single(ev.seconds * 1e3),
-        );
-        self.ok(r);
+        // The tree size when it changes (a step line), the time per
+        // iteration as the mean of every MS_WINDOW iterations (less noise,
+        // fewer rows).
+        if self.tree_size_logged != Some(ev.tree_size) {
+            self.log_tree_size(ev.tree_size);
+        }
+        self.ms.0 += ev.seconds * 1e3;
+        self.ms.1 += 1;
+        if self.ms.1 >= MS_WINDOW {
+            self.log_ms();
+        }
         // Both costs every iteration once they exist: step lines, not lone points.
         if let (Some(c), Some(path)) = (ev.best_cost, &self.best_cost_path) {
             let r = self.rec.log(path.clone(), &rerun::Scalars::single(c));
@@ -1472,13 +1556,16 @@ impl Observer for RerunRecorder {
 
     fn tree_finished(&mut self, ev: &TreeFinished) {
         self.at(ev.iteration);
+        // The series reach the tree's last iteration.
+        self.log_tree_size(ev.nodes);
+        self.log_ms();
         if let Some(t) = self.tree.as_mut() {
             t.refresh_stale();
         }
         self.flush_tree();
         self.clear_overlay();
         if let Some(t) = self.tree.take() {
-            self.fade_tree(&t, true);
+            self.collapse_tree(&t);
             self.tree = Some(t);
         }
         let line = format!(
@@ -1495,7 +1582,7 @@ impl Observer for RerunRecorder {
         let r = self.rec.log(
             self.paths.plan_best.clone(),
             &rerun::LineStrips2D::new(plan_strips(plan))
-                .with_colors([scene::PREFIX_COLOR, scene::SUFFIX_COLOR])
+                .with_colors([palette::PLAN_PREFIX, palette::PLAN_SUFFIX])
                 .with_radii([rerun::Radius::new_ui_points(2.5)])
                 .with_draw_order(PLAN_DRAW_ORDER)
                 .with_labels([
@@ -1531,7 +1618,7 @@ impl Observer for RerunRecorder {
                 let r = self.rec.log(
                     self.paths.plan_final.clone(),
                     &rerun::LineStrips2D::new(plan_strips(plan))
-                        .with_colors([scene::PREFIX_COLOR, scene::SUFFIX_COLOR])
+                        .with_colors([palette::PLAN_PREFIX, palette::PLAN_SUFFIX])
                         .with_radii([rerun::Radius::new_ui_points(4.0)])
                         .with_draw_order(PLAN_DRAW_ORDER + 1.0)
                         .with_labels([

@@ -40,47 +40,8 @@ impl<'a> SceneRef<'a> {
     }
 }
 
-/// The colour of automaton state `q`, the same in the tree, the graph and the PNG.
-pub fn state_color(q: usize) -> [u8; 4] {
-    // Golden-angle hues: neighbouring ids get well-separated colours.
-    let h = (q as f64 * 137.507_764) % 360.0;
-    let (r, g, b) = hsv(h, 0.70, 0.92);
-    [r, g, b, 255]
-}
-
-/// The colour of labeled region `r`.
-pub(crate) fn region_color(r: usize) -> [u8; 4] {
-    let h = (r as f64 * 137.507_764 + 200.0) % 360.0;
-    let (r, g, b) = hsv(h, 0.55, 0.75);
-    [r, g, b, 255]
-}
-
-pub(crate) const OBSTACLE_COLOR: [u8; 4] = [90, 90, 100, 255];
-pub(crate) const BOUNDS_COLOR: [u8; 4] = [160, 160, 160, 255];
-/// Green: readable on the viewer's dark and light backgrounds alike.
-pub(crate) const START_COLOR: [u8; 4] = [0, 200, 110, 255];
-pub(crate) const PREFIX_COLOR: [u8; 4] = [60, 140, 255, 255];
-
-/// A finished tree, faded behind the growing one.
-pub(crate) const FINISHED_TREE_COLOR: [u8; 4] = [190, 190, 190, 255];
-pub(crate) const SUFFIX_COLOR: [u8; 4] = [255, 150, 40, 255];
-
-fn hsv(h: f64, s: f64, v: f64) -> (u8, u8, u8) {
-    let c = v * s;
-    let hp = h / 60.0;
-    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
-    let (r, g, b) = match hp as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    let to = |f: f64| ((f + m) * 255.0).round().clamp(0.0, 255.0) as u8;
-    (to(r), to(g), to(b))
-}
+pub use super::palette::state_color;
+use super::palette::{self, region_color};
 
 /// A transition's guard in its shortest exclusive form: the robot is in at
 /// most one region, so a guard is the set of letters `letters` (bit 0: no
@@ -259,7 +220,7 @@ fn log_shared(
     rec.log_static(
         "world/workspace/bounds",
         &rerun::LineStrips2D::new([[min, [max[0], min[1]], max, [min[0], max[1]], min]])
-            .with_colors([BOUNDS_COLOR])
+            .with_colors([palette::BOUNDS])
             .with_radii([thin]),
     )?;
     let width = (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y);
@@ -276,7 +237,7 @@ fn log_shared(
     rec.log_static(
         "world/workspace/obstacles",
         &rerun::LineStrips2D::new(strips)
-            .with_colors([OBSTACLE_COLOR])
+            .with_colors([palette::OBSTACLE])
             .with_radii([rerun::Radius::new_ui_points(1.0)])
             .with_labels(labels)
             .with_show_labels(false),
@@ -289,9 +250,21 @@ fn log_shared(
             .with_labels(ws.regions.iter().map(|r| r.label.clone()))
             .with_show_labels(false),
     )?;
+    // Labels near the top of each region, not at its centre: x^L (the centre)
+    // and its label have the centre to themselves.
+    let label_at = |r: &crate::workspace::Region| {
+        let c = centroid(&r.polygon);
+        let top = r
+            .polygon
+            .vertices
+            .iter()
+            .map(|p| p.y)
+            .fold(f64::MIN, f64::max);
+        xy(&Point::new(c.x, top - 0.25 * (top - c.y)))
+    };
     rec.log_static(
         "world/workspace/region_labels",
-        &rerun::Points2D::new(ws.regions.iter().map(|r| xy(&centroid(&r.polygon))))
+        &rerun::Points2D::new(ws.regions.iter().map(label_at))
             .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
             .with_radii([rerun::Radius::new_ui_points(2.0)])
             .with_labels(ws.regions.iter().map(|r| r.label.clone()))
@@ -300,9 +273,18 @@ fn log_shared(
     rec.log_static(
         "world/workspace/start",
         &rerun::Points2D::new([xy(&ws.start)])
-            .with_colors([START_COLOR])
+            .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(6.0)])
-            .with_draw_order(45.0)
+            .with_draw_order(45.0),
+    )?;
+    // The start's label a little below it, so that the labels of markers at
+    // the start (x_nearest, q_closest in the first iterations) do not cover it.
+    let below = Point::new(ws.start.x, ws.start.y - 0.035 * width);
+    rec.log_static(
+        "world/workspace/start/label",
+        &rerun::Points2D::new([xy(&below)])
+            .with_colors([palette::START])
+            .with_radii([rerun::Radius::new_ui_points(0.1)])
             .with_labels(["start"])
             .with_show_labels(true),
     )?;
@@ -423,7 +405,6 @@ pub(crate) fn log_strategy_static(
     rec: &RecordingStream,
     prefix: &str,
     scene: &SceneRef<'_>,
-    strategy_index: usize,
 ) -> Result<(), rerun::RecordingStreamError> {
     rec.log_static(format!("{prefix}/world"), &y_up())?;
     // Tree nodes and edges carry their automaton state as a class id: this
@@ -509,11 +490,11 @@ pub(crate) fn log_strategy_static(
     )?;
     // Colours and sizes of the state nodes are temporal (they show the chosen
     // states and the NN's probabilities): the recorder logs them.
-    let color = strategy_color(strategy_index);
+    let color = palette::strategy(prefix);
     for (name, what) in [
         ("tree_size", "tree size"),
         ("best_cost", "best goal cost of the growing tree"),
-        ("iteration_ms", "milliseconds per iteration"),
+        ("iteration_ms", "milliseconds per iteration (mean of 10)"),
         ("plan_cost", "best plan cost"),
     ] {
         let path = format!("{prefix}/stats/{name}");
@@ -531,7 +512,8 @@ pub(crate) fn log_strategy_static(
         let mut style = rerun::SeriesLines::new()
             .with_names([format!("{prefix}: {what}")])
             .with_colors([color]);
-        if name == "best_cost" {
+        if name == "best_cost" || name == "tree_size" {
+            // Logged when they change: steps, not ramps.
             style = style.with_interpolation_mode(rerun::components::InterpolationMode::StepAfter);
         }
         rec.log_static(path, &style)?;
@@ -545,27 +527,15 @@ pub(crate) fn log_best_cost_style(
     path: &rerun::EntityPath,
     strategy: &str,
     phase: &str,
-    strategy_index: usize,
 ) -> Result<(), rerun::RecordingStreamError> {
     rec.log_static(
         path.clone(),
         // Markers: a tree that stops at its first goal has one value, which a line would not show.
         &rerun::SeriesPoints::new()
             .with_names([format!("{strategy}: best goal cost, {phase}")])
-            .with_colors([strategy_color(strategy_index)])
+            .with_colors([palette::strategy(strategy)])
             .with_marker_sizes([2.5]),
     )
-}
-
-/// The colour of the `i`-th strategy in shared time series.
-pub(crate) fn strategy_color(i: usize) -> [u8; 4] {
-    const C: [[u8; 4]; 4] = [
-        [80, 160, 255, 255],
-        [255, 140, 60, 255],
-        [90, 210, 120, 255],
-        [220, 90, 200, 255],
-    ];
-    C[i % C.len()]
 }
 
 /// The colours of the automaton graph's state nodes when nothing is highlighted.

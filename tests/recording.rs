@@ -400,8 +400,11 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         "biased/world/iteration/lines",
         "biased/world/plan/best",
         "biased/world/plan/final",
-        "biased/world/prefix/goals/0",
-        "biased/world/prefix/tree/0",
+        "biased/world/goals/0",
+        "biased/world/tree/0",
+        "biased/world/finished/tree",
+        "biased/world/finished/goals",
+        "biased/why",
     ] {
         assert!(
             entities.iter().any(|x| x == e),
@@ -418,19 +421,29 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     assert!(arch("biased/phase").contains("StateChange"));
     assert!(arch("biased/stats/tree_size").contains("Scalars"));
     assert!(arch("biased/stats/tree_size").contains("SeriesLines"));
-    let bucket = "biased/world/prefix/tree/0";
-    assert!(arch(bucket).contains("Points2D") && arch(bucket).contains("LineStrips2D"));
-    for c in ["node_id", "Points2D:class_ids", "parent", "cost", "letter"] {
-        assert!(r.components(bucket).contains(c), "tree nodes carry {c}");
+    for bucket in ["biased/world/tree/0", "biased/world/finished/tree"] {
+        // Edges only (a node is where its edge ends): one visualizer per entity.
+        assert_eq!(
+            arch(bucket),
+            BTreeSet::from(["LineStrips2D".to_string()]),
+            "{bucket}"
+        );
+        for c in [
+            "node_id",
+            "LineStrips2D:class_ids",
+            "parent",
+            "cost",
+            "letter",
+        ] {
+            assert!(r.components(bucket).contains(c), "tree nodes carry {c}");
+        }
     }
+    assert!(r.components("biased/world/finished/tree").contains("phase"));
     // The description links to entities, as Rerun's examples do.
     let doc = r
         .latest_string("task/description", "TextDocument:text", None)
         .expect("description");
-    assert!(
-        doc.contains("recording://biased/world/prefix/tree"),
-        "{doc}"
-    );
+    assert!(doc.contains("recording://biased/world/tree"), "{doc}");
     let scen = r
         .latest_string("task/scenario", "TextDocument:text", None)
         .unwrap();
@@ -784,7 +797,7 @@ fn compare_puts_strategies_side_by_side_in_one_recording() {
         assert!(
             entities
                 .iter()
-                .any(|e| e.starts_with(&format!("{s}/world/prefix/tree/"))),
+                .any(|e| e.starts_with(&format!("{s}/world/tree/"))),
             "{s} tree"
         );
         assert!(
@@ -1216,7 +1229,7 @@ fn bench_bytes_per_iteration_and_overhead() {
     let runs = [
         ("no-op observer", Bench::Noop),
         (
-            "recorder, disabled stream (64/8)",
+            "recorder, disabled stream (default)",
             Bench::Disabled(TreeLayout::default()),
         ),
         (
@@ -1232,7 +1245,11 @@ fn bench_bytes_per_iteration_and_overhead() {
             Bench::File(layout(32, 8, false)),
         ),
         (
-            "file: buckets 64, tails 8 (default)",
+            "file: buckets 64, tails 8",
+            Bench::File(layout(64, 8, false)),
+        ),
+        (
+            "file: buckets 64, tails 32 (default)",
             Bench::File(TreeLayout::default()),
         ),
         (
@@ -1244,8 +1261,8 @@ fn bench_bytes_per_iteration_and_overhead() {
             Bench::File(layout(256, 16, false)),
         ),
         (
-            "file: buckets 64, tails 8, exact costs",
-            Bench::File(layout(64, 8, true)),
+            "file: buckets 64, tails 32, exact costs",
+            Bench::File(layout(64, 32, true)),
         ),
     ];
     let sizes: Vec<u64> = std::env::var("NNGTL_BENCH_SIZES")
@@ -1502,76 +1519,73 @@ fn shipped(path: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// The documented bound on what one strategy's 2D view draws at once
-/// (`recordings/README.md`, "Entities per view"): the static workspace, the
-/// iteration's overlay, the plans and the heatmap (at most 11 entities), two
-/// per finished tree, and the growing tree's buckets: ceil(n / 64) closed ones,
-/// at most 8 sub-buckets of the open one, ceil(goals / 32) goal buckets.
-fn entity_bound(finished: usize, nodes: usize, goals: usize) -> usize {
-    11 + 2 * finished + nodes.div_ceil(64) + 8 + goals.div_ceil(32)
+/// The documented bound on what one strategy's 2D view holds
+/// (`recordings/README.md`, "Entities per view"), in (entity, visualizer)
+/// pairs, as the viewer counts them: at most 13 for the workspace, the
+/// iteration's markers, the plans, the heatmap and the finished trees (one
+/// entity for all of them, one for their goals), plus the growing tree's
+/// entities, shared by every tree of the run: ceil(n / 64) closed buckets
+/// and 8 sub-buckets of the open one for the largest tree's n nodes, and
+/// ceil(g / 32) goal buckets for its g goals.
+fn entity_bound(nodes: usize, goals: usize) -> usize {
+    13 + nodes.div_ceil(64) + 8 + goals.div_ceil(32)
 }
 
 #[test]
-fn a_view_draws_few_entities_and_a_finished_tree_is_one() {
-    // The shipped recordings, at every iteration.
-    for (file, strategies, limit) in [
-        ("case_study_compare", &["uniform", "biased", "nn"][..], 24),
-        ("patrol_compare", &["uniform", "biased"][..], 40),
-        ("case_study_biased", &["biased"][..], 40),
+fn a_view_holds_few_entities_whatever_the_number_of_trees() {
+    for (file, strategies) in [
+        ("case_study_compare", &["uniform", "biased", "nn"][..]),
+        ("patrol_compare", &["uniform", "biased"][..]),
+        ("corridor_compare", &["uniform", "biased"][..]),
+        ("case_study_biased", &["biased"][..]),
     ] {
         let r = RecordingReader::open(shipped(&format!("recordings/{file}.rrd"))).expect("decodes");
         let last = r.last_iteration().expect("iterations");
         for s in strategies {
             let root = format!("{s}/world/");
-            let mut worst = 0;
-            for t in 0..=last {
-                let drawn = r.drawn_entities(&["world/", &root], t);
-                let finished = drawn
-                    .iter()
-                    .filter(|e| e.ends_with("/finished/tree"))
-                    .count();
-                let buckets: Vec<&String> = drawn.iter().filter(|e| e.contains("/tree/")).collect();
-                let goal_buckets = drawn.iter().filter(|e| e.contains("/goals/")).count();
-                // Buckets belong to one tree: the growing one.
-                let phases: BTreeSet<&str> = buckets
-                    .iter()
-                    .filter_map(|e| e.strip_prefix(&root)?.split('/').next())
-                    .collect();
-                assert!(
-                    phases.len() <= 1,
-                    "{file} {s} at {t}: buckets of {phases:?}"
-                );
-                let nodes = phases
-                    .iter()
-                    .next()
-                    .map_or(0, |ph| r.tree_at(s, ph, t).expect("tree").len());
-                // Each finished tree is one entity (and its goals one more).
-                for e in drawn.iter().filter(|e| e.ends_with("/finished/tree")) {
-                    let ph = e.strip_prefix(&root).unwrap().split('/').next().unwrap();
-                    assert!(
-                        !phases.contains(ph),
-                        "{file} {s} at {t}: {ph} is both finished and in buckets"
+            let phases = r.phases(s);
+            assert!(!phases.is_empty(), "{file} {s}: no trees");
+            let (mut nodes, mut goals) = (0, 0);
+            for ph in &phases {
+                let tree = r.tree_at(s, ph, last).expect("tree");
+                nodes = nodes.max(tree.len());
+            }
+            let labels = r
+                .latest(
+                    &format!("{s}/world/finished/goals"),
+                    "Points2D:labels",
+                    Some(last),
+                )
+                .map_or(0, |a| a.len());
+            goals = goals.max(labels);
+            let held = r.view_entities(&["world/", &root]);
+            let bound = entity_bound(nodes, goals);
+            assert!(
+                held.len() <= bound,
+                "{file} {s}: {} pairs > {bound} ({} trees, largest {nodes} nodes): {held:#?}",
+                held.len(),
+                phases.len()
+            );
+            // Trees do not add entities: every tree shares the growing
+            // tree's entities, the finished ones are one entity.
+            let per_phase = held
+                .iter()
+                .filter(|(e, _)| phases.iter().any(|ph| e.contains(&format!("/{ph}/"))))
+                .count();
+            assert_eq!(per_phase, 0, "{file} {s}: entities per tree: {held:#?}");
+            // At the end the growing tree's entities are cleared and every
+            // tree is in the finished entity.
+            let finished = r.tree_at(s, &phases[0], last).expect("tree");
+            assert!(!finished.is_empty());
+            for (e, _) in &held {
+                if e.starts_with(&format!("{root}tree/")) {
+                    assert_eq!(
+                        r.latest_len(e, "LineStrips2D:strips", Some(last)),
+                        0,
+                        "{e} at the end"
                     );
                 }
-                let bound = entity_bound(finished, nodes, goal_buckets * 32);
-                assert!(
-                    drawn.len() <= bound,
-                    "{file} {s} at {t}: {} entities > {bound}: {drawn:#?}",
-                    drawn.len()
-                );
-                worst = worst.max(drawn.len());
             }
-            assert!(
-                worst <= limit,
-                "{file} {s}: up to {worst} entities in a view"
-            );
-            // At the end, every tree has collapsed.
-            let end = r.drawn_entities(&["world/", &root], last);
-            assert!(
-                end.iter()
-                    .all(|e| !e.contains("/tree/") && !e.contains("/goals/")),
-                "{file} {s}: {end:#?}"
-            );
         }
     }
 }

@@ -179,16 +179,29 @@ impl RecordingReader {
             .component_batch_raw(component)
     }
 
-    /// The entities under `roots` (path prefixes, e.g. `world/`) that draw
-    /// something at iteration `at`: points, lines or an image, not cleared.
-    /// What a 2D view with those roots holds then.
-    pub fn drawn_entities(&self, roots: &[&str], at: i64) -> Vec<String> {
-        const DRAWN: [&str; 3] = ["Points2D:positions", "LineStrips2D:strips", "Image:buffer"];
-        self.entity_paths()
-            .into_iter()
-            .filter(|e| roots.iter().any(|r| e.starts_with(r)))
-            .filter(|e| DRAWN.iter().any(|c| self.latest_len(e, c, Some(at)) > 0))
-            .collect()
+    /// What a 2D view with `roots` (path prefixes, e.g. `world/`) holds, as
+    /// the viewer counts it: one (entity, visualizer) pair per entity and
+    /// kind of thing it ever draws (points, lines, an image), cleared or not.
+    /// The viewer gives each pair its own depth offset.
+    pub fn view_entities(&self, roots: &[&str]) -> Vec<(String, &'static str)> {
+        const DRAWN: [(&str, &str); 3] = [
+            ("Points2D:positions", "points"),
+            ("LineStrips2D:strips", "lines"),
+            ("Image:buffer", "image"),
+        ];
+        let mut out = Vec::new();
+        for e in self.entity_paths() {
+            if !roots.iter().any(|r| e.starts_with(r)) {
+                continue;
+            }
+            let components = self.components(&e);
+            for (c, what) in DRAWN {
+                if components.contains(c) {
+                    out.push((e.clone(), what));
+                }
+            }
+        }
+        out
     }
 
     /// The latest string of a component (first instance).
@@ -219,35 +232,34 @@ impl RecordingReader {
 
     /// The tree phases a strategy recorded (`prefix`, `suffix_0`, ...).
     pub fn phases(&self, strategy: &str) -> Vec<String> {
-        let head = format!("{strategy}/world/");
-        let mut out = BTreeSet::new();
-        for e in self.entity_paths() {
-            if let Some(rest) = e.strip_prefix(&head)
-                && let Some((phase, tail)) = rest.split_once('/')
-                && tail.starts_with("tree")
-            {
-                out.insert(phase.to_string());
-            }
-        }
+        let out: BTreeSet<String> = self
+            .texts(&format!("{strategy}/world/tree"), "phase")
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect();
         out.into_iter().collect()
     }
 
     /// The tree of `strategy`'s `phase` as the recording shows it at iteration
-    /// `at`: the union of the latest-at contents of its bucket entities (or of
-    /// the one entity it collapsed into when it finished), by id.
-    /// Fails if two entities show the same node or a column is malformed.
+    /// `at`: while it grows, the union of the latest-at contents of the
+    /// growing tree's bucket entities (`<S>/world/tree/...`, whose `phase`
+    /// says which tree they show); once it finished, its nodes in the
+    /// finished trees' entity (`<S>/world/finished/tree`). By id. Fails if two
+    /// entities show the same node or a column is malformed.
     pub fn tree_at(
         &self,
         strategy: &str,
         phase: &str,
         at: i64,
     ) -> Result<Vec<RecordedNode>, String> {
-        let head = format!("{strategy}/world/{phase}/tree/");
-        // A finished tree is one entity; a growing one is in buckets.
-        let finished = format!("{strategy}/world/{phase}/finished/tree");
+        let base = format!("{strategy}/world/tree");
+        let head = format!("{base}/");
+        let growing = self.latest_string(&base, "phase", Some(at)).as_deref() == Some(phase);
+        let finished = format!("{strategy}/world/finished/tree");
         let mut nodes: BTreeMap<u32, RecordedNode> = BTreeMap::new();
         for e in self.entity_paths() {
-            if !e.starts_with(&head) && e != finished {
+            let bucket = growing && e.starts_with(&head);
+            if !bucket && e != finished {
                 continue;
             }
             let get = |c: &str| self.latest(&e, c, Some(at));
@@ -256,7 +268,7 @@ impl RecordingReader {
             };
             let ids = down::<UInt32Array>(&ids, &e, "node_id")?;
             let n = ids.len();
-            let states = get("Points2D:class_ids").ok_or(format!("{e}: no class ids"))?;
+            let states = get("LineStrips2D:class_ids").ok_or(format!("{e}: no class ids"))?;
             let states = down::<UInt16Array>(&states, &e, "class ids")?;
             let parents = get("parent").ok_or(format!("{e}: no parent"))?;
             let parents = down::<UInt32Array>(&parents, &e, "parent")?;
@@ -264,8 +276,6 @@ impl RecordingReader {
             let costs = down::<Float64Array>(&costs, &e, "cost")?;
             let letters = get("letter").ok_or(format!("{e}: no letter"))?;
             let letters = down::<UInt32Array>(&letters, &e, "letter")?;
-            let pos = get("Points2D:positions").ok_or(format!("{e}: no positions"))?;
-            let pos = points_of(&pos, &e)?;
             let strips = get("LineStrips2D:strips").ok_or(format!("{e}: no strips"))?;
             let strips = strips
                 .as_any()
@@ -279,13 +289,21 @@ impl RecordingReader {
                 }
                 edges.push([s[0], s[1]]);
             }
+            // The finished trees' entity holds every finished tree, by phase.
+            let phases = match bucket {
+                true => None,
+                false => {
+                    let p = get("phase").ok_or(format!("{e}: no phase"))?;
+                    Some(down::<StringArray>(&p, &e, "phase")?.clone())
+                }
+            };
             let lens = [
                 states.len(),
                 parents.len(),
                 costs.len(),
                 letters.len(),
-                pos.len(),
                 edges.len(),
+                phases.as_ref().map_or(n, |p| p.len()),
             ];
             if lens.iter().any(|&l| l != n) {
                 return Err(format!(
@@ -293,10 +311,14 @@ impl RecordingReader {
                 ));
             }
             for i in 0..n {
+                if phases.as_ref().is_some_and(|p| p.value(i) != phase) {
+                    continue;
+                }
                 let id = ids.value(i);
                 let node = RecordedNode {
                     id,
-                    point: pos[i],
+                    // A node is where its edge ends.
+                    point: edges[i][1],
                     state: states.value(i) as u32,
                     parent: parents.is_valid(i).then(|| parents.value(i)),
                     cost: costs.value(i),

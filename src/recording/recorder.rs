@@ -6,8 +6,8 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rerun::external::arrow::array::{
-    ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, ListArray, UInt16Array,
-    UInt32Array,
+    ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, ListArray, StringArray,
+    UInt16Array, UInt32Array,
 };
 use rerun::external::arrow::buffer::OffsetBuffer;
 use rerun::external::arrow::datatypes::{DataType, FieldRef};
@@ -54,7 +54,7 @@ impl Default for TreeLayout {
     fn default() -> Self {
         TreeLayout {
             bucket_size: 64,
-            tail_size: 8,
+            tail_size: 32,
             exact_costs: false,
         }
     }
@@ -111,8 +111,6 @@ struct TreeMirror {
     tail_paths: Vec<EntityPath>,
     open_path: EntityPath,
     goals_base: String,
-    /// Where the tree collapses when it finishes.
-    finished_base: String,
     goals: Vec<(u32, f64)>,
     /// Nodes whose recorded cost lags (inexact costs), each once (`stale_flag`).
     stale: Vec<u32>,
@@ -123,7 +121,9 @@ struct TreeMirror {
 
 impl TreeMirror {
     fn new(prefix: &str, phase: Phase, tails: usize) -> TreeMirror {
-        let base = format!("{prefix}/world/{phase}/tree");
+        // The growing tree's entities are the same for every tree of a run:
+        // the view's entity count does not grow with the number of trees.
+        let base = format!("{prefix}/world/tree");
         TreeMirror {
             phase,
             nodes: Vec::new(),
@@ -136,8 +136,7 @@ impl TreeMirror {
                 .map(|j| EntityPath::from(format!("{base}/open/{j}")))
                 .collect(),
             open_path: EntityPath::from(format!("{base}/open")),
-            goals_base: format!("{prefix}/world/{phase}/goals"),
-            finished_base: format!("{prefix}/world/{phase}/finished"),
+            goals_base: format!("{prefix}/world/goals"),
             bucket_paths: Vec::new(),
             base,
             goals: Vec::new(),
@@ -277,6 +276,7 @@ struct Paths {
     plan_best: EntityPath,
     plan_final: EntityPath,
     heatmap: EntityPath,
+    finished: EntityPath,
     probabilities: EntityPath,
     nn_sample: EntityPath,
     checkpoint: EntityPath,
@@ -300,6 +300,7 @@ impl Paths {
             plan_best: p("world/plan/best"),
             plan_final: p("world/plan/final"),
             heatmap: p("world/nn/heatmap"),
+            finished: p("world/finished"),
             probabilities: p("nn/state_probabilities"),
             nn_sample: p("nn/sample"),
             checkpoint: EntityPath::from(format!("meta/runs/{prefix}/checkpoint")),
@@ -324,17 +325,15 @@ struct SceneInfo {
 /// Cached Arrow pieces of the tree's columns.
 #[derive(Debug)]
 struct Columns {
-    position_field: FieldRef,
     strip_item_field: FieldRef,
     strip_point_field: FieldRef,
-    d_positions: ComponentDescriptor,
-    d_point_classes: ComponentDescriptor,
     d_strips: ComponentDescriptor,
     d_strip_classes: ComponentDescriptor,
     d_node_id: ComponentDescriptor,
     d_parent: ComponentDescriptor,
     d_cost: ComponentDescriptor,
     d_letter: ComponentDescriptor,
+    d_phase: ComponentDescriptor,
 }
 
 /// The Arrow field of the items of a fixed-size-list datatype.
@@ -347,7 +346,6 @@ fn fixed_item_field(dt: &DataType) -> Option<FieldRef> {
 
 impl Columns {
     fn new() -> Option<Columns> {
-        let position_field = fixed_item_field(&rerun::components::Position2D::arrow_datatype())?;
         let DataType::List(strip_item_field) = rerun::components::LineStrip2D::arrow_datatype()
         else {
             return None;
@@ -357,17 +355,15 @@ impl Columns {
             return None;
         }
         Some(Columns {
-            position_field,
             strip_item_field,
             strip_point_field,
-            d_positions: rerun::Points2D::descriptor_positions(),
-            d_point_classes: rerun::Points2D::descriptor_class_ids(),
             d_strips: rerun::LineStrips2D::descriptor_strips(),
             d_strip_classes: rerun::LineStrips2D::descriptor_class_ids(),
             d_node_id: ComponentDescriptor::partial("node_id"),
             d_parent: ComponentDescriptor::partial("parent"),
             d_cost: ComponentDescriptor::partial("cost"),
             d_letter: ComponentDescriptor::partial("letter"),
+            d_phase: ComponentDescriptor::partial("phase"),
         })
     }
 }
@@ -399,6 +395,8 @@ pub struct RerunRecorder {
     scene: SceneInfo,
     columns: Option<Columns>,
     tree: Option<TreeMirror>,
+    /// The run's finished trees (their entity is re-logged when one joins).
+    finished: Vec<FinishedTree>,
     overlay: Overlay,
     time: Option<u64>,
     /// The best plan's cost so far, and the iteration it was last logged at:
@@ -453,7 +451,7 @@ const PLAN_DRAW_ORDER: f32 = 40.0;
 /// growing tree, so that the tree being grown is always in front.
 const FINISHED_TREE_DRAW_ORDER: f32 = 5.0;
 
-const GOAL_BUCKET: usize = 32;
+const GOAL_BUCKET: usize = 64;
 
 impl RerunRecorder {
     pub(crate) fn new(
@@ -476,6 +474,7 @@ impl RerunRecorder {
             scene: SceneInfo::default(),
             columns,
             tree: None,
+            finished: Vec::new(),
             overlay: Overlay::default(),
             time: None,
             plan_cost: None,
@@ -698,7 +697,7 @@ impl RerunRecorder {
             let Slot::Bucket(b) = slot else { continue };
             let path = t.bucket_paths[b].clone();
             let (lo, hi) = (b * k, ((b + 1) * k).min(n));
-            self.log_nodes(&t, &path, lo, hi);
+            self.log_nodes(&path, &[(&t.nodes[..], lo, hi, None)]);
             t.stale_flag[lo..hi].fill(false);
         }
         if just_closed {
@@ -719,7 +718,7 @@ impl RerunRecorder {
                 continue;
             }
             let path = t.tail_paths[j].clone();
-            self.log_nodes(&t, &path, lo, hi);
+            self.log_nodes(&path, &[(&t.nodes[..], lo, hi, None)]);
             t.stale_flag[lo..hi].fill(false);
             t.tails_live = true;
         }
@@ -727,31 +726,52 @@ impl RerunRecorder {
         self.tree = Some(t);
     }
 
-    /// A finished tree collapses into one entity (`<S>/world/<phase>/finished/tree`,
-    /// its goals into `.../finished/goals`), drawn faded and below the growing
-    /// tree: a 2D view holds few entities whatever the number of trees (the
-    /// viewer offsets every entity's depth, which on WebGL shifts what is drawn,
-    /// rerun-io/rerun#4787). Its buckets are cleared. Logs each node once more.
+    /// A finished tree leaves the growing tree's entities (they are cleared
+    /// for the next tree) and joins the run's finished trees: one entity
+    /// (`<S>/world/finished/tree`, their goals `.../finished/goals`), drawn
+    /// faded and below the growing tree. A 2D view so holds few entities
+    /// whatever the number of trees: the viewer gives every entity its own
+    /// depth offset, which on WebGL shifts what is drawn (rerun-io/rerun#4787).
+    /// Logs the finished trees' nodes once per finished tree.
     fn collapse_tree(&mut self, t: &TreeMirror) {
-        let r = self.rec.log(
-            EntityPath::from(t.base.as_str()),
-            &rerun::Clear::recursive(),
-        );
-        self.ok(r);
-        let r = self.rec.log(
-            EntityPath::from(t.goals_base.as_str()),
-            &rerun::Clear::recursive(),
-        );
-        self.ok(r);
-        let tree = EntityPath::from(format!("{}/tree", t.finished_base));
-        self.log_nodes(t, &tree, 0, t.nodes.len());
-        let r = self.rec.log(
-            tree.clone(),
-            &rerun::Points2D::update_fields()
-                .with_colors([palette::FINISHED_TREE])
-                .with_draw_order(FINISHED_TREE_DRAW_ORDER + 1.0),
-        );
-        self.ok(r);
+        for base in [&t.base, &t.goals_base] {
+            let r = self
+                .rec
+                .log(EntityPath::from(base.as_str()), &rerun::Clear::recursive());
+            self.ok(r);
+        }
+        self.finished.push(FinishedTree {
+            phase: t.phase.to_string(),
+            nodes: t.nodes.clone(),
+            goals: t.goals.clone(),
+        });
+        self.log_finished();
+    }
+
+    /// A resumed tree grows again: it leaves the finished trees, and its
+    /// nodes go back to the growing tree's entities.
+    fn uncollapse_tree(&mut self, phase: Phase) {
+        let name = phase.to_string();
+        self.finished.retain(|f| f.phase != name);
+        self.log_finished();
+    }
+
+    /// Logs every finished tree into the finished entities (or clears them).
+    fn log_finished(&mut self) {
+        if self.finished.is_empty() {
+            let r = self
+                .rec
+                .log(self.paths.finished.clone(), &rerun::Clear::recursive());
+            self.ok(r);
+            return;
+        }
+        let tree = self.paths.finished.join(&EntityPath::from("tree"));
+        let finished = std::mem::take(&mut self.finished);
+        let parts: Vec<Part<'_>> = finished
+            .iter()
+            .map(|f| (&f.nodes[..], 0, f.nodes.len(), Some(f.phase.as_str())))
+            .collect();
+        self.log_nodes(&tree, &parts);
         let r = self.rec.log(
             tree,
             &rerun::LineStrips2D::update_fields()
@@ -759,51 +779,57 @@ impl RerunRecorder {
                 .with_draw_order(FINISHED_TREE_DRAW_ORDER),
         );
         self.ok(r);
-        if !t.goals.is_empty() {
-            let r = self.rec.log(
-                EntityPath::from(format!("{}/goals", t.finished_base)),
-                &goal_points(t, &t.goals),
-            );
-            self.ok(r);
-        }
-    }
-
-    /// A resumed tree grows again: its collapsed entity goes, its buckets come back.
-    fn uncollapse_tree(&mut self, t: &TreeMirror) {
+        let pts: Vec<[f32; 2]> = finished
+            .iter()
+            .flat_map(|f| {
+                f.goals
+                    .iter()
+                    .filter_map(|&(g, _)| f.nodes.get(g as usize).map(|n| f32p(n.point)))
+            })
+            .collect();
+        let labels: Vec<String> = finished
+            .iter()
+            .flat_map(|f| {
+                f.goals
+                    .iter()
+                    .map(move |&(g, c)| format!("{} goal #{g} (cost {c:.4})", f.phase))
+            })
+            .collect();
         let r = self.rec.log(
-            EntityPath::from(t.finished_base.as_str()),
-            &rerun::Clear::recursive(),
+            self.paths.finished.join(&EntityPath::from("goals")),
+            &goal_points(pts, labels),
         );
         self.ok(r);
+        self.finished = finished;
     }
 
-    /// Logs nodes `lo..hi` of the tree (points, edges to their parents, extra components).
-    fn log_nodes(&mut self, t: &TreeMirror, path: &EntityPath, lo: usize, hi: usize) {
+    /// Logs nodes `lo..hi` of each part's node list to `path` in one row:
+    /// the edges to their parents (a root's edge is the point itself), the
+    /// automaton state as the class id (the annotation context gives the
+    /// colour, and the state's name on hover), the id, parent, cost and
+    /// letter, and the part's phase when it has one (finished trees).
+    fn log_nodes(&mut self, path: &EntityPath, parts: &[Part<'_>]) {
         let Some(c) = &self.columns else { return };
-        let nodes = &t.nodes[lo..hi];
-        let count = nodes.len();
-        let positions = FixedSizeListArray::new(
-            c.position_field.clone(),
-            2,
-            Arc::new(Float32Array::from_iter_values(
-                nodes
-                    .iter()
-                    .flat_map(|n| [n.point[0] as f32, n.point[1] as f32]),
-            )),
-            None,
-        );
+        let count: usize = parts.iter().map(|p| p.2 - p.1).sum();
+        let nodes = || {
+            parts
+                .iter()
+                .flat_map(|&(all, lo, hi, _)| all[lo..hi].iter().map(move |n| (all, n)))
+        };
         let strip_values = FixedSizeListArray::new(
             c.strip_point_field.clone(),
             2,
-            Arc::new(Float32Array::from_iter_values(nodes.iter().flat_map(|n| {
-                let from = t.nodes.get(n.parent as usize).map_or(n.point, |p| p.point);
-                [
-                    from[0] as f32,
-                    from[1] as f32,
-                    n.point[0] as f32,
-                    n.point[1] as f32,
-                ]
-            }))),
+            Arc::new(Float32Array::from_iter_values(nodes().flat_map(
+                |(all, n)| {
+                    let from = all.get(n.parent as usize).map_or(n.point, |p| p.point);
+                    [
+                        from[0] as f32,
+                        from[1] as f32,
+                        n.point[0] as f32,
+                        n.point[1] as f32,
+                    ]
+                },
+            ))),
             None,
         );
         let strips = ListArray::new(
@@ -812,37 +838,46 @@ impl RerunRecorder {
             Arc::new(strip_values),
             None,
         );
-        // The automaton state is the class id: the strategy's annotation context
-        // gives each state its colour and name (shown on hover).
         let classes: ArrayRef = Arc::new(UInt16Array::from_iter_values(
-            nodes.iter().map(|n| n.state.min(u16::MAX as u32) as u16),
+            nodes().map(|(_, n)| n.state.min(u16::MAX as u32) as u16),
         ));
-        let batches = [
-            SerializedComponentBatch::new(Arc::new(positions), c.d_positions.clone()),
-            SerializedComponentBatch::new(classes.clone(), c.d_point_classes.clone()),
+        let ids = parts
+            .iter()
+            .flat_map(|&(_, lo, hi, _)| lo as u32..hi as u32);
+        let mut batches = vec![
             SerializedComponentBatch::new(Arc::new(strips), c.d_strips.clone()),
             SerializedComponentBatch::new(classes, c.d_strip_classes.clone()),
             SerializedComponentBatch::new(
-                Arc::new(UInt32Array::from_iter_values(lo as u32..hi as u32)),
+                Arc::new(UInt32Array::from_iter_values(ids)),
                 c.d_node_id.clone(),
             ),
             SerializedComponentBatch::new(
                 Arc::new(UInt32Array::from_iter(
-                    nodes.iter().map(|n| (n.parent != NONE).then_some(n.parent)),
+                    nodes().map(|(_, n)| (n.parent != NONE).then_some(n.parent)),
                 )),
                 c.d_parent.clone(),
             ),
             SerializedComponentBatch::new(
-                Arc::new(Float64Array::from_iter_values(nodes.iter().map(|n| n.cost))),
+                Arc::new(Float64Array::from_iter_values(nodes().map(|(_, n)| n.cost))),
                 c.d_cost.clone(),
             ),
             SerializedComponentBatch::new(
                 Arc::new(UInt32Array::from_iter_values(
-                    nodes.iter().map(|n| n.letter),
+                    nodes().map(|(_, n)| n.letter),
                 )),
                 c.d_letter.clone(),
             ),
         ];
+        if parts.iter().any(|p| p.3.is_some()) {
+            let phases: Vec<&str> = parts
+                .iter()
+                .flat_map(|&(_, lo, hi, ph)| std::iter::repeat_n(ph.unwrap_or(""), hi - lo))
+                .collect();
+            batches.push(SerializedComponentBatch::new(
+                Arc::new(StringArray::from(phases)),
+                c.d_phase.clone(),
+            ));
+        }
         let r = self
             .rec
             .log_serialized_batches(path.clone(), false, batches);
@@ -1166,20 +1201,24 @@ fn splat_or_each(radii: &[f32]) -> Vec<rerun::Radius> {
 }
 
 /// Goal markers: gold points labelled with their node and cost (shown on hover).
-fn goal_points(t: &TreeMirror, goals: &[(u32, f64)]) -> rerun::Points2D {
-    let pts: Vec<[f32; 2]> = goals
-        .iter()
-        .filter_map(|&(g, _)| t.nodes.get(g as usize).map(|n| f32p(n.point)))
-        .collect();
-    let labels: Vec<String> = goals
-        .iter()
-        .map(|&(g, c)| format!("goal #{g} (cost {c:.4})"))
-        .collect();
+fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>) -> rerun::Points2D {
     rerun::Points2D::new(pts)
         .with_colors([palette::GOAL])
         .with_radii([rerun::Radius::new_ui_points(4.0)])
         .with_labels(labels)
         .with_show_labels(false)
+}
+
+/// Nodes `lo..hi` of a node list (parents are looked up in the whole list),
+/// with the phase of the tree they belong to (finished trees only).
+type Part<'a> = (&'a [MNode], usize, usize, Option<&'a str>);
+
+/// A finished tree as the recorder keeps it (for the finished-trees entity).
+#[derive(Debug)]
+struct FinishedTree {
+    phase: String,
+    nodes: Vec<MNode>,
+    goals: Vec<(u32, f64)>,
 }
 
 fn f32p(p: [f64; 2]) -> [f32; 2] {
@@ -1267,8 +1306,18 @@ impl Observer for RerunRecorder {
             }
         }
         if ev.resumed {
-            self.uncollapse_tree(&t);
+            self.uncollapse_tree(ev.phase);
         }
+        // Which tree the growing tree's entities show (for readers).
+        let r = self.rec.log_serialized_batches(
+            EntityPath::from(t.base.as_str()),
+            false,
+            [SerializedComponentBatch::new(
+                Arc::new(StringArray::from(vec![ev.phase.to_string()])),
+                ComponentDescriptor::partial("phase"),
+            )],
+        );
+        self.ok(r);
         self.tree = Some(t);
         self.flush_tree();
         let phase = match ev.phase {
@@ -1475,9 +1524,17 @@ impl Observer for RerunRecorder {
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         let b = (t.goals.len() - 1) / GOAL_BUCKET;
         let goals = &t.goals[b * GOAL_BUCKET..];
+        let pts: Vec<[f32; 2]> = goals
+            .iter()
+            .filter_map(|&(g, _)| t.nodes.get(g as usize).map(|n| f32p(n.point)))
+            .collect();
+        let labels: Vec<String> = goals
+            .iter()
+            .map(|&(g, c)| format!("goal #{g} (cost {c:.4})"))
+            .collect();
         let path = EntityPath::from(format!("{}/{b}", t.goals_base));
         let phase = t.phase;
-        let r = self.rec.log(path, &goal_points(t, goals));
+        let r = self.rec.log(path, &goal_points(pts, labels));
         self.ok(r);
         let line = format!(
             "{}goal in the {} tree: node #{} (cost {:.4})",

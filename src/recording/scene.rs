@@ -374,20 +374,23 @@ fn description_markdown(strategies: &[String]) -> String {
         let _ = write!(
             s,
             "\n### `{st}`\n\n\
-             * [`{st}/world/prefix/tree`](recording://{st}/world/prefix/tree), \
-               `{st}/world/suffix_0/tree`: the trees; each node carries `node_id`, `state`, \
-               `parent`, `cost`, `letter` (hover or select one). Edges are coloured by \
-               automaton state, as in [`{st}/automaton`](recording://{st}/automaton).\n\
+             * [`{st}/world/tree`](recording://{st}/world/tree): the growing tree (its `phase` \
+               says which: `prefix`, or `suffix_k` for the k-th prefix goal tried); each edge \
+               ends at a node and carries `node_id`, the state (class id), `parent`, `cost` and \
+               `letter` (hover or select one). Edges are coloured by automaton state, as in \
+               [`{st}/automaton`](recording://{st}/automaton).\n\
+             * [`{st}/world/finished`](recording://{st}/world/finished): the finished trees, \
+               light grey, below the growing one (hide them with their eye icon).\n\
              * [`{st}/world/iteration`](recording://{st}/world/iteration): this iteration's \
                `x_rand`, nearest node, `x_new`, `q_closest`, target `x^L` and waypoint, the \
-               region the sample was drawn from, the new edges and every rewired edge (old: red, \
-               new: green).\n\
-             * [`{st}/log`](recording://{st}/log): one line per iteration saying why the sample \
-               was drawn.\n\
+               region the sample was drawn from, the new edges and every rewired edge (old: dark \
+               red, new: dark green, thick).\n\
+             * [`{st}/why`](recording://{st}/why): this iteration step by step; \
+               [`{st}/log`](recording://{st}/log): one headline per iteration.\n\
              * [`{st}/stats`](recording://{st}/stats): tree size, best goal cost, time per \
                iteration, plan cost.\n\
              * [`{st}/world/plan`](recording://{st}/world/plan): the best plan so far and the \
-               final plan (prefix blue, suffix orange).\n\
+               final plan (prefix navy, suffix crimson).\n\
              * [`{st}/phase`](recording://{st}/phase): which tree is growing.\n",
         );
     }

@@ -310,7 +310,7 @@ impl RecordingReader {
                     "{e}: columns of different lengths {lens:?} for {n} nodes"
                 ));
             }
-            for i in 0..n {
+            for (i, &edge) in edges.iter().enumerate() {
                 if phases.as_ref().is_some_and(|p| p.value(i) != phase) {
                     continue;
                 }
@@ -318,12 +318,12 @@ impl RecordingReader {
                 let node = RecordedNode {
                     id,
                     // A node is where its edge ends.
-                    point: edges[i][1],
+                    point: edge[1],
                     state: states.value(i) as u32,
                     parent: parents.is_valid(i).then(|| parents.value(i)),
                     cost: costs.value(i),
                     letter: letters.value(i),
-                    edge: edges[i],
+                    edge,
                 };
                 if nodes.insert(id, node).is_some() {
                     return Err(format!(

@@ -1460,8 +1460,9 @@ impl Observer for RerunRecorder {
         self.overlay.new_nodes.push((id as u32, node.state));
         let color = state_color(node.state as usize);
         let from = [ev.parent_point.x as f32, ev.parent_point.y as f32];
-        let label = format!("new #{} -> #{id}", ev.node.parent.unwrap_or(0));
-        self.overlay.strip(&[from, f32p(node.point)], color, label);
+        // Which nodes it joins is in the iteration's document (`<S>/why`).
+        self.overlay
+            .strip(&[from, f32p(node.point)], color, "new edge".to_string());
     }
 
     fn rewired(&mut self, ev: &Rewired) {

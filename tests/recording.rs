@@ -914,6 +914,7 @@ fn synthetic_events_without_a_problem() {
                 nodes: 1,
                 rewired: 0,
             },
+            goal_distance: Some(3),
             tree_size: tree.len(),
             best_cost: None,
             seconds: 0.0,
@@ -1498,10 +1499,10 @@ fn the_recording_opens_paused_with_the_panels_collapsed() {
     // The plots' x axes are linked (LinkToGlobal = 2), their legends in a
     // corner (LeftTop = 1 for the tree size, RightTop = 2 for the costs).
     let links = find("TimeAxis", "link");
-    assert_eq!(links.len(), 4, "one per plot: {links:?}");
+    assert_eq!(links.len(), 5, "one per plot: {links:?}");
     assert!(links.iter().all(|v| value(v).contains("[2,]")), "{links:?}");
     let corners = find("PlotLegend", "corner");
-    assert_eq!(corners.len(), 4, "{corners:?}");
+    assert_eq!(corners.len(), 5, "{corners:?}");
     // A per-iteration document view shows `<S>/why`.
     let origins: Vec<String> = rows
         .iter()

@@ -22,7 +22,7 @@ use std::time::Instant;
 use rand::SeedableRng;
 use thiserror::Error;
 
-use crate::buchi::{Buchi, Letter, PlanningAutomaton, StateId};
+use crate::buchi::{Buchi, Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
 use crate::workspace::{Geometry, Point, Workspace};
 use observer::{
@@ -575,9 +575,42 @@ struct TreeRun {
     trivial: bool,
     /// When the tree started (its clock: `TreeStats::seconds`).
     started: Instant,
+    /// The fewest waypoint steps from a node to the goal so far, over the
+    /// first `scanned` nodes (see [`TreeRun::goal_distance`]).
+    distance: u32,
+    scanned: usize,
 }
 
 impl TreeRun {
+    /// The fewest waypoint steps from any node of the tree to its goal in the
+    /// product graph: a prefix goal for the prefix tree, the cycle's return
+    /// for a suffix tree (`None` while no node can reach it). What S-2's
+    /// `D_min` is for the biased strategy, computed for every strategy;
+    /// O(new nodes) per call.
+    fn goal_distance(&mut self, problem: &Problem) -> Option<u32> {
+        let nl = problem.num_letters();
+        let back = self
+            .cycle
+            .and_then(|(q, _)| problem.return_distances(q, self.tree.node(0).letter));
+        for n in &self.tree.nodes()[self.scanned..] {
+            let i = n.state * nl + n.letter;
+            let d = match (self.cycle, back) {
+                (Some(_), Some(t)) => t[i],
+                (Some(_), None) => UNREACHABLE,
+                (None, _) => problem
+                    .goal_states()
+                    .iter()
+                    .filter_map(|&f| problem.approach_distances(f))
+                    .map(|t| t[i])
+                    .min()
+                    .unwrap_or(UNREACHABLE),
+            };
+            self.distance = self.distance.min(d);
+        }
+        self.scanned = self.tree.len();
+        (self.distance != UNREACHABLE).then_some(self.distance)
+    }
+
     /// Cost of goal `g`: its prefix cost, or the closed cycle's.
     fn goal_cost(&self, g: NodeId) -> f64 {
         let n = self.tree.node(g);
@@ -878,6 +911,8 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             first: None,
             trivial: false,
             started,
+            distance: UNREACHABLE,
+            scanned: 0,
         };
         self.observer.tree_started(&TreeStarted {
             phase,
@@ -1094,11 +1129,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             Some(x_new) => self.extend(run, x_new, nearest, started),
             None => Extension::NotFree,
         };
+        let goal_distance = run.goal_distance(problem);
         self.observer.iteration_done(&IterationDone {
             phase: run.phase,
             tree: &run.tree,
             iteration: self.iteration,
             outcome,
+            goal_distance,
             tree_size: run.tree.len(),
             best_cost: run.best_goal().map(|g| g.1),
             seconds: t0.elapsed().as_secs_f64(),

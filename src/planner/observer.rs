@@ -106,6 +106,10 @@ pub struct IterationDone<'a> {
     pub iteration: u64,
     /// What came of the sample: nodes added, or why none was.
     pub outcome: Extension,
+    /// The fewest waypoint steps from a node of the tree to its goal in the
+    /// product of the automaton and the regions (`0` once a goal is in the
+    /// tree, `None` while none can reach it): the tree's progress.
+    pub goal_distance: Option<u32>,
     /// Nodes in the growing tree.
     pub tree_size: usize,
     /// Best goal cost of this tree so far.

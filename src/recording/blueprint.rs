@@ -83,14 +83,27 @@ fn series(
     stat: &str,
     corner: Corner2D,
 ) -> ContainerLike {
+    series_of(props, name, strategies, &[stat], corner)
+}
+
+/// A time series view of several `stats` for every strategy.
+fn series_of(
+    props: &mut Properties,
+    name: &str,
+    strategies: &[&str],
+    stats: &[&str],
+    corner: Corner2D,
+) -> ContainerLike {
     // `best_cost` has one series per tree below it.
     let view: ContainerLike = TimeSeriesView::new(name)
         .with_origin("/")
         .with_contents(strategies.iter().flat_map(|s| {
-            [
-                format!("+ /{s}/stats/{stat}"),
-                format!("+ /{s}/stats/{stat}/**"),
-            ]
+            stats.iter().flat_map(move |stat| {
+                [
+                    format!("+ /{s}/stats/{stat}"),
+                    format!("+ /{s}/stats/{stat}/**"),
+                ]
+            })
         }))
         .into();
     if let ContainerLike::View(v) = &view {
@@ -133,13 +146,20 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
     let blueprint = match strategies {
         [] => return (Blueprint::auto(), props),
         [s] => {
-            let plots = Tabs::new([
+            let plots = [
                 series(
                     &mut props,
                     "tree size",
                     strategies,
                     "tree_size",
                     Corner2D::LeftTop,
+                ),
+                series(
+                    &mut props,
+                    "steps to the goal",
+                    strategies,
+                    "goal_distance",
+                    Corner2D::RightTop,
                 ),
                 series(
                     &mut props,
@@ -162,18 +182,17 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
                     "iteration_ms",
                     Corner2D::LeftTop,
                 ),
-            ]);
+            ];
             let side = Vertical::new([
                 automaton(s),
                 this_iteration(s),
                 Tabs::new(
-                    [
+                    std::iter::once(
                         TextLogView::new(format!("{s}: why each sample"))
                             .with_origin(format!("/{s}/log"))
                             .into(),
-                        plots.into(),
-                    ]
-                    .into_iter()
+                    )
+                    .chain(plots)
                     .chain(documents()),
                 )
                 .into(),
@@ -215,16 +234,16 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
                 ),
                 series(
                     &mut props,
-                    "best goal cost (growing tree)",
+                    "steps to the goal (growing tree)",
                     strategies,
-                    "best_cost",
+                    "goal_distance",
                     Corner2D::RightTop,
                 ),
-                series(
+                series_of(
                     &mut props,
-                    "plan cost",
+                    "cost: best goal (growing tree), best plan",
                     strategies,
-                    "plan_cost",
+                    &["best_cost", "plan_cost"],
                     Corner2D::RightTop,
                 ),
                 Tabs::new(
@@ -317,8 +336,9 @@ pub(crate) fn send(
             extra.log(view.join(&EntityPath::from("VisualBounds2D")), &bounds)?;
         }
     }
-    // The plots share their x range (one iteration is one place on every
-    // plot); each legend sits where its series are not.
+    // The plots' x axes are linked (zooming or panning one moves all: one
+    // iteration is one place on every plot); each legend sits where its
+    // series are not.
     for (view, corner) in &props.series {
         extra.log(
             view.join(&EntityPath::from("TimeAxis")),

@@ -270,6 +270,7 @@ struct Paths {
     phase: EntityPath,
     automaton: EntityPath,
     tree_size: EntityPath,
+    goal_distance: EntityPath,
     best_cost: EntityPath,
     iteration_ms: EntityPath,
     plan_cost: EntityPath,
@@ -294,6 +295,7 @@ impl Paths {
             phase: p("phase"),
             automaton: p("automaton"),
             tree_size: p("stats/tree_size"),
+            goal_distance: p("stats/goal_distance"),
             best_cost: p("stats/best_cost"),
             iteration_ms: p("stats/iteration_ms"),
             plan_cost: p("stats/plan_cost"),
@@ -407,6 +409,8 @@ pub struct RerunRecorder {
     graph_radii: Vec<f32>,
     /// The tree size last logged to `stats/tree_size`.
     tree_size_logged: Option<usize>,
+    /// The goal distance last logged to `stats/goal_distance` (this tree).
+    goal_distance_logged: Option<u32>,
     /// Milliseconds and iterations since `stats/iteration_ms` was last logged.
     ms: (f64, u32),
     /// The automaton graph's node colours as last logged, and their base
@@ -481,6 +485,7 @@ impl RerunRecorder {
             best_cost_path: None,
             graph_radii: Vec::new(),
             tree_size_logged: None,
+            goal_distance_logged: None,
             ms: (0.0, 0),
             graph_colors: Vec::new(),
             graph_base: Vec::new(),
@@ -1269,6 +1274,7 @@ impl Observer for RerunRecorder {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
         self.at(ev.iteration);
         self.log_tree_size(ev.tree.len());
+        self.goal_distance_logged = None;
         let tails = self.layout.bucket_size / self.layout.tail_size;
         let mut t = TreeMirror::new(&self.paths.prefix, ev.phase, tails);
         let root = ev.root;
@@ -1597,6 +1603,16 @@ impl Observer for RerunRecorder {
         // fewer rows).
         if self.tree_size_logged != Some(ev.tree_size) {
             self.log_tree_size(ev.tree_size);
+        }
+        if let Some(d) = ev.goal_distance
+            && self.goal_distance_logged != Some(d)
+        {
+            self.goal_distance_logged = Some(d);
+            let r = self.rec.log(
+                self.paths.goal_distance.clone(),
+                &rerun::Scalars::single(d as f64),
+            );
+            self.ok(r);
         }
         self.ms.0 += ev.seconds * 1e3;
         self.ms.1 += 1;

@@ -496,6 +496,7 @@ pub(crate) fn log_strategy_static(
     let color = palette::strategy(prefix);
     for (name, what) in [
         ("tree_size", "tree size"),
+        ("goal_distance", "steps to the goal"),
         ("best_cost", "best goal cost of the growing tree"),
         ("iteration_ms", "milliseconds per iteration (mean of 10)"),
         ("plan_cost", "best plan cost"),
@@ -515,7 +516,7 @@ pub(crate) fn log_strategy_static(
         let mut style = rerun::SeriesLines::new()
             .with_names([format!("{prefix}: {what}")])
             .with_colors([color]);
-        if name == "best_cost" || name == "tree_size" {
+        if matches!(name, "best_cost" | "tree_size" | "goal_distance") {
             // Logged when they change: steps, not ramps.
             style = style.with_interpolation_mode(rerun::components::InterpolationMode::StepAfter);
         }

@@ -1526,10 +1526,10 @@ fn shipped(path: &str) -> std::path::PathBuf {
 /// iteration's markers, the plans, the heatmap and the finished trees (one
 /// entity for all of them, one for their goals), plus the growing tree's
 /// entities, shared by every tree of the run: ceil(n / 64) closed buckets
-/// and 8 sub-buckets of the open one for the largest tree's n nodes, and
-/// ceil(g / 32) goal buckets for its g goals.
+/// and 2 sub-buckets of the open one for the largest tree's n nodes, and
+/// ceil(g / 64) goal buckets for its g goals.
 fn entity_bound(nodes: usize, goals: usize) -> usize {
-    13 + nodes.div_ceil(64) + 8 + goals.div_ceil(32)
+    13 + nodes.div_ceil(64) + 2 + goals.div_ceil(64)
 }
 
 #[test]
@@ -1560,6 +1560,13 @@ fn a_view_holds_few_entities_whatever_the_number_of_trees() {
                 .map_or(0, |a| a.len());
             goals = goals.max(labels);
             let held = r.view_entities(&["world/", &root]);
+            if std::env::var_os("NNGTL_PRINT_COUNTS").is_some() {
+                eprintln!(
+                    "{file} {s}: {} pairs, bound {}",
+                    held.len(),
+                    entity_bound(nodes, goals)
+                );
+            }
             let bound = entity_bound(nodes, goals);
             assert!(
                 held.len() <= bound,

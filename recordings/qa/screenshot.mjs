@@ -36,7 +36,11 @@ for (const f of fs) {
   } else if (/^i\d+$/.test(f)) {
     // iN: N steps of the time cursor from the first iteration.
     await page.keyboard.press('Home');
-    for (let k = 0; k < Number(f.slice(1)); k++) await page.keyboard.press('ArrowRight');
+    // One step per frame: presses faster than the viewer's frames get lost.
+    for (let k = 0; k < Number(f.slice(1)); k++) {
+      await page.keyboard.press('ArrowRight');
+      await page.waitForTimeout(120);
+    }
   }
   await page.waitForTimeout(3000);
   await page.screenshot({ path: `${out}-${f}.png` });

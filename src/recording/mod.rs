@@ -14,21 +14,25 @@
 //! | entity | archetypes | when |
 //! |---|---|---|
 //! | `world`, `<S>/world` | `Transform3D` (y up); `<S>/world` also `AnnotationContext` (state id -> name, colour) | static |
-//! | `world/workspace/{bounds,obstacles,regions,region_labels,start}` | `LineStrips2D` (obstacles hatched), `Points2D` (labels) | static |
+//! | `world/workspace/{bounds,obstacles,regions,region_labels,start,start/label}` | `LineStrips2D` (obstacles hatched), `Points2D` (labels) | static |
 //! | `task/{description,formula,scenario}` | `TextDocument` (Markdown; the description links to entities with `recording://`) | static |
 //! | `meta/recording`, `meta/runs/<S>`, `meta/runs/<S>/result` | `AnyValues`: scenario text, JSON, planner TOML, exact plan | static |
 //! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here | every [`FLUSH_SECONDS`] |
-//! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; state sizes (chosen states) and colours (StateNet) over time |
-//! | `<S>/world/<phase>/tree/<b>`, `.../tree/open/<j>` | `Points2D` + `LineStrips2D` (`class_ids` = automaton state), `AnyValues` (`node_id`, `parent`, `cost`, `letter`) | when one of their nodes is added or changes |
-//! | `<S>/world/<phase>/goals/<k>` | `Points2D` (goal nodes, with their costs) | on each goal |
+//! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, StateNet's colours, over time |
+//! | `<S>/world/tree` | `AnyValues` (`phase`): which tree the growing tree's entities show | at each tree start |
+//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips2D`, one edge per node ending at it (`class_ids` = automaton state), `AnyValues` (`node_id`, `parent`, `cost`, `letter`): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
+//! | `<S>/world/goals/<k>` | `Points2D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
+//! | `<S>/world/finished/{tree,goals}` | the same, for every finished tree of the run (plus `phase` per node), light grey, below the growing tree | when a tree finishes (or resumes) |
 //! | `<S>/world/iteration/points` | `Points2D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint | every iteration; `Clear` at the end of each tree and of the run |
-//! | `<S>/world/iteration/lines` | `LineStrips2D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old red, new green) | every iteration; `Clear` at the end of each tree and of the run |
-//! | `<S>/world/plan/{best,final}` | `LineStrips2D` (prefix blue, suffix orange; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
+//! | `<S>/world/iteration/lines` | `LineStrips2D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
+//! | `<S>/world/plan/{best,final}` | `LineStrips2D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
 //! | `<S>/world/nn/heatmap` | `Image` placed on the workspace by its `Transform3D` | when the NN strategy predicts |
 //! | `<S>/nn/state_probabilities` | `BarChart` | when the NN strategy predicts |
-//! | `<S>/log` | `TextLog`: one line per iteration saying why the sample was drawn and what it added | every iteration, and on events |
+//! | `<S>/log` | `TextLog`: one headline per iteration (why the sample was drawn, what it added or why nothing) | every iteration, and on events |
+//! | `<S>/why` | `TextDocument` (Markdown): the iteration step by step, with numbers and meanings | every iteration |
 //! | `<S>/phase` | `StateChange`: `prefix`, `suffix 0`, ..., `finished` | at each tree start |
-//! | `<S>/stats/{tree_size,iteration_ms}` | `Scalars` (+ static `SeriesLines`) | every iteration |
+//! | `<S>/stats/{tree_size,goal_distance}` | `Scalars` (+ static `SeriesLines`, steps): the tree size, its fewest automaton steps to the goal | when they change |
+//! | `<S>/stats/iteration_ms` | `Scalars` (+ static `SeriesLines`): mean milliseconds per iteration | every 10 iterations and at each tree's end |
 //! | `<S>/stats/best_cost/<phase>` | `Scalars` (+ static `SeriesPoints`: markers, one series per tree) | every iteration once that tree has a goal |
 //! | `<S>/stats/plan_cost` | `Scalars` (+ static `SeriesPoints`: markers): the best plan's cost | every iteration once there is a plan, and at the end |
 //!
@@ -36,16 +40,19 @@
 //! every workspace view on the workspace (see `blueprint::send`); a recording
 //! that never logs a scene gets it at [`Recording::finish`].
 //!
-//! `<phase>` is `prefix` or `suffix_<k>`. Every temporal entity is on the
+//! `<phase>` (the `phase` values) is `prefix` or `suffix_<k>`. A 2D view holds
+//! few entities whatever the number of trees (see `recordings/README.md`,
+//! "Entities per view": the viewer offsets every entity's depth, which
+//! shifts drawings on WebGL). Every temporal entity is on the
 //! sequence timeline [`TIMELINE`] (`iteration`, the planner's global counter);
 //! no wall-clock timeline is logged.
 //!
 //! # The tree, at any iteration, in O(new + rewired) data
 //!
 //! Nodes are grouped by id into buckets of [`TreeLayout::bucket_size`]
-//! consecutive ids; one entity per bucket holds the bucket's nodes (position,
-//! automaton state as class id, node id, parent, cost, letter) and the edges to
-//! their parents. At the end of each iteration, every bucket in which a node
+//! consecutive ids; one entity per bucket holds the bucket's nodes: the edge
+//! to each node's parent (the node is where it ends), automaton state as class
+//! id, node id, parent, cost, letter. At the end of each iteration, every bucket in which a node
 //! was added or rewired is re-logged, whole, once. Rerun's latest-at semantics
 //! then show, at any point of the timeline, the tree as it was after that
 //! iteration; the recording grows with what changed, never with the tree's

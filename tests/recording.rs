@@ -189,7 +189,6 @@ struct Probe {
     /// `(phase, iteration) -> nodes` after that iteration.
     snapshots: BTreeMap<(String, u64), Vec<Node>>,
     every: u64,
-    num_states: usize,
     min: Point,
     max: Point,
     iterations: u64,
@@ -201,7 +200,6 @@ impl Probe {
             trees: Vec::new(),
             snapshots: BTreeMap::new(),
             every,
-            num_states: p.automaton.num_states(),
             min: p.workspace.min,
             max: p.workspace.max,
             iterations: 0,
@@ -218,7 +216,7 @@ impl Probe {
 
 impl Observer for Probe {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        let mut tree = Tree::new(ev.root.clone(), self.num_states, self.min, self.max);
+        let mut tree = Tree::new(ev.root.clone(), self.min, self.max);
         // A resumed tree comes with every node it has (parents before children
         // need not hold after rewiring: add all, then set the parents).
         if ev.resumed {
@@ -852,12 +850,7 @@ fn synthetic_events_without_a_problem() {
         cost,
     };
     let root = n(0.0, None, 0.0);
-    let mut tree = Tree::new(
-        root.clone(),
-        aut.num_states(),
-        sc.workspace.min,
-        sc.workspace.max,
-    );
+    let mut tree = Tree::new(root.clone(), sc.workspace.min, sc.workspace.max);
     let mut expected = BTreeMap::new();
     recorder.tree_started(&TreeStarted {
         phase: Phase::Prefix,

@@ -106,8 +106,9 @@ pub enum PlanError {
     },
 }
 
-/// How long to grow: the explicit termination condition of a run.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// How long to grow: the explicit termination condition of a run (as
+/// recordings store it, too).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Budget {
     /// Iteration budget of each tree.
     pub max_iterations: u64,
@@ -862,7 +863,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let problem = self.problem;
         let aut = &problem.automaton;
         let ws = &problem.workspace;
-        let tree = Tree::new(root, aut.num_states(), ws.min, ws.max);
+        let tree = Tree::new(root, ws.min, ws.max);
         // Models run once per tree root, outside the tree's clock (their time
         // is reported apart, as `inference_seconds`).
         let ctx = SampleContext {

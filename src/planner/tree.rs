@@ -22,23 +22,21 @@ pub struct Node {
     pub cost: f64,
 }
 
-/// A tree: nodes, children lists, a spatial index and the nodes of each automaton state.
+/// A tree: nodes, children lists and a spatial index.
 #[derive(Clone, Debug)]
 pub struct Tree {
     nodes: Vec<Node>,
     children: Vec<Vec<NodeId>>,
     index: GridIndex,
-    by_state: Vec<Vec<NodeId>>,
 }
 
 impl Tree {
     /// A tree holding only its root, over the workspace box `[min, max]`.
-    pub fn new(root: Node, num_states: usize, min: Point, max: Point) -> Tree {
+    pub fn new(root: Node, min: Point, max: Point) -> Tree {
         let mut t = Tree {
             nodes: Vec::new(),
             children: Vec::new(),
             index: GridIndex::new(min, max),
-            by_state: vec![Vec::new(); num_states],
         };
         t.push(root);
         t
@@ -47,7 +45,6 @@ impl Tree {
     fn push(&mut self, node: Node) -> NodeId {
         let id = self.nodes.len();
         self.index.insert(node.point);
-        self.by_state[node.state].push(id);
         if let Some(p) = node.parent {
             self.children[p].push(id);
         }
@@ -80,11 +77,6 @@ impl Tree {
     /// All nodes, by id.
     pub fn nodes(&self) -> &[Node] {
         &self.nodes
-    }
-
-    /// The nodes whose automaton state is `q`, by id.
-    pub fn nodes_in_state(&self, q: StateId) -> &[NodeId] {
-        &self.by_state[q]
     }
 
     /// The node nearest to `p` in the workspace (any automaton state).

@@ -33,37 +33,6 @@ const PREFIX_STATES: &str = "prefix_states";
 const SUFFIX_STATES: &str = "suffix_states";
 const COSTS: &str = "costs";
 
-/// The budget of a run, as recorded.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct BudgetRecord {
-    /// Iteration budget of each tree.
-    pub max_iterations: u64,
-    /// Refinement iterations after each tree's first goal.
-    pub refine: u64,
-    /// Suffix trees grown at most.
-    pub max_suffix_trees: usize,
-}
-
-impl From<Budget> for BudgetRecord {
-    fn from(b: Budget) -> Self {
-        BudgetRecord {
-            max_iterations: b.max_iterations,
-            refine: b.refine,
-            max_suffix_trees: b.max_suffix_trees,
-        }
-    }
-}
-
-impl From<BudgetRecord> for Budget {
-    fn from(b: BudgetRecord) -> Self {
-        Budget {
-            max_iterations: b.max_iterations,
-            refine: b.refine,
-            max_suffix_trees: b.max_suffix_trees,
-        }
-    }
-}
-
 /// A plan as recorded, with exact coordinates.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedPlan {
@@ -139,7 +108,7 @@ pub struct RunRecord {
     /// The seed.
     pub seed: u64,
     /// The budget.
-    pub budget: BudgetRecord,
+    pub budget: Budget,
     /// The planner's parameters.
     pub config: PlannerConfig,
     /// The command line that started it, if recorded.
@@ -213,7 +182,7 @@ struct HeaderJson {
 struct RunJson {
     strategy: String,
     seed: u64,
-    budget: BudgetRecord,
+    budget: Budget,
     command_line: Option<String>,
 }
 
@@ -295,7 +264,7 @@ pub(crate) fn log_run_spec(
     let run = RunJson {
         strategy: spec.strategy.clone(),
         seed: spec.seed,
-        budget: spec.budget.into(),
+        budget: spec.budget,
         command_line: spec.command_line.clone(),
     };
     let planner = toml::to_string(config).map_err(|e| {

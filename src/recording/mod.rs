@@ -84,9 +84,7 @@ mod scene;
 
 pub use crate::planner::observer::NnPredictions;
 pub use blueprint::blueprint;
-pub use metadata::{
-    BudgetRecord, RecordedPlan, RecordingMetadata, RunOutcome, RunRecord, read_metadata,
-};
+pub use metadata::{RecordedPlan, RecordingMetadata, RunOutcome, RunRecord, read_metadata};
 pub use palette::state_color;
 pub use recorder::{RecorderStats, RerunRecorder, TreeLayout};
 pub use scene::{SceneRef, exclusive_guard_text, guard_text};

@@ -875,7 +875,7 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
             .validate()
             .map_err(|(key, e)| format!("{}: recorded planner.{key}: {e}", path.display()))?;
         problem.config = run.config.clone();
-        let budget = Budget::from(run.budget);
+        let budget = run.budget;
         let sampler = strategy
             .sampler(&problem, models.as_ref())
             .map_err(|e| format!("{}: {e}", path.display()))?;

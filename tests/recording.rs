@@ -657,7 +657,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
     assert_eq!(md.automaton_source, None);
     let run = md.run("biased").expect("run");
     assert_eq!(run.seed, 11);
-    assert_eq!(Budget::from(run.budget), budget);
+    assert_eq!(run.budget, budget);
     assert_eq!(run.config, scenario().planner, "parameters exactly");
     assert!(run.command_line.as_deref().unwrap().contains("--seed 11"));
     let recorded = run.final_plan().expect("final plan");

@@ -680,7 +680,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
         sampler(&run.strategy, &p2),
         NoopObserver,
         run.seed,
-        run.budget.into(),
+        run.budget,
     )
     .run()
     .expect("plan again");

@@ -427,7 +427,9 @@ pub(crate) fn log_strategy_static(
     let aut = scene.automaton;
     let b = aut.buchi();
     let n = aut.num_states();
-    let radius = (60.0 * n as f32 / std::f32::consts::PI).max(120.0);
+    // The view fits the graph: a larger circle leaves more room between the
+    // guards but shows every label smaller.
+    let radius = (70.0 * n as f32 / std::f32::consts::PI).max(130.0);
     let pos: Vec<[f32; 2]> = (0..n)
         .map(|q| {
             let a =
@@ -457,17 +459,20 @@ pub(crate) fn log_strategy_static(
                 let (x, y) = (pos[q][0], pos[q][1]);
                 let len = (x * x + y * y).sqrt().max(1.0);
                 if n == 1 {
-                    [x, y - 70.0]
+                    [x, y - 85.0]
                 } else {
-                    [x + x / len * 70.0, y + y / len * 70.0]
+                    [x + x / len * 85.0, y + y / len * 85.0]
                 }
             } else {
+                // Nearer the source than the middle, and to one side: the
+                // guards of `q -> q'` and `q' -> q`, and of two crossing
+                // diagonals, do not land on the same spot.
                 let (a, c) = (pos[q], pos[to]);
                 let (dx, dy) = (c[0] - a[0], c[1] - a[1]);
                 let len = (dx * dx + dy * dy).sqrt().max(1.0);
                 [
-                    (a[0] + c[0]) / 2.0 - dy / len * 25.0,
-                    (a[1] + c[1]) / 2.0 + dx / len * 25.0,
+                    a[0] + 0.4 * dx - dy / len * 30.0,
+                    a[1] + 0.4 * dy + dx / len * 30.0,
                 ]
             };
             edges.push((state_node_id(q), id.clone()));

@@ -1557,7 +1557,6 @@ impl Observer for RerunRecorder {
         self.at(ev.iteration);
         self.stats.iterations += 1;
         self.flush_tree();
-        self.checkpoint(ev.iteration);
         self.explain_outcome(&ev.outcome);
         let o = &self.overlay;
         let r = self.rec.log(
@@ -1625,6 +1624,8 @@ impl Observer for RerunRecorder {
             self.ok(r);
         }
         self.log_plan_cost(ev.iteration);
+        // Last: a checkpoint for this iteration means all of it is in the file.
+        self.checkpoint(ev.iteration);
         ControlFlow::Continue(())
     }
 

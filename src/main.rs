@@ -173,104 +173,19 @@ fn command_line() -> String {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Print the Büchi automaton of an LTL formula.
-    Nba {
-        /// The formula, in paper/ltl2ba or Spot syntax (quote it).
-        formula: String,
-        /// The planning automaton: propositions are pairwise exclusive.
-        #[arg(long)]
-        exclusive: bool,
-        /// Output format.
-        #[arg(long, value_enum, default_value = "text")]
-        format: Format,
-        /// Refuse formulas whose automata would exceed this many states.
-        #[arg(long, default_value_t = TranslateOptions::default().max_states)]
-        max_states: usize,
-    },
+    Nba(NbaArgs),
     /// Plan a path satisfying the scenario's task.
-    Plan {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Sampling strategy.
-        #[arg(long, value_enum, default_value = "biased")]
-        strategy: Strategy,
-        #[command(flatten)]
-        run: RunArgs,
-        /// Write the plan as JSON.
-        #[arg(long)]
-        plan_out: Option<PathBuf>,
-        /// Use this automaton (HOA v1, e.g. from Spot) instead of translating the formula.
-        #[arg(long)]
-        automaton: Option<PathBuf>,
-        /// Directory of the neural-network models (NN strategy).
-        #[arg(long, default_value = "models")]
-        models: PathBuf,
-        #[command(flatten)]
-        record: RecordArgs,
-        /// Also draw the workspace, the trees and the plan into this PNG.
-        #[arg(long)]
-        png: Option<PathBuf>,
-        /// Print only errors.
-        #[arg(long, short)]
-        quiet: bool,
-    },
+    Plan(PlanArgs),
     /// Run several strategies on one scenario into one recording, side by side.
-    Compare {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Strategies, comma separated.
-        #[arg(long, default_value = "uniform,biased,nn")]
-        strategies: String,
-        #[command(flatten)]
-        run: RunArgs,
-        /// Directory of the neural-network models (NN strategy).
-        #[arg(long, default_value = "models")]
-        models: PathBuf,
-        #[command(flatten)]
-        record: RecordArgs,
-    },
+    Compare(CompareArgs),
     /// Rerun the planner from what a recording holds and say whether it gets the same plan.
-    Reproduce {
-        /// A recording written by `plan --record` or `compare` (an interrupted run's `.rrd.partial` too).
-        recording: PathBuf,
-        /// Directory of the neural-network models (NN runs; their hashes must match the recording's).
-        #[arg(long, default_value = "models")]
-        models: PathBuf,
-    },
+    Reproduce(ReproduceArgs),
     /// Draw a recording's workspace, trees and plan into a PNG, without a viewer.
-    Render {
-        /// The recording.
-        recording: PathBuf,
-        /// The picture to write.
-        #[arg(long)]
-        png: PathBuf,
-        /// Which run of a `compare` recording (default: the first).
-        #[arg(long)]
-        strategy: Option<String>,
-        /// Pixels along the workspace's longer side.
-        #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(16..=8192))]
-        size: u32,
-    },
+    Render(RenderArgs),
     /// Validate a plan against its scenario (geometry and LTL semantics), independently of the planner.
-    Check {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Plan file (JSON), as written by `plan --plan-out`.
-        plan: PathBuf,
-    },
+    Check(CheckArgs),
     /// Write random scenarios from the published generator.
-    Generate {
-        /// Output directory.
-        out_dir: PathBuf,
-        /// How many scenarios.
-        #[arg(long)]
-        count: usize,
-        /// Seed.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Formula pool (one formula per line, propositions a..g); default: the shipped corpus.
-        #[arg(long)]
-        corpus: Option<PathBuf>,
-    },
+    Generate(GenerateArgs),
     /// The cheapest prefix and plan under the planner's transition rule (a roadmap search).
     Optimum(OptimumArgs),
     /// Training data for the networks: `.npz` shards and a `manifest.json`.
@@ -281,6 +196,119 @@ enum Command {
     /// The paper's Table I on generated instances, against each instance's
     /// optimum; `bench merge` combines shards.
     Bench(BenchArgs),
+}
+
+/// `nngtl nba`: print the Büchi automaton of an LTL formula.
+#[derive(clap::Args, Debug)]
+struct NbaArgs {
+    /// The formula, in paper/ltl2ba or Spot syntax (quote it).
+    formula: String,
+    /// The planning automaton: propositions are pairwise exclusive.
+    #[arg(long)]
+    exclusive: bool,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "text")]
+    format: Format,
+    /// Refuse formulas whose automata would exceed this many states.
+    #[arg(long, default_value_t = TranslateOptions::default().max_states)]
+    max_states: usize,
+}
+
+/// `nngtl plan`: plan a path satisfying the scenario's task.
+#[derive(clap::Args, Debug)]
+struct PlanArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Sampling strategy.
+    #[arg(long, value_enum, default_value = "biased")]
+    strategy: Strategy,
+    #[command(flatten)]
+    run: RunArgs,
+    /// Write the plan as JSON.
+    #[arg(long)]
+    plan_out: Option<PathBuf>,
+    /// Use this automaton (HOA v1, e.g. from Spot) instead of translating the formula.
+    #[arg(long)]
+    automaton: Option<PathBuf>,
+    /// Directory of the neural-network models (NN strategy).
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+    #[command(flatten)]
+    record: RecordArgs,
+    /// Also draw the workspace, the trees and the plan into this PNG.
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Print only errors.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+/// `nngtl compare`: run several strategies on one scenario into one recording, side by side.
+#[derive(clap::Args, Debug)]
+struct CompareArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Strategies, comma separated.
+    #[arg(long, default_value = "uniform,biased,nn")]
+    strategies: String,
+    #[command(flatten)]
+    run: RunArgs,
+    /// Directory of the neural-network models (NN strategy).
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+    #[command(flatten)]
+    record: RecordArgs,
+}
+
+/// `nngtl reproduce`: rerun the planner from what a recording holds and say whether it gets the same plan.
+#[derive(clap::Args, Debug)]
+struct ReproduceArgs {
+    /// A recording written by `plan --record` or `compare` (an interrupted run's `.rrd.partial` too).
+    recording: PathBuf,
+    /// Directory of the neural-network models (NN runs; their hashes must match the recording's).
+    #[arg(long, default_value = "models")]
+    models: PathBuf,
+}
+
+/// `nngtl render`: draw a recording's workspace, trees and plan into a PNG, without a viewer.
+#[derive(clap::Args, Debug)]
+struct RenderArgs {
+    /// The recording.
+    recording: PathBuf,
+    /// The picture to write.
+    #[arg(long)]
+    png: PathBuf,
+    /// Which run of a `compare` recording (default: the first).
+    #[arg(long)]
+    strategy: Option<String>,
+    /// Pixels along the workspace's longer side.
+    #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(16..=8192))]
+    size: u32,
+}
+
+/// `nngtl check`: validate a plan against its scenario (geometry and LTL semantics), independently of the planner.
+#[derive(clap::Args, Debug)]
+struct CheckArgs {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Plan file (JSON), as written by `plan --plan-out`.
+    plan: PathBuf,
+}
+
+/// `nngtl generate`: write random scenarios from the published generator.
+#[derive(clap::Args, Debug)]
+struct GenerateArgs {
+    /// Output directory.
+    out_dir: PathBuf,
+    /// How many scenarios.
+    #[arg(long)]
+    count: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Formula pool (one formula per line, propositions a..g); default: the shipped corpus.
+    #[arg(long)]
+    corpus: Option<PathBuf>,
 }
 
 /// `nngtl bench`.
@@ -583,254 +611,276 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<ExitCode, String> {
     match cli.command {
-        Command::Nba {
-            formula,
-            exclusive,
-            format,
-            max_states,
-        } => {
-            let f =
-                nngtl::ltl::parse(&formula).map_err(|e| format!("{e}\n{}", e.render(&formula)))?;
-            let opts = TranslateOptions {
-                exclusive,
-                max_states,
-                ..TranslateOptions::default()
-            };
-            let aut = buchi::translate(&f, &opts).map_err(|e| e.to_string())?;
-            let out = match format {
-                Format::Text => aut.to_text_with(exclusive),
-                Format::Hoa => aut.to_hoa(&formula),
-                Format::Dot => aut.to_dot_with(exclusive),
-                Format::Json => aut.to_json(),
-            };
-            out!("{}", out.trim_end());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Plan {
-            scenario,
-            strategy,
-            run,
-            plan_out,
-            automaton,
-            models,
-            record,
-            png,
-            quiet,
-        } => {
-            let (sc, problem) =
-                task::load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
-            let models = task::models_for(&[strategy], &models).map_err(|e| e.to_string())?;
-            let sampler = strategy
-                .sampler(&problem, models.as_ref())
-                .map_err(|e| format!("{}: {e}", sc.origin))?;
-            let budget = run.budget(&problem);
-            let seed = run.seed;
-            let rec = record.open(header(
-                &sc,
-                &scenario,
-                &[strategy],
-                automaton.as_deref(),
-                models.as_ref(),
-            )?)?;
-            let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
-            let collector = png.as_ref().map(|_| TreeCollector::new());
-            let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
-            let (budget_refine, budget_max) = (budget.refine, budget.max_iterations);
-            let mut planner = Planner::new(&problem, sampler, observer, seed, budget);
-            let t0 = std::time::Instant::now();
-            let outcome = planner.run();
-            let (mut progress, (recorder, collector)) = planner.into_observer();
-            progress.finish();
-            drop(recorder);
-            let file = outcome.as_ref().ok().map(|o| {
-                PlanFile::new(
-                    &sc.name,
-                    &sc.formula,
-                    strategy.name(),
-                    seed,
-                    &o.plan,
-                    &o.stats,
-                )
-            });
-            if let (Ok(outcome), false) = (&outcome, quiet) {
-                let s = &outcome.stats;
-                out!(
-                    "{}: {} plan found in {:.3} s\n  prefix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  suffix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  cost: {:.4} (lambda {})",
-                    sc.name,
-                    strategy,
-                    t0.elapsed().as_secs_f64(),
-                    s.prefix.iterations,
-                    s.prefix.nodes,
-                    s.prefix.seconds,
-                    outcome.plan.prefix_cost,
-                    s.suffix.iterations,
-                    s.suffix.nodes,
-                    s.suffix.seconds,
-                    outcome.plan.suffix_cost,
-                    outcome.plan.total,
-                    outcome.plan.lambda,
-                );
-                if budget_refine > 0 {
-                    out!(
-                        "  refined: {} iterations past the first goals (--refine {budget_refine} per tree, apart from the {} of --max-iterations)",
-                        s.refine_iterations,
-                        budget_max
-                    );
-                }
-            }
-            // The recording is the bug report: finish it whether or not a plan was found.
-            finish_recording(rec, quiet)?;
-            if let (Some(path), Some(collector)) = (&png, &collector) {
-                let img = png::render(
-                    &problem.workspace,
-                    &collector.edges(),
-                    outcome.as_ref().ok().map(|o| &o.plan),
-                    &RenderOptions::default(),
-                );
-                png::save(&img, path).map_err(|e| e.to_string())?;
-                if !quiet {
-                    out!("  picture written to {}", path.display());
-                }
-            }
-            // With a given automaton nothing ties it to the formula: the
-            // plan must pass the formula's own check before it counts.
-            if let (Some(hoa), Some(file)) = (&automaton, &file)
-                && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
-            {
-                return Err(format!(
-                    "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
-                    sc.origin,
-                    hoa.display(),
-                    sc.formula,
-                    hoa.display()
-                ));
-            }
-            if let (Some(out), Some(file)) = (plan_out, &file) {
-                write_json(&out, file)?;
-                if !quiet {
-                    out!("  plan written to {}", out.display());
-                }
-            }
-            outcome.map_err(|e| format!("{}: {e}", sc.origin))?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Compare {
-            scenario,
-            strategies,
-            run,
-            models,
-            record,
-        } => {
-            let strategies = parse_strategies(&strategies)?;
-            if !record.wanted() {
-                return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
-            }
-            let (sc, problem) = task::load_problem(&scenario, None).map_err(|e| e.to_string())?;
-            let models = task::models_for(&strategies, &models).map_err(|e| e.to_string())?;
-            let samplers = strategies
-                .iter()
-                .map(|s| s.sampler(&problem, models.as_ref()))
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| format!("{}: {e}", sc.origin))?;
-            let budget = run.budget(&problem);
-            let seed = run.seed;
-            let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
-            for (&strategy, sampler) in strategies.iter().zip(samplers) {
-                let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
-                let mut planner = Planner::new(&problem, sampler, recorder, seed, budget);
-                match planner.run() {
-                    Ok(o) => out!(
-                        "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
-                        o.stats.prefix.iterations,
-                        o.stats.prefix.nodes,
-                        o.stats.suffix.iterations,
-                        o.plan.total
-                    ),
-                    Err(e) => out!("{strategy}: no plan: {e}"),
-                }
-            }
-            finish_recording(rec, false)?;
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Reproduce { recording, models } => reproduce(&recording, &models),
+        Command::Nba(a) => nba_cmd(a),
+        Command::Plan(a) => plan_cmd(a),
+        Command::Compare(a) => compare_cmd(a),
+        Command::Reproduce(a) => reproduce_cmd(a),
         Command::Optimum(a) => optimum_cmd(a),
         Command::Dataset(a) => dataset_cmd(a),
         Command::Models(c) => models_cmd(c),
-        Command::Render {
-            recording,
-            png: out,
-            strategy,
-            size,
-        } => {
-            let opts = RenderOptions {
-                size,
-                ..RenderOptions::default()
-            };
-            let img = png::render_recording(&recording, strategy.as_deref(), &opts)
-                .map_err(|e| e.to_string())?;
-            png::save(&img, &out).map_err(|e| e.to_string())?;
-            out!("picture written to {}", out.display());
-            Ok(ExitCode::SUCCESS)
-        }
-        Command::Check { scenario, plan } => {
-            let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
-            if let Err(e) = nngtl::ltl::parse(&sc.formula) {
-                return Err(format!(
-                    "{}: formula: {e}\n{}",
-                    sc.origin,
-                    e.render(&sc.formula)
-                ));
-            }
-            let text = std::fs::read_to_string(&plan)
-                .map_err(|e| format!("{}: cannot read: {e}", plan.display()))?;
-            let file: PlanFile = serde_json::from_str(&text)
-                .map_err(|e| format!("{}: not a plan file: {e}", plan.display()))?;
-            match check_plan(&sc.workspace, &sc.formula, &file) {
-                Ok(v) => {
-                    out!(
-                        "valid: {} satisfies {}\n  trace: {} ( {} )^omega",
-                        plan.display(),
-                        sc.formula,
-                        v.prefix_trace.join(" "),
-                        v.cycle_trace.join(" ")
-                    );
-                    Ok(ExitCode::SUCCESS)
-                }
-                Err(e) => {
-                    eprintln!("invalid: {}: {e}", plan.display());
-                    Ok(ExitCode::FAILURE)
-                }
-            }
-        }
-        Command::Generate {
-            out_dir,
-            count,
+        Command::Render(a) => render_cmd(a),
+        Command::Check(a) => check_cmd(a),
+        Command::Generate(a) => generate_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
+    }
+}
+
+fn nba_cmd(a: NbaArgs) -> Result<ExitCode, String> {
+    let NbaArgs {
+        formula,
+        exclusive,
+        format,
+        max_states,
+    } = a;
+    let f = nngtl::ltl::parse(&formula).map_err(|e| format!("{e}\n{}", e.render(&formula)))?;
+    let opts = TranslateOptions {
+        exclusive,
+        max_states,
+        ..TranslateOptions::default()
+    };
+    let aut = buchi::translate(&f, &opts).map_err(|e| e.to_string())?;
+    let out = match format {
+        Format::Text => aut.to_text_with(exclusive),
+        Format::Hoa => aut.to_hoa(&formula),
+        Format::Dot => aut.to_dot_with(exclusive),
+        Format::Json => aut.to_json(),
+    };
+    out!("{}", out.trim_end());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
+    let PlanArgs {
+        scenario,
+        strategy,
+        run,
+        plan_out,
+        automaton,
+        models,
+        record,
+        png,
+        quiet,
+    } = a;
+    let (sc, problem) =
+        task::load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
+    let models = task::models_for(&[strategy], &models).map_err(|e| e.to_string())?;
+    let sampler = strategy
+        .sampler(&problem, models.as_ref())
+        .map_err(|e| format!("{}: {e}", sc.origin))?;
+    let budget = run.budget(&problem);
+    let seed = run.seed;
+    let rec = record.open(header(
+        &sc,
+        &scenario,
+        &[strategy],
+        automaton.as_deref(),
+        models.as_ref(),
+    )?)?;
+    let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
+    let collector = png.as_ref().map(|_| TreeCollector::new());
+    let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
+    let (budget_refine, budget_max) = (budget.refine, budget.max_iterations);
+    let mut planner = Planner::new(&problem, sampler, observer, seed, budget);
+    let t0 = std::time::Instant::now();
+    let outcome = planner.run();
+    let (mut progress, (recorder, collector)) = planner.into_observer();
+    progress.finish();
+    drop(recorder);
+    let file = outcome.as_ref().ok().map(|o| {
+        PlanFile::new(
+            &sc.name,
+            &sc.formula,
+            strategy.name(),
             seed,
-            corpus,
-        } => {
-            let pool = match corpus {
-                Some(p) => std::fs::read_to_string(&p)
-                    .map_err(|e| format!("{}: cannot read: {e}", p.display()))?,
-                None => nngtl::generate::SHIPPED_CORPUS.to_string(),
-            };
-            std::fs::create_dir_all(&out_dir)
-                .map_err(|e| format!("{}: cannot create: {e}", out_dir.display()))?;
-            let scenarios =
-                nngtl::generate::generate(&pool, count, seed).map_err(|e| e.to_string())?;
-            for (name, sc) in &scenarios {
-                let path = out_dir.join(format!("{name}.toml"));
-                write_atomic(&path, sc.to_toml().as_bytes())
-                    .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
-            }
+            &o.plan,
+            &o.stats,
+        )
+    });
+    if let (Ok(outcome), false) = (&outcome, quiet) {
+        let s = &outcome.stats;
+        out!(
+            "{}: {} plan found in {:.3} s\n  prefix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  suffix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  cost: {:.4} (lambda {})",
+            sc.name,
+            strategy,
+            t0.elapsed().as_secs_f64(),
+            s.prefix.iterations,
+            s.prefix.nodes,
+            s.prefix.seconds,
+            outcome.plan.prefix_cost,
+            s.suffix.iterations,
+            s.suffix.nodes,
+            s.suffix.seconds,
+            outcome.plan.suffix_cost,
+            outcome.plan.total,
+            outcome.plan.lambda,
+        );
+        if budget_refine > 0 {
             out!(
-                "wrote {} scenarios to {}",
-                scenarios.len(),
-                out_dir.display()
+                "  refined: {} iterations past the first goals (--refine {budget_refine} per tree, apart from the {} of --max-iterations)",
+                s.refine_iterations,
+                budget_max
+            );
+        }
+    }
+    // The recording is the bug report: finish it whether or not a plan was found.
+    finish_recording(rec, quiet)?;
+    if let (Some(path), Some(collector)) = (&png, &collector) {
+        let img = png::render(
+            &problem.workspace,
+            &collector.edges(),
+            outcome.as_ref().ok().map(|o| &o.plan),
+            &RenderOptions::default(),
+        );
+        png::save(&img, path).map_err(|e| e.to_string())?;
+        if !quiet {
+            out!("  picture written to {}", path.display());
+        }
+    }
+    // With a given automaton nothing ties it to the formula: the
+    // plan must pass the formula's own check before it counts.
+    if let (Some(hoa), Some(file)) = (&automaton, &file)
+        && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
+    {
+        return Err(format!(
+            "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
+            sc.origin,
+            hoa.display(),
+            sc.formula,
+            hoa.display()
+        ));
+    }
+    if let (Some(out), Some(file)) = (plan_out, &file) {
+        write_json(&out, file)?;
+        if !quiet {
+            out!("  plan written to {}", out.display());
+        }
+    }
+    outcome.map_err(|e| format!("{}: {e}", sc.origin))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
+    let CompareArgs {
+        scenario,
+        strategies,
+        run,
+        models,
+        record,
+    } = a;
+    let strategies = parse_strategies(&strategies)?;
+    if !record.wanted() {
+        return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
+    }
+    let (sc, problem) = task::load_problem(&scenario, None).map_err(|e| e.to_string())?;
+    let models = task::models_for(&strategies, &models).map_err(|e| e.to_string())?;
+    let samplers = strategies
+        .iter()
+        .map(|s| s.sampler(&problem, models.as_ref()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("{}: {e}", sc.origin))?;
+    let budget = run.budget(&problem);
+    let seed = run.seed;
+    let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
+    for (&strategy, sampler) in strategies.iter().zip(samplers) {
+        let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
+        let mut planner = Planner::new(&problem, sampler, recorder, seed, budget);
+        match planner.run() {
+            Ok(o) => out!(
+                "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
+                o.stats.prefix.iterations,
+                o.stats.prefix.nodes,
+                o.stats.suffix.iterations,
+                o.plan.total
+            ),
+            Err(e) => out!("{strategy}: no plan: {e}"),
+        }
+    }
+    finish_recording(rec, false)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
+    let ReproduceArgs { recording, models } = a;
+    reproduce(&recording, &models)
+}
+
+fn render_cmd(a: RenderArgs) -> Result<ExitCode, String> {
+    let RenderArgs {
+        recording,
+        png: out,
+        strategy,
+        size,
+    } = a;
+    let opts = RenderOptions {
+        size,
+        ..RenderOptions::default()
+    };
+    let img =
+        png::render_recording(&recording, strategy.as_deref(), &opts).map_err(|e| e.to_string())?;
+    png::save(&img, &out).map_err(|e| e.to_string())?;
+    out!("picture written to {}", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn check_cmd(a: CheckArgs) -> Result<ExitCode, String> {
+    let CheckArgs { scenario, plan } = a;
+    let sc = Scenario::load(&scenario).map_err(|e| e.to_string())?;
+    if let Err(e) = nngtl::ltl::parse(&sc.formula) {
+        return Err(format!(
+            "{}: formula: {e}\n{}",
+            sc.origin,
+            e.render(&sc.formula)
+        ));
+    }
+    let text = std::fs::read_to_string(&plan)
+        .map_err(|e| format!("{}: cannot read: {e}", plan.display()))?;
+    let file: PlanFile = serde_json::from_str(&text)
+        .map_err(|e| format!("{}: not a plan file: {e}", plan.display()))?;
+    match check_plan(&sc.workspace, &sc.formula, &file) {
+        Ok(v) => {
+            out!(
+                "valid: {} satisfies {}\n  trace: {} ( {} )^omega",
+                plan.display(),
+                sc.formula,
+                v.prefix_trace.join(" "),
+                v.cycle_trace.join(" ")
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench(a) => bench_cmd(a),
+        Err(e) => {
+            eprintln!("invalid: {}: {e}", plan.display());
+            Ok(ExitCode::FAILURE)
+        }
     }
+}
+
+fn generate_cmd(a: GenerateArgs) -> Result<ExitCode, String> {
+    let GenerateArgs {
+        out_dir,
+        count,
+        seed,
+        corpus,
+    } = a;
+    let pool = match corpus {
+        Some(p) => {
+            std::fs::read_to_string(&p).map_err(|e| format!("{}: cannot read: {e}", p.display()))?
+        }
+        None => nngtl::generate::SHIPPED_CORPUS.to_string(),
+    };
+    std::fs::create_dir_all(&out_dir)
+        .map_err(|e| format!("{}: cannot create: {e}", out_dir.display()))?;
+    let scenarios = nngtl::generate::generate(&pool, count, seed).map_err(|e| e.to_string())?;
+    for (name, sc) in &scenarios {
+        let path = out_dir.join(format!("{name}.toml"));
+        write_atomic(&path, sc.to_toml().as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+    }
+    out!(
+        "wrote {} scenarios to {}",
+        scenarios.len(),
+        out_dir.display()
+    );
+    Ok(ExitCode::SUCCESS)
 }
 
 fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {

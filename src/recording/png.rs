@@ -213,7 +213,7 @@ fn with_alpha(c: [u8; 4], a: u8) -> [u8; 4] {
 }
 
 /// Draws the workspace (bounds, obstacles, regions, start), the trees' edges
-/// coloured by automaton state, and the plan (prefix blue, suffix orange) into
+/// coloured by automaton state, and the plan (prefix navy, suffix crimson) into
 /// a picture `opts.size` pixels along the workspace's longer side.
 pub fn render(
     ws: &Workspace,

@@ -859,6 +859,7 @@ fn synthetic_events_without_a_problem() {
         cycle_state: None,
         tree: &tree,
         resumed: false,
+        goal_distance: Some(4),
     });
     expected.insert(0, tree.nodes().to_vec());
     // A chain 0 <- 1 <- 2 <- ... <- 9, one node per iteration.

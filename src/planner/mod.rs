@@ -915,6 +915,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             distance: UNREACHABLE,
             scanned: 0,
         };
+        let goal_distance = run.goal_distance(self.problem);
         self.observer.tree_started(&TreeStarted {
             phase,
             iteration: self.iteration,
@@ -922,6 +923,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             cycle_state: cycle.map(|c| c.0),
             tree: &run.tree,
             resumed: false,
+            goal_distance,
         });
         self.report_predictions(phase, predicted.as_ref());
         let root = run.tree.node(0);
@@ -1017,6 +1019,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             .tree_started(&ctx)
             .map_err(|message| PlanError::Sampler { strategy, message })?
             .cloned();
+        let goal_distance = run.goal_distance(self.problem);
         self.observer.tree_started(&TreeStarted {
             phase: run.phase,
             iteration: self.iteration,
@@ -1024,6 +1027,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             cycle_state: None,
             tree: &run.tree,
             resumed: true,
+            goal_distance,
         });
         self.report_predictions(run.phase, predicted.as_ref());
         let goals = run.goals.len();

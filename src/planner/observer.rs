@@ -26,6 +26,9 @@ pub struct TreeStarted<'a> {
     /// Whether an earlier tree is growing again (the prefix tree after every
     /// suffix failed), not a new one.
     pub resumed: bool,
+    /// The tree's fewest waypoint steps to its goal now (see
+    /// [`IterationDone::goal_distance`]).
+    pub goal_distance: Option<u32>,
 }
 
 /// One sample drawn by the sampler.

@@ -31,7 +31,7 @@
 //! | `<S>/log` | `TextLog`: one headline per iteration (why the sample was drawn, what it added or why nothing) | every iteration, and on events |
 //! | `<S>/why` | `TextDocument` (Markdown): the iteration step by step, with numbers and meanings | every iteration |
 //! | `<S>/phase` | `StateChange`: `prefix`, `suffix 0`, ..., `finished` | at each tree start |
-//! | `<S>/stats/{tree_size,goal_distance}` | `Scalars` (+ static `SeriesLines`, steps): the tree size, its fewest automaton steps to the goal | when they change |
+//! | `<S>/stats/{tree_size,goal_distance}` | `Scalars` (+ static `SeriesLines`): the tree size, its fewest automaton steps to the goal | every iteration, and at each tree start |
 //! | `<S>/stats/iteration_ms` | `Scalars` (+ static `SeriesLines`): mean milliseconds per iteration | every 10 iterations and at each tree's end |
 //! | `<S>/stats/best_cost/<phase>` | `Scalars` (+ static `SeriesPoints`: markers, one series per tree) | every iteration once that tree has a goal |
 //! | `<S>/stats/plan_cost` | `Scalars` (+ static `SeriesPoints`: markers): the best plan's cost | every iteration once there is a plan, and at the end |

@@ -407,10 +407,6 @@ pub struct RerunRecorder {
     /// The growing tree's best-goal-cost series (`<S>/stats/best_cost/<phase>`).
     best_cost_path: Option<EntityPath>,
     graph_radii: Vec<f32>,
-    /// The tree size last logged to `stats/tree_size`.
-    tree_size_logged: Option<usize>,
-    /// The goal distance last logged to `stats/goal_distance` (this tree).
-    goal_distance_logged: Option<u32>,
     /// Milliseconds and iterations since `stats/iteration_ms` was last logged.
     ms: (f64, u32),
     /// The automaton graph's node colours as last logged, and their base
@@ -484,8 +480,6 @@ impl RerunRecorder {
             plan_cost: None,
             best_cost_path: None,
             graph_radii: Vec::new(),
-            tree_size_logged: None,
-            goal_distance_logged: None,
             ms: (0.0, 0),
             graph_colors: Vec::new(),
             graph_base: Vec::new(),
@@ -941,7 +935,6 @@ impl RerunRecorder {
     }
 
     fn log_tree_size(&mut self, size: usize) {
-        self.tree_size_logged = Some(size);
         let r = self.rec.log(
             self.paths.tree_size.clone(),
             &rerun::Scalars::single(size as f64),
@@ -1274,7 +1267,6 @@ impl Observer for RerunRecorder {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
         self.at(ev.iteration);
         self.log_tree_size(ev.tree.len());
-        self.goal_distance_logged = None;
         let tails = self.layout.bucket_size / self.layout.tail_size;
         let mut t = TreeMirror::new(&self.paths.prefix, ev.phase, tails);
         let root = ev.root;
@@ -1361,6 +1353,27 @@ impl Observer for RerunRecorder {
             &ev.phase.to_string(),
         );
         self.ok(r);
+        // The cost plots (markers) from the tree's first iteration on: a
+        // value without a point (NaN) while the costs are not known.
+        let r = self
+            .rec
+            .log(path.clone(), &rerun::Scalars::single(f64::NAN));
+        self.ok(r);
+        if self.plan_cost.is_none() {
+            let r = self.rec.log(
+                self.paths.plan_cost.clone(),
+                &rerun::Scalars::single(f64::NAN),
+            );
+            self.ok(r);
+        }
+        // The tree's progress from its root on (a step line: no NaN in it).
+        if let Some(d) = ev.goal_distance {
+            let r = self.rec.log(
+                self.paths.goal_distance.clone(),
+                &rerun::Scalars::single(d as f64),
+            );
+            self.ok(r);
+        }
         self.best_cost_path = Some(path);
         self.overlay.clear();
         self.log_graph_style(true);
@@ -1597,16 +1610,12 @@ impl Observer for RerunRecorder {
         );
         self.ok(r);
         self.log_graph_style(false);
-        // The tree size when it changes (a step line), the time per
-        // iteration as the mean of every MS_WINDOW iterations (less noise,
-        // fewer rows).
-        if self.tree_size_logged != Some(ev.tree_size) {
-            self.log_tree_size(ev.tree_size);
-        }
-        if let Some(d) = ev.goal_distance
-            && self.goal_distance_logged != Some(d)
-        {
-            self.goal_distance_logged = Some(d);
+        // The tree size and the steps to the goal every iteration (the
+        // viewer's step interpolation showed values one change late when they
+        // were logged only on change); the time per iteration as the mean of
+        // every MS_WINDOW iterations (less noise, fewer rows).
+        self.log_tree_size(ev.tree_size);
+        if let Some(d) = ev.goal_distance {
             let r = self.rec.log(
                 self.paths.goal_distance.clone(),
                 &rerun::Scalars::single(d as f64),

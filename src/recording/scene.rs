@@ -521,8 +521,7 @@ pub(crate) fn log_strategy_static(
         let mut style = rerun::SeriesLines::new()
             .with_names([format!("{prefix}: {what}")])
             .with_colors([color]);
-        if matches!(name, "best_cost" | "tree_size" | "goal_distance") {
-            // Logged when they change: steps, not ramps.
+        if name == "best_cost" {
             style = style.with_interpolation_mode(rerun::components::InterpolationMode::StepAfter);
         }
         rec.log_static(path, &style)?;

@@ -75,15 +75,18 @@ struct Properties {
     series: Vec<(EntityPath, Corner2D)>,
 }
 
-/// A time series view of `stat` for every strategy, its legend in `corner`.
-fn series(
-    props: &mut Properties,
-    name: &str,
-    strategies: &[&str],
-    stat: &str,
-    corner: Corner2D,
-) -> ContainerLike {
-    series_of(props, name, strategies, &[stat], corner)
+/// A time series view of `stat` for every strategy.
+fn series(props: &mut Properties, name: &str, strategies: &[&str], stat: &str) -> ContainerLike {
+    series_of(props, name, strategies, &[stat])
+}
+
+/// Where a plot's legend goes: away from its series. Sizes and times grow
+/// (the upper left is empty), steps and costs fall (the upper right is).
+fn legend_corner(stat: &str) -> Corner2D {
+    match stat {
+        "tree_size" | "iteration_ms" => Corner2D::LeftTop,
+        _ => Corner2D::RightTop,
+    }
 }
 
 /// A time series view of several `stats` for every strategy.
@@ -92,7 +95,6 @@ fn series_of(
     name: &str,
     strategies: &[&str],
     stats: &[&str],
-    corner: Corner2D,
 ) -> ContainerLike {
     // `best_cost` has one series per tree below it.
     let view: ContainerLike = TimeSeriesView::new(name)
@@ -107,7 +109,9 @@ fn series_of(
         }))
         .into();
     if let ContainerLike::View(v) = &view {
-        props.series.push((v.blueprint_path(), corner));
+        props
+            .series
+            .push((v.blueprint_path(), legend_corner(stats[0])));
     }
     view
 }
@@ -147,41 +151,11 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
         [] => return (Blueprint::auto(), props),
         [s] => {
             let plots = [
-                series(
-                    &mut props,
-                    "tree size",
-                    strategies,
-                    "tree_size",
-                    Corner2D::LeftTop,
-                ),
-                series(
-                    &mut props,
-                    "steps to the goal",
-                    strategies,
-                    "goal_distance",
-                    Corner2D::RightTop,
-                ),
-                series(
-                    &mut props,
-                    "best goal cost",
-                    strategies,
-                    "best_cost",
-                    Corner2D::RightTop,
-                ),
-                series(
-                    &mut props,
-                    "plan cost",
-                    strategies,
-                    "plan_cost",
-                    Corner2D::RightTop,
-                ),
-                series(
-                    &mut props,
-                    "ms per iteration",
-                    strategies,
-                    "iteration_ms",
-                    Corner2D::LeftTop,
-                ),
+                series(&mut props, "tree size", strategies, "tree_size"),
+                series(&mut props, "steps to the goal", strategies, "goal_distance"),
+                series(&mut props, "best goal cost", strategies, "best_cost"),
+                series(&mut props, "plan cost", strategies, "plan_cost"),
+                series(&mut props, "ms per iteration", strategies, "iteration_ms"),
             ];
             let side = Vertical::new([
                 automaton(s),
@@ -225,26 +199,18 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
             let top = Horizontal::new(columns);
             // The time series every strategy shares, their x axes linked.
             let bottom = Horizontal::new([
-                series(
-                    &mut props,
-                    "tree size",
-                    strategies,
-                    "tree_size",
-                    Corner2D::LeftTop,
-                ),
+                series(&mut props, "tree size", strategies, "tree_size"),
                 series(
                     &mut props,
                     "steps to the goal (growing tree)",
                     strategies,
                     "goal_distance",
-                    Corner2D::RightTop,
                 ),
                 series_of(
                     &mut props,
                     "cost: best goal (growing tree), best plan",
                     strategies,
                     &["best_cost", "plan_cost"],
-                    Corner2D::RightTop,
                 ),
                 Tabs::new(
                     std::iter::once(

@@ -191,8 +191,10 @@ struct Overlay {
     merge_distance: f32,
     /// The iteration's headline (one log line).
     text: String,
-    /// The iteration's Markdown breakdown (`<S>/why`).
+    /// The iteration's steps in Markdown, and the page logged to `<S>/why`
+    /// (the headline above them).
     doc: String,
+    page: String,
     /// Goals found in this iteration: (node, cost).
     goals: Vec<(u32, f64)>,
     new_nodes: Vec<(u32, u32)>,
@@ -778,22 +780,10 @@ impl RerunRecorder {
                 .with_draw_order(FINISHED_TREE_DRAW_ORDER),
         );
         self.ok(r);
-        let pts: Vec<[f32; 2]> = finished
-            .iter()
-            .flat_map(|f| {
-                f.goals
-                    .iter()
-                    .filter_map(|&(g, _)| f.nodes.get(g as usize).map(|n| f32p(n.point)))
-            })
-            .collect();
-        let labels: Vec<String> = finished
-            .iter()
-            .flat_map(|f| {
-                f.goals
-                    .iter()
-                    .map(move |&(g, c)| format!("{} goal #{g} (cost {c:.4})", f.phase))
-            })
-            .collect();
+        let (mut pts, mut labels) = (Vec::new(), Vec::new());
+        for f in &finished {
+            push_goals(&f.nodes, &f.goals, Some(&f.phase), &mut pts, &mut labels);
+        }
         let r = self.rec.log(
             self.paths.finished.join(&EntityPath::from("goals")),
             &goal_points(pts, labels),
@@ -1152,12 +1142,9 @@ impl RerunRecorder {
                 }
             );
         }
-        // The headline also heads the document.
-        if let Some(at) = o.doc.find("@HEADLINE@") {
-            let headline = o.text.split_once("] ").map_or(o.text.as_str(), |x| x.1);
-            let headline = headline.to_string();
-            o.doc.replace_range(at..at + "@HEADLINE@".len(), &headline);
-        }
+        // The page: the headline, then the steps.
+        o.page.clear();
+        let _ = write!(o.page, "**{}**\n\n{}", o.text, o.doc);
     }
 
     /// The numbers of an NN-guided draw as data (C-1, C-2), beside the "why" text.
@@ -1205,6 +1192,28 @@ fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>) -> rerun::Points2D {
         .with_radii([rerun::Radius::new_ui_points(4.0)])
         .with_labels(labels)
         .with_show_labels(false)
+}
+
+/// Appends the markers of `goals` (node, cost) of a tree with `nodes`: their
+/// points, and labels naming the node, its cost and, among the finished
+/// trees, the tree's `phase`.
+fn push_goals(
+    nodes: &[MNode],
+    goals: &[(u32, f64)],
+    phase: Option<&str>,
+    pts: &mut Vec<[f32; 2]>,
+    labels: &mut Vec<String>,
+) {
+    for &(g, c) in goals {
+        let Some(n) = nodes.get(g as usize) else {
+            continue;
+        };
+        pts.push(f32p(n.point));
+        labels.push(match phase {
+            Some(p) => format!("{p} goal #{g} (cost {c:.4})"),
+            None => format!("goal #{g} (cost {c:.4})"),
+        });
+    }
 }
 
 /// Nodes `lo..hi` of a node list (parents are looked up in the whole list),
@@ -1420,11 +1429,6 @@ impl Observer for RerunRecorder {
             ev.tree_iteration,
             decision.headline(&names)
         );
-        let _ = write!(
-            o.doc,
-            "**[{} #{}] @HEADLINE@**\n\n",
-            ev.phase, ev.tree_iteration
-        );
         decision.details(&names, &mut o.doc);
         let (x, y) = (ev.sample.point.x, ev.sample.point.y);
         let _ = match (&ev.x_new, same) {
@@ -1544,14 +1548,8 @@ impl Observer for RerunRecorder {
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         let b = (t.goals.len() - 1) / GOAL_BUCKET;
         let goals = &t.goals[b * GOAL_BUCKET..];
-        let pts: Vec<[f32; 2]> = goals
-            .iter()
-            .filter_map(|&(g, _)| t.nodes.get(g as usize).map(|n| f32p(n.point)))
-            .collect();
-        let labels: Vec<String> = goals
-            .iter()
-            .map(|&(g, c)| format!("goal #{g} (cost {c:.4})"))
-            .collect();
+        let (mut pts, mut labels) = (Vec::new(), Vec::new());
+        push_goals(&t.nodes, goals, None, &mut pts, &mut labels);
         let path = EntityPath::from(format!("{}/{b}", t.goals_base));
         let phase = t.phase;
         let r = self.rec.log(path, &goal_points(pts, labels));
@@ -1606,7 +1604,7 @@ impl Observer for RerunRecorder {
         self.overlay.text = text;
         let r = self.rec.log(
             self.paths.why.clone(),
-            &rerun::TextDocument::from_markdown(self.overlay.doc.as_str()),
+            &rerun::TextDocument::from_markdown(self.overlay.page.as_str()),
         );
         self.ok(r);
         self.log_graph_style(false);
@@ -1640,8 +1638,8 @@ impl Observer for RerunRecorder {
 
     fn tree_finished(&mut self, ev: &TreeFinished) {
         self.at(ev.iteration);
-        // The series reach the tree's last iteration.
-        self.log_tree_size(ev.nodes);
+        // The time series reaches the tree's last iteration (the tree size
+        // is logged every iteration already).
         self.log_ms();
         if let Some(t) = self.tree.as_mut() {
             t.refresh_stale();

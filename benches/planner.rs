@@ -8,8 +8,9 @@ use nngtl::planner::observer::{IterationDone, NodeAdded};
 use std::ops::ControlFlow;
 
 use nngtl::planner::{Budget, NoopObserver, Observer, Planner, Stop};
-use nngtl::task::{Strategy, problem_of};
-use nngtl::workspace::Scenario;
+use nngtl::problem::Scenario;
+use nngtl::problem::problem_of;
+use nngtl::sampling::Strategy;
 
 /// Counts events: the cheapest observer that is not a no-op.
 #[derive(Default)]

@@ -17,7 +17,8 @@ use std::time::Instant;
 use nngtl::generate::{SHIPPED_CORPUS, generate};
 use nngtl::optimum::{OptimumOptions, optimum};
 use nngtl::planner::{Budget, NoopObserver, Planner};
-use nngtl::task::{Strategy, problem_of};
+use nngtl::problem::problem_of;
+use nngtl::sampling::Strategy;
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);

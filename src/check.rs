@@ -9,7 +9,7 @@
 use thiserror::Error;
 
 use crate::ltl::{self, Formula};
-use crate::planner::plan::PlanFile;
+use crate::plan::PlanFile;
 use crate::workspace::{Point, Workspace, trace};
 
 /// Why a plan is invalid.

@@ -8,8 +8,9 @@ use thiserror::Error;
 
 use crate::buchi::{self, PlanningAutomaton, TranslateOptions, UNREACHABLE};
 use crate::ltl::{self, Formula};
-use crate::planner::PlannerConfig;
-use crate::workspace::{Scenario, generate::random_workspace};
+use crate::problem::PlannerConfig;
+use crate::problem::Scenario;
+use crate::workspace::generate::random_workspace;
 
 /// The formula pool shipped with nngtl (a copy of `shared/corpus/spot-randltl.txt`).
 pub const SHIPPED_CORPUS: &str = include_str!("../data/spot-randltl.txt");
@@ -135,7 +136,7 @@ pub fn generate(
                 workspace,
                 PlannerConfig::default(),
             );
-            let Ok(problem) = crate::task::problem_of(&sc, None) else {
+            let Ok(problem) = crate::problem::problem_of(&sc, None) else {
                 rejected += 1;
                 break;
             };

@@ -8,15 +8,16 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use nngtl::buchi::{self, TranslateOptions};
 use nngtl::check::check_plan;
-use nngtl::planner::plan::PlanFile;
-use nngtl::planner::{Budget, NoopObserver, Planner};
+use nngtl::nn::ModelError;
+use nngtl::plan::PlanFile;
+use nngtl::planner::{Budget, NoopObserver, PlanError, Planner};
+use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
 use nngtl::recording::png::{self, RenderOptions, TreeCollector};
 use nngtl::recording::{
     LiveViewer, Recording, RecordingHeader, RunOutcome, RunSpec, read_metadata,
 };
-use nngtl::task::{self, Strategy};
+use nngtl::sampling::{Strategy, StrategyError, models_for};
 use nngtl::util::write_atomic;
-use nngtl::workspace::Scenario;
 
 /// `println!` that treats a closed pipe (e.g. `nngtl nba ... | head`) as the end
 /// of the output rather than a panic, and never stops the command.
@@ -65,7 +66,7 @@ struct RunArgs {
 
 impl RunArgs {
     /// The budget of a problem, with these overrides.
-    fn budget(&self, problem: &nngtl::planner::Problem) -> Budget {
+    fn budget(&self, problem: &nngtl::problem::Problem) -> Budget {
         let mut budget = Budget::from_config(&problem.config);
         if let Some(n) = self.max_iterations {
             budget.max_iterations = n;
@@ -119,7 +120,7 @@ fn header(
     let mut h = RecordingHeader::new(
         sc.name.clone(),
         sc.source.clone(),
-        strategies.iter().map(|s| s.name()),
+        strategies.iter().copied(),
     );
     h.scenario_path = Some(path.display().to_string());
     if let Some(m) = models {
@@ -158,7 +159,7 @@ fn recorder_for(
 ) -> Option<nngtl::recording::RerunRecorder> {
     rec.map(|r| {
         r.recorder(RunSpec {
-            strategy: strategy.name().to_string(),
+            strategy,
             seed,
             budget,
             command_line: Some(command_line()),
@@ -279,8 +280,8 @@ struct RenderArgs {
     #[arg(long)]
     png: PathBuf,
     /// Which run of a `compare` recording (default: the first).
-    #[arg(long)]
-    strategy: Option<String>,
+    #[arg(long, value_enum)]
+    strategy: Option<Strategy>,
     /// Pixels along the workspace's longer side.
     #[arg(long, default_value_t = 800, value_parser = clap::value_parser!(u32).range(16..=8192))]
     size: u32,
@@ -398,7 +399,7 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
         "case_study.toml",
     )
     .map_err(|e| e.to_string())?;
-    let problem = task::problem_of(&sc, None).map_err(|e| e.to_string())?;
+    let problem = problem_of(&sc, None).map_err(|e| e.to_string())?;
     let p = models
         .predict(&problem, &problem.workspace.start)
         .map_err(|e| e.to_string())?;
@@ -478,7 +479,7 @@ struct DatasetArgs {
 
 fn optimum_cmd(a: OptimumArgs) -> Result<ExitCode, String> {
     use nngtl::optimum::{OptimumOptions, optimum};
-    let (sc, problem) = task::load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
+    let (sc, problem) = load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
     let opts = OptimumOptions {
         resolution: a.resolution.map(|k| k as usize),
         max_resolution: a.max_resolution as usize,
@@ -661,12 +662,11 @@ fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
         png,
         quiet,
     } = a;
-    let (sc, problem) =
-        task::load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
-    let models = task::models_for(&[strategy], &models).map_err(|e| e.to_string())?;
+    let (sc, problem) = load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
+    let models = models_for(&[strategy], &models).map_err(|e| models_error(&e))?;
     let sampler = strategy
         .sampler(&problem, models.as_ref())
-        .map_err(|e| format!("{}: {e}", sc.origin))?;
+        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = run.budget(&problem);
     let seed = run.seed;
     let rec = record.open(header(
@@ -755,7 +755,7 @@ fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
             out!("  plan written to {}", out.display());
         }
     }
-    outcome.map_err(|e| format!("{}: {e}", sc.origin))?;
+    outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -771,13 +771,13 @@ fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
     if !record.wanted() {
         return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
     }
-    let (sc, problem) = task::load_problem(&scenario, None).map_err(|e| e.to_string())?;
-    let models = task::models_for(&strategies, &models).map_err(|e| e.to_string())?;
+    let (sc, problem) = load_problem(&scenario, None).map_err(|e| e.to_string())?;
+    let models = models_for(&strategies, &models).map_err(|e| models_error(&e))?;
     let samplers = strategies
         .iter()
         .map(|s| s.sampler(&problem, models.as_ref()))
         .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{}: {e}", sc.origin))?;
+        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = run.budget(&problem);
     let seed = run.seed;
     let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
@@ -792,7 +792,7 @@ fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
                 o.stats.suffix.iterations,
                 o.plan.total
             ),
-            Err(e) => out!("{strategy}: no plan: {e}"),
+            Err(e) => out!("{strategy}: no plan: {}", plan_error(&e)),
         }
     }
     finish_recording(rec, false)?;
@@ -815,8 +815,7 @@ fn render_cmd(a: RenderArgs) -> Result<ExitCode, String> {
         size,
         ..RenderOptions::default()
     };
-    let img =
-        png::render_recording(&recording, strategy.as_deref(), &opts).map_err(|e| e.to_string())?;
+    let img = png::render_recording(&recording, strategy, &opts).map_err(|e| e.to_string())?;
     png::save(&img, &out).map_err(|e| e.to_string())?;
     out!("picture written to {}", out.display());
     Ok(ExitCode::SUCCESS)
@@ -891,8 +890,8 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
     )
     .map_err(|e| e.to_string())?;
     let mut problem = match &md.automaton_source {
-        Some(hoa) => task::problem_with_hoa(&sc, hoa, path),
-        None => task::problem_of(&sc, None),
+        Some(hoa) => problem_with_hoa(&sc, hoa, path),
+        None => problem_of(&sc, None),
     }
     .map_err(|e| e.to_string())?;
     if md.nngtl_version != env!("CARGO_PKG_VERSION") {
@@ -908,16 +907,11 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
         md.scenario_name,
         md.runs.len()
     );
-    let strategies = md
-        .runs
-        .iter()
-        .map(|r| Strategy::parse(&r.strategy))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    let models = task::models_for(&strategies, models_dir).map_err(|e| e.to_string())?;
+    let strategies: Vec<Strategy> = md.runs.iter().map(|r| r.strategy).collect();
+    let models = models_for(&strategies, models_dir).map_err(|e| models_error(&e))?;
     if let Some(m) = &models {
         m.check_hashes(&md.model_hashes)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| models_error(&e))?;
     }
     let mut all_same = true;
     for (run, &strategy) in md.runs.iter().zip(&strategies) {
@@ -928,7 +922,7 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
         let budget = run.budget;
         let sampler = strategy
             .sampler(&problem, models.as_ref())
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .map_err(|e| format!("{}: {}", path.display(), strategy_error(&e)))?;
         let mut planner = Planner::new(&problem, sampler, NoopObserver, run.seed, budget);
         let result = planner.run();
         let verdict = match (&run.outcome, &result) {
@@ -964,6 +958,40 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
     } else {
         ExitCode::FAILURE
     })
+}
+
+/// A model error with what to do about it on the command line (the
+/// library's messages name the file and the fault, not the flags).
+fn models_error(e: &ModelError) -> String {
+    let hint = match e {
+        ModelError::Missing { .. } => {
+            " (train them with `training/train.sh`, or pass --models DIR)"
+        }
+        ModelError::HashMismatch { .. } => {
+            ": reproduce with the models the recording was made with (--models DIR)"
+        }
+        _ => "",
+    };
+    format!("{e}{hint}")
+}
+
+/// A strategy error with its command-line hint.
+fn strategy_error(e: &StrategyError) -> String {
+    match e {
+        StrategyError::NoModels(_) => format!("{e} (pass --models DIR)"),
+        StrategyError::Model(m) => models_error(m),
+        StrategyError::Unknown(_) => e.to_string(),
+    }
+}
+
+/// A planning error with its command-line hint.
+fn plan_error(e: &PlanError) -> String {
+    match e {
+        PlanError::PrefixBudget { .. } | PlanError::SuffixBudget { .. } => {
+            format!("{e}; raise --max-iterations")
+        }
+        _ => e.to_string(),
+    }
 }
 
 fn parse_strategies(list: &str) -> Result<Vec<Strategy>, String> {
@@ -1023,7 +1051,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
             a.time_cap
         ));
     }
-    let models = task::models_for(&strategies, &a.models).map_err(|e| e.to_string())?;
+    let models = models_for(&strategies, &a.models).map_err(|e| models_error(&e))?;
     let params = BenchParams {
         instances: a.instances,
         seed: a.seed,

@@ -43,8 +43,8 @@ use std::collections::BinaryHeap;
 use thiserror::Error;
 
 use crate::buchi::{Letter, StateId};
-use crate::planner::plan::{Plan, PlanStats};
-use crate::planner::{PlanError, Problem};
+use crate::plan::{Plan, PlanStats};
+use crate::problem::{Problem, ProblemError};
 use crate::workspace::Point;
 
 /// How far an exit twin lies outside its region, as a fraction of the
@@ -54,9 +54,9 @@ pub const EXIT_OFFSET: f64 = 1e-9;
 /// Why no optimum could be computed.
 #[derive(Debug, Error)]
 pub enum OptimumError {
-    /// The task cannot be met at all (the same errors as the planner's).
+    /// The task cannot be met at all (the same refusals as the planner's).
     #[error(transparent)]
-    Plan(#[from] PlanError),
+    Problem(#[from] ProblemError),
     /// No prefix goal can be reached in the roadmap.
     #[error(
         "no prefix reaches an accepting state in the roadmap at resolution {resolution} ({points} points): the task cannot be met in this workspace (a region it needs is walled off, or it needs a label sequence that disjoint regions cannot produce)"

@@ -7,8 +7,9 @@ use std::process::{Command, Output};
 
 use nngtl::nn::dataset::read_instance;
 use nngtl::nn::encode::{self, GRID, MAX_NODES, NODE_FEATURES};
-use nngtl::task::problem_of;
-use nngtl::workspace::{Point, Scenario};
+use nngtl::problem::Scenario;
+use nngtl::problem::problem_of;
+use nngtl::workspace::Point;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -27,7 +28,7 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
-fn case_study() -> nngtl::planner::Problem {
+fn case_study() -> nngtl::problem::Problem {
     let sc = Scenario::load(&root().join("scenarios/case_study.toml")).expect("scenario");
     problem_of(&sc, None).expect("problem")
 }

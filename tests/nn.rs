@@ -10,10 +10,11 @@ use nngtl::nn::encode::{GRID, MAX_NODES};
 use nngtl::nn::model::{Net, PATHNET_FILE, STATENET_FILE};
 use nngtl::nn::npy::Array;
 use nngtl::nn::{ModelError, Models};
-use nngtl::planner::plan::PlanFile;
+use nngtl::plan::PlanFile;
 use nngtl::planner::{Budget, NoopObserver, Planner};
-use nngtl::task::{Strategy, problem_of};
-use nngtl::workspace::Scenario;
+use nngtl::problem::Scenario;
+use nngtl::problem::problem_of;
+use nngtl::sampling::Strategy;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))

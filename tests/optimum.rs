@@ -7,10 +7,11 @@ use std::process::Command;
 use nngtl::check::check_plan;
 use nngtl::generate::{SHIPPED_CORPUS, generate};
 use nngtl::optimum::{OptimumError, OptimumOptions, optimum};
-use nngtl::planner::plan::PlanFile;
-use nngtl::planner::{Budget, NoopObserver, PlanError, Planner};
-use nngtl::task::{Strategy, problem_of};
-use nngtl::workspace::Scenario;
+use nngtl::plan::PlanFile;
+use nngtl::planner::{Budget, NoopObserver, Planner};
+use nngtl::problem::Scenario;
+use nngtl::problem::{ProblemError, problem_of};
+use nngtl::sampling::Strategy;
 
 fn scenario(
     formula: &str,
@@ -153,7 +154,10 @@ fn unsatisfiable_tasks_get_the_planners_errors() {
     let p = problem_of(&sc, None).expect("problem");
     let e = optimum(&p, &OptimumOptions::default()).expect_err("unsatisfiable");
     assert!(
-        matches!(e, OptimumError::Plan(PlanError::NoFeasibleAcceptingState)),
+        matches!(
+            e,
+            OptimumError::Problem(ProblemError::NoFeasibleAcceptingState)
+        ),
         "{e}"
     );
     // Satisfiable over words, not by a robot: `l1 U l2` from inside l1 needs
@@ -173,7 +177,7 @@ fn unsatisfiable_tasks_get_the_planners_errors() {
     // product with the label adjacency, which knows that l1 and l2 are never
     // read at consecutive waypoints.
     assert!(
-        matches!(e, OptimumError::Plan(PlanError::InfeasibleStart(_))),
+        matches!(e, OptimumError::Problem(ProblemError::InfeasibleStart(_))),
         "{e}"
     );
     // The search itself agrees when the start test is bypassed (a start that
@@ -185,7 +189,7 @@ fn unsatisfiable_tasks_get_the_planners_errors() {
     assert!(
         matches!(
             e,
-            OptimumError::NoPrefix { .. } | OptimumError::Plan(PlanError::InfeasibleStart(_))
+            OptimumError::NoPrefix { .. } | OptimumError::Problem(ProblemError::InfeasibleStart(_))
         ),
         "{e}"
     );

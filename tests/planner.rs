@@ -8,10 +8,11 @@ use std::process::Command;
 use nngtl::bench::{run_one, summarize};
 use nngtl::check::check_plan;
 use nngtl::generate::{SHIPPED_CORPUS, generate};
-use nngtl::planner::plan::PlanFile;
+use nngtl::plan::PlanFile;
 use nngtl::planner::{Budget, NoopObserver, Planner};
-use nngtl::task::{Strategy, problem_of};
-use nngtl::workspace::Scenario;
+use nngtl::problem::Scenario;
+use nngtl::problem::problem_of;
+use nngtl::sampling::Strategy;
 use rand::{Rng, SeedableRng};
 
 fn root() -> PathBuf {
@@ -686,7 +687,7 @@ fn unbacked_propositions_are_refused_unless_allowed() {
 /// parent's label, its segment allowed (or of length 0: the stutter closure),
 /// its cost its parent's plus the edge length, and no parent chain loops.
 struct InvariantProbe<'p> {
-    problem: &'p nngtl::planner::Problem,
+    problem: &'p nngtl::problem::Problem,
     iterations: u64,
     nodes_checked: u64,
     stutter_edges: u64,
@@ -807,20 +808,20 @@ struct ResumeProbe {
 impl nngtl::planner::Observer for ResumeProbe {
     fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) {
         match ev.phase {
-            nngtl::planner::Phase::Prefix if ev.resumed => {
+            nngtl::tree::Phase::Prefix if ev.resumed => {
                 self.resumed += 1;
                 self.in_resumed_prefix = true;
                 assert!(ev.tree.len() > 1, "a resumed tree comes with its nodes");
             }
-            nngtl::planner::Phase::Prefix => {}
-            nngtl::planner::Phase::Suffix(_) => {
+            nngtl::tree::Phase::Prefix => {}
+            nngtl::tree::Phase::Suffix(_) => {
                 self.suffix_trees += 1;
                 self.in_resumed_prefix = false;
             }
         }
     }
     fn goal_found(&mut self, ev: &nngtl::planner::observer::GoalFound) {
-        if self.in_resumed_prefix && ev.phase == nngtl::planner::Phase::Prefix {
+        if self.in_resumed_prefix && ev.phase == nngtl::tree::Phase::Prefix {
             self.prefix_goals_after_resume += 1;
         }
     }
@@ -828,7 +829,7 @@ impl nngtl::planner::Observer for ResumeProbe {
         &mut self,
         ev: &nngtl::planner::observer::IterationDone,
     ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
-        if ev.phase == nngtl::planner::Phase::Prefix {
+        if ev.phase == nngtl::tree::Phase::Prefix {
             self.prefix_iterations += 1;
         }
         std::ops::ControlFlow::Continue(())
@@ -880,7 +881,7 @@ fn failed_suffixes_resume_the_prefix_tree() {
 /// Keeps a copy of the prefix tree at a given iteration.
 struct TreeAt {
     at: u64,
-    tree: Option<nngtl::planner::tree::Tree>,
+    tree: Option<nngtl::tree::Tree>,
 }
 
 impl nngtl::planner::Observer for TreeAt {
@@ -888,7 +889,7 @@ impl nngtl::planner::Observer for TreeAt {
         &mut self,
         ev: &nngtl::planner::observer::IterationDone,
     ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
-        if ev.phase == nngtl::planner::Phase::Prefix && ev.iteration == self.at {
+        if ev.phase == nngtl::tree::Phase::Prefix && ev.iteration == self.at {
             self.tree = Some(ev.tree.clone());
         }
         std::ops::ControlFlow::Continue(())
@@ -918,7 +919,7 @@ fn each_biased_step_does_what_the_paper_says() {
         let ctx = SampleContext {
             problem: &problem,
             tree: &tree,
-            phase: nngtl::planner::Phase::Prefix,
+            phase: nngtl::tree::Phase::Prefix,
             cycle: None,
         };
         let nl = problem.num_letters();

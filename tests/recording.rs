@@ -17,15 +17,18 @@ use nngtl::buchi::{Buchi, Cube, Edge, Guard};
 use nngtl::planner::observer::{
     Extension, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
-use nngtl::planner::tree::{Node, Tree};
-use nngtl::planner::{Budget, NoopObserver, Outcome, Phase, Planner, Problem, Stop};
+use nngtl::planner::{Budget, NoopObserver, Outcome, Planner, Stop};
+use nngtl::problem::Problem;
+use nngtl::problem::Scenario;
 use nngtl::recording::reader::{RecordedNode, RecordingReader};
 use nngtl::recording::{
     LiveViewer, NnPredictions, Recording, RecordingHeader, RunOutcome, RunSpec, SceneRef, TIMELINE,
     TreeLayout, partial_path, read_metadata,
 };
-use nngtl::sampling::{BiasedSampler, Decision, Sample, Sampler, UniformSampler};
-use nngtl::workspace::{Point, Scenario};
+use nngtl::sampling::{BiasedSampler, Decision, Sample, Sampler, Strategy, UniformSampler};
+use nngtl::tree::Phase;
+use nngtl::tree::{Node, Tree};
+use nngtl::workspace::Point;
 
 use re_chunk_store::external::arrow::array::Array as _;
 use re_chunk_store::external::re_chunk::Chunk;
@@ -156,15 +159,23 @@ fn tmp(name: &str) -> Tmp {
     t
 }
 
+fn strategy_named(name: &str) -> Strategy {
+    Strategy::parse(name).expect("a strategy")
+}
+
 fn header(strategies: &[&str]) -> RecordingHeader {
-    let mut h = RecordingHeader::new("case-study", CASE_STUDY, strategies.iter().copied());
+    let mut h = RecordingHeader::new(
+        "case-study",
+        CASE_STUDY,
+        strategies.iter().map(|s| strategy_named(s)),
+    );
     h.scenario_path = Some("scenarios/case_study.toml".into());
     h
 }
 
 fn spec(strategy: &str, seed: u64, budget: Budget) -> RunSpec {
     RunSpec {
-        strategy: strategy.into(),
+        strategy: strategy_named(strategy),
         seed,
         budget,
         command_line: Some(format!(
@@ -557,7 +568,7 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     let md = read_metadata(&path).expect("metadata");
     assert!(md.complete);
     assert!(
-        md.run("biased")
+        md.run(Strategy::Biased)
             .unwrap()
             .final_plan()
             .unwrap()
@@ -650,12 +661,12 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
         md.scenario_path.as_deref(),
         Some("scenarios/case_study.toml")
     );
-    assert_eq!(md.strategies, vec!["biased".to_string()]);
+    assert_eq!(md.strategies, vec![Strategy::Biased]);
     assert_eq!(md.nngtl_version, env!("CARGO_PKG_VERSION"));
     assert_eq!(md.rerun_version, "0.36.3");
     assert!(md.model_hashes.is_empty());
     assert_eq!(md.automaton_source, None);
-    let run = md.run("biased").expect("run");
+    let run = md.run(Strategy::Biased).expect("run");
     assert_eq!(run.seed, 11);
     assert_eq!(run.budget, budget);
     assert_eq!(run.config, scenario().planner, "parameters exactly");
@@ -677,7 +688,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
     .unwrap();
     let again = Planner::new(
         &p2,
-        sampler(&run.strategy, &p2),
+        sampler(run.strategy.name(), &p2),
         NoopObserver,
         run.seed,
         run.budget,
@@ -954,7 +965,7 @@ fn synthetic_events_without_a_problem() {
     );
     // The run never finished: no outcome.
     let md = read_metadata(&path).unwrap();
-    assert_eq!(md.run("uniform").unwrap().outcome, None);
+    assert_eq!(md.run(Strategy::Uniform).unwrap().outcome, None);
 }
 
 #[test]
@@ -976,7 +987,10 @@ fn a_failed_run_is_recorded_as_failed() {
     );
     assert!(outcome.is_err());
     let md = read_metadata(&path).unwrap();
-    assert_eq!(md.run("uniform").unwrap().outcome, Some(RunOutcome::Failed));
+    assert_eq!(
+        md.run(Strategy::Uniform).unwrap().outcome,
+        Some(RunOutcome::Failed)
+    );
 }
 
 #[test]
@@ -1085,7 +1099,7 @@ fn a_killed_run_leaves_a_loadable_partial_recording() {
     let md = read_metadata(&partial).expect("metadata of the partial recording");
     assert!(!md.complete);
     assert_eq!(md.scenario_source, CASE_STUDY);
-    let run = md.run("uniform").unwrap();
+    let run = md.run(Strategy::Uniform).unwrap();
     assert_eq!(run.outcome, None, "interrupted");
     assert_eq!(run.checkpoint, Some(checkpoint as u64));
 }
@@ -1139,7 +1153,7 @@ fn png_of_a_recorded_tree_and_plan() {
     // Straight from the recording file (`nngtl render`): the same picture.
     let again = nngtl::recording::png::render_recording(
         &path,
-        Some("biased"),
+        Some(Strategy::Biased),
         &nngtl::recording::png::RenderOptions::default(),
     )
     .unwrap();
@@ -1148,7 +1162,8 @@ fn png_of_a_recorded_tree_and_plan() {
         "the recording renders like the planner's trees"
     );
     assert!(
-        nngtl::recording::png::render_recording(&path, Some("nn"), &Default::default()).is_err()
+        nngtl::recording::png::render_recording(&path, Some(Strategy::Nn), &Default::default())
+            .is_err()
     );
 }
 
@@ -1386,7 +1401,7 @@ fn no_viewer_listening_does_not_hang_the_run() {
     );
     let md = read_metadata(&path).expect("the file is complete");
     assert!(
-        md.run("biased")
+        md.run(Strategy::Biased)
             .unwrap()
             .final_plan()
             .unwrap()
@@ -1421,7 +1436,7 @@ fn live_streaming_to_a_rerun_server() {
     assert!(elapsed < Duration::from_secs(30), "{elapsed:?}");
     let md = read_metadata(&path).unwrap();
     assert!(
-        md.run("biased")
+        md.run(Strategy::Biased)
             .unwrap()
             .final_plan()
             .unwrap()

@@ -2,7 +2,7 @@
 //! transition rule against the independent trace, the generator, the raster
 //! and the visibility graph.
 
-use nngtl::planner::config::PlannerConfig;
+use nngtl::problem::{PlannerConfig, Scenario, ScenarioError};
 use nngtl::workspace::generate::random_workspace;
 use nngtl::workspace::raster::rasterize;
 use nngtl::workspace::trace::{

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use super::report::TaskClass;
 use super::{AnytimeRow, BenchError, RunRecord, StopKind};
-use crate::task::Strategy;
+use crate::sampling::Strategy;
 
 /// The columns of `runs.csv`, in order, with their meaning (documented in
 /// `docs/benchmark.md`; a test keeps the two equal).

@@ -32,12 +32,14 @@ pub use timing::{GOALS_SCENARIO, IterationTimer, WALLED_SCENARIO, time_per_itera
 
 use crate::generate::{self, instance_seed};
 use crate::nn::Models;
+use crate::plan::PlanFile;
 use crate::planner::observer::IterationDone;
-use crate::planner::plan::PlanFile;
-use crate::planner::{Budget, Observer, Phase, PlanError, Planner, Stop};
-use crate::task::{self, Strategy};
+use crate::planner::{Budget, Observer, PlanError, Planner, Stop};
+use crate::problem::Scenario;
+use crate::problem::problem_of;
+use crate::sampling::Strategy;
+use crate::tree::Phase;
 use crate::util::{Slice, write_atomic};
-use crate::workspace::Scenario;
 
 /// The format tag of `bench.json`.
 pub const FORMAT: &str = "nngtl-bench-1";
@@ -257,7 +259,7 @@ pub fn instance(seed: u64, k: usize, min_optimum: f64) -> Result<Instance, Bench
         let Some((_, mut scenario)) = v.pop() else {
             continue;
         };
-        let Ok(problem) = task::problem_of(&scenario, None) else {
+        let Ok(problem) = problem_of(&scenario, None) else {
             continue;
         };
         if crate::nn::encode::check_fits(&problem).is_err() {
@@ -382,7 +384,7 @@ pub fn run_one(
         total_cost: 0.0,
         plan: None,
     };
-    let problem = match task::problem_of(scenario, None) {
+    let problem = match problem_of(scenario, None) {
         Ok(p) => p,
         Err(e) => {
             rec.error = Some(e.to_string());
@@ -485,7 +487,7 @@ pub fn anytime_run(
     time_cap_seconds: f64,
     models: Option<&Models>,
 ) -> Vec<AnytimeRow> {
-    let Ok(problem) = task::problem_of(&inst.scenario, None) else {
+    let Ok(problem) = problem_of(&inst.scenario, None) else {
         return Vec::new();
     };
     let Ok(sampler) = strategy.sampler(&problem, models) else {

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use crate::task::Strategy;
+use crate::sampling::Strategy;
 
 /// One box of a box plot.
 #[derive(Clone, Debug)]

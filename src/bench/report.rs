@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 
 use super::{AnytimeRow, BenchParams, RunRecord, StopKind};
-use crate::task::Strategy;
+use crate::sampling::Strategy;
 
 /// Median and mean of a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -6,8 +6,9 @@ use std::ops::ControlFlow;
 use super::report::Center;
 use crate::planner::observer::IterationDone;
 use crate::planner::{Budget, Observer, Planner, Stop};
-use crate::task::{self, Strategy};
-use crate::workspace::Scenario;
+use crate::problem::Scenario;
+use crate::problem::{LoadError, problem_of};
+use crate::sampling::{Strategy, StrategyError};
 
 /// Records the time of each iteration against the tree size, in windows
 /// starting at given sizes.
@@ -66,8 +67,8 @@ pub fn time_per_iteration(
     seed: u64,
     models: Option<&crate::nn::Models>,
     refine: bool,
-) -> Result<Vec<(usize, f64)>, task::TaskError> {
-    let problem = task::problem_of(scenario, None)?;
+) -> Result<Vec<(usize, f64)>, TimingError> {
+    let problem = problem_of(scenario, None)?;
     let max = sizes.iter().copied().max().unwrap_or(0);
     let enough = (max as u64 + window as u64) * 4;
     let budget = Budget {
@@ -86,6 +87,17 @@ pub fn time_per_iteration(
         .into_iter()
         .map(|(s, mut v)| (s, Center::of(&mut v).median))
         .collect())
+}
+
+/// Why a timing workload could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum TimingError {
+    /// The workload's scenario does not make a problem.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// The strategy cannot be built (e.g. its models).
+    #[error(transparent)]
+    Strategy(#[from] StrategyError),
 }
 
 /// A scenario whose only region is walled in, so the prefix tree never finds a

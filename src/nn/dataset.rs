@@ -150,7 +150,7 @@ fn try_instance(opts: &DatasetOptions, seed: u64) -> Result<Instance, String> {
     let Some((_, sc)) = scenarios.into_iter().next() else {
         return Err("generator: no scenario".into());
     };
-    let problem = crate::task::problem_of(&sc, None).map_err(|e| format!("problem: {e}"))?;
+    let problem = crate::problem::problem_of(&sc, None).map_err(|e| format!("problem: {e}"))?;
     encode::check_fits(&problem).map_err(|_| "too large for the networks".to_string())?;
     let opt = optimum(
         &problem,

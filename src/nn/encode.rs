@@ -40,7 +40,7 @@
 use thiserror::Error;
 
 use crate::buchi::UNREACHABLE;
-use crate::planner::Problem;
+use crate::problem::Problem;
 use crate::workspace::raster::rasterize;
 use crate::workspace::{Cell, Point};
 

@@ -21,7 +21,7 @@ use thiserror::Error;
 use tract_onnx::prelude::*;
 
 use super::encode::{self, EncodeError, GRID, MAP_CHANNELS, MAX_NODES, NODE_FEATURES};
-use crate::planner::Problem;
+use crate::problem::Problem;
 use crate::workspace::Point;
 
 /// File name of PathNet in a models directory.
@@ -35,7 +35,7 @@ pub const OPSETS: std::ops::RangeInclusive<i64> = 11..=18;
 #[derive(Debug, Error)]
 pub enum ModelError {
     /// The file is not there.
-    #[error("{}: model file not found (train one with `training/train.sh`, or pass --models DIR)", path.display())]
+    #[error("{}: model file not found", path.display())]
     Missing {
         /// The model file.
         path: PathBuf,
@@ -57,7 +57,7 @@ pub enum ModelError {
         message: String,
     },
     /// The model's hash differs from the one a recording was made with.
-    #[error("{}: SHA-256 {found} differs from the recording's {expected}: reproduce with the models the recording was made with (--models DIR)", path.display())]
+    #[error("{}: SHA-256 {found} differs from the recording's {expected}", path.display())]
     HashMismatch {
         /// The model file.
         path: PathBuf,

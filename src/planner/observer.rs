@@ -6,9 +6,10 @@
 
 use std::ops::ControlFlow;
 
-use super::tree::{Node, NodeId};
-use super::{Phase, Plan, Problem};
+use crate::plan::Plan;
+use crate::problem::Problem;
 use crate::sampling::Sample;
+use crate::tree::{Node, NodeId, Phase, Tree};
 
 /// The start of one tree: the prefix tree, or the suffix tree of prefix goal `k`.
 #[derive(Debug)]
@@ -22,7 +23,7 @@ pub struct TreeStarted<'a> {
     /// For a suffix tree: the automaton state the cycle must return to.
     pub cycle_state: Option<usize>,
     /// The tree: its root alone, or for a resumed tree every node so far.
-    pub tree: &'a super::tree::Tree,
+    pub tree: &'a Tree,
     /// Whether an earlier tree is growing again (the prefix tree after every
     /// suffix failed), not a new one.
     pub resumed: bool,
@@ -104,7 +105,7 @@ pub struct IterationDone<'a> {
     /// Which tree.
     pub phase: Phase,
     /// The growing tree as it is now.
-    pub tree: &'a super::tree::Tree,
+    pub tree: &'a Tree,
     /// Global iteration counter.
     pub iteration: u64,
     /// What came of the sample: nodes added, or why none was.

@@ -19,7 +19,10 @@ use rerun::{ComponentDescriptor, RecordingStream, SerializedComponentBatch, Stor
 use serde::{Deserialize, Serialize};
 
 use super::{RERUN_VERSION, RecordingError, RecordingHeader, RunSpec};
-use crate::planner::{Budget, Plan, PlannerConfig};
+use crate::plan::Plan;
+use crate::planner::Budget;
+use crate::problem::PlannerConfig;
+use crate::sampling::Strategy;
 use crate::workspace::Point;
 
 const JSON: &str = "nngtl.json";
@@ -103,8 +106,8 @@ pub enum RunOutcome {
 /// One run in a recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunRecord {
-    /// The strategy (also the run's entity subtree).
-    pub strategy: String,
+    /// The strategy (its name is the run's entity subtree).
+    pub strategy: Strategy,
     /// The seed.
     pub seed: u64,
     /// The budget.
@@ -147,7 +150,7 @@ pub struct RecordingMetadata {
     /// Where the scenario was read from.
     pub scenario_path: Option<String>,
     /// The strategies the recording was made for.
-    pub strategies: Vec<String>,
+    pub strategies: Vec<Strategy>,
     /// `(model file, sha256)` pairs.
     pub model_hashes: Vec<(String, String)>,
     /// The automaton file (HOA) the runs used instead of translating the formula, if any.
@@ -161,7 +164,7 @@ pub struct RecordingMetadata {
 
 impl RecordingMetadata {
     /// The run of a strategy.
-    pub fn run(&self, strategy: &str) -> Option<&RunRecord> {
+    pub fn run(&self, strategy: Strategy) -> Option<&RunRecord> {
         self.runs.iter().find(|r| r.strategy == strategy)
     }
 }
@@ -172,7 +175,7 @@ struct HeaderJson {
     rerun_version: String,
     scenario_name: String,
     scenario_path: Option<String>,
-    strategies: Vec<String>,
+    strategies: Vec<Strategy>,
     model_hashes: Vec<(String, String)>,
     #[serde(default)]
     automaton_source: Option<String>,
@@ -180,7 +183,7 @@ struct HeaderJson {
 
 #[derive(Serialize, Deserialize)]
 struct RunJson {
-    strategy: String,
+    strategy: Strategy,
     seed: u64,
     budget: Budget,
     command_line: Option<String>,
@@ -250,7 +253,9 @@ pub(crate) fn log_header(
             )
             .with_component_from_data(
                 "strategies",
-                Arc::new(StringArray::from(header.strategies.clone())),
+                Arc::new(StringArray::from_iter_values(
+                    header.strategies.iter().map(|s| s.name()),
+                )),
             ),
     )?;
     Ok(())
@@ -262,7 +267,7 @@ pub(crate) fn log_run_spec(
     config: &PlannerConfig,
 ) -> Result<(), rerun::RecordingStreamError> {
     let run = RunJson {
-        strategy: spec.strategy.clone(),
+        strategy: spec.strategy,
         seed: spec.seed,
         budget: spec.budget,
         command_line: spec.command_line.clone(),
@@ -338,8 +343,8 @@ fn states(chunk: &Chunk, field: &'static str) -> Vec<usize> {
 struct Found {
     header: Option<(HeaderJson, String)>,
     runs: Vec<(RunJson, PlannerConfig)>,
-    results: Vec<(String, u64, RunOutcome)>,
-    checkpoints: Vec<(String, u64)>,
+    results: Vec<(Strategy, u64, RunOutcome)>,
+    checkpoints: Vec<(Strategy, u64)>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> RecordingError {
@@ -358,11 +363,13 @@ fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingE
             found.header = Some((h, src));
         }
     } else if let Some(rest) = entity.strip_prefix("meta/runs/") {
+        let strategy_of =
+            |name: &str| Strategy::parse(name).map_err(|e| bad(path, format!("{entity}: {e}")));
         if let Some(strategy) = rest.strip_suffix("/checkpoint") {
             if let Some(a) = column::<UInt64Array>(chunk, "iteration")
                 && let Some(max) = a.values().iter().copied().max()
             {
-                found.checkpoints.push((strategy.to_string(), max));
+                found.checkpoints.push((strategy_of(strategy)?, max));
             }
         } else if let Some(strategy) = rest.strip_suffix("/result") {
             let Some(outcome) = string(chunk, OUTCOME) else {
@@ -396,7 +403,7 @@ fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingE
             };
             found
                 .results
-                .push((strategy.to_string(), iteration, outcome));
+                .push((strategy_of(strategy)?, iteration, outcome));
         } else if let (Some(j), Some(planner)) = (string(chunk, JSON), string(chunk, PLANNER)) {
             let run: RunJson = serde_json::from_str(&j).map_err(|e| bad(path, e.to_string()))?;
             let config: PlannerConfig =
@@ -479,13 +486,13 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
             run.final_iteration = Some(iteration);
         }
     }
-    let order = |s: &str| {
+    let order = |s: Strategy| {
         h.strategies
             .iter()
-            .position(|x| x == s)
+            .position(|&x| x == s)
             .unwrap_or(usize::MAX)
     };
-    runs.sort_by_key(|r| order(&r.strategy));
+    runs.sort_by_key(|r| order(r.strategy));
     Ok(RecordingMetadata {
         nngtl_version: h.nngtl_version,
         rerun_version: h.rerun_version,

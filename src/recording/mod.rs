@@ -95,6 +95,7 @@ use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
 use crate::planner::Budget;
+use crate::sampling::Strategy;
 
 /// The name of the sequence timeline every temporal entity is logged on.
 pub const TIMELINE: &str = "iteration";
@@ -196,7 +197,7 @@ pub struct RecordingHeader {
     /// The scenario's name.
     pub scenario_name: String,
     /// The strategies the recording will hold, in the blueprint's order.
-    pub strategies: Vec<String>,
+    pub strategies: Vec<Strategy>,
     /// `(file name, sha256)` of each model file used (NN strategy).
     pub model_hashes: Vec<(String, String)>,
     /// The automaton file's text (HOA) when the run used `--automaton` instead
@@ -209,13 +210,13 @@ impl RecordingHeader {
     pub fn new(
         scenario_name: impl Into<String>,
         scenario_source: impl Into<String>,
-        strategies: impl IntoIterator<Item = impl Into<String>>,
+        strategies: impl IntoIterator<Item = Strategy>,
     ) -> RecordingHeader {
         RecordingHeader {
             scenario_source: scenario_source.into(),
             scenario_path: None,
             scenario_name: scenario_name.into(),
-            strategies: strategies.into_iter().map(Into::into).collect(),
+            strategies: strategies.into_iter().collect(),
             model_hashes: Vec::new(),
             automaton_source: None,
         }
@@ -225,8 +226,8 @@ impl RecordingHeader {
 /// How one run was started: what `nngtl reproduce` needs besides the scenario.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
-    /// The strategy's command-line name; also the run's entity subtree.
-    pub strategy: String,
+    /// The strategy; its name is the run's entity subtree.
+    pub strategy: Strategy,
     /// The seed.
     pub seed: u64,
     /// The budget the planner ran with.
@@ -271,7 +272,7 @@ impl Shared {
         {
             return;
         }
-        let strategies: Vec<&str> = self.header.strategies.iter().map(String::as_str).collect();
+        let strategies: Vec<&str> = self.header.strategies.iter().map(|s| s.name()).collect();
         if let Err(e) = blueprint::send(rec, &strategies, extent) {
             self.report(e);
         }
@@ -358,7 +359,12 @@ fn builder(header: &RecordingHeader, tick_seconds: f64) -> rerun::RecordingStrea
         .recording_name(format!(
             "{} ({})",
             header.scenario_name,
-            header.strategies.join(", ")
+            header
+                .strategies
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(", ")
         ))
         .batcher_config(batcher_config(tick_seconds))
         // Explicitly enabled: a `RERUN=off` environment must not silently drop a requested file.

@@ -4,7 +4,7 @@
 //! pastel, so that a marker stands out from the tree under it. Rewired edges
 //! and the plan are also drawn thicker than tree edges.
 
-use crate::task::Strategy;
+use crate::sampling::Strategy;
 
 /// `x_rand`, the sample: orange.
 pub const X_RAND: [u8; 4] = [240, 120, 0, 255];

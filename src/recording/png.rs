@@ -11,8 +11,10 @@ use thiserror::Error;
 
 use super::palette::{self, state_color};
 use super::reader::RecordedNode;
+use crate::plan::Plan;
 use crate::planner::observer::{NodeAdded, Observer, Rewired, TreeStarted};
-use crate::planner::{Phase, Plan};
+use crate::sampling::Strategy;
+use crate::tree::Phase;
 use crate::workspace::{Point, Polygon, Workspace};
 
 /// Why a picture could not be made or written.
@@ -301,7 +303,7 @@ pub fn render(
 /// run's final plan if it has one.
 pub fn render_recording(
     path: impl AsRef<Path>,
-    strategy: Option<&str>,
+    strategy: Option<Strategy>,
     opts: &RenderOptions,
 ) -> Result<RgbImage, RenderError> {
     let path = path.as_ref();
@@ -317,17 +319,17 @@ pub fn render_recording(
             strategy.map(|s| format!("'{s}' ")).unwrap_or_default(),
             md.runs
                 .iter()
-                .map(|r| r.strategy.as_str())
+                .map(|r| r.strategy.name())
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
     })?;
     let sc =
-        crate::workspace::Scenario::from_toml_str(&md.scenario_source, &path.display().to_string())
+        crate::problem::Scenario::from_toml_str(&md.scenario_source, &path.display().to_string())
             .map_err(|e| RenderError::Scenario {
-                path: path.to_path_buf(),
-                message: e.to_string(),
-            })?;
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
     let reader = super::reader::RecordingReader::open(path)?;
     let at = if md.complete || run.outcome.is_some() {
         i64::MAX
@@ -335,9 +337,9 @@ pub fn render_recording(
         run.checkpoint.map_or(i64::MAX, |c| c as i64)
     };
     let mut trees = Vec::new();
-    for phase in reader.phases(&run.strategy) {
+    for phase in reader.phases(run.strategy.name()) {
         let nodes = reader
-            .tree_at(&run.strategy, &phase, at)
+            .tree_at(run.strategy.name(), &phase, at)
             .map_err(|message| RenderError::Run {
                 path: path.to_path_buf(),
                 message,

@@ -19,14 +19,17 @@ use super::metadata::{self, RecordedPlan, RunOutcome};
 use super::palette::{self, state_color};
 use super::scene::{self, SceneRef, xy};
 use super::{RunSpec, Shared, TIMELINE};
+use crate::plan::Plan;
+use crate::planner::Stop;
 use crate::planner::observer::Extension;
 use crate::planner::observer::NnPredictions;
 use crate::planner::observer::{
     GoalFound, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
-use crate::planner::tree::NodeId;
-use crate::planner::{Phase, Plan, Problem, Stop};
+use crate::problem::Problem;
 use crate::sampling::{BiasedDecision, Decision, Names};
+use crate::tree::NodeId;
+use crate::tree::Phase;
 use crate::workspace::SegmentFault;
 
 /// How the tree is split into entities (see the module documentation).
@@ -462,7 +465,7 @@ impl RerunRecorder {
         layout: TreeLayout,
         shared: Arc<Shared>,
     ) -> RerunRecorder {
-        let paths = Paths::new(&spec.strategy);
+        let paths = Paths::new(spec.strategy.name());
         let columns = Columns::new();
         if columns.is_none() {
             shared.report("unexpected Arrow datatypes of Rerun's 2D components");
@@ -1358,7 +1361,7 @@ impl Observer for RerunRecorder {
         let r = scene::log_best_cost_style(
             &self.rec,
             &path,
-            &self.spec.strategy,
+            self.spec.strategy.name(),
             &ev.phase.to_string(),
         );
         self.ok(r);
@@ -1724,7 +1727,7 @@ impl Observer for RerunRecorder {
             &rerun::StateChange::single("finished"),
         );
         self.ok(r);
-        let r = metadata::log_run_result(&self.rec, &self.spec.strategy, iteration, &outcome);
+        let r = metadata::log_run_result(&self.rec, self.spec.strategy.name(), iteration, &outcome);
         self.ok(r);
         if let Err(e) = self.rec.flush_async() {
             self.report(e);

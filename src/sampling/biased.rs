@@ -17,8 +17,9 @@ use super::{Decision, PlannerRng, Sample, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::nn::encode::{self, GRID};
 use crate::nn::{ModelError, Models, Predictions};
-use crate::planner::tree::NodeId;
-use crate::planner::{Phase, Problem, letters_adjacent};
+use crate::problem::{Problem, letters_adjacent};
+use crate::tree::NodeId;
+use crate::tree::Phase;
 use crate::workspace::raster::rasterize;
 use crate::workspace::{Cell, Point, VisibilityGraph};
 
@@ -748,13 +749,13 @@ impl Sampler for BiasedSampler {
 #[cfg(test)]
 mod heatmap_tests {
     use super::*;
-    use crate::workspace::Scenario;
+    use crate::problem::Scenario;
     use rand::SeedableRng;
 
     fn problem() -> Problem {
         let text = "formula = \"<> l1\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.1, 0.1]\n[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]\n";
         let sc = Scenario::from_toml_str(text, "t.toml").expect("scenario");
-        crate::task::problem_of(&sc, None).expect("problem")
+        crate::problem::problem_of(&sc, None).expect("problem")
     }
 
     #[test]

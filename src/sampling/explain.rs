@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 
 use super::{BiasedDecision, Decision};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
-use crate::planner::Problem;
+use crate::problem::Problem;
 
 /// The names an explanation uses: automaton states, the propositions that
 /// letters stand for, and region labels.

@@ -4,15 +4,18 @@
 
 mod biased;
 mod explain;
+mod strategy;
 mod uniform;
 
 pub use biased::{BiasedDecision, BiasedSampler, NnDecision, Target};
 pub use explain::Names;
+pub use strategy::{Strategy, StrategyError, models_for};
 pub use uniform::UniformSampler;
 
 use crate::buchi::StateId;
 use crate::nn::Predictions;
-use crate::planner::{Phase, Problem, tree::Tree};
+use crate::problem::Problem;
+use crate::tree::{Phase, Tree};
 use crate::workspace::Point;
 
 /// The random generator every planner draw comes from (seeded, portable).

@@ -30,7 +30,6 @@ pub mod generate;
 pub mod geometry;
 pub mod predicates;
 pub mod raster;
-pub mod scenario;
 pub mod trace;
 pub mod validate;
 pub mod visibility;
@@ -41,7 +40,6 @@ pub use geometry::{Geometry, SegmentFault};
 pub type TransitionRule = Geometry;
 pub use predicates::Location;
 pub use raster::{Cell, Raster};
-pub use scenario::{Scenario, ScenarioError};
 pub use validate::{Rule, Violation};
 pub use visibility::VisibilityGraph;
 

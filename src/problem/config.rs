@@ -15,7 +15,7 @@ pub struct PlannerConfig {
     /// only, so that they are deterministic; this value is checked and recorded.
     pub max_seconds: f64,
     /// Steering step size as a fraction of the workspace's length scale, the
-    /// square root of its free area ([`crate::planner::Problem::length_scale`]).
+    /// square root of its free area ([`crate::problem::Problem::length_scale`]).
     pub step_size: f64,
     /// Probability of picking `q_closest` among the tree nodes closest (in the
     /// automaton) to the chosen accepting state (biased sampling, S-2).

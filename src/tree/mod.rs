@@ -1,8 +1,33 @@
-//! A TL-RRT* tree over the product of the workspace and the automaton.
+//! A TL-RRT* tree over the product of the workspace and the automaton: its
+//! nodes, which tree it is ([`Phase`]) and the spatial index of its points.
+//!
+//! May import: `buchi` (state and letter types) and `workspace` (points);
+//! the planner grows trees, samplers and observers read them.
 
-use super::index::GridIndex;
+mod index;
+
+pub use index::GridIndex;
+
 use crate::buchi::{Letter, StateId};
 use crate::workspace::Point;
+
+/// Which tree is growing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Phase {
+    /// The prefix tree, rooted at the start.
+    Prefix,
+    /// The suffix tree of the `k`-th prefix goal tried (from 0).
+    Suffix(usize),
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Phase::Prefix => write!(f, "prefix"),
+            Phase::Suffix(k) => write!(f, "suffix_{k}"),
+        }
+    }
+}
 
 /// Index of a node in its tree; the root is 0.
 pub type NodeId = usize;

@@ -24,9 +24,9 @@
 //! 12): polygon is not simple (edges 1 and 3 intersect)`. TOML syntax and
 //! schema errors carry the file, line and column.
 
-use super::validate::{Rule, Violation, validate_workspace};
-use super::{Point, Polygon, Region, Workspace};
-use crate::planner::config::PlannerConfig;
+use crate::problem::PlannerConfig;
+use crate::workspace::validate::{Rule, Violation, validate_workspace};
+use crate::workspace::{Point, Polygon, Region, Workspace};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

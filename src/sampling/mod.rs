@@ -4,6 +4,7 @@
 
 mod biased;
 mod explain;
+pub mod steps;
 mod strategy;
 mod uniform;
 

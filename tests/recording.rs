@@ -841,6 +841,7 @@ fn synthetic_events_without_a_problem() {
         workspace: &sc.workspace,
         automaton: &aut,
         config: &sc.planner,
+        length_scale: 1.0,
     };
     let path = tmp("synthetic.rrd");
     let rec = Recording::save(&path, header(&["uniform"])).unwrap();

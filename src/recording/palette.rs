@@ -5,6 +5,7 @@
 //! and the plan are also drawn thicker than tree edges.
 
 use crate::sampling::Strategy;
+use crate::sampling::sketch::Role;
 
 /// `x_rand`, the sample: orange.
 pub const X_RAND: [u8; 4] = [240, 120, 0, 255];
@@ -64,6 +65,18 @@ pub const ROLES: [(&str, [u8; 4]); 20] = [
     ("strategy biased", strategy_rgba(Strategy::Biased)),
     ("strategy nn", strategy_rgba(Strategy::Nn)),
 ];
+
+/// The colour of a decision's mark ([`Role`]): S-1's goal state magenta like
+/// `x^L`, `q_closest` brown, S-3's states indigo, S-6's and C-2's areas a
+/// lighter magenta.
+pub const fn role_color(role: Role) -> [u8; 4] {
+    match role {
+        Role::Accepting | Role::Target => TARGET,
+        Role::Closest => Q_CLOSEST,
+        Role::Successor => SUCCESSOR,
+        Role::Area => TARGET_AREA,
+    }
+}
 
 /// A strategy's colour, the same in compare's plots, the benchmark's plots and
 /// view titles: uniform grey, biased blue, NN-guided purple.

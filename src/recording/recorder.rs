@@ -19,6 +19,7 @@ use super::metadata::{self, RecordedPlan, RunOutcome};
 use super::palette::{self, state_color};
 use super::scene::{self, SceneRef, xy};
 use super::{RunSpec, Shared, TIMELINE};
+use crate::buchi::StateId;
 use crate::plan::Plan;
 use crate::planner::Stop;
 use crate::planner::observer::Extension;
@@ -27,10 +28,11 @@ use crate::planner::observer::{
     GoalFound, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use crate::problem::Problem;
-use crate::sampling::{BiasedDecision, Decision, Names};
+use crate::sampling::sketch::{Datum, Frame, Role, Sketch};
+use crate::sampling::{Decision, Names};
 use crate::tree::NodeId;
 use crate::tree::Phase;
-use crate::workspace::SegmentFault;
+use crate::workspace::{Point, SegmentFault};
 
 /// How the tree is split into entities (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -284,7 +286,6 @@ struct Paths {
     heatmap: EntityPath,
     finished: EntityPath,
     probabilities: EntityPath,
-    nn_sample: EntityPath,
     checkpoint: EntityPath,
 }
 
@@ -309,7 +310,6 @@ impl Paths {
             heatmap: p("world/nn/heatmap"),
             finished: p("world/finished"),
             probabilities: p("nn/state_probabilities"),
-            nn_sample: p("nn/sample"),
             checkpoint: EntityPath::from(format!("meta/runs/{prefix}/checkpoint")),
         }
     }
@@ -326,6 +326,8 @@ struct SceneInfo {
     max: [f64; 2],
     distance_sd: f64,
     heading_sd: f64,
+    /// The problem's length scale: S-6's distances are fractions of it.
+    length_scale: f64,
     num_states: usize,
 }
 
@@ -435,10 +437,7 @@ impl std::fmt::Debug for RerunRecorder {
     }
 }
 
-use super::palette::{
-    NEAREST, Q_CLOSEST, REWIRED_NEW, REWIRED_OLD, STEER, TARGET, TARGET_AREA as REGION, X_NEW,
-    X_RAND,
-};
+use super::palette::{NEAREST, REWIRED_NEW, REWIRED_OLD, STEER, X_NEW, X_RAND};
 
 const STATE_RADIUS: f32 = 10.0;
 /// `stats/iteration_ms` is the mean of this many iterations.
@@ -543,6 +542,7 @@ impl RerunRecorder {
             max: [ws.max.x, ws.max.y],
             distance_sd: scene.config.distance_sd,
             heading_sd: scene.config.heading_sd,
+            length_scale: scene.length_scale,
             num_states: scene.automaton.num_states(),
         };
         self.overlay.merge_distance = (0.012 * self.scene.width) as f32;
@@ -983,76 +983,28 @@ impl RerunRecorder {
         self.ok(r);
     }
 
-    fn describe_biased(&mut self, b: &BiasedDecision) {
-        let Some(t) = self.tree.as_ref() else { return };
-        let xc = t.point(b.closest);
-        if let Some(p) = xc {
-            self.overlay.point(f32p(p), Q_CLOSEST, "q_closest");
-        }
-        // In the graph: the goal (S-1) magenta like x^L, q_closest's state
-        // (S-2) brown like its marker, the next states (S-3) indigo.
-        let h = &mut self.overlay.highlight;
-        h.push((b.accepting, STATE_RADIUS * 2.0, TARGET));
-        h.push((b.q_closest, STATE_RADIUS * 1.6, Q_CLOSEST));
-        if let Some((s1, s2)) = b.succ {
-            h.push((s1, STATE_RADIUS * 1.4, palette::SUCCESSOR));
-            h.push((s2, STATE_RADIUS * 1.4, palette::SUCCESSOR));
-        }
-        let Some(target) = &b.target else { return };
-        // The waypoint is often x^L itself (a straight line of sight): one
-        // marker then, not two labels on top of each other.
-        self.overlay.point(xy(&target.point), TARGET, "x^L");
-        self.overlay.point(xy(&target.waypoint), TARGET, "waypoint");
-        let Some(xc) = xc else { return };
-        if let Some(nn) = &b.nn
-            && let Some((lo, hi)) = nn.rect
-        {
-            // C-2: the rectangle between x^L and x_closest, and the heatmap cell drawn.
-            let (lo, hi) = (xy(&lo), xy(&hi));
-            self.overlay.strip(
-                &[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]], lo],
-                REGION,
-                "C-2: x_rand drawn from PathNet's heatmap inside this rectangle".to_string(),
-            );
-            return;
-        }
-        let w = [target.waypoint.x, target.waypoint.y];
-        self.overlay.strip(
-            &[f32p(xc), f32p(w)],
-            TARGET,
-            "S-5: toward the next vertex of the shortest path".to_string(),
-        );
-        if b.toward_target {
-            // S-6: distance |N(0, sd_d)|, heading N(heading0, sd_h): the 2-sigma wedge.
-            let heading0 = (w[1] - xc[1]).atan2(w[0] - xc[0]);
-            let spread = 2.0 * self.scene.heading_sd;
-            let reach = 2.0 * self.scene.distance_sd * self.scene.width;
-            let (lo, hi) = (self.scene.min, self.scene.max);
-            let mut pts = [[0.0f32; 2]; 19];
-            pts[0] = f32p(xc);
-            for (i, p) in pts[1..18].iter_mut().enumerate() {
-                let a = heading0 - spread + 2.0 * spread * i as f64 / 16.0;
-                let d = [a.cos(), a.sin()];
-                // Drawn up to the workspace's bounds: samples outside are not in the free space.
-                let r = (0..2).fold(reach, |r, k| {
-                    let limit = if d[k] > 1e-12 {
-                        (hi[k] - xc[k]) / d[k]
-                    } else if d[k] < -1e-12 {
-                        (lo[k] - xc[k]) / d[k]
-                    } else {
-                        f64::INFINITY
-                    };
-                    r.min(limit.max(0.0))
-                });
-                *p = [(xc[0] + r * d[0]) as f32, (xc[1] + r * d[1]) as f32];
-            }
-            pts[18] = f32p(xc);
-            self.overlay.strip(
-                &pts,
-                REGION,
-                "S-6: sampling region (heading ± 2σ, distance ≤ 2σ, within the workspace)"
-                    .to_string(),
-            );
+    /// The decision's own drawing (its markers, lines and the automaton
+    /// states it chose) and its numbers as data, whatever the strategy.
+    fn draw_decision(&mut self, decision: &Decision) {
+        let mirror = self.tree.as_ref();
+        let point_of = |id: NodeId| {
+            mirror
+                .and_then(|t| t.point(id))
+                .map(|p| Point::new(p[0], p[1]))
+        };
+        let s = &self.scene;
+        let frame = Frame {
+            point_of: &point_of,
+            bounds: (
+                Point::new(s.min[0], s.min[1]),
+                Point::new(s.max[0], s.max[1]),
+            ),
+            distance_sd: s.distance_sd * s.length_scale,
+            heading_sd: s.heading_sd,
+        };
+        decision.sketch(&frame, &mut OverlaySketch(&mut self.overlay));
+        if let Some((entity, data)) = decision.data() {
+            self.log_data(entity, &data);
         }
     }
 
@@ -1150,28 +1102,47 @@ impl RerunRecorder {
         let _ = write!(o.page, "**{}**\n\n{}", o.text, o.doc);
     }
 
-    /// The numbers of an NN-guided draw as data (C-1, C-2), beside the "why" text.
-    fn log_nn_sample(&mut self, nn: &crate::sampling::NnDecision) {
-        let f = |v: f64| Arc::new(Float64Array::from(vec![v])) as ArrayRef;
-        let nan = f64::NAN;
-        let (s1, s2) = nn.p_succ.map_or((nan, nan), |(a, b)| (a as f64, b as f64));
-        let (row, col) = nn.cell.map_or((nan, nan), |(r, c)| (r as f64, c as f64));
-        let (heat, share) = nn.cell_weight.map_or((nan, nan), |(v, w)| (v as f64, w));
-        let values = rerun::AnyValues::default()
-            .with_component_from_data(
-                "alpha_coin_statenet",
-                Arc::new(BooleanArray::from(vec![nn.statenet])) as ArrayRef,
-            )
-            .with_component_from_data("p_accepting", f(nn.p_accepting as f64))
-            .with_component_from_data("p_closest", f(nn.p_closest as f64))
-            .with_component_from_data("p_succ1", f(s1))
-            .with_component_from_data("p_succ2", f(s2))
-            .with_component_from_data("heatmap_row", f(row))
-            .with_component_from_data("heatmap_col", f(col))
-            .with_component_from_data("heatmap_value", f(heat))
-            .with_component_from_data("heatmap_share", f(share));
-        let r = self.rec.log(self.paths.nn_sample.clone(), &values);
+    /// A draw's numbers as data (e.g. C-1, C-2's), beside the "why" text,
+    /// at `<S>/<entity>`.
+    fn log_data(&mut self, entity: &str, data: &[(&'static str, Datum)]) {
+        let mut values = rerun::AnyValues::default();
+        for &(name, v) in data {
+            let array: ArrayRef = match v {
+                Datum::Flag(b) => Arc::new(BooleanArray::from(vec![b])),
+                Datum::Number(x) => Arc::new(Float64Array::from(vec![x])),
+            };
+            values = values.with_component_from_data(name, array);
+        }
+        let path = EntityPath::from(format!("{}/{entity}", self.paths.prefix));
+        let r = self.rec.log(path, &values);
         self.ok(r);
+    }
+}
+
+/// The overlay as a decision's [`Sketch`]: a role's look comes from the palette.
+struct OverlaySketch<'a>(&'a mut Overlay);
+
+impl Sketch for OverlaySketch<'_> {
+    fn point(&mut self, p: Point, role: Role, label: &str) {
+        self.0.point(xy(&p), palette::role_color(role), label);
+    }
+
+    fn line(&mut self, points: &[Point], role: Role, label: &str) {
+        let pts: Vec<[f32; 2]> = points.iter().map(xy).collect();
+        self.0
+            .strip(&pts, palette::role_color(role), label.to_string());
+    }
+
+    fn state(&mut self, q: StateId, role: Role) {
+        // The goal largest, then q_closest's state, then the next states.
+        let scale = match role {
+            Role::Accepting => 2.0,
+            Role::Closest => 1.6,
+            _ => 1.4,
+        };
+        self.0
+            .highlight
+            .push((q, STATE_RADIUS * scale, palette::role_color(role)));
     }
 }
 
@@ -1412,12 +1383,7 @@ impl Observer for RerunRecorder {
             // Drawn even when it is x_rand (the label then says `x_rand = x_new`).
             self.overlay.point(xy(x), X_NEW, "x_new");
         }
-        if let Decision::Biased(b) = &ev.sample.decision {
-            self.describe_biased(b);
-            if let Some(nn) = &b.nn {
-                self.log_nn_sample(nn);
-            }
-        }
+        self.draw_decision(&ev.sample.decision);
         let names = Names {
             states: &self.scene.state_names,
             props: &self.scene.props,

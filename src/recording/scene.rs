@@ -26,6 +26,8 @@ pub struct SceneRef<'a> {
     pub automaton: &'a PlanningAutomaton,
     /// The planner's parameters.
     pub config: &'a PlannerConfig,
+    /// The problem's length scale ([`Problem::length_scale`]).
+    pub length_scale: f64,
 }
 
 impl<'a> SceneRef<'a> {
@@ -37,6 +39,7 @@ impl<'a> SceneRef<'a> {
             workspace: &problem.workspace,
             automaton: &problem.automaton,
             config: &problem.config,
+            length_scale: problem.length_scale(),
         }
     }
 }

@@ -4,6 +4,7 @@
 
 mod biased;
 mod explain;
+pub mod sketch;
 pub mod steps;
 mod strategy;
 mod uniform;

@@ -1,0 +1,314 @@
+//! A decision draws itself: the markers, lines and automaton states a draw
+//! chose, pushed into a [`Sketch`] (the recorder is one), and the numbers it
+//! drew as data. The strategy knows what its choices mean and where they
+//! are; the sketch knows how to show a [`Role`] (colour, size, layer). So a
+//! recorder shows any strategy without knowing it by name, as the planner
+//! runs any sampler.
+
+use super::{BiasedDecision, Decision, NnDecision};
+use crate::buchi::StateId;
+use crate::tree::NodeId;
+use crate::workspace::Point;
+
+/// What a mark stands for; the sketch picks its look from it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Role {
+    /// S-1: the accepting state aimed at (a state of the automaton).
+    Accepting,
+    /// S-2: `x_closest` and its state `q_closest`.
+    Closest,
+    /// S-3: the successor states (automaton states).
+    Successor,
+    /// S-4, S-5: the target `x^L`, the waypoint, and the line toward it.
+    Target,
+    /// S-6, C-2: the area the sample was drawn from.
+    Area,
+}
+
+/// Where a drawing goes. Labels are short (`x^L`); a line's label says what
+/// it is in the paper's terms.
+pub trait Sketch {
+    /// A marker at `p`.
+    fn point(&mut self, p: Point, role: Role, label: &str);
+    /// A polyline through `points`.
+    fn line(&mut self, points: &[Point], role: Role, label: &str);
+    /// An automaton state the draw chose.
+    fn state(&mut self, q: StateId, role: Role);
+}
+
+/// What a decision needs to place its drawing besides itself.
+pub struct Frame<'a> {
+    /// The point of a node of the growing tree, `None` for an unknown id.
+    pub point_of: &'a dyn Fn(NodeId) -> Option<Point>,
+    /// The workspace's bounds: drawn areas stop there.
+    pub bounds: (Point, Point),
+    /// S-6's distance standard deviation in workspace units (the
+    /// configured fraction times the problem's length scale).
+    pub distance_sd: f64,
+    /// S-6's heading standard deviation, in radians.
+    pub heading_sd: f64,
+}
+
+/// One number a draw made, as data beside the text.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Datum {
+    /// A coin's outcome.
+    Flag(bool),
+    /// A value (`NaN` when the step did not run).
+    Number(f64),
+}
+
+impl Decision {
+    /// Draws what the decision chose into `out` (nothing for a uniform draw).
+    pub fn sketch(&self, frame: &Frame<'_>, out: &mut dyn Sketch) {
+        match self {
+            Decision::Uniform => {}
+            Decision::Biased(b) => b.sketch(frame, out),
+        }
+    }
+
+    /// The numbers the draw made, as `(entity, [(name, value)])` under the
+    /// run's subtree, when the strategy records any (the NN-guided one: its
+    /// StateNet probabilities and heatmap cell, at `nn/sample`).
+    pub fn data(&self) -> Option<(&'static str, Vec<(&'static str, Datum)>)> {
+        match self {
+            Decision::Uniform => None,
+            Decision::Biased(b) => b.nn.as_ref().map(|nn| ("nn/sample", nn.data())),
+        }
+    }
+}
+
+impl NnDecision {
+    /// C-1 and C-2's numbers, by name.
+    pub fn data(&self) -> Vec<(&'static str, Datum)> {
+        let n = Datum::Number;
+        let nan = f64::NAN;
+        let (s1, s2) = self
+            .p_succ
+            .map_or((nan, nan), |(a, b)| (f64::from(a), f64::from(b)));
+        let (row, col) = self.cell.map_or((nan, nan), |(r, c)| (r as f64, c as f64));
+        let (heat, share) = self
+            .cell_weight
+            .map_or((nan, nan), |(v, w)| (f64::from(v), w));
+        vec![
+            ("alpha_coin_statenet", Datum::Flag(self.statenet)),
+            ("p_accepting", n(f64::from(self.p_accepting))),
+            ("p_closest", n(f64::from(self.p_closest))),
+            ("p_succ1", n(s1)),
+            ("p_succ2", n(s2)),
+            ("heatmap_row", n(row)),
+            ("heatmap_col", n(col)),
+            ("heatmap_value", n(heat)),
+            ("heatmap_share", n(share)),
+        ]
+    }
+}
+
+impl BiasedDecision {
+    /// S-1 to S-3's states in the automaton; `x_closest`, `x^L` and the
+    /// waypoint in the workspace; and the area the sample was drawn from:
+    /// C-2's rectangle, or S-5's line with S-6's 2-sigma wedge.
+    pub fn sketch(&self, frame: &Frame<'_>, out: &mut dyn Sketch) {
+        let xc = (frame.point_of)(self.closest);
+        if let Some(p) = xc {
+            out.point(p, Role::Closest, "q_closest");
+        }
+        out.state(self.accepting, Role::Accepting);
+        out.state(self.q_closest, Role::Closest);
+        if let Some((s1, s2)) = self.succ {
+            out.state(s1, Role::Successor);
+            out.state(s2, Role::Successor);
+        }
+        let Some(target) = &self.target else { return };
+        out.point(target.point, Role::Target, "x^L");
+        out.point(target.waypoint, Role::Target, "waypoint");
+        let Some(xc) = xc else { return };
+        if let Some((lo, hi)) = self.nn.as_ref().and_then(|nn| nn.rect) {
+            out.line(
+                &[lo, Point::new(hi.x, lo.y), hi, Point::new(lo.x, hi.y), lo],
+                Role::Area,
+                "C-2: x_rand drawn from PathNet's heatmap inside this rectangle",
+            );
+            return;
+        }
+        let w = target.waypoint;
+        out.line(
+            &[xc, w],
+            Role::Target,
+            "S-5: toward the next vertex of the shortest path",
+        );
+        if self.toward_target {
+            out.line(
+                &wedge(xc, w, frame),
+                Role::Area,
+                "S-6: sampling region (heading ± 2σ, distance ≤ 2σ, within the workspace)",
+            );
+        }
+    }
+}
+
+/// S-6's 2-sigma region from `xc` toward `w`: headings `heading0 ± 2 sd_h`,
+/// distances up to `2 sd_d`, cut at the workspace's bounds (samples outside
+/// are not in the free space); a closed polyline of 19 points.
+fn wedge(xc: Point, w: Point, frame: &Frame<'_>) -> [Point; 19] {
+    let heading0 = (w.y - xc.y).atan2(w.x - xc.x);
+    let spread = 2.0 * frame.heading_sd;
+    let reach = 2.0 * frame.distance_sd;
+    let (lo, hi) = frame.bounds;
+    let mut pts = [xc; 19];
+    for (i, p) in pts[1..18].iter_mut().enumerate() {
+        let a = heading0 - spread + 2.0 * spread * i as f64 / 16.0;
+        let d = [a.cos(), a.sin()];
+        let r = (0..2).fold(reach, |r, k| {
+            let limit = if d[k] > 1e-12 {
+                (hi[k] - xc[k]) / d[k]
+            } else if d[k] < -1e-12 {
+                (lo[k] - xc[k]) / d[k]
+            } else {
+                f64::INFINITY
+            };
+            r.min(limit.max(0.0))
+        });
+        *p = Point::new(xc.x + r * d[0], xc.y + r * d[1]);
+    }
+    pts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Target;
+
+    #[derive(Default)]
+    struct Probe {
+        points: Vec<(Point, Role, String)>,
+        lines: Vec<(Vec<Point>, Role, String)>,
+        states: Vec<(StateId, Role)>,
+    }
+
+    impl Sketch for Probe {
+        fn point(&mut self, p: Point, role: Role, label: &str) {
+            self.points.push((p, role, label.to_string()));
+        }
+        fn line(&mut self, points: &[Point], role: Role, label: &str) {
+            self.lines.push((points.to_vec(), role, label.to_string()));
+        }
+        fn state(&mut self, q: StateId, role: Role) {
+            self.states.push((q, role));
+        }
+    }
+
+    fn decision() -> BiasedDecision {
+        BiasedDecision {
+            accepting: 3,
+            d_min: 2,
+            from_d_min: true,
+            closest: 1,
+            q_closest: 0,
+            letter_closest: 0,
+            d_closest: 2,
+            succ: Some((1, 2)),
+            target: Some(Target {
+                letter: Some(1),
+                region: Some(0),
+                steps: 1,
+                point: Point::new(0.9, 0.9),
+                waypoint: Point::new(0.5, 0.9),
+                path: true,
+            }),
+            toward_target: true,
+            polar: Some((0.05, 0.3)),
+            fallback: None,
+            nn: None,
+        }
+    }
+
+    #[test]
+    fn a_biased_draw_sketches_its_steps_and_the_wedge_stays_in_bounds() {
+        let nodes = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
+        let point_of = |id: NodeId| nodes.get(id).copied();
+        let frame = Frame {
+            point_of: &point_of,
+            bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
+            distance_sd: 0.4,
+            heading_sd: 0.5,
+        };
+        let mut probe = Probe::default();
+        Decision::Biased(Box::new(decision())).sketch(&frame, &mut probe);
+        let labels: Vec<&str> = probe.points.iter().map(|p| p.2.as_str()).collect();
+        assert_eq!(labels, ["q_closest", "x^L", "waypoint"]);
+        assert_eq!(probe.points[0].0, nodes[1], "q_closest at x_closest");
+        assert_eq!(
+            probe.states,
+            [
+                (3, Role::Accepting),
+                (0, Role::Closest),
+                (1, Role::Successor),
+                (2, Role::Successor)
+            ]
+        );
+        assert_eq!(probe.lines.len(), 2);
+        assert_eq!(probe.lines[0].0, [nodes[1], Point::new(0.5, 0.9)]);
+        let wedge = &probe.lines[1];
+        assert_eq!((wedge.1, wedge.0.len()), (Role::Area, 19));
+        assert_eq!(
+            (wedge.0[0], wedge.0[18]),
+            (nodes[1], nodes[1]),
+            "closed at x_closest"
+        );
+        // 2 sd = 0.8 reaches past the top edge (0.4 away): cut there.
+        for p in &wedge.0 {
+            assert!(
+                (0.0..=1.0 + 1e-9).contains(&p.y) && (0.0..=1.0).contains(&p.x),
+                "{p}"
+            );
+        }
+        assert!(wedge.0.iter().any(|p| (p.y - 1.0).abs() < 1e-9));
+        // Without the S-6 coin: no wedge; a uniform draw: nothing at all.
+        let mut d = decision();
+        d.toward_target = false;
+        let mut probe = Probe::default();
+        Decision::Biased(Box::new(d)).sketch(&frame, &mut probe);
+        assert_eq!(probe.lines.len(), 1);
+        let mut probe = Probe::default();
+        Decision::Uniform.sketch(&frame, &mut probe);
+        assert!(probe.points.is_empty() && probe.lines.is_empty() && probe.states.is_empty());
+        assert!(Decision::Uniform.data().is_none());
+        assert!(Decision::Biased(Box::new(decision())).data().is_none());
+    }
+
+    #[test]
+    fn an_nn_draw_sketches_its_rectangle_and_records_its_numbers() {
+        let mut d = decision();
+        d.nn = Some(NnDecision {
+            statenet: true,
+            p_accepting: 0.5,
+            p_closest: 0.25,
+            p_succ: None,
+            rect: Some((Point::new(0.2, 0.3), Point::new(0.6, 0.7))),
+            cell: Some((4, 5)),
+            cell_weight: Some((0.75, 0.125)),
+        });
+        let nodes = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
+        let point_of = |id: NodeId| nodes.get(id).copied();
+        let frame = Frame {
+            point_of: &point_of,
+            bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
+            distance_sd: 0.1,
+            heading_sd: 0.5,
+        };
+        let mut probe = Probe::default();
+        let d = Decision::Biased(Box::new(d));
+        d.sketch(&frame, &mut probe);
+        assert_eq!(probe.lines.len(), 1, "the rectangle replaces S-5 and S-6");
+        assert_eq!(probe.lines[0].0.len(), 5);
+        assert!(probe.lines[0].2.starts_with("C-2"));
+        let (entity, data) = d.data().expect("nn numbers");
+        assert_eq!(entity, "nn/sample");
+        assert_eq!(data[0], ("alpha_coin_statenet", Datum::Flag(true)));
+        assert_eq!(data[1], ("p_accepting", Datum::Number(0.5)));
+        assert!(matches!(data[3], ("p_succ1", Datum::Number(x)) if x.is_nan()));
+        assert_eq!(data[5], ("heatmap_row", Datum::Number(4.0)));
+        assert_eq!(data[8], ("heatmap_share", Datum::Number(0.125)));
+    }
+}

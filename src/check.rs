@@ -5,6 +5,8 @@
 //! task is decided by evaluating the formula itself on the continuous label
 //! trace of `prefix . suffix^omega` with [`crate::ltl::lasso`], boundary
 //! crossings and touches included. No automaton is involved.
+//!
+//! May import: `ltl`, `workspace`, `plan` (the plan file format, not the planner) (the README's code map; `tests/structure.rs` checks it).
 
 use thiserror::Error;
 

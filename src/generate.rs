@@ -2,6 +2,8 @@
 //! workspace generator of [`crate::workspace::generate`], formulas from the
 //! Spot randltl pool (propositions a..g named l1..l7), with the same filters
 //! (a feasible accepting state, at least two transitions from the initial state).
+//!
+//! May import: `ltl`, `buchi`, `workspace`, `problem` (the README's code map; `tests/structure.rs` checks it).
 
 use rand::{Rng, SeedableRng};
 use thiserror::Error;

@@ -1,14 +1,19 @@
 //! `nngtl`: TL-RRT* planning for LTL tasks in 2D workspaces, with uniform,
 //! biased and neural-network-guided sampling, and a Rerun visual debugger.
 //!
-//! The crate is organised by concept:
+//! The crate is organised by concept, each module importing only those
+//! before it in this list (the README's code map; `tests/structure.rs`):
+//! - [`util`]: atomic writes and hashes;
 //! - [`ltl`]: formulas, parsing, normal forms, a direct lasso evaluator;
 //! - [`buchi`]: LTL to Büchi translation, pruning, distances, HOA/DOT/JSON;
-//! - [`workspace`]: polygons, labeling, the transition rule, scenario files, generator;
-//! - [`planner`]: TL-RRT* trees, the spatial index, plans, the observer trait;
-//! - [`sampling`]: the sampler trait and its strategies;
-//! - [`optimum`]: the exact optimum of a task (roadmap x automaton);
-//! - [`nn`]: the networks' encodings, models (tract-onnx) and training data.
+//! - [`workspace`]: polygons, labeling, the transition rule, the generator of workspaces;
+//! - [`problem`]: scenario files, planner parameters, the planning problem and its product distances;
+//! - [`plan`], [`tree`]: plans and plan files; the TL-RRT* tree and its index;
+//! - [`check`], [`optimum`], [`generate`]: the plan checker, the exact optimum, the scenario generator;
+//! - [`nn`]: the networks' encodings, models (tract-onnx) and training data;
+//! - [`sampling`]: the sampler trait, the strategies and their steps, decisions that explain and draw themselves;
+//! - [`planner`]: TL-RRT* and the observer trait;
+//! - [`progress`], [`recording`], [`bench`]: observers and harnesses (progress bar, Rerun recorder, benchmark).
 
 #![warn(missing_docs)]
 

@@ -36,6 +36,8 @@
 //! same rule, and the roadmap's optimum converges to the continuous one as `K`
 //! grows, the optimum is a lower bound on the cost of any plan the planner
 //! returns (up to the discretisation error, which the doubling of `K` bounds).
+//!
+//! May import: `buchi`, `workspace`, `problem`, `plan` (the README's code map; `tests/structure.rs` checks it).
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

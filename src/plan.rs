@@ -1,4 +1,6 @@
 //! The plan and its statistics, and the plan file of `shared/contracts.md`.
+//!
+//! May import: `buchi`, `workspace` (the README's code map; `tests/structure.rs` checks it).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,6 @@
 //! A progress bar for long runs: an [`Observer`] like any other.
+//!
+//! May import: `planner`, `plan` (the README's code map; `tests/structure.rs` checks it).
 
 use std::ops::ControlFlow;
 use std::time::{Duration, Instant};

@@ -1,4 +1,6 @@
 //! Small helpers shared by the commands.
+//!
+//! May import: nothing of the crate (the README's code map; `tests/structure.rs` checks it).
 
 use std::io;
 use std::path::{Path, PathBuf};

@@ -3,7 +3,6 @@
 //! errors for bad parameters and directories.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use nngtl::nn::dataset::read_instance;
 use nngtl::nn::encode::{self, GRID, MAX_NODES, NODE_FEATURES};
@@ -11,16 +10,8 @@ use nngtl::problem::Scenario;
 use nngtl::problem::problem_of;
 use nngtl::workspace::Point;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn nngtl(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .args(args)
-        .output()
-        .expect("run nngtl")
-}
+mod common;
+use common::{fails_with, nngtl, root, succeeded};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("nngtl-dataset-{name}-{}", std::process::id()));
@@ -175,11 +166,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
         "--threads",
         "1",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     // Two slices with two threads give the same files.
     for slice in ["1/2", "2/2"] {
         let out = nngtl(&[
@@ -196,11 +183,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
             "--shard",
             slice,
         ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
     }
     assert_eq!(read(&a), read(&b));
     let manifest = |d: &Path| std::fs::read_to_string(d.join("manifest.json")).expect("manifest");
@@ -274,11 +257,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
         "--png",
         png.to_str().expect("utf8"),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert!(std::fs::metadata(&png).expect("png").len() > 1000);
     let _ = std::fs::remove_dir_all(&a);
     let _ = std::fs::remove_dir_all(&b);
@@ -289,10 +268,7 @@ fn bad_parameters_and_directories_are_refused() {
     let d = tmp("bad");
     let d_s = d.to_str().expect("utf8");
     let check = |args: &[&str], needle: &str| {
-        let out = nngtl(args);
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success(), "{args:?} should fail");
-        assert!(err.contains(needle), "{args:?}: {err}");
+        fails_with(&nngtl(args), &[needle]);
     };
     check(
         &["dataset", d_s, "--count", "0"],
@@ -316,11 +292,7 @@ fn bad_parameters_and_directories_are_refused() {
     let e = tmp("other");
     let e_s = e.to_str().expect("utf8");
     let out = nngtl(&["dataset", e_s, "--count", "1", "--seed", "1"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     check(
         &["dataset", e_s, "--count", "1", "--seed", "2"],
         "other parameters",

@@ -2,8 +2,7 @@
 //! errors for missing, corrupt and incompatible model files, and the
 //! NN-guided strategy end to end.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use nngtl::check::check_plan;
 use nngtl::nn::encode::{GRID, MAX_NODES};
@@ -16,9 +15,8 @@ use nngtl::problem::Scenario;
 use nngtl::problem::problem_of;
 use nngtl::sampling::Strategy;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{fails_with, nngtl, root, succeeded};
 
 fn models() -> Models {
     Models::load(&root().join("models")).unwrap_or_else(|e| panic!("shipped models: {e}"))
@@ -99,18 +97,27 @@ fn missing_corrupt_and_incompatible_models_are_named() {
     let e = Net::load(&dir.join(PATHNET_FILE), "pathnet", &[1, 100, 100]).expect_err("shape");
     assert!(e.to_string().contains("output"), "{e}");
     // The CLI stops before planning, naming the file.
-    let out = Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .arg("plan")
-        .arg(root().join("scenarios/case_study.toml"))
-        .args(["--strategy", "nn", "--models"])
-        .arg(&dir)
-        .output()
-        .expect("run");
+    let plan_with = |models: &Path| {
+        let sc = root().join("scenarios/case_study.toml");
+        let args: [&std::ffi::OsStr; 6] = [
+            "plan".as_ref(),
+            sc.as_os_str(),
+            "--strategy".as_ref(),
+            "nn".as_ref(),
+            "--models".as_ref(),
+            models.as_os_str(),
+        ];
+        nngtl(args)
+    };
+    let out = plan_with(&dir);
     assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains(STATENET_FILE) && err.contains("incompatible"),
-        "{err}"
+    fails_with(&out, &[STATENET_FILE, "incompatible"]);
+    // No models there: the file, and the CLI's hint on getting some.
+    let none = dir.join("none");
+    let out = plan_with(&none);
+    fails_with(
+        &out,
+        &["model file not found", "training/train.sh", "--models DIR"],
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -159,12 +166,6 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
     let _ = std::fs::remove_dir_all(&dir);
     copy_models(&dir);
     let rrd = dir.join("cs.rrd");
-    let nngtl = |args: &[&std::ffi::OsStr]| {
-        Command::new(env!("CARGO_BIN_EXE_nngtl"))
-            .args(args)
-            .output()
-            .expect("run")
-    };
     let sc = root().join("scenarios/case_study.toml");
     let out = nngtl(&[
         "plan".as_ref(),
@@ -176,11 +177,7 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
         "--record".as_ref(),
         rrd.as_os_str(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let repro = |models: &Path| {
         nngtl(&[
             "reproduce".as_ref(),
@@ -190,12 +187,7 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
         ])
     };
     let out = repro(&dir);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    assert!(String::from_utf8_lossy(&out.stdout).contains("nn seed 0: same plan"));
+    assert!(succeeded(&out).contains("nn seed 0: same plan"));
     // The same network with one unknown protobuf field appended: it loads,
     // but its hash is not the recording's.
     let path = dir.join(STATENET_FILE);
@@ -205,10 +197,13 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
     Models::load(&dir).expect("still a valid model");
     let out = repro(&dir);
     assert_eq!(out.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains(STATENET_FILE) && err.contains("differs from the recording"),
-        "{err}"
+    fails_with(
+        &out,
+        &[
+            STATENET_FILE,
+            "differs from the recording",
+            "reproduce with the models the recording was made with",
+        ],
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

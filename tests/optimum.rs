@@ -13,6 +13,9 @@ use nngtl::problem::Scenario;
 use nngtl::problem::{ProblemError, problem_of};
 use nngtl::sampling::Strategy;
 
+mod common;
+use common::{fails_with, succeeded};
+
 fn scenario(
     formula: &str,
     start: [f64; 2],
@@ -272,12 +275,7 @@ fn cli_prints_levels_and_writes_a_checked_plan() {
         .arg("4")
         .output()
         .expect("run");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{text}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let text = succeeded(&out);
     assert!(
         text.contains("K =    4") && text.contains("K =    8"),
         "{text}"
@@ -288,16 +286,12 @@ fn cli_prints_levels_and_writes_a_checked_plan() {
         .arg(&plan)
         .output()
         .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let out = Command::new(env!("CARGO_BIN_EXE_nngtl"))
         .args(["optimum", "no/such/file.toml"])
         .output()
         .expect("run");
     assert_eq!(out.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/file.toml"));
+    fails_with(&out, &["no/such/file.toml"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

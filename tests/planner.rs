@@ -15,9 +15,8 @@ use nngtl::problem::problem_of;
 use nngtl::sampling::Strategy;
 use rand::{Rng, SeedableRng};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+use common::{fails_with, root, succeeded};
 
 fn shipped(name: &str) -> Scenario {
     Scenario::load(&root().join("scenarios").join(name)).expect("shipped scenario is valid")
@@ -307,11 +306,7 @@ fn cli_plan_then_check() {
         .current_dir(root())
         .output()
         .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let summary = String::from_utf8_lossy(&out.stdout);
     assert!(
         summary.contains("prefix:") && summary.contains("iterations"),
@@ -323,11 +318,7 @@ fn cli_plan_then_check() {
         .current_dir(root())
         .output()
         .expect("run");
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stderr)
-    );
+    succeeded(&check);
     // A tampered plan is refused with the reason.
     let text = std::fs::read_to_string(&plan).expect("plan");
     let mut file: PlanFile = serde_json::from_str(&text).expect("json");
@@ -364,10 +355,7 @@ polygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]
 "#,
     );
     let out = nngtl().arg("plan").arg(&sc).output().expect("run");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("unsatisfiable"), "{err}");
-    assert!(!err.contains("panicked"), "{err}");
+    fails_with(&out, &["unsatisfiable"]);
 }
 
 #[test]
@@ -381,11 +369,13 @@ fn cli_budget_exhausted_and_bad_formula_fail_clearly() {
         .args(["--max-iterations", "300"])
         .output()
         .expect("run");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("no feasible prefix within 300 iterations"),
-        "{err}"
+    // The library's message, and the CLI's hint.
+    fails_with(
+        &out,
+        &[
+            "no feasible prefix within 300 iterations",
+            "raise --max-iterations",
+        ],
     );
     let bad = tmp("badformula.toml");
     write(
@@ -395,12 +385,7 @@ fn cli_budget_exhausted_and_bad_formula_fail_clearly() {
             .replace("<> l1", "<> (l1"),
     );
     let out = nngtl().arg("plan").arg(&bad).output().expect("run");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("badformula.toml") && err.contains('^'),
-        "{err}"
-    );
+    fails_with(&out, &["badformula.toml", "^"]);
 }
 
 #[test]
@@ -443,15 +428,10 @@ fn cli_compare_record_reproduce_render() {
         .current_dir(root())
         .output()
         .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     assert!(rrd.exists() && !nngtl::recording::partial_path(&rrd).exists());
     let out = nngtl().arg("reproduce").arg(&rrd).output().expect("run");
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
+    let text = succeeded(&out);
     assert_eq!(text.matches("same plan").count(), 2, "{text}");
     let png = tmp("maze.png");
     let out = nngtl()
@@ -461,23 +441,14 @@ fn cli_compare_record_reproduce_render() {
         .arg(&png)
         .output()
         .expect("run");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let img = image::open(&png).expect("a PNG");
     assert!(img.width() > 100 && img.height() > 100);
     // A file that is not a recording is refused clearly.
     let junk = tmp("junk.rrd");
     write(&junk, "not a recording");
     let out = nngtl().arg("reproduce").arg(&junk).output().expect("run");
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("junk.rrd") && !err.contains("panicked"),
-        "{err}"
-    );
+    fails_with(&out, &["junk.rrd"]);
 }
 
 #[test]
@@ -491,11 +462,7 @@ fn cli_generate_is_deterministic_and_valid() {
             .args(["--count", "5", "--seed", "9"])
             .output()
             .expect("run");
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        succeeded(&out);
     }
     let mut names: Vec<_> = std::fs::read_dir(&a)
         .expect("dir")
@@ -599,22 +566,14 @@ fn cli_plan_with_an_automaton_from_hoa() {
     std::fs::write(&hoa, &out.stdout).expect("write");
     let plan = tmp("case-hoa.json");
     let out = plan_with_automaton(&sc, &hoa, &["--plan-out".as_ref(), plan.as_os_str()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    succeeded(&out);
     let check = nngtl()
         .arg("check")
         .arg(&sc)
         .arg(&plan)
         .output()
         .expect("run");
-    assert!(
-        check.status.success(),
-        "{}",
-        String::from_utf8_lossy(&check.stderr)
-    );
+    succeeded(&check);
     // An automaton over a proposition the scenario lacks is refused, naming it.
     let out = nngtl()
         .args(["nba", "F zz", "--format", "hoa"])
@@ -622,18 +581,11 @@ fn cli_plan_with_an_automaton_from_hoa() {
         .expect("run");
     std::fs::write(&hoa, &out.stdout).expect("write");
     let out = plan_with_automaton(&sc, &hoa, &[]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("zz"), "{err}");
+    fails_with(&out, &["zz"]);
     // A file that is not HOA is refused with its name.
     std::fs::write(&hoa, "HOA: v2\n--BODY--\n").expect("write");
     let out = plan_with_automaton(&sc, &hoa, &[]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("case.hoa") && !err.contains("panicked"),
-        "{err}"
-    );
+    fails_with(&out, &["case.hoa"]);
     // An automaton of another formula over the scenario's propositions: the
     // planner meets it, but the plan is checked against the scenario's
     // formula and refused, naming both; no plan file is written.
@@ -644,12 +596,7 @@ fn cli_plan_with_an_automaton_from_hoa() {
     std::fs::write(&hoa, &out.stdout).expect("write");
     let wrong_plan = tmp("case-wrong.json");
     let out = plan_with_automaton(&sc, &hoa, &["--plan-out".as_ref(), wrong_plan.as_os_str()]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("case.hoa") && err.contains("[]<> l1 && (!l1 U l2) && <> l3"),
-        "{err}"
-    );
+    fails_with(&out, &["case.hoa", "[]<> l1 && (!l1 U l2) && <> l3"]);
     assert!(!wrong_plan.exists(), "no plan file for a rejected plan");
     // The size cap holds while reading: a huge `States:` is refused at once.
     std::fs::write(
@@ -658,9 +605,7 @@ fn cli_plan_with_an_automaton_from_hoa() {
     )
     .expect("write");
     let out = plan_with_automaton(&sc, &hoa, &[]);
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("line 2") && err.contains("10000"), "{err}");
+    fails_with(&out, &["line 2", "10000"]);
 }
 
 #[test]

@@ -13,6 +13,8 @@
 //!
 //! Module graph: `bench` uses `generate`, `task`, `planner`, `check`,
 //! `optimum` and (for the models' hashes) `nn`; nothing below it uses `bench`.
+//!
+//! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `check`, `optimum`, `generate`, `nn`, `sampling`, `planner`; never `recording` (the README's code map; `tests/structure.rs` checks it).
 
 pub mod csv;
 pub mod plot;

@@ -1,5 +1,7 @@
 //! Büchi automata: LTL translation, pruning for exclusive labels, distances,
 //! and HOA / DOT / JSON input and output.
+//!
+//! May import: `ltl` (the README's code map; `tests/structure.rs` checks it).
 
 mod automaton;
 mod bdd;

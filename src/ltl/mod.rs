@@ -12,6 +12,8 @@
 //! let err = ltl::parse("a U X b").unwrap_err();
 //! assert_eq!(err.position, 4);
 //! ```
+//!
+//! May import: nothing of the crate (the README's code map; `tests/structure.rs` checks it).
 
 mod formula;
 pub mod lasso;

@@ -4,6 +4,8 @@
 //! May import: `buchi`, `workspace`, `planner` (the problem); `dataset` also
 //! `generate`, `task` and `optimum` (it draws instances and their optima).
 //! `sampling` imports `nn` (the NN-guided sampler), never the other way round.
+//!
+//! May import: `util`, `buchi`, `workspace`, `problem`, `plan`, `optimum`, `generate` (the README's code map; `tests/structure.rs` checks it).
 
 pub mod dataset;
 pub mod encode;

@@ -4,9 +4,9 @@
 //! label adjacency, the goal letters, and the one prepared geometry that every
 //! segment query goes through. Loading from files is in [`load`].
 //!
-//! May import: `ltl`, `buchi`, `workspace` (and `nn`'s nothing: the networks
-//! read problems, not the other way round). Nothing above it (`tree`,
-//! `sampling`, `planner`, `recording`, `bench`) is imported here.
+//! May import: `ltl`, `buchi`, `workspace`; nothing above it (`tree`, `nn`,
+//! `sampling`, `planner`, `recording`, `bench`: they read problems) (the
+//! README's code map; `tests/structure.rs` checks it).
 
 pub mod config;
 pub mod load;

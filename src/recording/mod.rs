@@ -73,6 +73,8 @@
 //! and the last flush after it may be cut short. A recording dropped without
 //! [`Recording::finish`] (an error path) is finalized by Rerun but keeps its
 //! `.partial` name.
+//!
+//! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `nn`, `sampling`, `planner`; it knows strategies only as `Strategy` values and decisions only through `Decision::headline`, `details`, `sketch` and `data` (the README's code map; `tests/structure.rs` checks it).
 
 mod blueprint;
 mod metadata;

@@ -1,6 +1,8 @@
 //! How each `x_rand` is drawn: one [`Sampler`] trait, one implementation per
 //! strategy. Every draw returns, besides the point, the [`Decision`] that
 //! produced it, so that a recording can say why the sample was drawn.
+//!
+//! May import: `buchi`, `workspace`, `problem`, `tree`, `nn`; never `planner` (the planner calls samplers) or `recording` (a decision sketches itself into any `Sketch`) (the README's code map; `tests/structure.rs` checks it).
 
 mod biased;
 mod explain;

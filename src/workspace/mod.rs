@@ -22,6 +22,8 @@
 //! shapes here are therefore our own plain polygons with precomputed AABBs
 //! ([`Aabb`]), queried with the exact predicates of [`predicates`], in parry's
 //! spirit (plain data, pure query functions, no hidden state).
+//!
+//! May import: nothing of the crate (plain shapes and pure queries) (the README's code map; `tests/structure.rs` checks it).
 
 use nalgebra::Point2;
 use rand::Rng;

@@ -154,7 +154,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
     let b = tmp("b");
     let a_s = a.to_str().expect("utf8");
     let b_s = b.to_str().expect("utf8");
-    let out = nngtl(&[
+    let out = nngtl([
         "dataset",
         a_s,
         "--count",
@@ -169,7 +169,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
     succeeded(&out);
     // Two slices with two threads give the same files.
     for slice in ["1/2", "2/2"] {
-        let out = nngtl(&[
+        let out = nngtl([
             "dataset",
             b_s,
             "--count",
@@ -193,7 +193,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
     let before = std::fs::read(&shard1).expect("shard");
     std::fs::remove_file(&shard1).expect("rm");
     std::fs::write(a.join("shard-00001.npz.partial"), b"half").expect("partial");
-    let out = nngtl(&[
+    let out = nngtl([
         "dataset",
         a_s,
         "--count",
@@ -249,7 +249,7 @@ fn dataset_is_deterministic_restartable_and_reads_back() {
         assert_eq!(labels[q0], 1.0);
     }
     let png = a.join("one.png");
-    let out = nngtl(&[
+    let out = nngtl([
         "dataset",
         a_s,
         "--show",
@@ -291,7 +291,7 @@ fn bad_parameters_and_directories_are_refused() {
     // Another data set's parameters: refused, its files kept.
     let e = tmp("other");
     let e_s = e.to_str().expect("utf8");
-    let out = nngtl(&["dataset", e_s, "--count", "1", "--seed", "1"]);
+    let out = nngtl(["dataset", e_s, "--count", "1", "--seed", "1"]);
     succeeded(&out);
     check(
         &["dataset", e_s, "--count", "1", "--seed", "2"],

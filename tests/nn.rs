@@ -167,7 +167,7 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
     copy_models(&dir);
     let rrd = dir.join("cs.rrd");
     let sc = root().join("scenarios/case_study.toml");
-    let out = nngtl(&[
+    let out = nngtl([
         "plan".as_ref(),
         sc.as_os_str(),
         "--strategy".as_ref(),
@@ -179,7 +179,7 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
     ]);
     succeeded(&out);
     let repro = |models: &Path| {
-        nngtl(&[
+        nngtl([
             "reproduce".as_ref(),
             rrd.as_os_str(),
             "--models".as_ref(),

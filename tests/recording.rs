@@ -278,12 +278,25 @@ fn assert_same_tree(recorded: &[RecordedNode], planner: &[Node], what: &str) {
 /// lowers costs).
 fn assert_tree(recorded: &[RecordedNode], planner: &[Node], exact_costs: bool, what: &str) {
     assert_eq!(recorded.len(), planner.len(), "{what}: tree size");
+    // One region label per letter, "none" for the free space.
+    let mut labels: BTreeMap<usize, &str> = BTreeMap::new();
     for (r, n) in recorded.iter().zip(planner) {
         let id = r.id as usize;
         let p = [n.point.x as f32, n.point.y as f32];
         assert_eq!(r.point, p, "{what}: node #{id} position");
         assert_eq!(r.state as usize, n.state, "{what}: node #{id} state");
-        assert_eq!(r.letter as usize, n.letter, "{what}: node #{id} letter");
+        assert_eq!(
+            r.label == "none",
+            n.letter == 0,
+            "{what}: node #{id} label {}",
+            r.label
+        );
+        let l = labels.entry(n.letter).or_insert(&r.label);
+        assert_eq!(
+            *l, r.label,
+            "{what}: node #{id}: letter {} labels",
+            n.letter
+        );
         assert_eq!(
             r.parent.map(|x| x as usize),
             n.parent,
@@ -437,17 +450,19 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
             BTreeSet::from(["LineStrips2D".to_string()]),
             "{bucket}"
         );
-        for c in [
-            "node_id",
-            "LineStrips2D:class_ids",
-            "parent",
-            "cost",
-            "letter",
-        ] {
-            assert!(r.components(bucket).contains(c), "tree nodes carry {c}");
+        // The node's data in one struct column beside the strips and the
+        // class ids: the viewer's hover card shows an instance's data only
+        // for at most 3 per-instance components.
+        let components = r.components(bucket);
+        for c in ["LineStrips2D:strips", "LineStrips2D:class_ids", "node"] {
+            assert!(
+                components.contains(c),
+                "tree nodes carry {c}: {components:?}"
+            );
         }
+        let per_node = r.per_instance_components(bucket);
+        assert!(per_node.len() <= 3, "{bucket}: {per_node:?}");
     }
-    assert!(r.components("biased/world/finished/tree").contains("phase"));
     // The description links to entities, as Rerun's examples do.
     let doc = r
         .latest_string("task/description", "TextDocument:text", None)
@@ -1540,6 +1555,39 @@ fn shipped(path: &str) -> std::path::PathBuf {
 /// ceil(g / 64) goal buckets for its g goals.
 fn entity_bound(nodes: usize, goals: usize) -> usize {
     13 + nodes.div_ceil(64) + 2 + goals.div_ceil(64)
+}
+
+/// What the hover card needs to show a tree node's data without a click: at
+/// most 3 per-instance components on a tree entity (the viewer's limit), and
+/// one row per iteration (else the card says "logged 2 times" instead of the
+/// values). Checked on the shipped recordings.
+#[test]
+fn a_tree_node_hovers_with_its_data() {
+    for file in [
+        "case_study_compare",
+        "patrol_compare",
+        "corridor_compare",
+        "case_study_biased",
+    ] {
+        let r = RecordingReader::open(shipped(&format!("recordings/{file}.rrd"))).expect("decodes");
+        let trees: Vec<String> = r
+            .entity_paths()
+            .into_iter()
+            .filter(|e| e.contains("/world/tree/") || e.ends_with("/world/finished/tree"))
+            .filter(|e| r.components(e).contains("node"))
+            .collect();
+        assert!(trees.len() > 4, "{file}: tree entities {trees:?}");
+        for e in &trees {
+            let per_node = r.per_instance_components(e);
+            assert!(per_node.len() <= 3, "{file} {e}: {per_node:?}");
+            let times = r.row_times(e, "node");
+            assert!(!times.is_empty(), "{file} {e}");
+            assert!(
+                times.windows(2).all(|w| w[0] < w[1]),
+                "{file} {e}: rows at the same iteration: {times:?}"
+            );
+        }
+    }
 }
 
 #[test]

@@ -20,9 +20,9 @@
 //! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here | every [`FLUSH_SECONDS`] |
 //! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, StateNet's colours, over time |
 //! | `<S>/world/tree` | `AnyValues` (`phase`): which tree the growing tree's entities show | at each tree start |
-//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips2D`, one edge per node ending at it (`class_ids` = automaton state), `AnyValues` (`node_id`, `parent`, `cost`, `letter`): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
+//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips2D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
 //! | `<S>/world/goals/<k>` | `Points2D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
-//! | `<S>/world/finished/{tree,goals}` | the same, for every finished tree of the run (plus `phase` per node), light grey, below the growing tree | when a tree finishes (or resumes) |
+//! | `<S>/world/finished/{tree,goals}` | the same, for every finished tree of the run (plus `phase` in `node`), light grey (static colour), below the growing tree | once per iteration in which a tree finishes (or resumes) |
 //! | `<S>/world/iteration/points` | `Points2D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint | every iteration; `Clear` at the end of each tree and of the run |
 //! | `<S>/world/iteration/lines` | `LineStrips2D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
 //! | `<S>/world/plan/{best,final}` | `LineStrips2D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |

@@ -8,9 +8,10 @@ use std::io::BufReader;
 use std::path::Path;
 
 use rerun::external::arrow::array::{
-    Array, ArrayRef, FixedSizeListArray, Float32Array, Float64Array, ListArray, StringArray,
-    UInt16Array, UInt32Array,
+    Array, ArrayRef, DictionaryArray, FixedSizeListArray, Float32Array, Float64Array, ListArray,
+    StringArray, StructArray, UInt16Array, UInt32Array,
 };
+use rerun::external::arrow::datatypes::{ArrowDictionaryKeyType, UInt8Type, UInt16Type};
 use rerun::external::re_chunk_store::LatestAtQuery;
 use rerun::external::re_entity_db::EntityDb;
 use rerun::log::LogMsg;
@@ -31,8 +32,9 @@ pub struct RecordedNode {
     pub parent: Option<u32>,
     /// Its cost from the root.
     pub cost: f64,
-    /// Its label as an exclusive letter.
-    pub letter: u32,
+    /// Its region label as the log names it (`none` outside every region of
+    /// the formula).
+    pub label: String,
     /// The edge from its parent, as drawn (`[parent point, point]`).
     pub edge: [[f32; 2]; 2],
 }
@@ -138,6 +140,20 @@ impl RecordingReader {
             .all_components_for_entity(&as_entity(entity))
             .map(|set| set.iter().map(|c| c.to_string()).collect())
             .unwrap_or_default()
+    }
+
+    /// The components of an entity whose latest row holds one value per
+    /// instance (more than one value), not one for all: the viewer's hover
+    /// card shows an instance's data only when there are at most 3 of them.
+    pub fn per_instance_components(&self, entity: &str) -> BTreeSet<String> {
+        self.components(entity)
+            .into_iter()
+            .filter(|c| {
+                self.latest(entity, c, Some(i64::MAX))
+                    .or_else(|| self.latest(entity, c, None))
+                    .is_some_and(|a| a.len() > 1)
+            })
+            .collect()
     }
 
     /// The archetypes logged to an entity (short names, e.g. `Points2D`).
@@ -263,19 +279,21 @@ impl RecordingReader {
                 continue;
             }
             let get = |c: &str| self.latest(&e, c, Some(at));
-            let Some(ids) = get("node_id") else {
+            let Some(node) = get("node") else {
                 continue;
             };
-            let ids = down::<UInt32Array>(&ids, &e, "node_id")?;
+            let node = down::<StructArray>(&node, &e, "node")?;
+            let field = |name: &str| {
+                node.column_by_name(name)
+                    .ok_or(format!("{e}: node has no field {name}"))
+            };
+            let ids = down::<UInt32Array>(field("id")?, &e, "node id")?;
             let n = ids.len();
             let states = get("LineStrips2D:class_ids").ok_or(format!("{e}: no class ids"))?;
             let states = down::<UInt16Array>(&states, &e, "class ids")?;
-            let parents = get("parent").ok_or(format!("{e}: no parent"))?;
-            let parents = down::<UInt32Array>(&parents, &e, "parent")?;
-            let costs = get("cost").ok_or(format!("{e}: no cost"))?;
-            let costs = down::<Float64Array>(&costs, &e, "cost")?;
-            let letters = get("letter").ok_or(format!("{e}: no letter"))?;
-            let letters = down::<UInt32Array>(&letters, &e, "letter")?;
+            let parents = down::<UInt32Array>(field("parent")?, &e, "node parent")?;
+            let costs = down::<Float64Array>(field("cost")?, &e, "node cost")?;
+            let labels = dictionary::<UInt8Type>(field("label")?, &e, "node label")?;
             let strips = get("LineStrips2D:strips").ok_or(format!("{e}: no strips"))?;
             let strips = strips
                 .as_any()
@@ -292,26 +310,17 @@ impl RecordingReader {
             // The finished trees' entity holds every finished tree, by phase.
             let phases = match bucket {
                 true => None,
-                false => {
-                    let p = get("phase").ok_or(format!("{e}: no phase"))?;
-                    Some(down::<StringArray>(&p, &e, "phase")?.clone())
-                }
+                false => Some(dictionary::<UInt16Type>(field("phase")?, &e, "node phase")?),
             };
-            let lens = [
-                states.len(),
-                parents.len(),
-                costs.len(),
-                letters.len(),
-                edges.len(),
-                phases.as_ref().map_or(n, |p| p.len()),
-            ];
-            if lens.iter().any(|&l| l != n) {
+            if states.len() != n || edges.len() != n {
                 return Err(format!(
-                    "{e}: columns of different lengths {lens:?} for {n} nodes"
+                    "{e}: {n} nodes but {} states and {} edges",
+                    states.len(),
+                    edges.len()
                 ));
             }
             for (i, &edge) in edges.iter().enumerate() {
-                if phases.as_ref().is_some_and(|p| p.value(i) != phase) {
+                if phases.as_ref().is_some_and(|p| p[i] != phase) {
                     continue;
                 }
                 let id = ids.value(i);
@@ -322,7 +331,7 @@ impl RecordingReader {
                     state: states.value(i) as u32,
                     parent: parents.is_valid(i).then(|| parents.value(i)),
                     cost: costs.value(i),
-                    letter: letters.value(i),
+                    label: labels[i].to_string(),
                     edge,
                 };
                 if nodes.insert(id, node).is_some() {
@@ -344,6 +353,29 @@ impl RecordingReader {
     /// iteration, in order.
     pub fn documents(&self, strategy: &str) -> Vec<(i64, String)> {
         self.texts(&format!("{strategy}/why"), "TextDocument:text")
+    }
+
+    /// The iterations of the rows of `entity` that hold `component`, in
+    /// order (a time appears once per row logged at it).
+    pub fn row_times(&self, entity: &str, component: &str) -> Vec<i64> {
+        let path = as_entity(entity);
+        let Ok(component) = ComponentIdentifier::try_new(component) else {
+            return Vec::new();
+        };
+        let engine = self.db.storage_engine();
+        let timeline = TimelineName::from(TIMELINE);
+        let mut out: Vec<i64> = engine
+            .store()
+            .iter_physical_chunks()
+            .filter(|c| c.entity_path() == &path)
+            .flat_map(|c| {
+                c.iter_component_indices(timeline, component)
+                    .map(|(t, _)| t.as_i64())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        out.sort_unstable();
+        out
     }
 
     /// Every value of a text `component` of `entity`, with its iteration, in order.
@@ -377,6 +409,22 @@ impl RecordingReader {
         out.sort_by_key(|(t, _)| *t);
         out
     }
+}
+
+/// The values of a dictionary-coded string column, one per row.
+fn dictionary<K: ArrowDictionaryKeyType>(
+    a: &ArrayRef,
+    entity: &str,
+    what: &str,
+) -> Result<Vec<String>, String> {
+    let dict = down::<DictionaryArray<K>>(a, entity, what)?;
+    let values = dict
+        .downcast_dict::<StringArray>()
+        .ok_or(format!("{entity}: {what} values are not strings"))?;
+    Ok(values
+        .into_iter()
+        .map(|v| v.unwrap_or_default().to_string())
+        .collect())
 }
 
 fn down<'a, T: 'static>(a: &'a ArrayRef, entity: &str, what: &str) -> Result<&'a T, String> {

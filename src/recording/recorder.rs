@@ -6,11 +6,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rerun::external::arrow::array::{
-    ArrayRef, BooleanArray, FixedSizeListArray, Float32Array, Float64Array, ListArray, StringArray,
-    UInt16Array, UInt32Array,
+    ArrayRef, BooleanArray, DictionaryArray, FixedSizeListArray, Float32Array, Float64Array,
+    ListArray, StringArray, StructArray, UInt8Array, UInt16Array, UInt32Array,
 };
 use rerun::external::arrow::buffer::OffsetBuffer;
-use rerun::external::arrow::datatypes::{DataType, FieldRef};
+use rerun::external::arrow::datatypes::{DataType, Field, FieldRef, UInt8Type, UInt16Type};
 use rerun::{
     ComponentDescriptor, EntityPath, Loggable as _, RecordingStream, SerializedComponentBatch,
 };
@@ -338,11 +338,12 @@ struct Columns {
     strip_point_field: FieldRef,
     d_strips: ComponentDescriptor,
     d_strip_classes: ComponentDescriptor,
-    d_node_id: ComponentDescriptor,
-    d_parent: ComponentDescriptor,
-    d_cost: ComponentDescriptor,
-    d_letter: ComponentDescriptor,
-    d_phase: ComponentDescriptor,
+    /// One struct column per node (`id`, `parent`, `cost`, `label`, and
+    /// `phase` among the finished trees): the viewer's hover card shows an
+    /// instance's data only for at most 3 per-instance components (strips,
+    /// class ids, this), so the node's data is one of them.
+    d_node: ComponentDescriptor,
+    node_fields: [FieldRef; 5],
 }
 
 /// The Arrow field of the items of a fixed-size-list datatype.
@@ -368,11 +369,24 @@ impl Columns {
             strip_point_field,
             d_strips: rerun::LineStrips2D::descriptor_strips(),
             d_strip_classes: rerun::LineStrips2D::descriptor_class_ids(),
-            d_node_id: ComponentDescriptor::partial("node_id"),
-            d_parent: ComponentDescriptor::partial("parent"),
-            d_cost: ComponentDescriptor::partial("cost"),
-            d_letter: ComponentDescriptor::partial("letter"),
-            d_phase: ComponentDescriptor::partial("phase"),
+            d_node: ComponentDescriptor::partial("node"),
+            node_fields: [
+                Arc::new(Field::new("id", DataType::UInt32, false)),
+                Arc::new(Field::new("parent", DataType::UInt32, true)),
+                Arc::new(Field::new("cost", DataType::Float64, false)),
+                Arc::new(Field::new_dictionary(
+                    "label",
+                    DataType::UInt8,
+                    DataType::Utf8,
+                    false,
+                )),
+                Arc::new(Field::new_dictionary(
+                    "phase",
+                    DataType::UInt16,
+                    DataType::Utf8,
+                    false,
+                )),
+            ],
         })
     }
 }
@@ -406,6 +420,13 @@ pub struct RerunRecorder {
     tree: Option<TreeMirror>,
     /// The run's finished trees (their entity is re-logged when one joins).
     finished: Vec<FinishedTree>,
+    /// Whether `finished` changed since it was last logged (it is logged
+    /// once per iteration, when the time moves on or the run ends).
+    finished_pending: bool,
+    /// Whether the finished trees' colour and draw order are logged.
+    finished_styled: bool,
+    /// The iteration the growing tree's entities were last logged at.
+    tree_flushed_at: Option<u64>,
     overlay: Overlay,
     time: Option<u64>,
     /// The best plan's cost so far, and the iteration it was last logged at:
@@ -479,6 +500,9 @@ impl RerunRecorder {
             columns,
             tree: None,
             finished: Vec::new(),
+            finished_pending: false,
+            finished_styled: false,
+            tree_flushed_at: None,
             overlay: Overlay::default(),
             time: None,
             plan_cost: None,
@@ -522,6 +546,12 @@ impl RerunRecorder {
 
     fn at(&mut self, iteration: u64) {
         if self.time != Some(iteration) {
+            // The finished trees changed at the iteration ending now: logged
+            // once for it, however many trees finished in it (the hover card
+            // shows a node's values only for an entity logged once at a time).
+            if self.finished_pending {
+                self.log_finished();
+            }
             self.rec.set_time_sequence(TIMELINE, iteration as i64);
             self.time = Some(iteration);
         }
@@ -667,6 +697,7 @@ impl RerunRecorder {
         let Some(mut t) = self.tree.take() else {
             return;
         };
+        self.tree_flushed_at = self.time;
         let k = self.layout.bucket_size;
         let tail = self.layout.tail_size;
         let n = t.nodes.len();
@@ -749,7 +780,7 @@ impl RerunRecorder {
             nodes: t.nodes.clone(),
             goals: t.goals.clone(),
         });
-        self.log_finished();
+        self.finished_pending = true;
     }
 
     /// A resumed tree grows again: it leaves the finished trees, and its
@@ -757,11 +788,13 @@ impl RerunRecorder {
     fn uncollapse_tree(&mut self, phase: Phase) {
         let name = phase.to_string();
         self.finished.retain(|f| f.phase != name);
-        self.log_finished();
+        self.finished_pending = true;
     }
 
-    /// Logs every finished tree into the finished entities (or clears them).
+    /// Logs every finished tree into the finished entities (or clears them),
+    /// at the current iteration.
     fn log_finished(&mut self) {
+        self.finished_pending = false;
         if self.finished.is_empty() {
             let r = self
                 .rec
@@ -775,14 +808,18 @@ impl RerunRecorder {
             .iter()
             .map(|f| (&f.nodes[..], 0, f.nodes.len(), Some(f.phase.as_str())))
             .collect();
+        if !self.finished_styled {
+            // Static: the rows of the finished trees hold their data only.
+            self.finished_styled = true;
+            let r = self.rec.log_static(
+                tree.clone(),
+                &rerun::LineStrips2D::update_fields()
+                    .with_colors([palette::FINISHED_TREE])
+                    .with_draw_order(FINISHED_TREE_DRAW_ORDER),
+            );
+            self.ok(r);
+        }
         self.log_nodes(&tree, &parts);
-        let r = self.rec.log(
-            tree,
-            &rerun::LineStrips2D::update_fields()
-                .with_colors([palette::FINISHED_TREE])
-                .with_draw_order(FINISHED_TREE_DRAW_ORDER),
-        );
-        self.ok(r);
         let (mut pts, mut labels) = (Vec::new(), Vec::new());
         for f in &finished {
             push_goals(&f.nodes, &f.goals, Some(&f.phase), &mut pts, &mut labels);
@@ -836,40 +873,66 @@ impl RerunRecorder {
         let ids = parts
             .iter()
             .flat_map(|&(_, lo, hi, _)| lo as u32..hi as u32);
-        let mut batches = vec![
+        // The region label as the log names it ("none" outside every region
+        // of the formula): one region numbering everywhere. Dictionary-coded:
+        // the key is the letter (one byte a node), the values the names.
+        let mut names = vec!["none"];
+        names.extend(self.scene.props.iter().map(String::as_str));
+        let labels = DictionaryArray::<UInt8Type>::try_new(
+            UInt8Array::from_iter_values(nodes().map(|(_, n)| n.letter.min(255) as u8)),
+            Arc::new(StringArray::from(names)),
+        );
+        let mut fields = vec![
+            c.node_fields[0].clone(),
+            c.node_fields[1].clone(),
+            c.node_fields[2].clone(),
+            c.node_fields[3].clone(),
+        ];
+        let mut columns: Vec<ArrayRef> = vec![
+            Arc::new(UInt32Array::from_iter_values(ids)),
+            Arc::new(UInt32Array::from_iter(
+                nodes().map(|(_, n)| (n.parent != NONE).then_some(n.parent)),
+            )),
+            Arc::new(Float64Array::from_iter_values(nodes().map(|(_, n)| n.cost))),
+        ];
+        match labels {
+            Ok(l) => columns.push(Arc::new(l)),
+            Err(e) => {
+                self.shared.report(format!("tree node labels: {e}"));
+                return;
+            }
+        }
+        if parts.iter().any(|p| p.3.is_some()) {
+            // The finished trees' phases, dictionary-coded by part.
+            fields.push(c.node_fields[4].clone());
+            let keys = parts
+                .iter()
+                .enumerate()
+                .flat_map(|(k, &(_, lo, hi, _))| std::iter::repeat_n(k as u16, hi - lo));
+            let values: Vec<&str> = parts.iter().map(|p| p.3.unwrap_or("")).collect();
+            match DictionaryArray::<UInt16Type>::try_new(
+                UInt16Array::from_iter_values(keys),
+                Arc::new(StringArray::from(values)),
+            ) {
+                Ok(p) => columns.push(Arc::new(p)),
+                Err(e) => {
+                    self.shared.report(format!("tree node phases: {e}"));
+                    return;
+                }
+            }
+        }
+        let node = match StructArray::try_new(fields.into(), columns, None) {
+            Ok(a) => a,
+            Err(e) => {
+                self.shared.report(format!("tree node columns: {e}"));
+                return;
+            }
+        };
+        let batches = [
             SerializedComponentBatch::new(Arc::new(strips), c.d_strips.clone()),
             SerializedComponentBatch::new(classes, c.d_strip_classes.clone()),
-            SerializedComponentBatch::new(
-                Arc::new(UInt32Array::from_iter_values(ids)),
-                c.d_node_id.clone(),
-            ),
-            SerializedComponentBatch::new(
-                Arc::new(UInt32Array::from_iter(
-                    nodes().map(|(_, n)| (n.parent != NONE).then_some(n.parent)),
-                )),
-                c.d_parent.clone(),
-            ),
-            SerializedComponentBatch::new(
-                Arc::new(Float64Array::from_iter_values(nodes().map(|(_, n)| n.cost))),
-                c.d_cost.clone(),
-            ),
-            SerializedComponentBatch::new(
-                Arc::new(UInt32Array::from_iter_values(
-                    nodes().map(|(_, n)| n.letter),
-                )),
-                c.d_letter.clone(),
-            ),
+            SerializedComponentBatch::new(Arc::new(node), c.d_node.clone()),
         ];
-        if parts.iter().any(|p| p.3.is_some()) {
-            let phases: Vec<&str> = parts
-                .iter()
-                .flat_map(|&(_, lo, hi, ph)| std::iter::repeat_n(ph.unwrap_or(""), hi - lo))
-                .collect();
-            batches.push(SerializedComponentBatch::new(
-                Arc::new(StringArray::from(phases)),
-                c.d_phase.clone(),
-            ));
-        }
         let r = self
             .rec
             .log_serialized_batches(path.clone(), false, batches);
@@ -1300,7 +1363,12 @@ impl Observer for RerunRecorder {
         );
         self.ok(r);
         self.tree = Some(t);
-        self.flush_tree();
+        // The root now, unless the tree before logged these entities at this
+        // iteration (a suffix tree starts at the prefix's last iteration):
+        // then with the first iteration's nodes, one row per iteration.
+        if self.tree_flushed_at != Some(ev.iteration) {
+            self.flush_tree();
+        }
         let phase = match ev.phase {
             Phase::Prefix => "prefix".to_string(),
             Phase::Suffix(k) => format!("suffix {k}"),
@@ -1610,10 +1678,8 @@ impl Observer for RerunRecorder {
         // The time series reaches the tree's last iteration (the tree size
         // is logged every iteration already).
         self.log_ms();
-        if let Some(t) = self.tree.as_mut() {
-            t.refresh_stale();
-        }
-        self.flush_tree();
+        // No flush of the growing tree's entities: they are cleared now, and
+        // the finished trees' entity gets the tree (costs exact: the mirror's).
         self.clear_overlay();
         if let Some(t) = self.tree.take() {
             self.collapse_tree(&t);
@@ -1653,6 +1719,9 @@ impl Observer for RerunRecorder {
 
     fn finished(&mut self, iteration: u64, plan: Option<&Plan>) {
         self.at(iteration);
+        if self.finished_pending {
+            self.log_finished();
+        }
         if let Some(t) = self.tree.as_mut() {
             t.refresh_stale();
         }

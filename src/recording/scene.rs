@@ -380,8 +380,8 @@ fn description_markdown(strategies: &[Strategy]) -> String {
             "\n### `{st}`\n\n\
              * [`{st}/world/tree`](recording://{st}/world/tree): the growing tree (its `phase` \
                says which: `prefix`, or `suffix_k` for the k-th prefix goal tried); each edge \
-               ends at a node and carries `node_id`, the state (class id), `parent`, `cost` and \
-               `letter` (hover or select one). Edges are coloured by automaton state, as in \
+               ends at a node and carries its data, shown on hover: `node` = `{{id, parent, cost, \
+               label}}` and the state (class id). Edges are coloured by automaton state, as in \
                [`{st}/automaton`](recording://{st}/automaton).\n\
              * [`{st}/world/finished`](recording://{st}/world/finished): the finished trees, \
                light grey, below the growing one (hide them with their eye icon).\n\

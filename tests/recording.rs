@@ -903,6 +903,7 @@ fn synthetic_events_without_a_problem() {
             tree_iteration: it,
             sample: &sample,
             nearest: id - 1,
+            tree: &tree,
             x_new: Some(node.point),
         });
         tree.add(node.clone());
@@ -925,6 +926,7 @@ fn synthetic_events_without_a_problem() {
                 new_parent: 0,
                 new_cost: 0.5,
                 old_cost: old,
+                points: [tree.node(2).point, tree.node(1).point, tree.node(0).point],
             });
         }
         let _ = recorder.iteration_done(&IterationDone {

@@ -561,6 +561,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             iterations: run.iterations,
             nodes: run.tree.len(),
             goals: run.goals.len(),
+            tree: &run.tree,
         });
         match stopped {
             Some(stop) => Err(PlanError::Stopped {
@@ -698,6 +699,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree_iteration: run.iterations,
             sample: &sample,
             nearest,
+            tree: &run.tree,
             x_new,
         });
         let outcome = match x_new {
@@ -805,6 +807,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 {
                     run.rewire(id, new_id, c);
                     rewired += 1;
+                    let point = |n: NodeId| run.tree.node(n).point;
                     self.observer.rewired(&Rewired {
                         phase: run.phase,
                         iteration: self.iteration,
@@ -813,6 +816,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                         new_parent: new_id,
                         new_cost: c,
                         old_cost,
+                        points: [point(id), point(old_parent), point(new_id)],
                     });
                 }
             }

@@ -45,6 +45,8 @@ pub struct Sampled<'a> {
     pub sample: &'a Sample,
     /// The tree node nearest to `x_rand`, from which the tree is steered.
     pub nearest: NodeId,
+    /// The growing tree as the sample was drawn (the decision names its nodes).
+    pub tree: &'a Tree,
     /// The steered point, `None` when it fell outside the free space.
     pub x_new: Option<crate::workspace::Point>,
 }
@@ -81,6 +83,8 @@ pub struct Rewired {
     pub new_cost: f64,
     /// Its previous cost.
     pub old_cost: f64,
+    /// Its point, and its old and new parents' (for drawing the change).
+    pub points: [crate::workspace::Point; 3],
 }
 
 /// A goal node was found: an accepting prefix node, or a node closing a suffix cycle.
@@ -157,7 +161,7 @@ pub enum Extension {
 
 /// The end of one tree.
 #[derive(Debug)]
-pub struct TreeFinished {
+pub struct TreeFinished<'a> {
     /// Which tree.
     pub phase: Phase,
     /// Global iteration counter.
@@ -168,10 +172,13 @@ pub struct TreeFinished {
     pub nodes: usize,
     /// Goal nodes found.
     pub goals: usize,
+    /// The tree as it ended.
+    pub tree: &'a Tree,
 }
 
-/// What the NN strategy predicted for one iteration: the hook for PathNet and
-/// StateNet (the Rerun recorder draws the heatmap and the probabilities).
+/// What the NN strategy predicted for a tree root (once per tree, before its
+/// first iteration): the hook for PathNet and StateNet (the Rerun recorder
+/// draws the heatmap and the probabilities).
 #[derive(Clone, Copy, Debug)]
 pub struct NnPredictions<'a> {
     /// Which tree is growing.
@@ -217,7 +224,7 @@ pub trait Observer {
         ControlFlow::Continue(())
     }
     /// A tree stopped growing.
-    fn tree_finished(&mut self, _ev: &TreeFinished) {}
+    fn tree_finished(&mut self, _ev: &TreeFinished<'_>) {}
     /// The best complete plan improved (also called for the first plan).
     fn plan_improved(&mut self, _iteration: u64, _plan: &Plan) {}
     /// Planning ended, with the final plan when there is one.
@@ -254,7 +261,7 @@ impl<O: Observer + ?Sized> Observer for &mut O {
     fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         (**self).iteration_done(ev)
     }
-    fn tree_finished(&mut self, ev: &TreeFinished) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
         (**self).tree_finished(ev)
     }
     fn plan_improved(&mut self, it: u64, plan: &Plan) {
@@ -303,7 +310,7 @@ impl<A: Observer, B: Observer> Observer for (A, B) {
             _ => ControlFlow::Continue(()),
         }
     }
-    fn tree_finished(&mut self, ev: &TreeFinished) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
         self.0.tree_finished(ev);
         self.1.tree_finished(ev);
     }
@@ -359,7 +366,7 @@ impl<O: Observer> Observer for Option<O> {
             None => ControlFlow::Continue(()),
         }
     }
-    fn tree_finished(&mut self, ev: &TreeFinished) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
         if let Some(o) = self {
             o.tree_finished(ev)
         }

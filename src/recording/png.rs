@@ -12,7 +12,7 @@ use thiserror::Error;
 use super::palette::{self, state_color};
 use super::reader::RecordedNode;
 use crate::plan::Plan;
-use crate::planner::observer::{NodeAdded, Observer, Rewired, TreeStarted};
+use crate::planner::observer::{Observer, TreeFinished, TreeStarted};
 use crate::sampling::Strategy;
 use crate::tree::Phase;
 use crate::workspace::{Point, Polygon, Workspace};
@@ -368,7 +368,8 @@ pub fn save(img: &RgbImage, path: impl AsRef<Path>) -> Result<(), RenderError> {
     })
 }
 
-/// An observer that keeps the trees' final edges, for a picture without a recording.
+/// An observer that keeps the trees' final edges (copied from the tree the
+/// planner lends when each one ends), for a picture without a recording.
 #[derive(Clone, Debug, Default)]
 pub struct TreeCollector {
     trees: Vec<(Phase, Vec<CollectedNode>)>,
@@ -415,43 +416,28 @@ impl TreeCollector {
 
 impl Observer for TreeCollector {
     fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        // A resumed tree replaces its earlier copy, whole.
+        // A resumed tree replaces its earlier copy when it finishes again.
         if ev.resumed {
             self.trees.retain(|(p, _)| *p != ev.phase);
         }
-        self.trees.push((
-            ev.phase,
-            ev.tree
-                .nodes()
-                .iter()
-                .map(|n| CollectedNode {
-                    point: [n.point.x, n.point.y],
-                    parent: n.parent,
-                    state: n.state,
-                })
-                .collect(),
-        ));
+        self.trees.push((ev.phase, Vec::new()));
     }
 
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
-        if let Some((_, nodes)) = self.trees.last_mut() {
-            let n = CollectedNode {
-                point: [ev.node.point.x, ev.node.point.y],
-                parent: ev.node.parent,
-                state: ev.node.state,
-            };
-            if ev.id >= nodes.len() {
-                nodes.resize(ev.id + 1, n);
-            }
-            nodes[ev.id] = n;
-        }
-    }
-
-    fn rewired(&mut self, ev: &Rewired) {
-        if let Some((_, nodes)) = self.trees.last_mut()
-            && let Some(n) = nodes.get_mut(ev.node)
-        {
-            n.parent = Some(ev.new_parent);
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
+        // The tree as it ended, lent by the planner: no copy to keep up to date.
+        let nodes = ev
+            .tree
+            .nodes()
+            .iter()
+            .map(|n| CollectedNode {
+                point: [n.point.x, n.point.y],
+                parent: n.parent,
+                state: n.state,
+            })
+            .collect();
+        match self.trees.iter_mut().rev().find(|(p, _)| *p == ev.phase) {
+            Some(t) => t.1 = nodes,
+            None => self.trees.push((ev.phase, nodes)),
         }
     }
 }

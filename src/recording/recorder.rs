@@ -30,8 +30,8 @@ use crate::planner::observer::{
 use crate::problem::Problem;
 use crate::sampling::sketch::{Datum, Frame, Role, Sketch};
 use crate::sampling::{Decision, Names};
-use crate::tree::NodeId;
 use crate::tree::Phase;
+use crate::tree::{NodeId, Tree};
 use crate::workspace::{Point, SegmentFault};
 
 /// How the tree is split into entities (see the module documentation).
@@ -50,8 +50,8 @@ pub struct TreeLayout {
     /// Without it (the default), an iteration logs O(new + rewired) data: a
     /// rewired node's descendants in buckets that did not change keep the cost
     /// they had when last logged (an upper bound of the true cost) until the end
-    /// of their tree, when every stale node is logged again, so the final tree
-    /// is exact either way. Ids, states, parents and edges are always exact.
+    /// of their tree, when the finished trees' entity takes the tree with its
+    /// exact costs. Ids, states, parents and edges are always exact.
     pub exact_costs: bool,
 }
 
@@ -97,13 +97,20 @@ enum Slot {
     Tail(usize),
 }
 
-/// The recorder's copy of the growing tree, and which parts of it changed
-/// during the current iteration.
+/// What the recorder keeps of the growing tree besides the tree itself
+/// (which the planner lends with its events): which nodes changed during
+/// the current iteration, which recorded costs lag, and where the nodes are
+/// logged.
 #[derive(Debug)]
 struct TreeMirror {
     phase: Phase,
-    nodes: Vec<MNode>,
-    children: Vec<Vec<u32>>,
+    /// Nodes the recorder knows of (ids `0..len`).
+    len: usize,
+    /// Nodes rewired in this iteration: their subtrees' costs dropped.
+    rewired: Vec<u32>,
+    /// Goals whose bucket is logged (later ones are logged with the tree, at
+    /// the iteration's end).
+    goals_logged: usize,
     /// Nodes changed in this iteration, each once (`dirty_flag`).
     dirty: Vec<u32>,
     dirty_flag: Vec<bool>,
@@ -117,9 +124,6 @@ struct TreeMirror {
     open_path: EntityPath,
     goals_base: String,
     goals: Vec<(u32, f64)>,
-    /// Nodes whose recorded cost lags (inexact costs), each once (`stale_flag`).
-    stale: Vec<u32>,
-    stale_flag: Vec<bool>,
     stack: Vec<u32>,
     slots: Vec<Slot>,
 }
@@ -131,8 +135,9 @@ impl TreeMirror {
         let base = format!("{prefix}/world/tree");
         TreeMirror {
             phase,
-            nodes: Vec::new(),
-            children: Vec::new(),
+            len: 0,
+            rewired: Vec::new(),
+            goals_logged: 0,
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
             closed: 0,
@@ -145,8 +150,6 @@ impl TreeMirror {
             bucket_paths: Vec::new(),
             base,
             goals: Vec::new(),
-            stale: Vec::new(),
-            stale_flag: Vec::new(),
             stack: Vec::new(),
             slots: Vec::new(),
         }
@@ -160,22 +163,34 @@ impl TreeMirror {
         }
     }
 
-    /// Marks every stale node dirty (their recorded costs are brought up to date).
-    fn refresh_stale(&mut self) {
-        let stale = std::mem::take(&mut self.stale);
-        for &id in &stale {
-            // Nodes logged since they went stale (their bucket changed) are current.
-            if self.stale_flag[id as usize] {
-                self.stale_flag[id as usize] = false;
-                self.mark(id);
-            }
+    /// Makes room for nodes `0..len`.
+    fn grow(&mut self, len: usize) {
+        if len > self.len {
+            self.len = len;
+            self.dirty_flag.resize(len, false);
         }
-        self.stale = stale;
-        self.stale.clear();
     }
 
-    fn point(&self, id: NodeId) -> Option<[f64; 2]> {
-        self.nodes.get(id).map(|n| n.point)
+    /// After the iteration's rewires: every node below a rewired one has a
+    /// lower cost now. With exact costs they are all logged now; else each
+    /// keeps its recorded cost until its bucket is logged again (the rewired
+    /// node itself is logged now either way).
+    fn mark_rewired_subtrees(&mut self, tree: &Tree, exact: bool) {
+        if !exact {
+            self.rewired.clear();
+            return;
+        }
+        let mut stack = std::mem::take(&mut self.stack);
+        stack.clear();
+        for &id in &self.rewired {
+            stack.extend(tree.children(id as usize).iter().map(|&c| c as u32));
+        }
+        self.rewired.clear();
+        while let Some(c) = stack.pop() {
+            self.mark(c);
+            stack.extend(tree.children(c as usize).iter().map(|&d| d as u32));
+        }
+        self.stack = stack;
     }
 }
 
@@ -693,14 +708,15 @@ impl RerunRecorder {
 
     /// Logs the changed part of the tree: every bucket holding a changed node,
     /// the buckets that just closed, the clear of the open sub-buckets.
-    fn flush_tree(&mut self) {
+    fn flush_tree(&mut self, tree: &Tree) {
         let Some(mut t) = self.tree.take() else {
             return;
         };
         self.tree_flushed_at = self.time;
         let k = self.layout.bucket_size;
         let tail = self.layout.tail_size;
-        let n = t.nodes.len();
+        let n = t.len.min(tree.len());
+        let get = |i: usize| tree.nodes().get(i).map(mnode);
         let closed_now = n / k;
         t.slots.clear();
         for b in t.closed..closed_now {
@@ -732,8 +748,7 @@ impl RerunRecorder {
             let Slot::Bucket(b) = slot else { continue };
             let path = t.bucket_paths[b].clone();
             let (lo, hi) = (b * k, ((b + 1) * k).min(n));
-            self.log_nodes(&path, &[(&t.nodes[..], lo, hi, None)]);
-            t.stale_flag[lo..hi].fill(false);
+            self.log_nodes(&path, &[(&get, lo, hi, None)]);
         }
         if just_closed {
             t.closed = closed_now;
@@ -753,11 +768,23 @@ impl RerunRecorder {
                 continue;
             }
             let path = t.tail_paths[j].clone();
-            self.log_nodes(&path, &[(&t.nodes[..], lo, hi, None)]);
-            t.stale_flag[lo..hi].fill(false);
+            self.log_nodes(&path, &[(&get, lo, hi, None)]);
             t.tails_live = true;
         }
         t.slots = slots;
+        // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
+        if t.goals_logged < t.goals.len() {
+            let point = |i: usize| tree.nodes().get(i).map(|n| [n.point.x, n.point.y]);
+            for b in t.goals_logged / GOAL_BUCKET..t.goals.len().div_ceil(GOAL_BUCKET) {
+                let goals = &t.goals[b * GOAL_BUCKET..((b + 1) * GOAL_BUCKET).min(t.goals.len())];
+                let (mut pts, mut labels) = (Vec::new(), Vec::new());
+                push_goals(&point, goals, None, &mut pts, &mut labels);
+                let path = EntityPath::from(format!("{}/{b}", t.goals_base));
+                let r = self.rec.log(path, &goal_points(pts, labels));
+                self.ok(r);
+            }
+            t.goals_logged = t.goals.len();
+        }
         self.tree = Some(t);
     }
 
@@ -768,7 +795,7 @@ impl RerunRecorder {
     /// whatever the number of trees: the viewer gives every entity its own
     /// depth offset, which on WebGL shifts what is drawn (rerun-io/rerun#4787).
     /// Logs the finished trees' nodes once per finished tree.
-    fn collapse_tree(&mut self, t: &TreeMirror) {
+    fn collapse_tree(&mut self, t: &TreeMirror, tree: &Tree) {
         for base in [&t.base, &t.goals_base] {
             let r = self
                 .rec
@@ -777,7 +804,7 @@ impl RerunRecorder {
         }
         self.finished.push(FinishedTree {
             phase: t.phase.to_string(),
-            nodes: t.nodes.clone(),
+            nodes: tree.nodes().iter().map(mnode).collect(),
             goals: t.goals.clone(),
         });
         self.finished_pending = true;
@@ -804,9 +831,17 @@ impl RerunRecorder {
         }
         let tree = self.paths.finished.join(&EntityPath::from("tree"));
         let finished = std::mem::take(&mut self.finished);
+        let getters: Vec<_> = finished
+            .iter()
+            .map(|f| move |i: usize| f.nodes.get(i).copied())
+            .collect();
         let parts: Vec<Part<'_>> = finished
             .iter()
-            .map(|f| (&f.nodes[..], 0, f.nodes.len(), Some(f.phase.as_str())))
+            .zip(&getters)
+            .map(|(f, get)| {
+                let get: &dyn Fn(usize) -> Option<MNode> = get;
+                (get, 0, f.nodes.len(), Some(f.phase.as_str()))
+            })
             .collect();
         if !self.finished_styled {
             // Static: the rows of the finished trees hold their data only.
@@ -822,7 +857,8 @@ impl RerunRecorder {
         self.log_nodes(&tree, &parts);
         let (mut pts, mut labels) = (Vec::new(), Vec::new());
         for f in &finished {
-            push_goals(&f.nodes, &f.goals, Some(&f.phase), &mut pts, &mut labels);
+            let point = |i: usize| f.nodes.get(i).map(|n| n.point);
+            push_goals(&point, &f.goals, Some(&f.phase), &mut pts, &mut labels);
         }
         let r = self.rec.log(
             self.paths.finished.join(&EntityPath::from("goals")),
@@ -839,18 +875,28 @@ impl RerunRecorder {
     /// letter, and the part's phase when it has one (finished trees).
     fn log_nodes(&mut self, path: &EntityPath, parts: &[Part<'_>]) {
         let Some(c) = &self.columns else { return };
+        // Every node of a part is there (parts come from the tree or its
+        // copy, `lo..hi` within it): a missing one would shift the columns.
+        if parts
+            .iter()
+            .any(|&(get, lo, hi, _)| (lo..hi).any(|i| get(i).is_none()))
+        {
+            self.shared
+                .report(format!("{path}: a node to log is missing"));
+            return;
+        }
         let count: usize = parts.iter().map(|p| p.2 - p.1).sum();
         let nodes = || {
-            parts
-                .iter()
-                .flat_map(|&(all, lo, hi, _)| all[lo..hi].iter().map(move |n| (all, n)))
+            parts.iter().flat_map(|&(get, lo, hi, _)| {
+                (lo..hi).filter_map(move |i| get(i).map(|n| (get, n)))
+            })
         };
         let strip_values = FixedSizeListArray::new(
             c.strip_point_field.clone(),
             2,
             Arc::new(Float32Array::from_iter_values(nodes().flat_map(
-                |(all, n)| {
-                    let from = all.get(n.parent as usize).map_or(n.point, |p| p.point);
+                |(get, n)| {
+                    let from = get(n.parent as usize).map_or(n.point, |p| p.point);
                     [
                         from[0] as f32,
                         from[1] as f32,
@@ -1048,13 +1094,8 @@ impl RerunRecorder {
 
     /// The decision's own drawing (its markers, lines and the automaton
     /// states it chose) and its numbers as data, whatever the strategy.
-    fn draw_decision(&mut self, decision: &Decision) {
-        let mirror = self.tree.as_ref();
-        let point_of = |id: NodeId| {
-            mirror
-                .and_then(|t| t.point(id))
-                .map(|p| Point::new(p[0], p[1]))
-        };
+    fn draw_decision(&mut self, decision: &Decision, tree: &Tree) {
+        let point_of = |id: NodeId| tree.nodes().get(id).map(|n| n.point);
         let s = &self.scene;
         let frame = Frame {
             point_of: &point_of,
@@ -1235,17 +1276,17 @@ fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>) -> rerun::Points2D {
 /// points, and labels naming the node, its cost and, among the finished
 /// trees, the tree's `phase`.
 fn push_goals(
-    nodes: &[MNode],
+    point: &dyn Fn(usize) -> Option<[f64; 2]>,
     goals: &[(u32, f64)],
     phase: Option<&str>,
     pts: &mut Vec<[f32; 2]>,
     labels: &mut Vec<String>,
 ) {
     for &(g, c) in goals {
-        let Some(n) = nodes.get(g as usize) else {
+        let Some(p) = point(g as usize) else {
             continue;
         };
-        pts.push(f32p(n.point));
+        pts.push(f32p(p));
         labels.push(match phase {
             Some(p) => format!("{p} goal #{g} (cost {c:.4})"),
             None => format!("goal #{g} (cost {c:.4})"),
@@ -1253,9 +1294,25 @@ fn push_goals(
     }
 }
 
-/// Nodes `lo..hi` of a node list (parents are looked up in the whole list),
-/// with the phase of the tree they belong to (finished trees only).
-type Part<'a> = (&'a [MNode], usize, usize, Option<&'a str>);
+/// Nodes `lo..hi` of a node list (by id: the growing tree's or a finished
+/// tree's copy) and the list's phase when the entity holds several trees.
+type Part<'a> = (
+    &'a dyn Fn(usize) -> Option<MNode>,
+    usize,
+    usize,
+    Option<&'a str>,
+);
+
+/// A tree node as the recorder logs it.
+fn mnode(n: &crate::tree::Node) -> MNode {
+    MNode {
+        point: [n.point.x, n.point.y],
+        state: n.state as u32,
+        letter: n.letter as u32,
+        parent: n.parent.map_or(NONE, |p| p as u32),
+        cost: n.cost,
+    }
+}
 
 /// A finished tree as the recorder keeps it (for the finished-trees entity).
 #[derive(Debug)]
@@ -1316,38 +1373,10 @@ impl Observer for RerunRecorder {
         let tails = self.layout.bucket_size / self.layout.tail_size;
         let mut t = TreeMirror::new(&self.paths.prefix, ev.phase, tails);
         let root = ev.root;
-        t.nodes.push(MNode {
-            point: [root.point.x, root.point.y],
-            state: root.state as u32,
-            letter: root.letter as u32,
-            parent: NONE,
-            cost: root.cost,
-        });
-        t.children.push(Vec::new());
-        t.dirty_flag.push(false);
-        t.stale_flag.push(false);
-        t.mark(0);
-        // A resumed tree comes back whole: mirror every node it has.
-        if ev.resumed {
-            for (id, n) in ev.tree.nodes().iter().enumerate().skip(1) {
-                let parent = n.parent.map_or(NONE, |p| p as u32);
-                t.nodes.push(MNode {
-                    point: [n.point.x, n.point.y],
-                    state: n.state as u32,
-                    letter: n.letter as u32,
-                    parent,
-                    cost: n.cost,
-                });
-                t.children.push(Vec::new());
-                t.dirty_flag.push(false);
-                t.stale_flag.push(false);
-                t.mark(id as u32);
-            }
-            for (id, n) in ev.tree.nodes().iter().enumerate().skip(1) {
-                if let Some(p) = n.parent {
-                    t.children[p].push(id as u32);
-                }
-            }
+        // The root, or a resumed tree whole: every node it has is logged.
+        t.grow(ev.tree.len());
+        for id in 0..ev.tree.len() {
+            t.mark(id as u32);
         }
         if ev.resumed {
             self.uncollapse_tree(ev.phase);
@@ -1367,7 +1396,7 @@ impl Observer for RerunRecorder {
         // iteration (a suffix tree starts at the prefix's last iteration):
         // then with the first iteration's nodes, one row per iteration.
         if self.tree_flushed_at != Some(ev.iteration) {
-            self.flush_tree();
+            self.flush_tree(ev.tree);
         }
         let phase = match ev.phase {
             Phase::Prefix => "prefix".to_string(),
@@ -1438,7 +1467,11 @@ impl Observer for RerunRecorder {
         // saying so, not two labels on top of each other.
         let same = ev.x_new.is_some_and(|x| xy(&x) == x_rand);
         self.overlay.point(x_rand, X_RAND, "x_rand");
-        let nearest = self.tree.as_ref().and_then(|t| t.point(ev.nearest));
+        let nearest = ev
+            .tree
+            .nodes()
+            .get(ev.nearest)
+            .map(|n| [n.point.x, n.point.y]);
         if let Some(p) = nearest {
             self.overlay.point(f32p(p), NEAREST, "x_nearest");
             self.overlay.strip(
@@ -1451,7 +1484,7 @@ impl Observer for RerunRecorder {
             // Drawn even when it is x_rand (the label then says `x_rand = x_new`).
             self.overlay.point(xy(x), X_NEW, "x_new");
         }
-        self.draw_decision(&ev.sample.decision);
+        self.draw_decision(&ev.sample.decision, ev.tree);
         let names = Names {
             states: &self.scene.state_names,
             props: &self.scene.props,
@@ -1494,83 +1527,39 @@ impl Observer for RerunRecorder {
         self.at(ev.iteration);
         let Some(t) = self.tree.as_mut() else { return };
         let id = ev.id;
-        let parent = ev.node.parent.map_or(NONE, |p| p as u32);
-        let node = MNode {
-            point: [ev.node.point.x, ev.node.point.y],
-            state: ev.node.state as u32,
-            letter: ev.node.letter as u32,
-            parent,
-            cost: ev.node.cost,
-        };
-        if id >= t.nodes.len() {
-            let fill = MNode {
-                parent: NONE,
-                ..node
-            };
-            t.nodes.resize(id + 1, fill);
-            t.children.resize_with(id + 1, Vec::new);
-            t.dirty_flag.resize(id + 1, false);
-            t.stale_flag.resize(id + 1, false);
-        }
-        t.nodes[id] = node;
-        if (parent as usize) < t.children.len() {
-            t.children[parent as usize].push(id as u32);
-        }
+        t.grow(id + 1);
         t.mark(id as u32);
-        self.overlay.new_nodes.push((id as u32, node.state));
-        let color = state_color(node.state as usize);
+        self.overlay
+            .new_nodes
+            .push((id as u32, ev.node.state as u32));
+        let color = state_color(ev.node.state);
         let from = [ev.parent_point.x as f32, ev.parent_point.y as f32];
         // Which nodes it joins is in the iteration's document (`<S>/why`).
         self.overlay
-            .strip(&[from, f32p(node.point)], color, "new edge".to_string());
+            .strip(&[from, xy(&ev.node.point)], color, "new edge".to_string());
     }
 
     fn rewired(&mut self, ev: &Rewired) {
         self.at(ev.iteration);
-        let exact = self.layout.exact_costs;
         let Some(t) = self.tree.as_mut() else { return };
         let (id, old, new) = (ev.node, ev.old_parent, ev.new_parent);
-        if id >= t.nodes.len() || new >= t.nodes.len() {
+        if id >= t.len || new >= t.len {
             return;
         }
-        let p = t.nodes[id].point;
-        let old_p = t.point(old).unwrap_or(p);
-        let new_p = t.nodes[new].point;
-        let delta = t.nodes[id].cost - ev.new_cost;
-        t.nodes[id].parent = new as u32;
-        t.nodes[id].cost = ev.new_cost;
+        // Its subtree's costs dropped too: marked at the iteration's end,
+        // from the tree the planner lends then.
         t.mark(id as u32);
-        if let Some(siblings) = t.children.get_mut(old)
-            && let Some(pos) = siblings.iter().position(|&c| c as usize == id)
-        {
-            siblings.swap_remove(pos);
-        }
-        t.children[new].push(id as u32);
-        // The planner lowers the whole subtree by the same delta: so does the
-        // mirror (same arithmetic, same bits); exact costs log it now, else later.
-        let mut stack = std::mem::take(&mut t.stack);
-        stack.clear();
-        stack.extend_from_slice(&t.children[id]);
-        while let Some(c) = stack.pop() {
-            t.nodes[c as usize].cost -= delta;
-            if exact {
-                t.mark(c);
-            } else if !t.stale_flag[c as usize] {
-                t.stale_flag[c as usize] = true;
-                t.stale.push(c);
-            }
-            stack.extend_from_slice(&t.children[c as usize]);
-        }
-        t.stack = stack;
+        t.rewired.push(id as u32);
+        let [p, old_p, new_p] = ev.points.map(|q| xy(&q));
         self.overlay.rewired += 1;
         self.overlay.strip_w(
-            &[f32p(old_p), f32p(p)],
+            &[old_p, p],
             REWIRED_OLD,
             format!("rewired: old #{old} -> #{id}"),
             REWIRE_RADIUS,
         );
         self.overlay.strip_w(
-            &[f32p(new_p), f32p(p)],
+            &[new_p, p],
             REWIRED_NEW,
             format!("rewired: new #{new} -> #{id} ({:.4})", ev.new_cost),
             REWIRE_RADIUS,
@@ -1582,15 +1571,7 @@ impl Observer for RerunRecorder {
         let Some(t) = self.tree.as_mut() else { return };
         t.goals.push((ev.node as u32, ev.cost));
         self.overlay.goals.push((ev.node as u32, ev.cost));
-        // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
-        let b = (t.goals.len() - 1) / GOAL_BUCKET;
-        let goals = &t.goals[b * GOAL_BUCKET..];
-        let (mut pts, mut labels) = (Vec::new(), Vec::new());
-        push_goals(&t.nodes, goals, None, &mut pts, &mut labels);
-        let path = EntityPath::from(format!("{}/{b}", t.goals_base));
         let phase = t.phase;
-        let r = self.rec.log(path, &goal_points(pts, labels));
-        self.ok(r);
         let line = format!(
             "{}goal in the {} tree: node #{} (cost {:.4})",
             if ev.first { "first " } else { "" },
@@ -1604,7 +1585,11 @@ impl Observer for RerunRecorder {
     fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
         self.at(ev.iteration);
         self.stats.iterations += 1;
-        self.flush_tree();
+        let exact = self.layout.exact_costs;
+        if let Some(t) = self.tree.as_mut() {
+            t.mark_rewired_subtrees(ev.tree, exact);
+        }
+        self.flush_tree(ev.tree);
         self.explain_outcome(&ev.outcome);
         let o = &self.overlay;
         let r = self.rec.log(
@@ -1673,24 +1658,23 @@ impl Observer for RerunRecorder {
         ControlFlow::Continue(())
     }
 
-    fn tree_finished(&mut self, ev: &TreeFinished) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
         self.at(ev.iteration);
         // The time series reaches the tree's last iteration (the tree size
         // is logged every iteration already).
         self.log_ms();
         // No flush of the growing tree's entities: they are cleared now, and
-        // the finished trees' entity gets the tree (costs exact: the mirror's).
+        // the finished trees' entity gets the tree (exact costs, from the tree the planner lends).
         self.clear_overlay();
         if let Some(t) = self.tree.take() {
-            self.collapse_tree(&t);
-            self.tree = Some(t);
+            self.collapse_tree(&t, ev.tree);
         }
         let line = format!(
             "{} tree finished: {} iterations, {} nodes, {} goal(s)",
             ev.phase, ev.iterations, ev.nodes, ev.goals
         );
         self.log_text(rerun::TextLogLevel::INFO, &line);
-        // The mirror of a finished tree is no longer needed: the recording has it.
+        // The bookkeeping of a finished tree is no longer needed: the recording has it.
         self.tree = None;
     }
 
@@ -1722,10 +1706,6 @@ impl Observer for RerunRecorder {
         if self.finished_pending {
             self.log_finished();
         }
-        if let Some(t) = self.tree.as_mut() {
-            t.refresh_stale();
-        }
-        self.flush_tree();
         self.clear_overlay();
         self.log_plan_cost(iteration);
         let outcome = match plan {

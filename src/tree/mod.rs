@@ -148,6 +148,11 @@ impl Tree {
         }
     }
 
+    /// The children of `id`.
+    pub fn children(&self, id: NodeId) -> &[NodeId] {
+        &self.children[id]
+    }
+
     /// The path from the root to `id`, root first.
     pub fn path_to(&self, id: NodeId) -> Vec<NodeId> {
         let mut path = vec![id];

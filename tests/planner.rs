@@ -239,7 +239,6 @@ fn patrol_needs_a_real_suffix_cycle() {
 #[test]
 fn case_study_refinement_prefers_l2_then_l3() {
     let sc = shipped("case_study.toml");
-    let problem = problem_of(&sc, None).expect("problem");
     let plan = plan_file(&sc, Strategy::Biased, 3, 20_000, 2000);
     // The order in which the prefix first enters l2 and l3.
     let ws = &sc.workspace;
@@ -260,7 +259,6 @@ fn case_study_refinement_prefers_l2_then_l3() {
         "the refined plan goes to l2 first (the shorter order): {:?}",
         plan.prefix
     );
-    let _ = problem;
 }
 
 fn nngtl() -> Command {

@@ -102,7 +102,7 @@ enum Slot {
 /// the current iteration, which recorded costs lag, and where the nodes are
 /// logged.
 #[derive(Debug)]
-struct TreeMirror {
+struct TreeLog {
     phase: Phase,
     /// Nodes the recorder knows of (ids `0..len`).
     len: usize,
@@ -128,12 +128,12 @@ struct TreeMirror {
     slots: Vec<Slot>,
 }
 
-impl TreeMirror {
-    fn new(prefix: &str, phase: Phase, tails: usize) -> TreeMirror {
+impl TreeLog {
+    fn new(prefix: &str, phase: Phase, tails: usize) -> TreeLog {
         // The growing tree's entities are the same for every tree of a run:
         // the view's entity count does not grow with the number of trees.
         let base = format!("{prefix}/world/tree");
-        TreeMirror {
+        TreeLog {
             phase,
             len: 0,
             rewired: Vec::new(),
@@ -432,7 +432,7 @@ pub struct RerunRecorder {
     paths: Paths,
     scene: SceneInfo,
     columns: Option<Columns>,
-    tree: Option<TreeMirror>,
+    tree: Option<TreeLog>,
     /// The run's finished trees (their entity is re-logged when one joins).
     finished: Vec<FinishedTree>,
     /// Whether `finished` changed since it was last logged (it is logged
@@ -795,7 +795,7 @@ impl RerunRecorder {
     /// whatever the number of trees: the viewer gives every entity its own
     /// depth offset, which on WebGL shifts what is drawn (rerun-io/rerun#4787).
     /// Logs the finished trees' nodes once per finished tree.
-    fn collapse_tree(&mut self, t: &TreeMirror, tree: &Tree) {
+    fn collapse_tree(&mut self, t: &TreeLog, tree: &Tree) {
         for base in [&t.base, &t.goals_base] {
             let r = self
                 .rec
@@ -1371,7 +1371,7 @@ impl Observer for RerunRecorder {
         self.at(ev.iteration);
         self.log_tree_size(ev.tree.len());
         let tails = self.layout.bucket_size / self.layout.tail_size;
-        let mut t = TreeMirror::new(&self.paths.prefix, ev.phase, tails);
+        let mut t = TreeLog::new(&self.paths.prefix, ev.phase, tails);
         let root = ev.root;
         // The root, or a resumed tree whole: every node it has is logged.
         t.grow(ev.tree.len());

@@ -181,14 +181,6 @@ struct HeaderJson {
     automaton_source: Option<String>,
 }
 
-#[derive(Serialize, Deserialize)]
-struct RunJson {
-    strategy: Strategy,
-    seed: u64,
-    budget: Budget,
-    command_line: Option<String>,
-}
-
 fn utf8(field: &'static str, value: &str) -> SerializedComponentBatch {
     SerializedComponentBatch::new(
         Arc::new(StringArray::from(vec![value])),
@@ -266,12 +258,6 @@ pub(crate) fn log_run_spec(
     spec: &RunSpec,
     config: &PlannerConfig,
 ) -> Result<(), rerun::RecordingStreamError> {
-    let run = RunJson {
-        strategy: spec.strategy,
-        seed: spec.seed,
-        budget: spec.budget,
-        command_line: spec.command_line.clone(),
-    };
     let planner = toml::to_string(config).map_err(|e| {
         rerun::RecordingStreamError::Chunk(rerun::log::ChunkError::Malformed {
             reason: format!("metadata: {e}"),
@@ -280,7 +266,7 @@ pub(crate) fn log_run_spec(
     rec.log_serialized_batches(
         format!("meta/runs/{}", spec.strategy),
         true,
-        [utf8(JSON, &json(&run)?), utf8(PLANNER, &planner)],
+        [utf8(JSON, &json(spec)?), utf8(PLANNER, &planner)],
     )
 }
 
@@ -342,7 +328,7 @@ fn states(chunk: &Chunk, field: &'static str) -> Vec<usize> {
 #[derive(Default)]
 struct Found {
     header: Option<(HeaderJson, String)>,
-    runs: Vec<(RunJson, PlannerConfig)>,
+    runs: Vec<(RunSpec, PlannerConfig)>,
     results: Vec<(Strategy, u64, RunOutcome)>,
     checkpoints: Vec<(Strategy, u64)>,
 }
@@ -405,7 +391,7 @@ fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingE
                 .results
                 .push((strategy_of(strategy)?, iteration, outcome));
         } else if let (Some(j), Some(planner)) = (string(chunk, JSON), string(chunk, PLANNER)) {
-            let run: RunJson = serde_json::from_str(&j).map_err(|e| bad(path, e.to_string()))?;
+            let run: RunSpec = serde_json::from_str(&j).map_err(|e| bad(path, e.to_string()))?;
             let config: PlannerConfig =
                 toml::from_str(&planner).map_err(|e| bad(path, format!("{entity}: {e}")))?;
             found.runs.push((run, config));

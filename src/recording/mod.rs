@@ -225,8 +225,9 @@ impl RecordingHeader {
     }
 }
 
-/// How one run was started: what `nngtl reproduce` needs besides the scenario.
-#[derive(Clone, Debug, PartialEq)]
+/// How one run was started: what `nngtl reproduce` needs besides the
+/// scenario (stored as JSON in the recording: `meta/runs/<S>`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunSpec {
     /// The strategy; its name is the run's entity subtree.
     pub strategy: Strategy,

@@ -486,7 +486,10 @@ fn optimum_cmd(a: OptimumArgs) -> Result<ExitCode, String> {
         ..OptimumOptions::default()
     };
     let t0 = std::time::Instant::now();
-    let opt = optimum(&problem, &opts).map_err(|e| format!("{}: {e}", sc.origin))?;
+    let opt = optimum(&problem, &opts).map_err(|e| match e {
+        nngtl::optimum::OptimumError::BadResolution => format!("--resolution: {e}"),
+        e => format!("{}: {e}", sc.origin),
+    })?;
     let secs = t0.elapsed().as_secs_f64();
     let how = match (a.resolution, opt.converged) {
         (Some(_), _) => "as asked".to_string(),
@@ -975,6 +978,16 @@ fn models_error(e: &ModelError) -> String {
     format!("{e}{hint}")
 }
 
+/// A benchmark error with its command-line hint.
+fn bench_error(e: &nngtl::bench::BenchError) -> String {
+    use nngtl::bench::BenchError;
+    match e {
+        BenchError::NoInstance { .. } => format!("{e} (lower --min-optimum)"),
+        BenchError::TrainingInstance { .. } => format!("{e}; choose another --seed"),
+        _ => e.to_string(),
+    }
+}
+
 /// A strategy error with its command-line hint.
 fn strategy_error(e: &StrategyError) -> String {
     match e {
@@ -1077,7 +1090,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
             .map_err(|e| format!("cannot start worker threads: {e}"))?
     };
     let rows = pool.install(|| -> Result<_, String> {
-        let instances = bench::instances(&params, a.shard).map_err(|e| e.to_string())?;
+        let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;
         match bench::training_seeds(&a.models).map_err(|e| e.to_string())? {
             Some(seeds) => bench::check_unseen(
                 &instances,
@@ -1085,7 +1098,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
                 &seeds,
                 &a.models.join(bench::TRAINING_SEEDS_FILE),
             )
-            .map_err(|e| e.to_string())?,
+            .map_err(|e| bench_error(&e))?,
             None if models.is_some() => eprintln!(
                 "note: {} has no {}: cannot check that the instances are unseen",
                 a.models.display(),
@@ -1101,7 +1114,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
         let rows = bench::run(&params, &instances, models.as_ref(), &|| bar.inc(1))
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| bench_error(&e))?;
         bar.finish_and_clear();
         Ok(rows)
     })?;

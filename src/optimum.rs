@@ -80,7 +80,7 @@ pub enum OptimumError {
         goals: usize,
     },
     /// A resolution of 0.
-    #[error("--resolution must be at least 1")]
+    #[error("the roadmap resolution must be at least 1")]
     BadResolution,
 }
 

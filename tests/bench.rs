@@ -408,6 +408,10 @@ fn training_instances_are_refused() {
     let msg = stderr(&o);
     assert!(msg.contains("instance 3 of seed 913"), "{msg}");
     assert!(msg.contains("training-seeds.txt"), "{msg}");
+    assert!(
+        msg.contains("choose another --seed"),
+        "the CLI's hint: {msg}"
+    );
     assert!(!out.join("runs.csv").exists(), "nothing written");
     // The shipped list: the benchmark's documented seed is unseen.
     let seeds = nngtl::bench::training_seeds(&root().join("models"))

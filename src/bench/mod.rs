@@ -82,9 +82,23 @@ pub enum BenchError {
     /// The options make no benchmark.
     #[error("{0}")]
     Options(String),
+    /// No generated scenario has an optimum as long as asked.
+    #[error(
+        "instance {index} of seed {seed}: no scenario with an optimal prefix of at least {min_optimum} in {attempts} attempts"
+    )]
+    NoInstance {
+        /// The instance's index.
+        index: usize,
+        /// The benchmark seed.
+        seed: u64,
+        /// The optimal prefix length asked for.
+        min_optimum: f64,
+        /// Scenarios generated.
+        attempts: usize,
+    },
     /// An instance is one the models were trained on.
     #[error(
-        "instance {index} of seed {seed} (instance seed {instance_seed}) is in the training set of {models}: the benchmark must use unseen instances; choose another --seed"
+        "instance {index} of seed {seed} (instance seed {instance_seed}) is in the training set of {models}: the benchmark must use unseen instances"
     )]
     TrainingInstance {
         /// Its index.
@@ -282,9 +296,12 @@ pub fn instance(seed: u64, k: usize, min_optimum: f64) -> Result<Instance, Bench
             optimum: Some(opt.prefix.cost),
         });
     }
-    Err(BenchError::Options(format!(
-        "instance {k} of seed {seed}: no scenario with an optimal prefix of at least {min_optimum} in {MAX_ATTEMPTS} attempts (lower --min-optimum)"
-    )))
+    Err(BenchError::NoInstance {
+        index: k,
+        seed,
+        min_optimum,
+        attempts: MAX_ATTEMPTS,
+    })
 }
 
 /// The training seeds listed in `models_dir` ([`TRAINING_SEEDS_FILE`]), or
@@ -555,7 +572,7 @@ pub fn run(
     tick: &(dyn Fn() + Sync),
 ) -> Result<Rows, BenchError> {
     if params.repeats == 0 {
-        return Err(BenchError::Options("--repeats must be at least 1".into()));
+        return Err(BenchError::Options("repeats must be at least 1".into()));
     }
     let optima: Vec<Option<f64>> = instances.iter().map(|i| i.optimum).collect();
     let mut jobs = Vec::new();
@@ -864,7 +881,7 @@ pub fn merge(dirs: &[PathBuf]) -> Result<(BenchParams, Rows), BenchError> {
             .as_deref()
             .ok_or_else(|| BenchError::Dir {
                 path: dir.clone(),
-                message: "not a shard (bench.json has no shard); merge takes the directories of `bench --shard I/N` runs".into(),
+                message: "not a shard (bench.json has no shard); merge takes the directories of sharded runs".into(),
             })?
             .parse()
             .map_err(|e: String| BenchError::Dir {

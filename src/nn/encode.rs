@@ -64,12 +64,12 @@ pub const NODE_FEATURES: usize = 3 + MAX_PROPS + 3;
 pub enum EncodeError {
     /// More propositions than map channels.
     #[error(
-        "the task has {0} propositions; the networks take at most {MAX_PROPS} (one map channel each): use --strategy biased"
+        "the task has {0} propositions; the networks take at most {MAX_PROPS} (one map channel each)"
     )]
     TooManyPropositions(usize),
     /// The automaton is larger than the padded graph.
     #[error(
-        "the automaton has {states} states and {transitions} transition cubes; the networks take at most {MAX_STATES} states and {MAX_TRANSITIONS} cubes: use --strategy biased"
+        "the automaton has {states} states and {transitions} transition cubes; the networks take at most {MAX_STATES} states and {MAX_TRANSITIONS} cubes"
     )]
     TooLarge {
         /// States.

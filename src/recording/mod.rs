@@ -173,7 +173,9 @@ pub enum RecordingError {
         message: String,
     },
     /// The recording holds no nngtl metadata.
-    #[error("{path}: no nngtl metadata in this recording (was it written by `nngtl --record`?)")]
+    #[error(
+        "{path}: no nngtl metadata in this recording (nngtl writes it into every recording it makes)"
+    )]
     NoMetadata {
         /// The recording.
         path: PathBuf,

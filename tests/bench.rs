@@ -7,27 +7,20 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod common;
+use common::{fails_with, root, succeeded};
+
 use nngtl::bench::csv::{ANYTIME_COLUMNS, RUN_COLUMNS, parse};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// Runs the CLI; `ok` says whether it must succeed (the output is printed when not as expected).
+/// Runs the CLI; `ok` says whether it must succeed (a failure must also
+/// exit non-zero without a panic): both streams are printed when not.
 fn nngtl(args: &[&str], ok: bool) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .current_dir(root())
-        .args(args)
-        .output()
-        .expect("run nngtl");
-    assert_eq!(
-        out.status.success(),
-        ok,
-        "nngtl {}:\nstdout:\n{}\nstderr:\n{}",
-        args.join(" "),
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = common::nngtl(args);
+    if ok {
+        succeeded(&out);
+    } else {
+        fails_with(&out, &[]);
+    }
     out
 }
 
@@ -390,27 +383,27 @@ fn training_instances_are_refused() {
     .expect("write");
     let out = tmp("refused");
     let m = models.to_str().expect("p");
-    let o = Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .current_dir(root())
-        .args([
-            "bench",
-            "--instances",
-            "5",
-            "--seed",
-            "913",
-            "--strategies",
-            "uniform",
-        ])
-        .args(["--models", m, "--out", out.to_str().expect("p")])
-        .output()
-        .expect("run");
-    assert!(!o.status.success());
-    let msg = stderr(&o);
-    assert!(msg.contains("instance 3 of seed 913"), "{msg}");
-    assert!(msg.contains("training-seeds.txt"), "{msg}");
-    assert!(
-        msg.contains("choose another --seed"),
-        "the CLI's hint: {msg}"
+    let o = common::nngtl([
+        "bench",
+        "--instances",
+        "5",
+        "--seed",
+        "913",
+        "--strategies",
+        "uniform",
+        "--models",
+        m,
+        "--out",
+        out.to_str().expect("p"),
+    ]);
+    // The library's message, and the CLI's hint.
+    fails_with(
+        &o,
+        &[
+            "instance 3 of seed 913",
+            "training-seeds.txt",
+            "choose another --seed",
+        ],
     );
     assert!(!out.join("runs.csv").exists(), "nothing written");
     // The shipped list: the benchmark's documented seed is unseen.

@@ -105,7 +105,7 @@ pub enum RunOutcome {
 
 /// One run in a recording.
 #[derive(Clone, Debug, PartialEq)]
-pub struct RunRecord {
+pub struct RecordedRun {
     /// The strategy (its name is the run's entity subtree).
     pub strategy: Strategy,
     /// The seed.
@@ -126,7 +126,7 @@ pub struct RunRecord {
     pub checkpoint: Option<u64>,
 }
 
-impl RunRecord {
+impl RecordedRun {
     /// The final plan, if the run ended with one.
     pub fn final_plan(&self) -> Option<&RecordedPlan> {
         match &self.outcome {
@@ -156,7 +156,7 @@ pub struct RecordingMetadata {
     /// The automaton file (HOA) the runs used instead of translating the formula, if any.
     pub automaton_source: Option<String>,
     /// The runs, in the order of `strategies` (runs that never started are absent).
-    pub runs: Vec<RunRecord>,
+    pub runs: Vec<RecordedRun>,
     /// Whether the file ends with Rerun's footer (a finished recording) rather
     /// than being cut short (an interrupted run's `.rrd.partial`).
     pub complete: bool,
@@ -164,7 +164,7 @@ pub struct RecordingMetadata {
 
 impl RecordingMetadata {
     /// The run of a strategy.
-    pub fn run(&self, strategy: Strategy) -> Option<&RunRecord> {
+    pub fn run(&self, strategy: Strategy) -> Option<&RecordedRun> {
         self.runs.iter().find(|r| r.strategy == strategy)
     }
 }
@@ -447,10 +447,10 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
             path: path.to_path_buf(),
         });
     };
-    let mut runs: Vec<RunRecord> = found
+    let mut runs: Vec<RecordedRun> = found
         .runs
         .into_iter()
-        .map(|(r, config)| RunRecord {
+        .map(|(r, config)| RecordedRun {
             strategy: r.strategy,
             seed: r.seed,
             budget: r.budget,

@@ -69,7 +69,7 @@
 //! [`Recording::finish`]. A run that is killed leaves `FILE.rrd.partial`: it
 //! loads in the viewer and in [`read_metadata`] / [`reader::RecordingReader`],
 //! without Rerun's footer; everything up to the last checkpoint
-//! ([`RunRecord::checkpoint`], at most about [`FLUSH_SECONDS`] old) is there,
+//! ([`RecordedRun::checkpoint`], at most about [`FLUSH_SECONDS`] old) is there,
 //! and the last flush after it may be cut short. A recording dropped without
 //! [`Recording::finish`] (an error path) is finalized by Rerun but keeps its
 //! `.partial` name.
@@ -86,7 +86,7 @@ mod scene;
 
 pub use crate::planner::observer::NnPredictions;
 pub use blueprint::blueprint;
-pub use metadata::{RecordedPlan, RecordingMetadata, RunOutcome, RunRecord, read_metadata};
+pub use metadata::{RecordedPlan, RecordedRun, RecordingMetadata, RunOutcome, read_metadata};
 pub use palette::state_color;
 pub use recorder::{RecorderStats, RerunRecorder, TreeLayout};
 pub use scene::{SceneRef, exclusive_guard_text, guard_text};

@@ -233,7 +233,7 @@ impl RecordingReader {
     }
 
     /// The last checkpoint of a strategy's run: the iteration up to which the
-    /// file is known to hold everything (see [`super::RunRecord::checkpoint`]).
+    /// file is known to hold everything (see [`super::RecordedRun::checkpoint`]).
     pub fn checkpoint(&self, strategy: &str) -> Option<i64> {
         let a = self.latest(
             &format!("meta/runs/{strategy}/checkpoint"),

@@ -675,7 +675,7 @@ impl RerunRecorder {
     /// logged so far is in the sink, then logs a checkpoint. A checkpoint for
     /// iteration `k` in a file therefore means that the file holds everything up
     /// to iteration `k`: the place to look in an interrupted run's recording,
-    /// whose last flush may be cut short (see [`super::RunRecord::checkpoint`]).
+    /// whose last flush may be cut short (see [`super::RecordedRun::checkpoint`]).
     fn checkpoint(&mut self, iteration: u64) {
         if self.checkpoints_off
             || self.last_checkpoint.elapsed() < Duration::from_secs_f64(super::FLUSH_SECONDS)

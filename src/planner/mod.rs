@@ -692,7 +692,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let nearest = run.tree.nearest(&sample.point);
         let x_near = run.tree.node(nearest).point;
         let x_new = steer(&x_near, &sample.point, problem.step());
-        let x_new = problem.workspace.is_free(&x_new).then_some(x_new);
+        let x_new = problem.is_free(&x_new).then_some(x_new);
         self.observer.sampled(&Sampled {
             phase: run.phase,
             iteration: self.iteration,

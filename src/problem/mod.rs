@@ -240,7 +240,7 @@ impl Problem {
         let x0 = self.workspace.start;
         let l0 = self.letter_at(&x0);
         if !self.can_reach_goal_after(self.automaton.initial(), l0) {
-            let label = match self.workspace.region_at(&x0) {
+            let label = match self.region_at(&x0) {
                 Some(r) if l0 != 0 => format!("(in region {})", self.workspace.regions[r].label),
                 _ => "(outside every region of the formula)".to_string(),
             };
@@ -255,11 +255,22 @@ impl Problem {
         &self.goal_states
     }
 
+    /// Whether `p` is in the bounds and in no obstacle's interior (the
+    /// prepared geometry every point and segment query of planning goes through).
+    #[inline]
+    pub fn is_free(&self, p: &Point) -> bool {
+        self.rule.is_free(p)
+    }
+
+    /// The region containing `p` (boundary included), if any.
+    #[inline]
+    pub fn region_at(&self, p: &Point) -> Option<usize> {
+        self.rule.region_at(p)
+    }
+
     /// The formula-relevant label of a point, as an exclusive letter.
     pub fn letter_at(&self, p: &Point) -> Letter {
-        self.workspace
-            .region_at(p)
-            .map_or(0, |r| self.region_letter[r])
+        self.region_at(p).map_or(0, |r| self.region_letter[r])
     }
 
     /// The letter of region `r` (`0` when the formula does not use its label).
@@ -282,7 +293,6 @@ impl Problem {
         let regions = &self.workspace.regions;
         if l == 0 {
             return self
-                .workspace
                 .region_at(p)
                 .map_or(0.0, |r| regions[r].polygon.boundary_distance(p));
         }

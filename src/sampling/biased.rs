@@ -243,7 +243,7 @@ impl BiasedSampler {
             return fail("the chosen node already is a goal");
         }
         let walk = steps::successor_states(problem, dist, closest, end, accepting, weights, rng);
-        let here = problem.workspace.region_at(&x_c);
+        let here = problem.region_at(&x_c);
         let target = match walk.letter {
             Some(found) => {
                 match steps::target_region(problem, &x_c, closest.letter, found, rng) {
@@ -382,7 +382,7 @@ impl Sampler for BiasedSampler {
                     // between x^L and x_closest (S-5 and S-6 replaced).
                     for _ in 0..steps::REDRAWS {
                         let d = steps::heatmap_draw(problem, heatmap, cum, &t.point, &x_c, rng);
-                        if problem.workspace.is_free(&d.point) {
+                        if problem.is_free(&d.point) {
                             if let Some(nn) = decision.nn.as_mut() {
                                 nn.rect = Some(d.rect);
                                 nn.cell = Some(d.cell);

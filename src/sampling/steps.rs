@@ -336,7 +336,7 @@ pub fn target_region(
     (letter, steps): (Letter, u32),
     rng: &mut PlannerRng,
 ) -> Option<usize> {
-    let here = problem.workspace.region_at(x_closest);
+    let here = problem.region_at(x_closest);
     if steps == 1 && letter == letter_closest {
         return here;
     }
@@ -366,7 +366,7 @@ pub fn exit_target(problem: &Problem, x: &Point, r: usize) -> Option<Target> {
         }
     };
     let exit = q + out * (0.02 * problem.length_scale());
-    (problem.workspace.is_free(&exit) && problem.letter_at(&exit) == 0).then_some(Target {
+    (problem.is_free(&exit) && problem.letter_at(&exit) == 0).then_some(Target {
         letter: Some(0),
         region: None,
         steps: 1,
@@ -438,7 +438,7 @@ pub fn toward_target(
         let d: f64 = dist.sample(rng).abs();
         let h: f64 = head.sample(rng);
         let p = Point::new(x_c.x + d * h.cos(), x_c.y + d * h.sin());
-        if problem.workspace.is_free(&p) {
+        if problem.is_free(&p) {
             return Some((p, (d, h)));
         }
     }

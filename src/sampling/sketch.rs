@@ -198,6 +198,22 @@ mod tests {
         }
     }
 
+    /// Two tree nodes: the root and `x_closest` (node 1).
+    const NODES: [Point; 2] = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
+
+    /// The unit square, S-6's heading sd 0.5 and distance sd `distance_sd`.
+    fn unit_frame<'a>(
+        point_of: &'a dyn Fn(NodeId) -> Option<Point>,
+        distance_sd: f64,
+    ) -> Frame<'a> {
+        Frame {
+            point_of,
+            bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
+            distance_sd,
+            heading_sd: 0.5,
+        }
+    }
+
     fn decision() -> BiasedDecision {
         BiasedDecision {
             accepting: 3,
@@ -225,14 +241,9 @@ mod tests {
 
     #[test]
     fn a_biased_draw_sketches_its_steps_and_the_wedge_stays_in_bounds() {
-        let nodes = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
-        let point_of = |id: NodeId| nodes.get(id).copied();
-        let frame = Frame {
-            point_of: &point_of,
-            bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
-            distance_sd: 0.4,
-            heading_sd: 0.5,
-        };
+        let nodes = NODES;
+        let point_of = |id: NodeId| NODES.get(id).copied();
+        let frame = unit_frame(&point_of, 0.4);
         let mut probe = Probe::default();
         Decision::Biased(Box::new(decision())).sketch(&frame, &mut probe);
         let labels: Vec<&str> = probe.points.iter().map(|p| p.2.as_str()).collect();
@@ -289,14 +300,8 @@ mod tests {
             cell: Some((4, 5)),
             cell_weight: Some((0.75, 0.125)),
         });
-        let nodes = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
-        let point_of = |id: NodeId| nodes.get(id).copied();
-        let frame = Frame {
-            point_of: &point_of,
-            bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
-            distance_sd: 0.1,
-            heading_sd: 0.5,
-        };
+        let point_of = |id: NodeId| NODES.get(id).copied();
+        let frame = unit_frame(&point_of, 0.1);
         let mut probe = Probe::default();
         let d = Decision::Biased(Box::new(d));
         d.sketch(&frame, &mut probe);

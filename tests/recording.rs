@@ -434,8 +434,8 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         );
     }
     let arch = |e: &str| r.archetypes(e);
-    assert!(arch("world/workspace/obstacles").contains("LineStrips2D"));
-    assert!(arch("world/workspace/start").contains("Points2D"));
+    assert!(arch("world/workspace/obstacles").contains("LineStrips3D"));
+    assert!(arch("world/workspace/start").contains("Points3D"));
     assert!(arch("task/description").contains("TextDocument"));
     assert!(arch("biased/automaton").contains("GraphNodes"));
     assert!(arch("biased/automaton").contains("GraphEdges"));
@@ -447,14 +447,14 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         // Edges only (a node is where its edge ends): one visualizer per entity.
         assert_eq!(
             arch(bucket),
-            BTreeSet::from(["LineStrips2D".to_string()]),
+            BTreeSet::from(["LineStrips3D".to_string()]),
             "{bucket}"
         );
         // The node's data in one struct column beside the strips and the
         // class ids: the viewer's hover card shows an instance's data only
         // for at most 3 per-instance components.
         let components = r.components(bucket);
-        for c in ["LineStrips2D:strips", "LineStrips2D:class_ids", "node"] {
+        for c in ["LineStrips3D:strips", "LineStrips3D:class_ids", "node"] {
             assert!(
                 components.contains(c),
                 "tree nodes carry {c}: {components:?}"
@@ -575,7 +575,7 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     assert_eq!(
         r.latest_len(
             "biased/world/plan/final",
-            "LineStrips2D:strips",
+            "LineStrips3D:strips",
             Some(i64::MAX)
         ),
         2
@@ -959,7 +959,17 @@ fn synthetic_events_without_a_problem() {
         let got = r.tree_at("uniform", "prefix", *it as i64).unwrap();
         assert_same_tree(&got, nodes, &format!("iteration {it}"));
     }
-    assert!(r.archetypes("uniform/world/nn/heatmap").contains("Image"));
+    // The heatmap: a textured rectangle on the workspace (3D views draw no
+    // images outside a camera), 3 x 2 texels.
+    assert!(r.archetypes("uniform/world/nn/heatmap").contains("Mesh3D"));
+    assert_eq!(
+        r.latest_len(
+            "uniform/world/nn/heatmap",
+            "Mesh3D:vertex_positions",
+            Some(9)
+        ),
+        4
+    );
     assert_eq!(
         r.latest_len("uniform/nn/state_probabilities", "BarChart:values", Some(9)),
         1
@@ -1530,6 +1540,22 @@ fn the_recording_opens_paused_with_the_panels_collapsed() {
     assert!(links.iter().all(|v| value(v).contains("[2,]")), "{links:?}");
     let corners = find("PlotLegend", "corner");
     assert_eq!(corners.len(), 5, "{corners:?}");
+    // The workspace view is a 3D view (its drawings get no depth offset)
+    // whose camera looks straight down, y up, without the 3D grid.
+    let classes = find("", "class_identifier");
+    assert!(classes.iter().any(|v| v.contains("\"3D\"")), "{classes:?}");
+    assert_eq!(find("EyeControls3D", "position").len(), 1, "{rows:#?}");
+    assert_eq!(find("EyeControls3D", "look_target").len(), 1);
+    let up = find("EyeControls3D", "eye_up");
+    assert!(
+        up.len() == 1 && value(&up[0]).contains("[0.0,1.0,0.0,]"),
+        "{up:?}"
+    );
+    let grid = find("LineGrid3D", "visible");
+    assert!(
+        grid.len() == 1 && value(&grid[0]).contains("false"),
+        "{grid:?}"
+    );
     // A per-iteration document view shows `<S>/why`.
     let origins: Vec<String> = rows
         .iter()
@@ -1547,7 +1573,7 @@ fn shipped(path: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
 }
 
-/// The documented bound on what one strategy's 2D view holds
+/// The documented bound on what one strategy's workspace view holds
 /// (`recordings/README.md`, "Entities per view"), in (entity, visualizer)
 /// pairs, as the viewer counts them: at most 13 for the workspace, the
 /// iteration's markers, the plans, the heatmap and the finished trees (one
@@ -1592,8 +1618,11 @@ fn a_tree_node_hovers_with_its_data() {
     }
 }
 
+/// A workspace view draws nothing that the viewer gives a depth offset (the
+/// 2D kinds, whose offsets shift drawings on WebGL, the more the more
+/// entities), and few entities whatever the number of trees.
 #[test]
-fn a_view_holds_few_entities_whatever_the_number_of_trees() {
+fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
     for (file, strategies) in [
         ("case_study_compare", &["uniform", "biased", "nn"][..]),
         ("patrol_compare", &["uniform", "biased"][..]),
@@ -1614,12 +1643,17 @@ fn a_view_holds_few_entities_whatever_the_number_of_trees() {
             let labels = r
                 .latest(
                     &format!("{s}/world/finished/goals"),
-                    "Points2D:labels",
+                    "Points3D:labels",
                     Some(last),
                 )
                 .map_or(0, |a| a.len());
             goals = goals.max(labels);
             let held = r.view_entities(&["world/", &root]);
+            let offset: Vec<_> = held.iter().filter(|d| d.depth_offset).collect();
+            assert!(offset.is_empty(), "{file} {s}: 2D drawings: {offset:#?}");
+            for kind in ["points", "lines"] {
+                assert!(held.iter().any(|d| d.kind == kind), "{file} {s}: no {kind}");
+            }
             if std::env::var_os("NNGTL_PRINT_COUNTS").is_some() {
                 eprintln!(
                     "{file} {s}: {} pairs, bound {}",
@@ -1638,17 +1672,22 @@ fn a_view_holds_few_entities_whatever_the_number_of_trees() {
             // tree's entities, the finished ones are one entity.
             let per_phase = held
                 .iter()
-                .filter(|(e, _)| phases.iter().any(|ph| e.contains(&format!("/{ph}/"))))
+                .filter(|d| {
+                    phases
+                        .iter()
+                        .any(|ph| d.entity.contains(&format!("/{ph}/")))
+                })
                 .count();
             assert_eq!(per_phase, 0, "{file} {s}: entities per tree: {held:#?}");
             // At the end the growing tree's entities are cleared and every
             // tree is in the finished entity.
             let finished = r.tree_at(s, &phases[0], last).expect("tree");
             assert!(!finished.is_empty());
-            for (e, _) in &held {
+            for d in &held {
+                let e = &d.entity;
                 if e.starts_with(&format!("{root}tree/")) {
                     assert_eq!(
-                        r.latest_len(e, "LineStrips2D:strips", Some(last)),
+                        r.latest_len(e, "LineStrips3D:strips", Some(last)),
                         0,
                         "{e} at the end"
                     );

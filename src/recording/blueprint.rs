@@ -2,22 +2,30 @@
 //! crate's blueprint API: one strategy (`nngtl plan`) or several side by side
 //! (`nngtl compare`), with shared time series.
 //!
-//! Every workspace view is framed on the workspace (its bounds plus a margin,
-//! [`VIEW_MARGIN`]): the views of a comparison share one zoom, and the
-//! per-iteration overlay (the biased strategy's sampling wedge, a far
-//! `x_rand`) never zooms the workspace out. The rerun crate's
-//! `Spatial2DView` has no setter for its `VisualBounds2D` property (only
-//! `GraphView` does), so [`send`] adds that property to the blueprint's own
-//! store, next to the views, before sending it.
+//! A workspace view is a 3D view whose camera looks straight down on the
+//! workspace (x right, y up), so that what it draws lines up in every viewer
+//! backend whatever the number of entities (`scene::Layer` says why). Every
+//! workspace view is framed on the workspace (its bounds plus a margin,
+//! [`VIEW_MARGIN`], in a view at least as wide as it is tall): the views of
+//! a comparison share one zoom, and the per-iteration overlay (the biased
+//! strategy's sampling wedge, a far `x_rand`) never zooms the workspace out.
+//! Double-clicking a view goes back to that camera. The rerun crate's
+//! `Spatial3DView` has no setters for its properties (the camera, the grid,
+//! the background), so [`send`] adds them to the blueprint's own store, next
+//! to the views, before sending it.
 
-use rerun::blueprint::components::{Corner2D, LinkAxis, PanelState, PlayState};
+use rerun::blueprint::components::{
+    BackgroundKind, Corner2D, Eye3DKind, LinkAxis, PanelState, PlayState,
+};
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, BlueprintPanel, ContainerLike, GraphView, Horizontal,
-    SelectionPanel, Spatial2DView, StateTimelineView, Tabs, TextDocumentView, TextLogView,
+    SelectionPanel, Spatial3DView, StateTimelineView, Tabs, TextDocumentView, TextLogView,
     TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::external::re_log_types::StoreKind;
-use rerun::external::re_sdk_types::blueprint::archetypes::{PlotLegend, TimeAxis, VisualBounds2D};
+use rerun::external::re_sdk_types::blueprint::archetypes::{
+    Background, EyeControls3D, LineGrid3D, PlotLegend, TimeAxis,
+};
 use rerun::log::LogMsg;
 use rerun::{EntityPath, RecordingStream, RecordingStreamResult};
 
@@ -27,34 +35,39 @@ pub(crate) const VIEW_MARGIN: f64 = 0.04;
 /// The workspace's extent, `[min, max]` in workspace coordinates (y up).
 pub(crate) type Extent = [[f64; 2]; 2];
 
-/// The visual bounds of a workspace view: the views' space is the root, where
-/// the `world` transform has flipped y, so the workspace's `[ymin, ymax]` is
-/// `[-ymax, -ymin]` there.
-pub(crate) fn view_range(extent: &Extent) -> rerun::datatypes::Range2D {
+/// The vertical field of view of the viewer's 3D camera (rerun 0.36's
+/// `Eye::DEFAULT_FOV_Y`).
+const FOV_Y_DEGREES: f64 = 55.0;
+
+/// The camera of a workspace view: above the workspace's centre (the views'
+/// origin, where the `world` transform puts it, its larger side 1 long),
+/// looking down, y up, high enough to show the workspace and the margin in
+/// a view at least as wide as it is tall. Returns (position, look target).
+pub(crate) fn camera(extent: &Extent) -> ([f32; 3], [f32; 3]) {
     let [min, max] = *extent;
-    let m = VIEW_MARGIN
-        * (max[0] - min[0])
-            .max(max[1] - min[1])
-            .max(f64::MIN_POSITIVE);
-    rerun::datatypes::Range2D {
-        x_range: rerun::datatypes::Range1D([min[0] - m, max[0] + m]),
-        y_range: rerun::datatypes::Range1D([-max[1] - m, -min[1] + m]),
-    }
+    let (w, h) = (max[0] - min[0], max[1] - min[1]);
+    let side = w.max(h).max(f64::MIN_POSITIVE);
+    // Half the width and height to show, in the views' units.
+    let half = (0.5 * w / side).max(0.5 * h / side) + VIEW_MARGIN;
+    let height = half / (0.5 * FOV_Y_DEGREES.to_radians()).tan();
+    ([0.0, 0.0, height as f32], [0.0, 0.0, 0.0])
 }
 
 /// A strategy's workspace view, and its blueprint path (for its properties).
 fn workspace_view(strategy: &str) -> (ContainerLike, EntityPath) {
-    let view: ContainerLike = Spatial2DView::new(format!("{strategy}: workspace and tree"))
+    let view: ContainerLike = Spatial3DView::new(format!("{strategy}: workspace and tree"))
         .with_origin("/")
         .with_contents(["+ /world/**".to_string(), format!("+ /{strategy}/world/**")])
-        // The tree's rows carry no radii nor label switches (bytes): these defaults size them.
+        // The tree's rows carry no radii nor label switches (bytes): these
+        // defaults size them. Points are flat discs, as on paper.
         .with_defaults(
-            &rerun::Points2D::update_fields()
+            &rerun::Points3D::update_fields()
                 .with_radii([rerun::Radius::new_ui_points(1.5)])
-                .with_show_labels(false),
+                .with_show_labels(false)
+                .with_point_shading(rerun::components::PointShading::Flat),
         )
         .with_defaults(
-            &rerun::LineStrips2D::update_fields()
+            &rerun::LineStrips3D::update_fields()
                 .with_radii([rerun::Radius::new_ui_points(0.6)])
                 .with_show_labels(false),
         )
@@ -296,11 +309,31 @@ pub(crate) fn send(
         .enabled(true)
         .memory()?;
     extra.set_time_sequence("blueprint", 0);
-    if let Some(extent) = extent {
-        let bounds = VisualBounds2D::new(view_range(extent));
-        for view in &props.workspaces {
-            extra.log(view.join(&EntityPath::from("VisualBounds2D")), &bounds)?;
+    // The workspace views: the camera above the workspace, no grid, the
+    // palette's background.
+    let bg = super::palette::BACKGROUND;
+    for view in &props.workspaces {
+        if let Some(extent) = extent {
+            let (position, target) = camera(extent);
+            extra.log(
+                view.join(&EntityPath::from("EyeControls3D")),
+                &EyeControls3D::new()
+                    .with_kind(Eye3DKind::Orbital)
+                    .with_position(position)
+                    .with_look_target(target)
+                    .with_eye_up([0.0, 1.0, 0.0]),
+            )?;
         }
+        extra.log(
+            view.join(&EntityPath::from("LineGrid3D")),
+            &LineGrid3D::new().with_visible(false),
+        )?;
+        extra.log(
+            view.join(&EntityPath::from("Background")),
+            &Background::new(BackgroundKind::SolidColor).with_color(
+                rerun::Color::from_unmultiplied_rgba(bg[0], bg[1], bg[2], bg[3]),
+            ),
+        )?;
     }
     // The plots' x axes are linked (zooming or panning one moves all: one
     // iteration is one place on every plot); each legend sits where its
@@ -323,4 +356,24 @@ pub(crate) fn send(
     );
     rec.send_blueprint(msgs, activate);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_camera_frames_the_workspace_and_its_margin() {
+        let tan = (0.5 * FOV_Y_DEGREES.to_radians()).tan();
+        // The unit square: half of it plus the margin, at 55 degrees.
+        let (eye, target) = camera(&[[0.0, 0.0], [1.0, 1.0]]);
+        assert_eq!(target, [0.0, 0.0, 0.0]);
+        assert_eq!((eye[0], eye[1]), (0.0, 0.0));
+        assert!((eye[2] as f64 * tan - 0.54).abs() < 1e-6, "{eye:?}");
+        // Any size and place: the views' units make the larger side 1.
+        let (wide, _) = camera(&[[-40.0, 10.0], [160.0, 60.0]]);
+        assert!((wide[2] - eye[2]).abs() < 1e-6, "{wide:?}");
+        let (tall, _) = camera(&[[0.0, 0.0], [0.5, 2.0]]);
+        assert!((tall[2] - eye[2]).abs() < 1e-6, "{tall:?}");
+    }
 }

@@ -19,6 +19,19 @@ use rerun::{ComponentIdentifier, EntityPath, StoreKind, TimelineName};
 
 use super::{RecordingError, TIMELINE};
 
+/// One thing a spatial view draws: an entity and a kind (`points`, `lines`,
+/// `mesh`; `2D points`, `2D lines`, `image`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Drawn {
+    /// The entity's path.
+    pub entity: String,
+    /// What it draws.
+    pub kind: &'static str,
+    /// Whether the viewer gives it a depth offset (2D kinds: on WebGL, the
+    /// offsets shift drawings, the more the more such entities a view has).
+    pub depth_offset: bool,
+}
+
 /// A tree node as a recording holds it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedNode {
@@ -195,15 +208,19 @@ impl RecordingReader {
             .component_batch_raw(component)
     }
 
-    /// What a 2D view with `roots` (path prefixes, e.g. `world/`) holds, as
-    /// the viewer counts it: one (entity, visualizer) pair per entity and
-    /// kind of thing it ever draws (points, lines, an image), cleared or not.
-    /// The viewer gives each pair its own depth offset.
-    pub fn view_entities(&self, roots: &[&str]) -> Vec<(String, &'static str)> {
-        const DRAWN: [(&str, &str); 3] = [
-            ("Points2D:positions", "points"),
-            ("LineStrips2D:strips", "lines"),
-            ("Image:buffer", "image"),
+    /// What a spatial view with `roots` (path prefixes, e.g. `world/`) draws,
+    /// as the viewer counts it: one (entity, visualizer) pair per entity and
+    /// kind of thing it ever draws, cleared or not.
+    pub fn view_entities(&self, roots: &[&str]) -> Vec<Drawn> {
+        // The viewer gives every pair of a 2D kind its own depth offset
+        // (which shifts drawings on WebGL); 3D kinds get none.
+        const DRAWN: [(&str, &str, bool); 6] = [
+            ("Points2D:positions", "2D points", true),
+            ("LineStrips2D:strips", "2D lines", true),
+            ("Image:buffer", "image", true),
+            ("Points3D:positions", "points", false),
+            ("LineStrips3D:strips", "lines", false),
+            ("Mesh3D:vertex_positions", "mesh", false),
         ];
         let mut out = Vec::new();
         for e in self.entity_paths() {
@@ -211,9 +228,13 @@ impl RecordingReader {
                 continue;
             }
             let components = self.components(&e);
-            for (c, what) in DRAWN {
+            for (c, kind, depth_offset) in DRAWN {
                 if components.contains(c) {
-                    out.push((e.clone(), what));
+                    out.push(Drawn {
+                        entity: e.clone(),
+                        kind,
+                        depth_offset,
+                    });
                 }
             }
         }
@@ -289,12 +310,12 @@ impl RecordingReader {
             };
             let ids = down::<UInt32Array>(field("id")?, &e, "node id")?;
             let n = ids.len();
-            let states = get("LineStrips2D:class_ids").ok_or(format!("{e}: no class ids"))?;
+            let states = get("LineStrips3D:class_ids").ok_or(format!("{e}: no class ids"))?;
             let states = down::<UInt16Array>(&states, &e, "class ids")?;
             let parents = down::<UInt32Array>(field("parent")?, &e, "node parent")?;
             let costs = down::<Float64Array>(field("cost")?, &e, "node cost")?;
             let labels = dictionary::<UInt8Type>(field("label")?, &e, "node label")?;
-            let strips = get("LineStrips2D:strips").ok_or(format!("{e}: no strips"))?;
+            let strips = get("LineStrips3D:strips").ok_or(format!("{e}: no strips"))?;
             let strips = strips
                 .as_any()
                 .downcast_ref::<ListArray>()
@@ -434,7 +455,8 @@ fn down<'a, T: 'static>(a: &'a ArrayRef, entity: &str, what: &str) -> Result<&'a
     ))
 }
 
-/// The points of a (possibly sliced) array of 2D vectors.
+/// The workspace points (x, y) of a (possibly sliced) array of 2D or 3D
+/// vectors (a 3D one's z is its layer's height).
 fn points_of(a: &ArrayRef, entity: &str) -> Result<Vec<[f32; 2]>, String> {
     let fsl = a
         .as_any()
@@ -447,7 +469,7 @@ fn points_of(a: &ArrayRef, entity: &str) -> Result<Vec<[f32; 2]>, String> {
             .as_any()
             .downcast_ref::<Float32Array>()
             .ok_or(format!("{entity}: points are not f32"))?;
-        if v.len() != 2 {
+        if v.len() != 2 && v.len() != 3 {
             return Err(format!("{entity}: a point with {} coordinates", v.len()));
         }
         out.push([v.value(0), v.value(1)]);

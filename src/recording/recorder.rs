@@ -17,7 +17,7 @@ use rerun::{
 
 use super::metadata::{self, RecordedPlan, RunOutcome};
 use super::palette::{self, state_color};
-use super::scene::{self, SceneRef, xy};
+use super::scene::{self, Layer, SceneRef, lift, xy};
 use super::{RunSpec, Shared, TIMELINE};
 use crate::buchi::StateId;
 use crate::plan::Plan;
@@ -364,14 +364,14 @@ struct Columns {
 /// The Arrow field of the items of a fixed-size-list datatype.
 fn fixed_item_field(dt: &DataType) -> Option<FieldRef> {
     match dt {
-        DataType::FixedSizeList(f, 2) => Some(f.clone()),
+        DataType::FixedSizeList(f, 3) => Some(f.clone()),
         _ => None,
     }
 }
 
 impl Columns {
     fn new() -> Option<Columns> {
-        let DataType::List(strip_item_field) = rerun::components::LineStrip2D::arrow_datatype()
+        let DataType::List(strip_item_field) = rerun::components::LineStrip3D::arrow_datatype()
         else {
             return None;
         };
@@ -382,8 +382,8 @@ impl Columns {
         Some(Columns {
             strip_item_field,
             strip_point_field,
-            d_strips: rerun::LineStrips2D::descriptor_strips(),
-            d_strip_classes: rerun::LineStrips2D::descriptor_class_ids(),
+            d_strips: rerun::LineStrips3D::descriptor_strips(),
+            d_strip_classes: rerun::LineStrips3D::descriptor_class_ids(),
             d_node: ComponentDescriptor::partial("node"),
             node_fields: [
                 Arc::new(Field::new("id", DataType::UInt32, false)),
@@ -456,7 +456,6 @@ pub struct RerunRecorder {
     /// (state colours, or StateNet's probabilities) under the highlights.
     graph_colors: Vec<[u8; 4]>,
     graph_base: Vec<[u8; 4]>,
-    heatmap_placed: bool,
     last_checkpoint: Instant,
     checkpoints_off: bool,
     stats: RecorderStats,
@@ -484,12 +483,6 @@ const MARKER_RADIUS: f32 = 5.0;
 const STRIP_RADIUS: f32 = 1.2;
 /// Width of rewired edges: thicker than the tree's (0.6) and the other lines.
 const REWIRE_RADIUS: f32 = 2.2;
-/// Above the trees (Rerun's default draw order of 2D lines is 20, of points 30).
-const PLAN_DRAW_ORDER: f32 = 40.0;
-
-/// Draw order of a finished tree's edges (its points one above): below the
-/// growing tree, so that the tree being grown is always in front.
-const FINISHED_TREE_DRAW_ORDER: f32 = 5.0;
 
 const GOAL_BUCKET: usize = 64;
 
@@ -503,7 +496,7 @@ impl RerunRecorder {
         let paths = Paths::new(spec.strategy.name());
         let columns = Columns::new();
         if columns.is_none() {
-            shared.report("unexpected Arrow datatypes of Rerun's 2D components");
+            shared.report("unexpected Arrow datatypes of Rerun's line strip components");
         }
         RerunRecorder {
             rec,
@@ -526,7 +519,6 @@ impl RerunRecorder {
             ms: (0.0, 0),
             graph_colors: Vec::new(),
             graph_base: Vec::new(),
-            heatmap_placed: false,
             last_checkpoint: Instant::now(),
             checkpoints_off: false,
             stats: RecorderStats::default(),
@@ -618,29 +610,37 @@ impl RerunRecorder {
                 .filter(|v| v.is_finite())
                 .fold(0.0f32, f32::max)
                 .max(1e-6);
-            let mut rgba = Vec::with_capacity(w * h * 4);
+            let bg = palette::BACKGROUND;
+            let mut rgb = Vec::with_capacity(w * h * 3);
             for &v in ev.heatmap {
                 let t = (v / max).clamp(0.0, 1.0);
-                rgba.extend_from_slice(&heat_color(t));
-                rgba.push((40.0 + 200.0 * t) as u8);
-            }
-            if !self.heatmap_placed {
-                self.heatmap_placed = true;
-                let s = &self.scene;
-                let sx = ((s.max[0] - s.min[0]) / w as f64) as f32;
-                let sy = ((s.max[1] - s.min[1]) / h as f64) as f32;
-                let r = self.rec.log_static(
-                    self.paths.heatmap.clone(),
-                    &rerun::Transform3D::from_translation_scale(
-                        [s.min[0] as f32, s.max[1] as f32, 0.0],
-                        rerun::Scale3D::from([sx, -sy, 1.0]),
-                    ),
+                let a = (40.0 + 200.0 * t) / 255.0;
+                let c = heat_color(t);
+                rgb.extend(
+                    (0..3).map(|i| (bg[i] as f32 * (1.0 - a) + c[i] as f32 * a).round() as u8),
                 );
-                self.ok(r);
             }
+            // A textured rectangle on the workspace, below everything. The
+            // viewer draws meshes opaque: the colours are blended onto the
+            // view's background here, as a see-through image would show them.
+            let s = &self.scene;
+            let (x0, y0, x1, y1) = (
+                s.min[0] as f32,
+                s.min[1] as f32,
+                s.max[0] as f32,
+                s.max[1] as f32,
+            );
+            let z = Layer::Heatmap.z();
             let r = self.rec.log(
                 self.paths.heatmap.clone(),
-                &rerun::Image::from_rgba32(rgba, [w as u32, h as u32]).with_draw_order(-10.0),
+                &rerun::Mesh3D::new([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+                    .with_triangle_indices([[0, 1, 2], [0, 2, 3]])
+                    // Row 0 of the heatmap is the workspace's top (y max).
+                    .with_vertex_texcoords([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]])
+                    .with_albedo_texture(
+                        rerun::datatypes::ImageFormat::rgb8([w as u32, h as u32]),
+                        rgb,
+                    ),
             );
             self.ok(r);
         } else if !ev.heatmap.is_empty() {
@@ -748,7 +748,7 @@ impl RerunRecorder {
             let Slot::Bucket(b) = slot else { continue };
             let path = t.bucket_paths[b].clone();
             let (lo, hi) = (b * k, ((b + 1) * k).min(n));
-            self.log_nodes(&path, &[(&get, lo, hi, None)]);
+            self.log_nodes(&path, Layer::Tree.z(), &[(&get, lo, hi, None)]);
         }
         if just_closed {
             t.closed = closed_now;
@@ -768,7 +768,7 @@ impl RerunRecorder {
                 continue;
             }
             let path = t.tail_paths[j].clone();
-            self.log_nodes(&path, &[(&get, lo, hi, None)]);
+            self.log_nodes(&path, Layer::Tree.z(), &[(&get, lo, hi, None)]);
             t.tails_live = true;
         }
         t.slots = slots;
@@ -780,7 +780,7 @@ impl RerunRecorder {
                 let (mut pts, mut labels) = (Vec::new(), Vec::new());
                 push_goals(&point, goals, None, &mut pts, &mut labels);
                 let path = EntityPath::from(format!("{}/{b}", t.goals_base));
-                let r = self.rec.log(path, &goal_points(pts, labels));
+                let r = self.rec.log(path, &goal_points(pts, labels, Layer::Goals));
                 self.ok(r);
             }
             t.goals_logged = t.goals.len();
@@ -848,13 +848,11 @@ impl RerunRecorder {
             self.finished_styled = true;
             let r = self.rec.log_static(
                 tree.clone(),
-                &rerun::LineStrips2D::update_fields()
-                    .with_colors([palette::FINISHED_TREE])
-                    .with_draw_order(FINISHED_TREE_DRAW_ORDER),
+                &rerun::LineStrips3D::update_fields().with_colors([palette::FINISHED_TREE]),
             );
             self.ok(r);
         }
-        self.log_nodes(&tree, &parts);
+        self.log_nodes(&tree, Layer::Finished.z(), &parts);
         let (mut pts, mut labels) = (Vec::new(), Vec::new());
         for f in &finished {
             let point = |i: usize| f.nodes.get(i).map(|n| n.point);
@@ -862,7 +860,7 @@ impl RerunRecorder {
         }
         let r = self.rec.log(
             self.paths.finished.join(&EntityPath::from("goals")),
-            &goal_points(pts, labels),
+            &goal_points(pts, labels, Layer::Finished),
         );
         self.ok(r);
         self.finished = finished;
@@ -873,7 +871,7 @@ impl RerunRecorder {
     /// automaton state as the class id (the annotation context gives the
     /// colour, and the state's name on hover), the id, parent, cost and
     /// letter, and the part's phase when it has one (finished trees).
-    fn log_nodes(&mut self, path: &EntityPath, parts: &[Part<'_>]) {
+    fn log_nodes(&mut self, path: &EntityPath, z: f32, parts: &[Part<'_>]) {
         let Some(c) = &self.columns else { return };
         // Every node of a part is there (parts come from the tree or its
         // copy, `lo..hi` within it): a missing one would shift the columns.
@@ -893,15 +891,17 @@ impl RerunRecorder {
         };
         let strip_values = FixedSizeListArray::new(
             c.strip_point_field.clone(),
-            2,
+            3,
             Arc::new(Float32Array::from_iter_values(nodes().flat_map(
                 |(get, n)| {
                     let from = get(n.parent as usize).map_or(n.point, |p| p.point);
                     [
                         from[0] as f32,
                         from[1] as f32,
+                        z,
                         n.point[0] as f32,
                         n.point[1] as f32,
+                        z,
                     ]
                 },
             ))),
@@ -1264,8 +1264,9 @@ fn splat_or_each(radii: &[f32]) -> Vec<rerun::Radius> {
 }
 
 /// Goal markers: gold points labelled with their node and cost (shown on hover).
-fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>) -> rerun::Points2D {
-    rerun::Points2D::new(pts)
+fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>, layer: Layer) -> rerun::Points3D {
+    let z = layer.z();
+    rerun::Points3D::new(pts.into_iter().map(|p| lift(p, z)))
         .with_colors([palette::GOAL])
         .with_radii([rerun::Radius::new_ui_points(4.0)])
         .with_labels(labels)
@@ -1351,11 +1352,10 @@ pub(crate) fn heat_color(v: f32) -> [u8; 3] {
     ]
 }
 
-fn plan_strips(plan: &Plan) -> [Vec<[f32; 2]>; 2] {
-    [
-        plan.prefix.iter().map(xy).collect(),
-        plan.suffix.iter().map(xy).collect(),
-    ]
+/// The plan's prefix and suffix on `layer`.
+fn plan_strips(plan: &Plan, layer: Layer) -> [Vec<[f32; 3]>; 2] {
+    let z = layer.z();
+    [&plan.prefix, &plan.suffix].map(|path| path.iter().map(|p| lift(xy(p), z)).collect())
 }
 
 impl Observer for RerunRecorder {
@@ -1594,25 +1594,33 @@ impl Observer for RerunRecorder {
         let o = &self.overlay;
         let r = self.rec.log(
             self.paths.points.clone(),
-            &rerun::Points2D::new(o.points.iter().copied())
-                .with_colors(o.point_colors.iter().copied())
-                .with_labels(o.point_labels.iter().map(String::as_str))
-                .with_show_labels(true)
-                .with_radii(splat_or_each(&o.point_radii)),
+            // Each marker a little above the one before: a later marker at
+            // the same place (a smaller one, drawn as a ring) is in front.
+            &rerun::Points3D::new(
+                o.points
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &p)| lift(p, Layer::Markers.nth(k))),
+            )
+            .with_colors(o.point_colors.iter().copied())
+            .with_labels(o.point_labels.iter().map(String::as_str))
+            .with_show_labels(true)
+            .with_radii(splat_or_each(&o.point_radii)),
         );
         self.ok(r);
         if !o.strip_lens.is_empty() || o.lines_live {
             let mut strips = Vec::with_capacity(o.strip_lens.len());
             let mut at = 0;
-            for &len in &o.strip_lens {
-                strips.push(rerun::LineStrip2D::from_iter(
-                    o.strip_points[at..at + len].iter(),
+            for (k, &len) in o.strip_lens.iter().enumerate() {
+                let z = Layer::IterationLines.nth(k);
+                strips.push(rerun::LineStrip3D::from_iter(
+                    o.strip_points[at..at + len].iter().map(|&p| lift(p, z)),
                 ));
                 at += len;
             }
             let r = self.rec.log(
                 self.paths.lines.clone(),
-                &rerun::LineStrips2D::new(strips)
+                &rerun::LineStrips3D::new(strips)
                     .with_colors(o.strip_colors.iter().copied())
                     .with_labels(o.strip_labels.iter().map(String::as_str))
                     .with_radii(splat_or_each(&o.strip_radii))
@@ -1682,10 +1690,9 @@ impl Observer for RerunRecorder {
         self.at(iteration);
         let r = self.rec.log(
             self.paths.plan_best.clone(),
-            &rerun::LineStrips2D::new(plan_strips(plan))
+            &rerun::LineStrips3D::new(plan_strips(plan, Layer::Plan))
                 .with_colors([palette::PLAN_PREFIX, palette::PLAN_SUFFIX])
                 .with_radii([rerun::Radius::new_ui_points(2.5)])
-                .with_draw_order(PLAN_DRAW_ORDER)
                 .with_labels([
                     format!("best prefix (length {:.4})", plan.prefix_cost),
                     format!("best suffix (length {:.4})", plan.suffix_cost),
@@ -1717,10 +1724,9 @@ impl Observer for RerunRecorder {
                 self.ok(r);
                 let r = self.rec.log(
                     self.paths.plan_final.clone(),
-                    &rerun::LineStrips2D::new(plan_strips(plan))
+                    &rerun::LineStrips3D::new(plan_strips(plan, Layer::FinalPlan))
                         .with_colors([palette::PLAN_PREFIX, palette::PLAN_SUFFIX])
                         .with_radii([rerun::Radius::new_ui_points(4.0)])
-                        .with_draw_order(PLAN_DRAW_ORDER + 1.0)
                         .with_labels([
                             format!("final prefix (length {:.4})", plan.prefix_cost),
                             format!("final suffix (length {:.4})", plan.suffix_cost),

@@ -190,9 +190,87 @@ pub(crate) fn hatch(poly: &Polygon, spacing: f64) -> Vec<[[f32; 2]; 2]> {
     out
 }
 
-/// The Rerun transform that makes a `world` subtree y-up.
-pub(crate) fn y_up() -> rerun::Transform3D {
-    rerun::Transform3D::from_scale([1.0, -1.0, 1.0])
+/// What a workspace view draws, bottom to top. A workspace view is a 3D view
+/// looking straight down on the workspace (see `blueprint`), and each layer
+/// is a plane [`LAYER_STEP`] above the one below it: the camera sees the
+/// higher one in front.
+///
+/// Why 3D: the viewer gives every 2D entity of a view its own depth offset,
+/// which on WebGL scales what the entity draws about the view's centre, by
+/// about 0.06% per entity (rerun-io/rerun#4787); 3D drawings get no depth
+/// offset, so they line up whatever the number of entities (the growing
+/// tree has one per 64 nodes). `recordings/qa/depth_offsets.py` shows both.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) enum Layer {
+    /// PathNet's heatmap.
+    Heatmap,
+    /// The finished trees and their goals, faded.
+    Finished,
+    /// Bounds, obstacles, regions.
+    Workspace,
+    /// The growing tree's edges.
+    Tree,
+    /// The growing tree's goals.
+    Goals,
+    /// The iteration's lines (sampling area, steering, new and rewired edges).
+    IterationLines,
+    /// The iteration's markers and every label.
+    Markers,
+    /// The best plan so far.
+    Plan,
+    /// The final plan.
+    FinalPlan,
+    /// The start.
+    Start,
+}
+
+/// The height between two layers, in the view's units (the workspace's
+/// larger side is 1 there, see [`world_transform`]). Small enough that the
+/// top layer is drawn at most 0.05% larger than the bottom one by the
+/// perspective (the camera is about one workspace above it), large enough
+/// for WebGL's depth buffer to keep the layers apart.
+pub(crate) const LAYER_STEP: f32 = 5e-5;
+
+impl Layer {
+    /// The layer's height.
+    pub(crate) fn z(self) -> f32 {
+        self as u8 as f32 * LAYER_STEP
+    }
+
+    /// The `k`-th drawing of a layer that stacks its drawings (the
+    /// iteration's markers: a later one on top), just above the layer.
+    pub(crate) fn nth(self, k: usize) -> f32 {
+        self.z() + LAYER_STEP * 0.5 * (k.min(63) as f32 / 64.0)
+    }
+}
+
+/// A workspace point on a layer, as the 3D view takes it.
+pub(crate) fn lift(p: [f32; 2], z: f32) -> [f32; 3] {
+    [p[0], p[1], z]
+}
+
+/// The transform of a `world` subtree: workspace coordinates (y up), moved so
+/// that the workspace's centre is the view's origin and scaled so that its
+/// larger side is 1 (z, the layers' heights, is not scaled). Hovered values
+/// stay in workspace coordinates.
+pub(crate) fn world_transform(ws: &Workspace) -> rerun::Transform3D {
+    let s = 1.0
+        / (ws.max.x - ws.min.x)
+            .max(ws.max.y - ws.min.y)
+            .max(f64::MIN_POSITIVE);
+    let (cx, cy) = (0.5 * (ws.min.x + ws.max.x), 0.5 * (ws.min.y + ws.max.y));
+    rerun::Transform3D::from_translation_scale(
+        [(-cx * s) as f32, (-cy * s) as f32, 0.0],
+        rerun::Scale3D::from([s as f32, s as f32, 1.0]),
+    )
+}
+
+fn on(z: f32) -> impl Fn([f32; 2]) -> [f32; 3] {
+    move |p| lift(p, z)
+}
+
+fn strip_on(z: f32, s: Vec<[f32; 2]>) -> Vec<[f32; 3]> {
+    s.into_iter().map(on(z)).collect()
 }
 
 /// Logs the scene every strategy shares, once per recording.
@@ -218,12 +296,13 @@ fn log_shared(
     header: &RecordingHeader,
 ) -> Result<(), rerun::RecordingStreamError> {
     let ws = scene.workspace;
-    rec.log_static("world", &y_up())?;
+    rec.log_static("world", &world_transform(ws))?;
     let (min, max) = (xy(&ws.min), xy(&ws.max));
     let thin = rerun::Radius::new_ui_points(0.75);
+    let z = Layer::Workspace.z();
     rec.log_static(
         "world/workspace/bounds",
-        &rerun::LineStrips2D::new([[min, [max[0], min[1]], max, [min[0], max[1]], min]])
+        &rerun::LineStrips3D::new([[min, [max[0], min[1]], max, [min[0], max[1]], min].map(on(z))])
             .with_colors([palette::BOUNDS])
             .with_radii([thin]),
     )?;
@@ -240,7 +319,7 @@ fn log_shared(
     }
     rec.log_static(
         "world/workspace/obstacles",
-        &rerun::LineStrips2D::new(strips)
+        &rerun::LineStrips3D::new(strips.into_iter().map(|s| strip_on(z, s)))
             .with_colors([palette::OBSTACLE])
             .with_radii([rerun::Radius::new_ui_points(1.0)])
             .with_labels(labels)
@@ -248,7 +327,7 @@ fn log_shared(
     )?;
     rec.log_static(
         "world/workspace/regions",
-        &rerun::LineStrips2D::new(ws.regions.iter().map(|r| closed(&r.polygon)))
+        &rerun::LineStrips3D::new(ws.regions.iter().map(|r| strip_on(z, closed(&r.polygon))))
             .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
             .with_radii([rerun::Radius::new_ui_points(1.5)])
             .with_labels(ws.regions.iter().map(|r| r.label.clone()))
@@ -268,25 +347,28 @@ fn log_shared(
     };
     rec.log_static(
         "world/workspace/region_labels",
-        &rerun::Points2D::new(ws.regions.iter().map(label_at))
-            .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
-            .with_radii([rerun::Radius::new_ui_points(2.0)])
-            .with_labels(ws.regions.iter().map(|r| r.label.clone()))
-            .with_show_labels(true),
+        &rerun::Points3D::new(
+            ws.regions
+                .iter()
+                .map(|r| lift(label_at(r), Layer::Markers.z())),
+        )
+        .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
+        .with_radii([rerun::Radius::new_ui_points(2.0)])
+        .with_labels(ws.regions.iter().map(|r| r.label.clone()))
+        .with_show_labels(true),
     )?;
     rec.log_static(
         "world/workspace/start",
-        &rerun::Points2D::new([xy(&ws.start)])
+        &rerun::Points3D::new([lift(xy(&ws.start), Layer::Start.z())])
             .with_colors([palette::START])
-            .with_radii([rerun::Radius::new_ui_points(6.0)])
-            .with_draw_order(45.0),
+            .with_radii([rerun::Radius::new_ui_points(6.0)]),
     )?;
     // The start's label a little below it, so that the labels of markers at
     // the start (x_nearest, q_closest in the first iterations) do not cover it.
     let below = Point::new(ws.start.x, ws.start.y - 0.035 * width);
     rec.log_static(
         "world/workspace/start/label",
-        &rerun::Points2D::new([xy(&below)])
+        &rerun::Points3D::new([lift(xy(&below), Layer::Markers.z())])
             .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(0.1)])
             .with_labels(["start"])
@@ -413,7 +495,7 @@ pub(crate) fn log_strategy_static(
     prefix: &str,
     scene: &SceneRef<'_>,
 ) -> Result<(), rerun::RecordingStreamError> {
-    rec.log_static(format!("{prefix}/world"), &y_up())?;
+    rec.log_static(format!("{prefix}/world"), &world_transform(scene.workspace))?;
     // Tree nodes and edges carry their automaton state as a class id: this
     // context gives each state its colour and its name (shown on hover).
     let names = &scene.automaton.buchi().names;

@@ -39,18 +39,23 @@ pub(crate) type Extent = [[f64; 2]; 2];
 /// `Eye::DEFAULT_FOV_Y`).
 const FOV_Y_DEGREES: f64 = 55.0;
 
-/// The camera of a workspace view: above the workspace's centre (the views'
-/// origin, where the `world` transform puts it, its larger side 1 long),
-/// looking down, y up, high enough to show the workspace and the margin in
-/// a view at least as wide as it is tall. Returns (position, look target).
+/// The camera of a workspace view: above the workspace's centre (the views
+/// show the `world` transform's space, where the workspace's larger side is
+/// 1 long), looking down, y up, high enough to show the workspace and the
+/// margin in a view at least as wide as it is tall. Returns (position, look
+/// target).
 pub(crate) fn camera(extent: &Extent) -> ([f32; 3], [f32; 3]) {
     let [min, max] = *extent;
     let (w, h) = (max[0] - min[0], max[1] - min[1]);
-    let side = w.max(h).max(f64::MIN_POSITIVE);
+    let s = super::scene::view_scale(w, h);
     // Half the width and height to show, in the views' units.
-    let half = (0.5 * w / side).max(0.5 * h / side) + VIEW_MARGIN;
+    let half = (0.5 * w * s).max(0.5 * h * s) + VIEW_MARGIN;
     let height = half / (0.5 * FOV_Y_DEGREES.to_radians()).tan();
-    ([0.0, 0.0, height as f32], [0.0, 0.0, 0.0])
+    let (cx, cy) = (
+        (0.5 * (min[0] + max[0]) * s) as f32,
+        (0.5 * (min[1] + max[1]) * s) as f32,
+    );
+    ([cx, cy, height as f32], [cx, cy, 0.0])
 }
 
 /// A strategy's workspace view, and its blueprint path (for its properties).
@@ -365,14 +370,15 @@ mod tests {
     #[test]
     fn the_camera_frames_the_workspace_and_its_margin() {
         let tan = (0.5 * FOV_Y_DEGREES.to_radians()).tan();
-        // The unit square: half of it plus the margin, at 55 degrees.
+        // The unit square: above its centre, half of it plus the margin at 55 degrees.
         let (eye, target) = camera(&[[0.0, 0.0], [1.0, 1.0]]);
-        assert_eq!(target, [0.0, 0.0, 0.0]);
-        assert_eq!((eye[0], eye[1]), (0.0, 0.0));
+        assert_eq!(target, [0.5, 0.5, 0.0]);
+        assert_eq!((eye[0], eye[1]), (0.5, 0.5));
         assert!((eye[2] as f64 * tan - 0.54).abs() < 1e-6, "{eye:?}");
         // Any size and place: the views' units make the larger side 1.
-        let (wide, _) = camera(&[[-40.0, 10.0], [160.0, 60.0]]);
+        let (wide, target) = camera(&[[-40.0, 10.0], [160.0, 60.0]]);
         assert!((wide[2] - eye[2]).abs() < 1e-6, "{wide:?}");
+        assert!((target[0] - 0.3).abs() < 1e-6 && (target[1] - 0.175).abs() < 1e-6);
         let (tall, _) = camera(&[[0.0, 0.0], [0.5, 2.0]]);
         assert!((tall[2] - eye[2]).abs() < 1e-6, "{tall:?}");
     }

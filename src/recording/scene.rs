@@ -225,11 +225,14 @@ pub(crate) enum Layer {
 }
 
 /// The height between two layers, in the view's units (the workspace's
-/// larger side is 1 there, see [`world_transform`]). Small enough that the
-/// top layer is drawn at most 0.05% larger than the bottom one by the
-/// perspective (the camera is about one workspace above it), large enough
-/// for WebGL's depth buffer to keep the layers apart.
-pub(crate) const LAYER_STEP: f32 = 5e-5;
+/// larger side is 1 there, see [`world_transform`]). The camera is about 1.04
+/// above the workspace: the top layer (9 steps up) is drawn about 0.1% larger
+/// than the bottom one, under half a pixel at the edge of a 1000-pixel view
+/// as the recording opens. The viewer draws 3D points and lines as
+/// billboards facing the camera, tilted off the view's centre: a marker or a
+/// thick line can dip partly under a thin line a layer below it; higher
+/// steps would make that rarer and the size difference larger.
+pub(crate) const LAYER_STEP: f32 = 1.2e-4;
 
 impl Layer {
     /// The layer's height.
@@ -249,20 +252,18 @@ pub(crate) fn lift(p: [f32; 2], z: f32) -> [f32; 3] {
     [p[0], p[1], z]
 }
 
-/// The transform of a `world` subtree: workspace coordinates (y up), moved so
-/// that the workspace's centre is the view's origin and scaled so that its
-/// larger side is 1 (z, the layers' heights, is not scaled). Hovered values
-/// stay in workspace coordinates.
+/// The transform of a `world` subtree: workspace coordinates (y up), scaled
+/// so that the workspace's larger side is 1 (z, the layers' heights, is not
+/// scaled). A unit-square workspace is not changed at all, so the viewer's
+/// hover positions are workspace coordinates there.
 pub(crate) fn world_transform(ws: &Workspace) -> rerun::Transform3D {
-    let s = 1.0
-        / (ws.max.x - ws.min.x)
-            .max(ws.max.y - ws.min.y)
-            .max(f64::MIN_POSITIVE);
-    let (cx, cy) = (0.5 * (ws.min.x + ws.max.x), 0.5 * (ws.min.y + ws.max.y));
-    rerun::Transform3D::from_translation_scale(
-        [(-cx * s) as f32, (-cy * s) as f32, 0.0],
-        rerun::Scale3D::from([s as f32, s as f32, 1.0]),
-    )
+    let s = view_scale(ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+    rerun::Transform3D::from_scale([s as f32, s as f32, 1.0])
+}
+
+/// The scale of a workspace `w` wide and `h` high in the views: its larger side is 1.
+pub(crate) fn view_scale(w: f64, h: f64) -> f64 {
+    1.0 / w.max(h).max(f64::MIN_POSITIVE)
 }
 
 fn on(z: f32) -> impl Fn([f32; 2]) -> [f32; 3] {

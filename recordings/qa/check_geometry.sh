@@ -20,18 +20,21 @@ qa="${QA_DIR:-$root/qa}"
 wait_s="${WAIT_S:-25}"
 failed=0
 
-shoot() { # RECORDING PICTURE_PREFIX
-    rerun "$1" --serve-web --bind 127.0.0.1 --port 9876 --web-viewer-port 9090 \
+shoot() { # RECORDING PICTURE_PREFIX [WHEN...] (default: end; see screenshot.mjs)
+    local rrd="$1" prefix="$2"
+    shift 2
+    rerun "$rrd" --serve-web --bind 127.0.0.1 --port 9876 --web-viewer-port 9090 \
         >"$out/serve.log" 2>&1 &
     local pid=$!
     sleep 4
-    (cd "$qa" && node "$root/recordings/qa/screenshot.mjs" "$2" "$wait_s" end) >/dev/null 2>&1 || true
+    (cd "$qa" && node "$root/recordings/qa/screenshot.mjs" "$prefix" "$wait_s" "${@:-end}") \
+        >/dev/null 2>&1 || true
     # `rerun` may be a launcher whose viewer is a child: stop both.
     pkill -f -- "--serve-web --bind 127.0.0.1 --port 9876" 2>/dev/null || true
     wait "$pid" 2>/dev/null || true
     sleep 2
-    if [[ ! -f "$2-end.png" ]]; then
-        echo "no picture of $1 (see $out/serve.log)"
+    if [[ ! -f "$prefix-end.png" ]]; then
+        echo "no picture of $rrd (see $out/serve.log)"
         failed=1
         return 1
     fi
@@ -50,15 +53,22 @@ for kind in 2d 3d; do
 done
 
 # The workspace views' columns in the 1600 x 1000 page: one strategy takes
-# the left 3/5; a comparison one column per strategy.
+# the left 3/5; a comparison one column per strategy. The start is measured
+# as the recording opens (nothing covers it), the goals at the end (where
+# the finished trees are grey: no yellow state colour passes for a goal).
 check() { # RECORDING START_X START_Y X0:X1...
-    local rrd="$1" sx="$2" sy="$3" name
+    local rrd="$1" sx="$2" sy="$3" name rc
     shift 3
     name="$(basename "$rrd" .rrd)"
-    shoot "$root/$rrd" "$out/$name" || return 0
+    shoot "$root/$rrd" "$out/$name" start end || return 0
     for span in "$@"; do
-        python3 "$root/recordings/qa/lines_up.py" inside "$out/$name-end.png" "${span%:*}" "${span#*:}" "$sx" "$sy" ||
-            failed=1
+        python3 "$root/recordings/qa/lines_up.py" inside "$out/$name-start.png" \
+            "${span%:*}" "${span#*:}" "$sx" "$sy" || failed=1
+        rc=0
+        python3 "$root/recordings/qa/lines_up.py" inside "$out/$name-end.png" \
+            "${span%:*}" "${span#*:}" || rc=$?
+        # 2: every goal covered by the plan (nothing to measure there).
+        [[ $rc == 0 || $rc == 2 ]] || failed=1
     done
 }
 check recordings/case_study_biased.rrd 0.1 0.1 0:955

@@ -6,15 +6,16 @@
         middle row. One square (every entity drawn at the same place) is a
         band of a few pixels; fails above MAX_BAND.
 
-    python3 recordings/qa/lines_up.py inside IMAGE X0 X1 SX SY
+    python3 recordings/qa/lines_up.py inside IMAGE X0 X1 [SX SY]
         A workspace view between columns X0 and X1 of the picture: finds the
-        workspace's bounds (grey lines), the start (the green disc) and the
-        goal markers (gold discs); fails when the start's centre is more than
-        MAX_OUTSIDE pixels from where it belongs (SX, SY: its place as
-        fractions of the workspace's width and height), or a goal's centre
-        lies outside the bounds by more than MAX_OUTSIDE pixels (every goal
-        is a tree node, inside the workspace). A view whose goals are all
-        covered (by the plan) is measured by its start alone.
+        workspace's bounds (grey lines) and the goal markers (gold discs);
+        fails when a goal's centre lies outside the bounds by more than
+        MAX_OUTSIDE pixels (every goal is a tree node, inside the
+        workspace). With SX SY (the start's place, as fractions of the
+        workspace's width and height), also finds the start (the green disc)
+        and fails when its centre is more than MAX_OUTSIDE pixels from there:
+        use a picture where nothing covers the start (iteration 0), since a
+        covered disc's visible part has another centre.
 
 Exit code 0: lines up; 1: does not; 2: the picture is not what was expected.
 Needs Pillow (`pip install pillow`).
@@ -109,7 +110,7 @@ def blobs(px, w, h, x0, x1, color, tol):
     return out
 
 
-def inside(path, x0, x1, sx, sy):
+def inside(path, x0, x1, start=None):
     im = Image.open(path).convert("RGB")
     w, h = im.size
     px = im.load()
@@ -147,20 +148,26 @@ def inside(path, x0, x1, sx, sy):
             continue  # anti-aliasing specks
         goals += 1
         worst = max(worst, left - cx, cx - right, top - cy, cy - bottom)
-    starts = [b for b in blobs(px, w, h, x0, x1, START, 30) if b[2] >= 20]
-    if not starts:
-        print(f"{path}: no start marker between columns {x0} and {x1}")
-        return 2
-    cx, cy, _ = max(starts, key=lambda b: b[2])
-    ex, ey = left + sx * (right - left), bottom - sy * (bottom - top)
-    start_off = max(abs(cx - ex), abs(cy - ey))
+    start_text = ""
+    start_off = 0.0
+    if start is not None:
+        starts = [b for b in blobs(px, w, h, x0, x1, START, 30) if b[2] >= 20]
+        if not starts:
+            print(f"{path}: no start marker between columns {x0} and {x1}")
+            return 2
+        cx, cy, _ = max(starts, key=lambda b: b[2])
+        ex, ey = left + start[0] * (right - left), bottom - start[1] * (bottom - top)
+        start_off = max(abs(cx - ex), abs(cy - ey))
+        start_text = f"start {start_off:.1f} px from its place; "
     ok = worst <= MAX_OUTSIDE and start_off <= MAX_OUTSIDE
     print(
         f"{path}: bounds x {left:.1f}..{right:.1f}, y {top:.1f}..{bottom:.1f}; "
-        f"start {start_off:.1f} px from its place; {goals} goal marker(s), "
-        f"the farthest {worst:.1f} px outside: "
+        f"{start_text}{goals} goal marker(s), the farthest {worst:.1f} px outside: "
         + ("lines up" if ok else "does not line up")
     )
+    if start is None and goals == 0:
+        print("  (nothing to measure)")
+        return 2
     return 0 if ok else 1
 
 
@@ -168,7 +175,9 @@ def main(argv):
     if len(argv) >= 3 and argv[1] == "squares":
         return squares(argv[2])
     if len(argv) >= 7 and argv[1] == "inside":
-        return inside(argv[2], int(argv[3]), int(argv[4]), float(argv[5]), float(argv[6]))
+        return inside(argv[2], int(argv[3]), int(argv[4]), (float(argv[5]), float(argv[6])))
+    if len(argv) >= 5 and argv[1] == "inside":
+        return inside(argv[2], int(argv[3]), int(argv[4]))
     print(__doc__)
     return 2
 

@@ -314,9 +314,8 @@ pub(crate) fn send(
         .enabled(true)
         .memory()?;
     extra.set_time_sequence("blueprint", 0);
-    // The workspace views: the camera above the workspace, no grid, the
-    // palette's background.
-    let bg = super::palette::BACKGROUND;
+    // The workspace views: the camera above the workspace, no grid, a plain
+    // background in the theme's colour (as a 2D view's).
     for view in &props.workspaces {
         if let Some(extent) = extent {
             let (position, target) = camera(extent);
@@ -335,9 +334,7 @@ pub(crate) fn send(
         )?;
         extra.log(
             view.join(&EntityPath::from("Background")),
-            &Background::new(BackgroundKind::SolidColor).with_color(
-                rerun::Color::from_unmultiplied_rgba(bg[0], bg[1], bg[2], bg[3]),
-            ),
+            &Background::new(BackgroundKind::SolidColor),
         )?;
     }
     // The plots' x axes are linked (zooming or panning one moves all: one

@@ -8,25 +8,29 @@
 //! Everything a strategy logs lives in one subtree named after it (`<S>` below:
 //! `uniform`, `biased`, `nn`), so that `nngtl compare` puts several strategies in
 //! one recording. Spatial entities live under a `world` entity whose transform
-//! flips the y axis (Rerun's 2D views point y down; the workspace points it up):
-//! positions are logged in workspace coordinates.
+//! scales the workspace so that its larger side is 1: positions are logged in
+//! workspace coordinates (x, y) and on a layer (z, `scene::Layer`: heatmap,
+//! finished trees, workspace, tree, goals, the iteration's lines and markers,
+//! plans, start, bottom to top). The workspace views are 3D views looking
+//! straight down (`blueprint`): the viewer gives 2D drawings a depth offset
+//! per entity, which shifts them on WebGL, and 3D drawings none.
 //!
 //! | entity | archetypes | when |
 //! |---|---|---|
-//! | `world`, `<S>/world` | `Transform3D` (y up); `<S>/world` also `AnnotationContext` (state id -> name, colour) | static |
-//! | `world/workspace/{bounds,obstacles,regions,region_labels,start,start/label}` | `LineStrips2D` (obstacles hatched), `Points2D` (labels) | static |
+//! | `world`, `<S>/world` | `Transform3D` (the workspace's larger side 1); `<S>/world` also `AnnotationContext` (state id -> name, colour) | static |
+//! | `world/workspace/{bounds,obstacles,regions,region_labels,start,start/label}` | `LineStrips3D` (obstacles hatched), `Points3D` (labels) | static |
 //! | `task/{description,formula,scenario}` | `TextDocument` (Markdown; the description links to entities with `recording://`) | static |
 //! | `meta/recording`, `meta/runs/<S>`, `meta/runs/<S>/result` | `AnyValues`: scenario text, JSON, planner TOML, exact plan | static |
 //! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here | every [`FLUSH_SECONDS`] |
 //! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, StateNet's colours, over time |
 //! | `<S>/world/tree` | `AnyValues` (`phase`): which tree the growing tree's entities show | at each tree start |
-//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips2D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
-//! | `<S>/world/goals/<k>` | `Points2D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
+//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips3D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
+//! | `<S>/world/goals/<k>` | `Points3D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
 //! | `<S>/world/finished/{tree,goals}` | the same, for every finished tree of the run (plus `phase` in `node`), light grey (static colour), below the growing tree | once per iteration in which a tree finishes (or resumes) |
-//! | `<S>/world/iteration/points` | `Points2D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint | every iteration; `Clear` at the end of each tree and of the run |
-//! | `<S>/world/iteration/lines` | `LineStrips2D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
-//! | `<S>/world/plan/{best,final}` | `LineStrips2D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
-//! | `<S>/world/nn/heatmap` | `Image` placed on the workspace by its `Transform3D` | when the NN strategy predicts |
+//! | `<S>/world/iteration/points` | `Points3D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint | every iteration; `Clear` at the end of each tree and of the run |
+//! | `<S>/world/iteration/lines` | `LineStrips3D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
+//! | `<S>/world/plan/{best,final}` | `LineStrips3D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
+//! | `<S>/world/nn/heatmap` | `Mesh3D`: a rectangle on the workspace, PathNet's heatmap as its texture (blended onto the background: meshes are drawn opaque) | when the NN strategy predicts |
 //! | `<S>/nn/state_probabilities` | `BarChart` | when the NN strategy predicts |
 //! | `<S>/log` | `TextLog`: one headline per iteration (why the sample was drawn, what it added or why nothing) | every iteration, and on events |
 //! | `<S>/why` | `TextDocument` (Markdown): the iteration step by step, with numbers and meanings | every iteration |
@@ -40,10 +44,9 @@
 //! every workspace view on the workspace (see `blueprint::send`); a recording
 //! that never logs a scene gets it at [`Recording::finish`].
 //!
-//! `<phase>` (the `phase` values) is `prefix` or `suffix_<k>`. A 2D view holds
-//! few entities whatever the number of trees (see `recordings/README.md`,
-//! "Entities per view": the viewer offsets every entity's depth, which
-//! shifts drawings on WebGL). Every temporal entity is on the
+//! `<phase>` (the `phase` values) is `prefix` or `suffix_<k>`. A workspace
+//! view draws no 2D entity, and few entities whatever the number of trees
+//! (see `recordings/README.md`, "Entities per view"). Every temporal entity is on the
 //! sequence timeline [`TIMELINE`] (`iteration`, the planner's global counter);
 //! no wall-clock timeline is logged.
 //!

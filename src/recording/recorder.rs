@@ -791,9 +791,8 @@ impl RerunRecorder {
     /// A finished tree leaves the growing tree's entities (they are cleared
     /// for the next tree) and joins the run's finished trees: one entity
     /// (`<S>/world/finished/tree`, their goals `.../finished/goals`), drawn
-    /// faded and below the growing tree. A 2D view so holds few entities
-    /// whatever the number of trees: the viewer gives every entity its own
-    /// depth offset, which on WebGL shifts what is drawn (rerun-io/rerun#4787).
+    /// faded and below the growing tree. A view so holds few entities
+    /// whatever the number of trees.
     /// Logs the finished trees' nodes once per finished tree.
     fn collapse_tree(&mut self, t: &TreeLog, tree: &Tree) {
         for base in [&t.base, &t.goals_base] {

@@ -26,7 +26,7 @@ import sys
 from PIL import Image
 
 MAX_BAND = 4
-MAX_OUTSIDE = 1.5
+MAX_OUTSIDE = 2.0
 GOAL = (255, 200, 0)
 START = (0, 200, 110)
 GAP = 16

@@ -80,6 +80,7 @@
 //! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `nn`, `sampling`, `planner`; it knows strategies only as `Strategy` values and decisions only through `Decision::headline`, `details`, `sketch` and `data` (the README's code map; `tests/structure.rs` checks it).
 
 mod blueprint;
+mod labels;
 mod metadata;
 pub mod palette;
 pub mod png;

@@ -15,6 +15,7 @@ use rerun::{
     ComponentDescriptor, EntityPath, Loggable as _, RecordingStream, SerializedComponentBatch,
 };
 
+use super::labels::Placer;
 use super::metadata::{self, RecordedPlan, RunOutcome};
 use super::palette::{self, state_color};
 use super::scene::{self, Layer, SceneRef, lift, xy};
@@ -344,6 +345,10 @@ struct SceneInfo {
     /// The problem's length scale: S-6's distances are fractions of it.
     length_scale: f64,
     num_states: usize,
+    /// The workspace's own labels (regions, start): anchors and texts.
+    static_labels: Vec<([f32; 2], String)>,
+    /// Workspace units per pixel of a workspace view as the recording opens.
+    label_px: f32,
 }
 
 /// Cached Arrow pieces of the tree's columns.
@@ -479,6 +484,8 @@ const STATE_RADIUS: f32 = 10.0;
 const MS_WINDOW: u32 = 10;
 /// Radius of the iteration's first marker (`x_rand`), in UI points.
 const MARKER_RADIUS: f32 = 5.0;
+/// The radius of the point a moved label sits on (too small to see).
+const LABEL_ANCHOR_RADIUS: f32 = 0.1;
 /// Width of the iteration's lines (steering, S-5, new edges), in UI points.
 const STRIP_RADIUS: f32 = 1.2;
 /// Width of rewired edges: thicker than the tree's (0.6) and the other lines.
@@ -581,6 +588,8 @@ impl RerunRecorder {
             heading_sd: scene.config.heading_sd,
             length_scale: scene.length_scale,
             num_states: scene.automaton.num_states(),
+            static_labels: scene::static_labels(ws),
+            label_px: blueprint_px(ws, self.shared.header.strategies.len()),
         };
         self.overlay.merge_distance = (0.012 * self.scene.width) as f32;
         if self.begun {
@@ -700,6 +709,35 @@ impl RerunRecorder {
             )],
         );
         self.ok(r);
+    }
+
+    /// Moves the labels of the iteration's markers that would print over
+    /// another label (or a marker, or a region's label) to a free place
+    /// nearby: the label then sits on a tiny point of its own, in the
+    /// marker's colour (see `labels`).
+    fn place_labels(&mut self) {
+        let o = &mut self.overlay;
+        let discs: Vec<([f32; 2], f32)> = o
+            .points
+            .iter()
+            .copied()
+            .zip(o.point_radii.iter().copied())
+            .collect();
+        let mut placer = Placer::new(self.scene.label_px, &self.scene.static_labels, &discs);
+        for i in 0..o.points.len() {
+            if o.point_labels[i].is_empty() {
+                continue;
+            }
+            let (p, r) = (o.points[i], o.point_radii[i]);
+            let at = placer.place(p, r, &o.point_labels[i]);
+            if at != p {
+                let label = std::mem::take(&mut o.point_labels[i]);
+                o.points.push(at);
+                o.point_colors.push(o.point_colors[i]);
+                o.point_radii.push(LABEL_ANCHOR_RADIUS);
+                o.point_labels.push(label);
+            }
+        }
     }
 
     fn state_name(&self, q: usize) -> &str {
@@ -1249,6 +1287,16 @@ impl Sketch for OverlaySketch<'_> {
     }
 }
 
+/// Workspace units per pixel of a workspace view at 1600 x 1000 as the
+/// recording opens: the view shows the workspace and its margins
+/// (`blueprint::VIEW_MARGIN`) over its height, about 920 pixels when it is
+/// the only one, 460 in a comparison.
+fn blueprint_px(ws: &crate::workspace::Workspace, views: usize) -> f32 {
+    let side = (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y);
+    let height_px = if views > 1 { 460.0 } else { 920.0 };
+    ((1.0 + 2.0 * super::blueprint::VIEW_MARGIN) * side / height_px) as f32
+}
+
 /// Radii in UI points: one value for all when they are equal (fewer bytes).
 fn splat_or_each(radii: &[f32]) -> Vec<rerun::Radius> {
     match radii {
@@ -1590,6 +1638,7 @@ impl Observer for RerunRecorder {
         }
         self.flush_tree(ev.tree);
         self.explain_outcome(&ev.outcome);
+        self.place_labels();
         let o = &self.overlay;
         let r = self.rec.log(
             self.paths.points.clone(),

@@ -266,6 +266,39 @@ pub(crate) fn view_scale(w: f64, h: f64) -> f64 {
     1.0 / w.max(h).max(f64::MIN_POSITIVE)
 }
 
+/// Where a region's label is anchored: near the top of the region, not at
+/// its centre (x^L, the centre, and its label have the centre to themselves).
+pub(crate) fn region_label_at(r: &crate::workspace::Region) -> [f32; 2] {
+    let c = centroid(&r.polygon);
+    let top = r
+        .polygon
+        .vertices
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::MIN, f64::max);
+    xy(&Point::new(c.x, top - 0.25 * (top - c.y)))
+}
+
+/// Where the start's label is anchored: a little below the start, so that
+/// the labels of markers at the start (x_nearest, q_closest in the first
+/// iterations) do not cover it.
+pub(crate) fn start_label_at(ws: &Workspace) -> [f32; 2] {
+    let width = (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y);
+    xy(&Point::new(ws.start.x, ws.start.y - 0.035 * width))
+}
+
+/// The labels the workspace always shows (the regions', the start's): their
+/// anchors and texts, which the iteration's labels keep clear of.
+pub(crate) fn static_labels(ws: &Workspace) -> Vec<([f32; 2], String)> {
+    let mut v: Vec<([f32; 2], String)> = ws
+        .regions
+        .iter()
+        .map(|r| (region_label_at(r), r.label.clone()))
+        .collect();
+    v.push((start_label_at(ws), "start".to_string()));
+    v
+}
+
 fn on(z: f32) -> impl Fn([f32; 2]) -> [f32; 3] {
     move |p| lift(p, z)
 }
@@ -334,24 +367,12 @@ fn log_shared(
             .with_labels(ws.regions.iter().map(|r| r.label.clone()))
             .with_show_labels(false),
     )?;
-    // Labels near the top of each region, not at its centre: x^L (the centre)
-    // and its label have the centre to themselves.
-    let label_at = |r: &crate::workspace::Region| {
-        let c = centroid(&r.polygon);
-        let top = r
-            .polygon
-            .vertices
-            .iter()
-            .map(|p| p.y)
-            .fold(f64::MIN, f64::max);
-        xy(&Point::new(c.x, top - 0.25 * (top - c.y)))
-    };
     rec.log_static(
         "world/workspace/region_labels",
         &rerun::Points3D::new(
             ws.regions
                 .iter()
-                .map(|r| lift(label_at(r), Layer::Markers.z())),
+                .map(|r| lift(region_label_at(r), Layer::Markers.z())),
         )
         .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
         .with_radii([rerun::Radius::new_ui_points(2.0)])
@@ -364,12 +385,9 @@ fn log_shared(
             .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(6.0)]),
     )?;
-    // The start's label a little below it, so that the labels of markers at
-    // the start (x_nearest, q_closest in the first iterations) do not cover it.
-    let below = Point::new(ws.start.x, ws.start.y - 0.035 * width);
     rec.log_static(
         "world/workspace/start/label",
-        &rerun::Points3D::new([lift(xy(&below), Layer::Markers.z())])
+        &rerun::Points3D::new([lift(start_label_at(ws), Layer::Markers.z())])
             .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(0.1)])
             .with_labels(["start"])

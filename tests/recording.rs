@@ -1696,3 +1696,135 @@ fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
         }
     }
 }
+
+/// The colours of an entity's instances at `at` (RGBA), and their labels
+/// (empty where none), from its `archetype`'s columns.
+fn colored_labels(
+    r: &RecordingReader,
+    entity: &str,
+    archetype: &str,
+    at: i64,
+) -> Vec<([u8; 4], String)> {
+    use re_chunk_store::external::arrow::array::{StringArray, UInt32Array};
+    let Some(colors) = r.latest(entity, &format!("{archetype}:colors"), Some(at)) else {
+        return Vec::new();
+    };
+    let colors = colors
+        .as_any()
+        .downcast_ref::<UInt32Array>()
+        .expect("colours are u32");
+    let labels = r.latest(entity, &format!("{archetype}:labels"), Some(at));
+    let labels = labels
+        .as_ref()
+        .and_then(|l| l.as_any().downcast_ref::<StringArray>().cloned());
+    (0..colors.len())
+        .map(|i| {
+            let c = colors.value(i).to_be_bytes();
+            let l = labels
+                .as_ref()
+                .filter(|l| i < l.len())
+                .map_or(String::new(), |l| l.value(i).to_string());
+            (c, l)
+        })
+        .collect()
+}
+
+/// The palette, read back from the shipped recordings: every marker, line,
+/// goal, plan, workspace part and strategy is drawn in its documented colour
+/// (`recordings/README.md`, "Palette"), at every iteration.
+#[test]
+fn the_palette_is_used_consistently() {
+    use nngtl::recording::palette as pal;
+    let role = |label: &str| -> Option<[u8; 4]> {
+        // A shared label (`x_nearest = q_closest`) is the first marker's.
+        let first = label.split(" = ").next().unwrap_or("");
+        Some(match first {
+            "x_rand" => pal::X_RAND,
+            "x_nearest" => pal::NEAREST,
+            "x_new" => pal::X_NEW,
+            "q_closest" => pal::Q_CLOSEST,
+            "x^L" | "waypoint" => pal::TARGET,
+            l if l.starts_with("steering") => pal::STEER,
+            l if l.starts_with("rewired: old") => pal::REWIRED_OLD,
+            l if l.starts_with("rewired: new") => pal::REWIRED_NEW,
+            _ => return None,
+        })
+    };
+    for (file, strategies) in [
+        ("case_study_biased", &["biased"][..]),
+        ("case_study_compare", &["uniform", "biased", "nn"][..]),
+    ] {
+        let r = RecordingReader::open(shipped(&format!("recordings/{file}.rrd"))).expect("decodes");
+        let last = r.last_iteration().expect("iterations");
+        let mut seen = BTreeSet::new();
+        for s in strategies {
+            for at in 0..=last {
+                for (entity, arch) in [
+                    (format!("{s}/world/iteration/points"), "Points3D"),
+                    (format!("{s}/world/iteration/lines"), "LineStrips3D"),
+                ] {
+                    for (c, label) in colored_labels(&r, &entity, arch, at) {
+                        if let Some(want) = role(&label) {
+                            assert_eq!(c, want, "{file} {entity} at {at}: {label}");
+                            seen.insert(label.split(" = ").next().unwrap_or("").to_string());
+                        } else if label.starts_with("new edge") {
+                            // A new edge is in its node's state colour.
+                            assert!(
+                                (0..64).any(|q| pal::state_color(q) == c),
+                                "{file} {entity} at {at}: new edge {c:?}"
+                            );
+                        }
+                    }
+                }
+                for (c, _) in colored_labels(&r, &format!("{s}/world/goals/0"), "Points3D", at) {
+                    assert_eq!(c, pal::GOAL, "{file} {s} goal at {at}");
+                }
+            }
+            let at = last;
+            let plan = colored_labels(&r, &format!("{s}/world/plan/final"), "LineStrips3D", at);
+            let plan: Vec<[u8; 4]> = plan.into_iter().map(|(c, _)| c).collect();
+            assert_eq!(
+                plan,
+                [pal::PLAN_PREFIX, pal::PLAN_SUFFIX],
+                "{file} {s} plan"
+            );
+            let finished =
+                colored_labels(&r, &format!("{s}/world/finished/tree"), "LineStrips3D", at);
+            assert!(
+                !finished.is_empty() && finished.iter().all(|(c, _)| *c == pal::FINISHED_TREE),
+                "{file} {s}: finished trees {finished:?}"
+            );
+            let series = colored_labels(&r, &format!("{s}/stats/tree_size"), "SeriesLines", at);
+            assert_eq!(
+                series.first().map(|x| x.0),
+                Some(pal::strategy(s)),
+                "{file} {s}: one colour per strategy"
+            );
+        }
+        for (entity, arch, want) in [
+            ("world/workspace/bounds", "LineStrips3D", pal::BOUNDS),
+            ("world/workspace/obstacles", "LineStrips3D", pal::OBSTACLE),
+            ("world/workspace/start", "Points3D", pal::START),
+        ] {
+            let got = colored_labels(&r, entity, arch, last);
+            assert!(
+                !got.is_empty() && got.iter().all(|(c, _)| *c == want),
+                "{file} {entity}: {got:?}"
+            );
+        }
+        // The roles the recordings show at all (each checked above).
+        for name in [
+            "x_rand",
+            "x_nearest",
+            "q_closest",
+            "x^L",
+            "steering toward x_rand",
+        ] {
+            assert!(
+                seen.iter()
+                    .any(|s| s.starts_with(name.split(' ').next().unwrap_or(name))),
+                "{file}: no {name} in {seen:?}"
+            );
+        }
+    }
+}

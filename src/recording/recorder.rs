@@ -443,7 +443,7 @@ pub struct RerunRecorder {
     /// Whether `finished` changed since it was last logged (it is logged
     /// once per iteration, when the time moves on or the run ends).
     finished_pending: bool,
-    /// Whether the finished trees' colour and draw order are logged.
+    /// Whether the finished trees' colour is logged.
     finished_styled: bool,
     /// The iteration the growing tree's entities were last logged at.
     tree_flushed_at: Option<u64>,

@@ -1828,3 +1828,108 @@ fn the_palette_is_used_consistently() {
         }
     }
 }
+
+/// Writes `lone-node.rrd` into `$NNGTL_QA_OUT` (default: the system's
+/// temporary folder) for the hover check of `recordings/README.md`: a
+/// synthetic run whose last node, #64 (parent: the root), sits alone in the
+/// first tail sub-bucket (`tree/open/0`) the iteration its bucket closes;
+/// one more iteration adds nothing, so that the iteration's "new edge" line
+/// is gone. Its edge runs from (0.1, 0.1) to (0.5, 0.8).
+#[test]
+#[ignore = "QA: NNGTL_QA_OUT=DIR cargo test --test recording lone_node -- --ignored"]
+fn make_lone_node_recording() {
+    let sc = scenario();
+    let aut = nngtl::buchi::PlanningAutomaton::new(case_study_buchi(), 0b1111).unwrap();
+    let scene = SceneRef {
+        name: &sc.name,
+        formula: &sc.formula,
+        workspace: &sc.workspace,
+        automaton: &aut,
+        config: &sc.planner,
+        length_scale: 1.0,
+    };
+    let dir = std::env::var_os("NNGTL_QA_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
+    let path = dir.join("lone-node.rrd");
+    let rec = Recording::save(&path, header(&["uniform"])).unwrap();
+    rec.log_scene(&scene);
+    let mut recorder = rec.recorder(spec("uniform", 0, first_feasible()));
+    recorder.begin(&scene);
+    let node = |p: Point, parent: Option<usize>, cost: f64| Node {
+        point: p,
+        state: 0,
+        letter: 0,
+        parent,
+        cost,
+    };
+    let root = node(Point::new(0.1, 0.1), None, 0.0);
+    let mut tree = Tree::new(root.clone(), sc.workspace.min, sc.workspace.max);
+    recorder.tree_started(&TreeStarted {
+        phase: Phase::Prefix,
+        iteration: 0,
+        root: &root,
+        cycle_state: None,
+        tree: &tree,
+        resumed: false,
+        goal_distance: Some(4),
+    });
+    let last = 64u64;
+    for it in 1..=last + 1 {
+        let id = it as usize;
+        let (p, parent) = match it {
+            64 => (Point::new(0.5, 0.8), 0),
+            65 => (Point::new(0.9, 0.9), 0),
+            _ => (
+                Point::new(0.05 + 0.013 * id as f64, 0.95 - 0.003 * id as f64),
+                id - 1,
+            ),
+        };
+        let sample = Sample {
+            point: p,
+            decision: Decision::Uniform,
+        };
+        recorder.sampled(&Sampled {
+            phase: Phase::Prefix,
+            iteration: it,
+            tree_iteration: it,
+            sample: &sample,
+            nearest: parent,
+            tree: &tree,
+            x_new: Some(p),
+        });
+        let outcome = if it <= last {
+            tree.add(node(p, Some(parent), id as f64));
+            recorder.node_added(&NodeAdded {
+                phase: Phase::Prefix,
+                iteration: it,
+                id,
+                node: tree.node(id),
+                parent_point: tree.node(parent).point,
+            });
+            Extension::Added {
+                nodes: 1,
+                rewired: 0,
+            }
+        } else {
+            Extension::Duplicate
+        };
+        let _ = recorder.iteration_done(&IterationDone {
+            phase: Phase::Prefix,
+            tree: &tree,
+            iteration: it,
+            outcome,
+            goal_distance: Some(3),
+            tree_size: tree.len(),
+            best_cost: None,
+            seconds: 0.0,
+        });
+    }
+    drop(recorder);
+    rec.finish().unwrap();
+    let r = RecordingReader::open(&path).unwrap();
+    assert_eq!(
+        r.latest_len("uniform/world/tree/open/0", "node", Some(last as i64 + 1)),
+        1,
+        "node #64 alone in the first tail sub-bucket"
+    );
+    println!("{}", path.display());
+}

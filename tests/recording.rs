@@ -844,20 +844,30 @@ fn compare_puts_strategies_side_by_side_in_one_recording() {
     }
 }
 
+/// The case study's scenario and automaton, for recordings of hand-made events.
+fn synthetic_parts() -> (Scenario, nngtl::buchi::PlanningAutomaton) {
+    let aut = nngtl::buchi::PlanningAutomaton::new(case_study_buchi(), 0b1111).unwrap();
+    (scenario(), aut)
+}
+
+/// The scene of [`synthetic_parts`], without a problem.
+fn synthetic_scene<'a>(sc: &'a Scenario, aut: &'a nngtl::buchi::PlanningAutomaton) -> SceneRef<'a> {
+    SceneRef {
+        name: &sc.name,
+        formula: &sc.formula,
+        workspace: &sc.workspace,
+        automaton: aut,
+        config: &sc.planner,
+        length_scale: 1.0,
+    }
+}
+
 #[test]
 fn synthetic_events_without_a_problem() {
     // The recorder against hand-made events: a rewire that lowers a subtree
     // spanning closed buckets and the open tail.
-    let sc = scenario();
-    let aut = nngtl::buchi::PlanningAutomaton::new(case_study_buchi(), 0b1111).unwrap();
-    let scene = SceneRef {
-        name: &sc.name,
-        formula: &sc.formula,
-        workspace: &sc.workspace,
-        automaton: &aut,
-        config: &sc.planner,
-        length_scale: 1.0,
-    };
+    let (sc, aut) = synthetic_parts();
+    let scene = synthetic_scene(&sc, &aut);
     let path = tmp("synthetic.rrd");
     let rec = Recording::save(&path, header(&["uniform"])).unwrap();
     rec.log_scene(&scene);
@@ -1838,16 +1848,8 @@ fn the_palette_is_used_consistently() {
 #[test]
 #[ignore = "QA: NNGTL_QA_OUT=DIR cargo test --test recording lone_node -- --ignored"]
 fn make_lone_node_recording() {
-    let sc = scenario();
-    let aut = nngtl::buchi::PlanningAutomaton::new(case_study_buchi(), 0b1111).unwrap();
-    let scene = SceneRef {
-        name: &sc.name,
-        formula: &sc.formula,
-        workspace: &sc.workspace,
-        automaton: &aut,
-        config: &sc.planner,
-        length_scale: 1.0,
-    };
+    let (sc, aut) = synthetic_parts();
+    let scene = synthetic_scene(&sc, &aut);
     let dir = std::env::var_os("NNGTL_QA_OUT").map_or_else(std::env::temp_dir, PathBuf::from);
     let path = dir.join("lone-node.rrd");
     let rec = Recording::save(&path, header(&["uniform"])).unwrap();

@@ -30,10 +30,10 @@ use nngtl::tree::Phase;
 use nngtl::tree::{Node, Tree};
 use nngtl::workspace::Point;
 
-use re_chunk_store::external::arrow::array::Array as _;
-use re_chunk_store::external::re_chunk::Chunk;
-use re_entity_db::EntityDb;
-use re_log_encoding::DecoderApp;
+use rerun::external::re_chunk_store::external::arrow::array::Array as _;
+use rerun::external::re_chunk_store::external::re_chunk::Chunk;
+use rerun::external::re_entity_db::EntityDb;
+use rerun::external::re_log_encoding::DecoderApp;
 
 // ---------------------------------------------------------------- fixtures
 
@@ -1381,7 +1381,7 @@ fn bench_bytes_by_entity() {
     let mut by: BTreeMap<String, (u64, u64, u64)> = BTreeMap::new();
     for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
         let msg = msg.unwrap();
-        let mut enc = re_log_encoding::Encoder::local().unwrap();
+        let mut enc = rerun::external::re_log_encoding::Encoder::local().unwrap();
         let b = enc.append(&msg).unwrap();
         let key = match &msg {
             rerun::log::LogMsg::ArrowMsg(s, a) if s.kind() == rerun::StoreKind::Recording => {
@@ -1715,7 +1715,7 @@ fn colored_labels(
     archetype: &str,
     at: i64,
 ) -> Vec<([u8; 4], String)> {
-    use re_chunk_store::external::arrow::array::{StringArray, UInt32Array};
+    use rerun::external::re_chunk_store::external::arrow::array::{StringArray, UInt32Array};
     let Some(colors) = r.latest(entity, &format!("{archetype}:colors"), Some(at)) else {
         return Vec::new();
     };

@@ -4,10 +4,8 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 
-use nngtl::planner::observer::{IterationDone, NodeAdded};
-use std::ops::ControlFlow;
-
-use nngtl::planner::{Budget, NoopObserver, Observer, Planner, Stop};
+use nngtl::planner::observer::{CONTINUE, Flow, IterationDone, NodeAdded};
+use nngtl::planner::{Budget, NoopObserver, Observer, Planner};
 use nngtl::problem::Scenario;
 use nngtl::problem::problem_of;
 use nngtl::sampling::Strategy;
@@ -20,12 +18,13 @@ struct Counter {
 }
 
 impl Observer for Counter {
-    fn node_added(&mut self, _: &NodeAdded<'_>) {
+    fn node_added(&mut self, _: &NodeAdded<'_>) -> Flow {
         self.nodes += 1;
+        CONTINUE
     }
-    fn iteration_done(&mut self, _: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, _: &IterationDone) -> Flow {
         self.iterations += 1;
-        ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
@@ -36,7 +35,7 @@ fn bench(c: &mut Criterion) {
             .expect("shipped scenario");
         let problem = problem_of(&sc, None).expect("problem");
         let budget = Budget::from_config(&problem.config);
-        for strategy in Strategy::MODEL_FREE {
+        for strategy in Strategy::model_free() {
             c.bench_function(&format!("plan/{name}/{strategy}/noop"), |b| {
                 let mut seed = 0;
                 b.iter(|| {
@@ -61,6 +60,7 @@ fn bench(c: &mut Criterion) {
 
 /// Both networks once (what the NN strategy pays per tree root): encoding
 /// included, on the case study, one thread (tract runs single-threaded).
+#[cfg(feature = "nn")]
 fn inference(c: &mut Criterion) {
     let root = env!("CARGO_MANIFEST_DIR");
     let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&format!("{root}/models")))
@@ -78,6 +78,10 @@ fn inference(c: &mut Criterion) {
         b.iter(|| models.predict(&problem, &start).expect("inference"))
     });
 }
+
+/// Without the `nn` feature there is nothing to time.
+#[cfg(not(feature = "nn"))]
+fn inference(_c: &mut Criterion) {}
 
 criterion_group! {
     name = benches;

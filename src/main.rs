@@ -1,5 +1,7 @@
 //! The `nngtl` command line: a thin layer over the library that turns errors
-//! into friendly messages and non-zero exits.
+//! into friendly messages and non-zero exits. One `*_cmd` function per
+//! subcommand; what needs the `rerun` feature lives in `cli/record.rs`
+//! (without it, `cli/no_record.rs` says which feature a command needs).
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -8,19 +10,23 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use nngtl::buchi::{self, TranslateOptions};
 use nngtl::check::check_plan;
-use nngtl::nn::ModelError;
+use nngtl::nn::{ModelError, ModelSource};
 use nngtl::plan::PlanFile;
-use nngtl::planner::{Budget, NoopObserver, PlanError, Planner};
-use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
-use nngtl::recording::png::{self, RenderOptions, TreeCollector};
-use nngtl::recording::{
-    LiveViewer, Recording, RecordingHeader, RunOutcome, RunSpec, read_metadata,
-};
+use nngtl::planner::{Budget, PlanError, Planner, Termination};
+use nngtl::problem::{Problem, Scenario, load_problem, problem_of};
 use nngtl::sampling::{Strategy, StrategyError, models_for};
 use nngtl::util::write_atomic;
 
+#[cfg(feature = "rerun")]
+#[path = "cli/record.rs"]
+mod record;
+#[cfg(not(feature = "rerun"))]
+#[path = "cli/no_record.rs"]
+mod record;
+
 /// `println!` that treats a closed pipe (e.g. `nngtl nba ... | head`) as the end
 /// of the output rather than a panic, and never stops the command.
+#[macro_export]
 macro_rules! out {
     ($($arg:tt)*) => {{
         use std::io::Write as _;
@@ -62,11 +68,17 @@ struct RunArgs {
     /// Keep growing each tree N more iterations after its first goal; return the cheapest plan.
     #[arg(long, default_value_t = 0)]
     refine: u64,
+    /// Stop the whole run (every tree together) after N iterations.
+    #[arg(long)]
+    max_total_iterations: Option<u64>,
 }
+
+/// Runs above this many iterations at most are announced before they start.
+const ANNOUNCE_ITERATIONS: u64 = 100_000;
 
 impl RunArgs {
     /// The budget of a problem, with these overrides.
-    fn budget(&self, problem: &nngtl::problem::Problem) -> Budget {
+    fn budget(&self, problem: &Problem) -> Budget {
         let mut budget = Budget::from_config(&problem.config);
         if let Some(n) = self.max_iterations {
             budget.max_iterations = n;
@@ -74,6 +86,58 @@ impl RunArgs {
         budget.refine = self.refine;
         budget
     }
+
+    /// The run's termination: `budget`, and `--max-total-iterations`.
+    fn termination(&self, budget: Budget) -> Termination {
+        let t = Termination::from(budget);
+        match self.max_total_iterations {
+            Some(n) => t.with_max_total_iterations(n),
+            None => t,
+        }
+    }
+}
+
+/// The most iterations a run of `budget` may take over all its trees: the
+/// prefix tree's, then each suffix tree's (the prefix tree may resume once
+/// per failed round of suffix trees; not counted).
+fn most_iterations(budget: Budget, problem: &Problem) -> u64 {
+    let suffix_trees = match budget.max_suffix_trees {
+        0 => problem.automaton.num_states().max(1) as u64,
+        n => n as u64,
+    };
+    let per_tree = budget.max_iterations.saturating_add(budget.refine);
+    per_tree.saturating_mul(suffix_trees.saturating_add(1))
+}
+
+/// Before a long run: how many iterations it may take (`runs` of them).
+fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) {
+    let most = most_iterations(budget, problem);
+    let most = run.max_total_iterations.map_or(most, |n| n.min(most));
+    if most.saturating_mul(runs as u64) > ANNOUNCE_ITERATIONS {
+        eprintln!(
+            "note: up to {most} iterations per run ({} per tree, {} suffix tree(s) at most{}); \
+             cap the whole run with --max-total-iterations N",
+            budget.max_iterations.saturating_add(budget.refine),
+            match budget.max_suffix_trees {
+                0 => "no limit: one per prefix goal".to_string(),
+                n => n.to_string(),
+            },
+            if budget.refine > 0 {
+                ", --refine counts in every tree"
+            } else {
+                ""
+            }
+        );
+    }
+}
+
+/// Where the networks come from.
+#[derive(clap::Args, Debug)]
+struct ModelArgs {
+    /// Directory of the neural-network models (NN strategy); default:
+    /// $NNGTL_MODELS, else the models embedded in this binary.
+    #[arg(long)]
+    models: Option<PathBuf>,
 }
 
 /// Where a recording goes.
@@ -90,87 +154,6 @@ struct RecordArgs {
     spawn: bool,
 }
 
-impl RecordArgs {
-    fn wanted(&self) -> bool {
-        self.record.is_some() || self.connect.is_some() || self.spawn
-    }
-
-    fn open(&self, header: RecordingHeader) -> Result<Option<Recording>, String> {
-        if !self.wanted() {
-            return Ok(None);
-        }
-        let live = match (&self.connect, self.spawn) {
-            (Some(url), _) => Some(LiveViewer::Connect((!url.is_empty()).then(|| url.clone()))),
-            (None, true) => Some(LiveViewer::Spawn),
-            (None, false) => None,
-        };
-        Recording::create(self.record.as_deref(), live.as_ref(), header)
-            .map(Some)
-            .map_err(|e| e.to_string())
-    }
-}
-
-fn header(
-    sc: &Scenario,
-    path: &Path,
-    strategies: &[Strategy],
-    automaton: Option<&Path>,
-    models: Option<&nngtl::nn::Models>,
-) -> Result<RecordingHeader, String> {
-    let mut h = RecordingHeader::new(
-        sc.name.clone(),
-        sc.source.clone(),
-        strategies.iter().copied(),
-    );
-    h.scenario_path = Some(path.display().to_string());
-    if let Some(m) = models {
-        h.model_hashes = m.hashes();
-    }
-    if let Some(a) = automaton {
-        h.automaton_source = Some(
-            std::fs::read_to_string(a).map_err(|e| format!("{}: cannot read: {e}", a.display()))?,
-        );
-    }
-    Ok(h)
-}
-
-fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
-    let Some(rec) = rec else { return Ok(()) };
-    let done = rec.finish().map_err(|e| format!("recording: {e}"))?;
-    if let Some(e) = done.live_error {
-        eprintln!("warning: the live viewer may have missed data: {e}");
-    }
-    if let (Some(path), false) = (done.path, quiet) {
-        out!(
-            "  recording written to {} (open it with `rerun {}`)",
-            path.display(),
-            path.display()
-        );
-    }
-    Ok(())
-}
-
-/// A recorder for one run, when there is a recording.
-fn recorder_for(
-    rec: Option<&Recording>,
-    strategy: Strategy,
-    seed: u64,
-    budget: Budget,
-) -> Option<nngtl::recording::RerunRecorder> {
-    rec.map(|r| {
-        r.recorder(RunSpec {
-            strategy,
-            seed,
-            budget,
-            command_line: Some(command_line()),
-        })
-    })
-}
-
-fn command_line() -> String {
-    std::env::args().collect::<Vec<_>>().join(" ")
-}
-
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Print the Büchi automaton of an LTL formula.
@@ -178,10 +161,24 @@ enum Command {
     /// Plan a path satisfying the scenario's task.
     Plan(PlanArgs),
     /// Run several strategies on one scenario into one recording, side by side.
+    #[cfg_attr(
+        not(feature = "rerun"),
+        command(
+            about = "Run several strategies into one recording (needs the `rerun` feature, off in this build)"
+        )
+    )]
     Compare(CompareArgs),
     /// Rerun the planner from what a recording holds and say whether it gets the same plan.
+    #[cfg_attr(
+        not(feature = "rerun"),
+        command(about = "Rerun a recording's runs (needs the `rerun` feature, off in this build)")
+    )]
     Reproduce(ReproduceArgs),
     /// Draw a recording's workspace, trees and plan into a PNG, without a viewer.
+    #[cfg_attr(
+        not(feature = "rerun"),
+        command(about = "Draw a recording (needs the `rerun` feature, off in this build)")
+    )]
     Render(RenderArgs),
     /// Validate a plan against its scenario (geometry and LTL semantics), independently of the planner.
     Check(CheckArgs),
@@ -191,8 +188,12 @@ enum Command {
     Optimum(OptimumArgs),
     /// Training data for the networks: `.npz` shards and a `manifest.json`.
     Dataset(DatasetArgs),
-    /// Model files: check that a models directory loads and runs in tract.
+    /// Model files: which models are used, and that they load and run in tract.
     #[command(subcommand)]
+    #[cfg_attr(
+        not(feature = "nn"),
+        command(about = "Model files (needs the `nn` feature, off in this build)")
+    )]
     Models(ModelsCommand),
     /// The paper's Table I on generated instances, against each instance's
     /// optimum; `bench merge` combines shards.
@@ -231,9 +232,8 @@ struct PlanArgs {
     /// Use this automaton (HOA v1, e.g. from Spot) instead of translating the formula.
     #[arg(long)]
     automaton: Option<PathBuf>,
-    /// Directory of the neural-network models (NN strategy).
-    #[arg(long, default_value = "models")]
-    models: PathBuf,
+    #[command(flatten)]
+    models: ModelArgs,
     #[command(flatten)]
     record: RecordArgs,
     /// Also draw the workspace, the trees and the plan into this PNG.
@@ -249,14 +249,15 @@ struct PlanArgs {
 struct CompareArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Strategies, comma separated.
-    #[arg(long, default_value = "uniform,biased,nn")]
-    strategies: String,
+    /// Strategies, comma separated (default: every strategy).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::ALL.to_vec())]
+    strategies: Vec<Strategy>,
     #[command(flatten)]
     run: RunArgs,
-    /// Directory of the neural-network models (NN strategy).
-    #[arg(long, default_value = "models")]
-    models: PathBuf,
+    /// Directory of the neural-network models (NN strategy); default:
+    /// $NNGTL_MODELS, else the models embedded in this binary.
+    #[arg(long)]
+    models: Option<PathBuf>,
     #[command(flatten)]
     record: RecordArgs,
 }
@@ -266,9 +267,10 @@ struct CompareArgs {
 struct ReproduceArgs {
     /// A recording written by `plan --record` or `compare` (an interrupted run's `.rrd.partial` too).
     recording: PathBuf,
-    /// Directory of the neural-network models (NN runs; their hashes must match the recording's).
-    #[arg(long, default_value = "models")]
-    models: PathBuf,
+    /// Directory of the neural-network models (NN runs; their hashes must
+    /// match the recording's); default: $NNGTL_MODELS, else the embedded models.
+    #[arg(long)]
+    models: Option<PathBuf>,
 }
 
 /// `nngtl render`: draw a recording's workspace, trees and plan into a PNG, without a viewer.
@@ -324,9 +326,9 @@ struct BenchArgs {
     /// Seed of the instances and of the planners.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Strategies, comma separated.
-    #[arg(long, default_value = "uniform,biased,nn")]
-    strategies: String,
+    /// Strategies, comma separated (default: every strategy).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::ALL.to_vec())]
+    strategies: Vec<Strategy>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
@@ -351,18 +353,17 @@ struct BenchArgs {
     /// Run one slice of the instances, I of N (instances k with k % N == I - 1).
     #[arg(long)]
     shard: Option<nngtl::util::Slice>,
-    /// Worker threads (default: every core). Results do not depend on it; times do.
-    #[arg(long)]
-    threads: Option<usize>,
-    /// Tree sizes at which to time iterations, e.g. 1000,10000,100000 (empty: skip).
-    #[arg(long, default_value = "")]
-    tree_sizes: String,
+    /// Worker threads (0: every core). Results do not depend on it; times do.
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Tree sizes at which to time iterations, e.g. 1000,10000,100000 (none: skip).
+    #[arg(long, value_delimiter = ',')]
+    tree_sizes: Vec<usize>,
     /// Output folder: bench.json, runs.csv, anytime.csv, summary.json, table.txt, plots.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
-    /// Directory of the neural-network models (NN strategy).
-    #[arg(long, default_value = "models")]
-    models: PathBuf,
+    #[command(flatten)]
+    models: ModelArgs,
 }
 
 /// `nngtl bench ...` subcommands.
@@ -382,47 +383,13 @@ enum BenchAction {
 /// `nngtl models ...`.
 #[derive(Subcommand, Debug)]
 enum ModelsCommand {
-    /// Load PathNet and StateNet of DIR with tract, check their inputs and
-    /// outputs, and run both once on a built-in scenario.
+    /// Say which models are used (DIR, else $NNGTL_MODELS, else the ones
+    /// embedded in this binary), load PathNet and StateNet with tract, check
+    /// their inputs and outputs, and run both once on a built-in scenario.
     Check {
         /// The models directory.
-        #[arg(default_value = "models")]
-        dir: PathBuf,
+        dir: Option<PathBuf>,
     },
-}
-
-fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
-    let ModelsCommand::Check { dir } = c;
-    let models = nngtl::nn::Models::load(&dir).map_err(|e| e.to_string())?;
-    let sc = Scenario::from_toml_str(
-        include_str!("../scenarios/case_study.toml"),
-        "case_study.toml",
-    )
-    .map_err(|e| e.to_string())?;
-    let problem = problem_of(&sc, None).map_err(|e| e.to_string())?;
-    let p = models
-        .predict(&problem, &problem.workspace.start)
-        .map_err(|e| e.to_string())?;
-    let finite = p.heatmap.iter().chain(&p.state_prob).all(|v| v.is_finite());
-    if !finite {
-        return Err(format!(
-            "{}: the models output non-finite values",
-            dir.display()
-        ));
-    }
-    for (file, hash) in models.hashes() {
-        out!("{}: sha256 {hash}", dir.join(file).display());
-    }
-    out!(
-        "both models load and run: case study heatmap max {:.3}, state probabilities {:?}, {:.1} ms",
-        p.heatmap.iter().copied().fold(0.0f32, f32::max),
-        p.state_prob
-            .iter()
-            .map(|v| (v * 1000.0).round() / 1000.0)
-            .collect::<Vec<_>>(),
-        p.seconds * 1e3
-    );
-    Ok(ExitCode::SUCCESS)
 }
 
 /// `nngtl optimum`.
@@ -466,9 +433,9 @@ struct DatasetArgs {
     /// Largest roadmap resolution of the optimum.
     #[arg(long, default_value_t = 32)]
     max_resolution: usize,
-    /// Worker threads (default: all cores; the output does not depend on it).
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Worker threads (0: every core; the output does not depend on it).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
     /// Draw instance K of an existing data set (map, expert path, path label) into --png, instead of writing.
     #[arg(long, requires = "png")]
     show: Option<usize>,
@@ -532,103 +499,6 @@ fn optimum_cmd(a: OptimumArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn dataset_cmd(a: DatasetArgs) -> Result<ExitCode, String> {
-    use nngtl::nn::dataset::{DatasetOptions, write_dataset};
-    if let (Some(k), Some(png_path)) = (a.show, &a.png) {
-        let img = nngtl::nn::show::render_instance(&a.out_dir, k).map_err(|e| e.to_string())?;
-        png::save(&img, png_path).map_err(|e| e.to_string())?;
-        out!(
-            "instance {k} of {} drawn to {}",
-            a.out_dir.display(),
-            png_path.display()
-        );
-        return Ok(ExitCode::SUCCESS);
-    }
-    if !(a.min_prefix.is_finite() && a.min_prefix >= 0.0) {
-        return Err(format!(
-            "--min-prefix {} must be a number >= 0",
-            a.min_prefix
-        ));
-    }
-    let count = a.count.unwrap_or(0);
-    let opts = DatasetOptions {
-        count,
-        seed: a.seed,
-        per_shard: a.per_shard,
-        min_prefix: a.min_prefix,
-        max_resolution: a.max_resolution.max(1),
-    };
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(t) = a.threads {
-        pool = pool.num_threads(t.max(1));
-    }
-    let pool = pool
-        .build()
-        .map_err(|e| format!("cannot start threads: {e}"))?;
-    let total = match a.shard {
-        Some(s) => (0..count.div_ceil(a.per_shard.max(1)))
-            .filter(|&f| s.owns(f))
-            .map(|f| (count - f * a.per_shard).min(a.per_shard))
-            .sum(),
-        None => count,
-    };
-    let bar = indicatif::ProgressBar::new(total as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} instances, {elapsed} elapsed, ETA {eta}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let t0 = std::time::Instant::now();
-    let report = pool
-        .install(|| write_dataset(&a.out_dir, &opts, a.shard, &|| bar.inc(1)))
-        .map_err(|e| e.to_string())?;
-    bar.finish_and_clear();
-    out!(
-        "{}: {} shard(s) written, {} kept from an earlier run, {} left to other slices, {:.1} s",
-        a.out_dir.display(),
-        report.written,
-        report.kept,
-        report.skipped,
-        t0.elapsed().as_secs_f64()
-    );
-    if report.complete {
-        out!("  complete: manifest.json lists {count} instances");
-    } else {
-        out!(
-            "  not complete yet: run the other slices; the manifest is written when every shard is there"
-        );
-    }
-    Ok(ExitCode::SUCCESS)
-}
-
-fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match run(cli) {
-        Ok(code) => code,
-        Err(msg) => {
-            eprintln!("error: {msg}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-fn run(cli: Cli) -> Result<ExitCode, String> {
-    match cli.command {
-        Command::Nba(a) => nba_cmd(a),
-        Command::Plan(a) => plan_cmd(a),
-        Command::Compare(a) => compare_cmd(a),
-        Command::Reproduce(a) => reproduce_cmd(a),
-        Command::Optimum(a) => optimum_cmd(a),
-        Command::Dataset(a) => dataset_cmd(a),
-        Command::Models(c) => models_cmd(c),
-        Command::Render(a) => render_cmd(a),
-        Command::Check(a) => check_cmd(a),
-        Command::Generate(a) => generate_cmd(a),
-        Command::Bench(a) => bench_cmd(a),
-    }
-}
-
 fn nba_cmd(a: NbaArgs) -> Result<ExitCode, String> {
     let NbaArgs {
         formula,
@@ -650,177 +520,6 @@ fn nba_cmd(a: NbaArgs) -> Result<ExitCode, String> {
         Format::Json => aut.to_json(),
     };
     out!("{}", out.trim_end());
-    Ok(ExitCode::SUCCESS)
-}
-
-fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
-    let PlanArgs {
-        scenario,
-        strategy,
-        run,
-        plan_out,
-        automaton,
-        models,
-        record,
-        png,
-        quiet,
-    } = a;
-    let (sc, problem) = load_problem(&scenario, automaton.as_deref()).map_err(|e| e.to_string())?;
-    let models = models_for(&[strategy], &models).map_err(|e| models_error(&e))?;
-    let sampler = strategy
-        .sampler(&problem, models.as_ref())
-        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-    let budget = run.budget(&problem);
-    let seed = run.seed;
-    let rec = record.open(header(
-        &sc,
-        &scenario,
-        &[strategy],
-        automaton.as_deref(),
-        models.as_ref(),
-    )?)?;
-    let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
-    let collector = png.as_ref().map(|_| TreeCollector::new());
-    let observer = (nngtl::progress::Progress::new(quiet), (recorder, collector));
-    let (budget_refine, budget_max) = (budget.refine, budget.max_iterations);
-    let mut planner = Planner::new(&problem, sampler, observer, seed, budget);
-    let t0 = std::time::Instant::now();
-    let outcome = planner.run();
-    let (mut progress, (recorder, collector)) = planner.into_observer();
-    progress.finish();
-    drop(recorder);
-    let file = outcome.as_ref().ok().map(|o| {
-        PlanFile::new(
-            &sc.name,
-            &sc.formula,
-            strategy.name(),
-            seed,
-            &o.plan,
-            &o.stats,
-        )
-    });
-    if let (Ok(outcome), false) = (&outcome, quiet) {
-        let s = &outcome.stats;
-        out!(
-            "{}: {} plan found in {:.3} s\n  prefix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  suffix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  cost: {:.4} (lambda {})",
-            sc.name,
-            strategy,
-            t0.elapsed().as_secs_f64(),
-            s.prefix.iterations,
-            s.prefix.nodes,
-            s.prefix.seconds,
-            outcome.plan.prefix_cost,
-            s.suffix.iterations,
-            s.suffix.nodes,
-            s.suffix.seconds,
-            outcome.plan.suffix_cost,
-            outcome.plan.total,
-            outcome.plan.lambda,
-        );
-        if budget_refine > 0 {
-            out!(
-                "  refined: {} iterations past the first goals (--refine {budget_refine} per tree, apart from the {} of --max-iterations)",
-                s.refine_iterations,
-                budget_max
-            );
-        }
-    }
-    // The recording is the bug report: finish it whether or not a plan was found.
-    finish_recording(rec, quiet)?;
-    if let (Some(path), Some(collector)) = (&png, &collector) {
-        let img = png::render(
-            &problem.workspace,
-            &collector.edges(),
-            outcome.as_ref().ok().map(|o| &o.plan),
-            &RenderOptions::default(),
-        );
-        png::save(&img, path).map_err(|e| e.to_string())?;
-        if !quiet {
-            out!("  picture written to {}", path.display());
-        }
-    }
-    // With a given automaton nothing ties it to the formula: the
-    // plan must pass the formula's own check before it counts.
-    if let (Some(hoa), Some(file)) = (&automaton, &file)
-        && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
-    {
-        return Err(format!(
-            "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
-            sc.origin,
-            hoa.display(),
-            sc.formula,
-            hoa.display()
-        ));
-    }
-    if let (Some(out), Some(file)) = (plan_out, &file) {
-        write_json(&out, file)?;
-        if !quiet {
-            out!("  plan written to {}", out.display());
-        }
-    }
-    outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
-    Ok(ExitCode::SUCCESS)
-}
-
-fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
-    let CompareArgs {
-        scenario,
-        strategies,
-        run,
-        models,
-        record,
-    } = a;
-    let strategies = parse_strategies(&strategies)?;
-    if !record.wanted() {
-        return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
-    }
-    let (sc, problem) = load_problem(&scenario, None).map_err(|e| e.to_string())?;
-    let models = models_for(&strategies, &models).map_err(|e| models_error(&e))?;
-    let samplers = strategies
-        .iter()
-        .map(|s| s.sampler(&problem, models.as_ref()))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-    let budget = run.budget(&problem);
-    let seed = run.seed;
-    let rec = record.open(header(&sc, &scenario, &strategies, None, models.as_ref())?)?;
-    for (&strategy, sampler) in strategies.iter().zip(samplers) {
-        let recorder = recorder_for(rec.as_ref(), strategy, seed, budget);
-        let mut planner = Planner::new(&problem, sampler, recorder, seed, budget);
-        match planner.run() {
-            Ok(o) => out!(
-                "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
-                o.stats.prefix.iterations,
-                o.stats.prefix.nodes,
-                o.stats.suffix.iterations,
-                o.plan.total
-            ),
-            Err(e) => out!("{strategy}: no plan: {}", plan_error(&e)),
-        }
-    }
-    finish_recording(rec, false)?;
-    Ok(ExitCode::SUCCESS)
-}
-
-fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
-    let ReproduceArgs { recording, models } = a;
-    reproduce(&recording, &models)
-}
-
-fn render_cmd(a: RenderArgs) -> Result<ExitCode, String> {
-    let RenderArgs {
-        recording,
-        png: out,
-        strategy,
-        size,
-    } = a;
-    let opts = RenderOptions {
-        size,
-        ..RenderOptions::default()
-    };
-    let img = png::render_recording(&recording, strategy, &opts).map_err(|e| e.to_string())?;
-    png::save(&img, &out).map_err(|e| e.to_string())?;
-    out!("picture written to {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -885,82 +584,252 @@ fn generate_cmd(a: GenerateArgs) -> Result<ExitCode, String> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
-    let md = read_metadata(path).map_err(|e| e.to_string())?;
-    let sc = Scenario::from_toml_str(
-        &md.scenario_source,
-        &format!("{} (embedded scenario)", path.display()),
-    )
-    .map_err(|e| e.to_string())?;
-    let mut problem = match &md.automaton_source {
-        Some(hoa) => problem_with_hoa(&sc, hoa, path),
-        None => problem_of(&sc, None),
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(msg) => {
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
     }
-    .map_err(|e| e.to_string())?;
-    if md.nngtl_version != env!("CARGO_PKG_VERSION") {
-        eprintln!(
-            "note: recorded with nngtl {}, reproducing with {}",
-            md.nngtl_version,
-            env!("CARGO_PKG_VERSION")
+}
+
+fn run(cli: Cli) -> Result<ExitCode, String> {
+    match cli.command {
+        Command::Nba(a) => nba_cmd(a),
+        Command::Plan(a) => plan_cmd(a),
+        Command::Compare(a) => record::compare_cmd(a),
+        Command::Reproduce(a) => record::reproduce_cmd(a),
+        Command::Optimum(a) => optimum_cmd(a),
+        Command::Dataset(a) => dataset_cmd(a),
+        Command::Models(c) => models_cmd(c),
+        Command::Render(a) => record::render_cmd(a),
+        Command::Check(a) => check_cmd(a),
+        Command::Generate(a) => generate_cmd(a),
+        Command::Bench(a) => bench_cmd(a),
+    }
+}
+
+fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
+    let (sc, problem) =
+        load_problem(&a.scenario, a.automaton.as_deref()).map_err(|e| e.to_string())?;
+    let source = ModelSource::resolve(a.models.models.as_deref());
+    let models = models_for(&[a.strategy], &source).map_err(|e| models_error(&e))?;
+    let sampler = a
+        .strategy
+        .sampler(&problem, models.as_ref())
+        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+    let budget = a.run.budget(&problem);
+    announce(&a.run, budget, &problem, 1);
+    let outputs = record::Outputs::open(&a.record, a.png.as_deref(), || {
+        record::header(
+            &sc,
+            &a.scenario,
+            &[a.strategy],
+            a.automaton.as_deref(),
+            models.as_ref(),
+        )
+    })?;
+    let observer = (
+        nngtl::progress::Progress::new(a.quiet),
+        outputs.watch(a.strategy, &a.run, budget),
+    );
+    let seed = a.run.seed;
+    let mut planner = Planner::new(&problem, sampler, observer, seed, a.run.termination(budget));
+    let t0 = std::time::Instant::now();
+    let outcome = planner.run();
+    let (mut progress, watch) = planner.into_observer();
+    progress.finish();
+    let strategy = a.strategy.name();
+    let file = outcome
+        .as_ref()
+        .ok()
+        .map(|o| PlanFile::new(&sc.name, &sc.formula, strategy, seed, &o.plan, &o.stats));
+    if let (Ok(outcome), false) = (&outcome, a.quiet) {
+        print_summary(
+            &sc.name,
+            strategy,
+            outcome,
+            t0.elapsed().as_secs_f64(),
+            budget,
         );
     }
+    // The recording is the bug report: finish it whether or not a plan was found.
+    let plan = outcome.as_ref().ok().map(|o| &o.plan);
+    outputs.finish(watch, &problem.workspace, plan, a.quiet)?;
+    // With a given automaton nothing ties it to the formula: the
+    // plan must pass the formula's own check before it counts.
+    if let (Some(hoa), Some(file)) = (&a.automaton, &file)
+        && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
+    {
+        return Err(format!(
+            "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
+            sc.origin,
+            hoa.display(),
+            sc.formula,
+            hoa.display()
+        ));
+    }
+    if let (Some(out), Some(file)) = (&a.plan_out, &file) {
+        write_json(out, file)?;
+        if !a.quiet {
+            out!("  plan written to {}", out.display());
+        }
+    }
+    outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What `plan` prints after a plan was found.
+fn print_summary(
+    name: &str,
+    strategy: &str,
+    outcome: &nngtl::planner::Outcome,
+    seconds: f64,
+    budget: Budget,
+) {
+    let s = &outcome.stats;
     out!(
-        "{}: scenario {}, {} run(s)",
-        path.display(),
-        md.scenario_name,
-        md.runs.len()
+        "{name}: {strategy} plan found in {seconds:.3} s\n  prefix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  suffix: {} iterations, {} nodes, {:.4} s, length {:.4}\n  cost: {:.4} (lambda {})",
+        s.prefix.iterations,
+        s.prefix.nodes,
+        s.prefix.seconds,
+        outcome.plan.prefix_cost,
+        s.suffix.iterations,
+        s.suffix.nodes,
+        s.suffix.seconds,
+        outcome.plan.suffix_cost,
+        outcome.plan.total,
+        outcome.plan.lambda,
     );
-    let strategies: Vec<Strategy> = md.runs.iter().map(|r| r.strategy).collect();
-    let models = models_for(&strategies, models_dir).map_err(|e| models_error(&e))?;
-    if let Some(m) = &models {
-        m.check_hashes(&md.model_hashes)
-            .map_err(|e| models_error(&e))?;
+    if budget.refine > 0 {
+        out!(
+            "  refined: {} iterations past the first goals (--refine {} per tree, apart from the {} of --max-iterations); {} iterations in all",
+            s.refine_iterations,
+            budget.refine,
+            budget.max_iterations,
+            s.total_iterations
+        );
     }
-    let mut all_same = true;
-    for (run, &strategy) in md.runs.iter().zip(&strategies) {
-        run.config
-            .validate()
-            .map_err(|(key, e)| format!("{}: recorded planner.{key}: {e}", path.display()))?;
-        problem.config = run.config.clone();
-        let budget = run.budget;
-        let sampler = strategy
-            .sampler(&problem, models.as_ref())
-            .map_err(|e| format!("{}: {}", path.display(), strategy_error(&e)))?;
-        let mut planner = Planner::new(&problem, sampler, NoopObserver, run.seed, budget);
-        let result = planner.run();
-        let verdict = match (&run.outcome, &result) {
-            (None, _) => {
-                all_same = false;
-                "the recording was interrupted before this run ended: nothing to compare"
-                    .to_string()
-            }
-            (Some(RunOutcome::Failed), Err(e)) => format!("same: no plan, as recorded ({e})"),
-            (Some(RunOutcome::Planned(p)), Ok(o)) if p.same_as(&o.plan) => {
-                format!("same plan (cost {:.6})", o.plan.total)
-            }
-            (Some(RunOutcome::Planned(p)), Ok(o)) => {
-                all_same = false;
-                format!(
-                    "DIFFERENT plan: recorded cost {:.6}, now {:.6}",
-                    p.total, o.plan.total
-                )
-            }
-            (Some(RunOutcome::Planned(_)), Err(e)) => {
-                all_same = false;
-                format!("DIFFERENT: recorded a plan, now none ({e})")
-            }
-            (Some(RunOutcome::Failed), Ok(o)) => {
-                all_same = false;
-                format!("DIFFERENT: recorded no plan, now cost {:.6}", o.plan.total)
-            }
-        };
-        out!("  {} seed {}: {verdict}", run.strategy, run.seed);
+}
+
+#[cfg(feature = "nn")]
+fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
+    let ModelsCommand::Check { dir } = c;
+    let source = ModelSource::resolve(dir.as_deref());
+    out!("models: {source}");
+    let models = source.load().map_err(|e| models_error(&e))?;
+    let sc = Scenario::from_toml_str(
+        include_str!("../scenarios/case_study.toml"),
+        "case_study.toml",
+    )
+    .map_err(|e| e.to_string())?;
+    let problem = problem_of(&sc, None).map_err(|e| e.to_string())?;
+    let p = models
+        .predict(&problem, &problem.workspace.start)
+        .map_err(|e| e.to_string())?;
+    let finite = p.heatmap.iter().chain(&p.state_prob).all(|v| v.is_finite());
+    if !finite {
+        return Err(format!("{source}: the models output non-finite values"));
     }
-    Ok(if all_same {
-        ExitCode::SUCCESS
+    for (net, (file, hash)) in [&models.pathnet, &models.statenet]
+        .into_iter()
+        .zip(models.hashes())
+    {
+        out!("{} ({file}): sha256 {hash}", net.path.display());
+    }
+    out!(
+        "both models load and run: case study heatmap max {:.3}, state probabilities {:?}, {:.1} ms",
+        p.heatmap.iter().copied().fold(0.0f32, f32::max),
+        p.state_prob
+            .iter()
+            .map(|v| (v * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        p.seconds * 1e3
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "nn"))]
+fn models_cmd(_c: ModelsCommand) -> Result<ExitCode, String> {
+    Err(models_error(&ModelError::FeatureOff))
+}
+
+/// A thread pool of `threads` workers (0: every core).
+fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("cannot start worker threads: {e}"))
+}
+
+/// A progress bar of `len` steps with the `{bar} {pos}/{len}` template `what`.
+fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!("{{bar:40}} {{pos}}/{{len}} {what}"))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn dataset_cmd(a: DatasetArgs) -> Result<ExitCode, String> {
+    use nngtl::nn::dataset::{DatasetOptions, write_dataset};
+    if let (Some(k), Some(png_path)) = (a.show, &a.png) {
+        let img = nngtl::nn::show::render_instance(&a.out_dir, k).map_err(|e| e.to_string())?;
+        nngtl::util::save_png(&img, png_path)
+            .map_err(|e| format!("{}: cannot write: {e}", png_path.display()))?;
+        out!(
+            "instance {k} of {} drawn to {}",
+            a.out_dir.display(),
+            png_path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !(a.min_prefix.is_finite() && a.min_prefix >= 0.0) {
+        return Err(format!(
+            "--min-prefix {} must be a number >= 0",
+            a.min_prefix
+        ));
+    }
+    let count = a.count.unwrap_or(0);
+    let opts = DatasetOptions {
+        count,
+        seed: a.seed,
+        per_shard: a.per_shard,
+        min_prefix: a.min_prefix,
+        max_resolution: a.max_resolution.max(1),
+    };
+    let total = match a.shard {
+        Some(s) => (0..count.div_ceil(a.per_shard.max(1)))
+            .filter(|&f| s.owns(f))
+            .map(|f| (count - f * a.per_shard).min(a.per_shard))
+            .sum(),
+        None => count,
+    };
+    let bar = progress_bar(total as u64, "instances, {elapsed} elapsed, ETA {eta}");
+    let t0 = std::time::Instant::now();
+    let report = pool(a.threads)?
+        .install(|| write_dataset(&a.out_dir, &opts, a.shard, &|| bar.inc(1)))
+        .map_err(|e| e.to_string())?;
+    bar.finish_and_clear();
+    out!(
+        "{}: {} shard(s) written, {} kept from an earlier run, {} left to other slices, {:.1} s",
+        a.out_dir.display(),
+        report.written,
+        report.kept,
+        report.skipped,
+        t0.elapsed().as_secs_f64()
+    );
+    if report.complete {
+        out!("  complete: manifest.json lists {count} instances");
     } else {
-        ExitCode::FAILURE
-    })
+        out!(
+            "  not complete yet: run the other slices; the manifest is written when every shard is there"
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// A model error with what to do about it on the command line (the
@@ -968,7 +837,7 @@ fn reproduce(path: &Path, models_dir: &Path) -> Result<ExitCode, String> {
 fn models_error(e: &ModelError) -> String {
     let hint = match e {
         ModelError::Missing { .. } => {
-            " (train them with `training/train.sh`, or pass --models DIR)"
+            " (train them with `training/train.sh`, or pass --models DIR, or leave --models and NNGTL_MODELS out for the embedded models)"
         }
         ModelError::HashMismatch { .. } => {
             ": reproduce with the models the recording was made with (--models DIR)"
@@ -993,7 +862,7 @@ fn strategy_error(e: &StrategyError) -> String {
     match e {
         StrategyError::NoModels(_) => format!("{e} (pass --models DIR)"),
         StrategyError::Model(m) => models_error(m),
-        StrategyError::Unknown(_) => e.to_string(),
+        StrategyError::Unknown { .. } => e.to_string(),
     }
 }
 
@@ -1007,10 +876,10 @@ fn plan_error(e: &PlanError) -> String {
     }
 }
 
-fn parse_strategies(list: &str) -> Result<Vec<Strategy>, String> {
+/// `list` without repeats (clap parses `--strategies`; a name twice is an error).
+fn distinct(list: &[Strategy]) -> Result<Vec<Strategy>, String> {
     let mut out: Vec<Strategy> = Vec::new();
-    for s in list.split(',').filter(|s| !s.trim().is_empty()) {
-        let s = Strategy::parse(s).map_err(|e| e.to_string())?;
+    for &s in list {
         if out.contains(&s) {
             return Err(format!("--strategies: {s} is listed twice"));
         }
@@ -1022,34 +891,13 @@ fn parse_strategies(list: &str) -> Result<Vec<Strategy>, String> {
     Ok(out)
 }
 
-fn parse_sizes(list: &str) -> Result<Vec<usize>, String> {
-    list.split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(|s| {
-            s.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("--tree-sizes: '{s}' is not a number"))
-        })
-        .collect()
-}
-
 fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
     use nngtl::bench::{self, BenchParams};
-    if let Some(BenchAction::Merge { dirs, out }) = a.action {
-        let (params, rows) = bench::merge(&dirs).map_err(|e| e.to_string())?;
-        let rep = bench::write_outputs(&out, &params, None, &rows).map_err(|e| e.to_string())?;
-        out!("{}", bench::report::table_text(&rep).trim_end());
-        out!(
-            "merged {} shard(s): {} runs; outputs in {}",
-            dirs.len(),
-            rows.runs.len(),
-            out.display()
-        );
-        return Ok(ExitCode::SUCCESS);
+    if let Some(BenchAction::Merge { dirs, out }) = &a.action {
+        return bench_merge(dirs, out);
     }
-    let strategies = parse_strategies(&a.strategies)?;
-    let sizes = parse_sizes(&a.tree_sizes)?;
-    if a.shard.is_some() && !sizes.is_empty() {
+    let strategies = distinct(&a.strategies)?;
+    if a.shard.is_some() && !a.tree_sizes.is_empty() {
         return Err("--tree-sizes times one tree on this machine and is not sharded: run it without --shard".into());
     }
     if a.instances == 0 {
@@ -1064,7 +912,8 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
             a.time_cap
         ));
     }
-    let models = models_for(&strategies, &a.models).map_err(|e| models_error(&e))?;
+    let source = ModelSource::resolve(a.models.models.as_deref());
+    let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     let params = BenchParams {
         instances: a.instances,
         seed: a.seed,
@@ -1078,40 +927,12 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         anytime_iterations: a.anytime_iterations,
         models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
     };
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(t) = a.threads {
-            if t == 0 {
-                return Err("--threads must be at least 1".into());
-            }
-            b = b.num_threads(t);
-        }
-        b.build()
-            .map_err(|e| format!("cannot start worker threads: {e}"))?
-    };
-    let rows = pool.install(|| -> Result<_, String> {
+    let rows = pool(a.threads)?.install(|| -> Result<_, String> {
         let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;
-        match bench::training_seeds(&a.models).map_err(|e| e.to_string())? {
-            Some(seeds) => bench::check_unseen(
-                &instances,
-                a.seed,
-                &seeds,
-                &a.models.join(bench::TRAINING_SEEDS_FILE),
-            )
-            .map_err(|e| bench_error(&e))?,
-            None if models.is_some() => eprintln!(
-                "note: {} has no {}: cannot check that the instances are unseen",
-                a.models.display(),
-                bench::TRAINING_SEEDS_FILE
-            ),
-            None => {}
-        }
-        let bar = indicatif::ProgressBar::new(bench::job_count(&params, &instances) as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ~{eta} left",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        bench_check_unseen(&instances, a.seed, &source, models.is_some())?;
+        let bar = progress_bar(
+            bench::job_count(&params, &instances) as u64,
+            "runs, {elapsed} elapsed, ~{eta} left",
         );
         let rows = bench::run(&params, &instances, models.as_ref(), &|| bar.inc(1))
             .map_err(|e| bench_error(&e))?;
@@ -1120,38 +941,8 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
     })?;
     let rep = bench::write_outputs(&a.out, &params, a.shard, &rows).map_err(|e| e.to_string())?;
     out!("{}", bench::report::table_text(&rep).trim_end());
-    if !sizes.is_empty() {
-        let mut timings = Vec::new();
-        for (what, text, refine) in [
-            (
-                "a tree that never reaches its goal",
-                bench::WALLED_SCENARIO,
-                false,
-            ),
-            (
-                "a refining tree, about half its nodes goals",
-                bench::GOALS_SCENARIO,
-                true,
-            ),
-        ] {
-            let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
-            out!("time per iteration (median of 200 iterations), {what}:");
-            for &s in &strategies {
-                let t =
-                    bench::time_per_iteration(&sc, s, &sizes, 200, a.seed, models.as_ref(), refine)
-                        .map_err(|e| e.to_string())?;
-                for (size, secs) in &t {
-                    out!(
-                        "  {:<8} {:>7} nodes: {:>9.2} us",
-                        s.name(),
-                        size,
-                        secs * 1e6
-                    );
-                }
-                timings.push(serde_json::json!({"workload": sc.name, "strategy": s.name(), "per_iteration_seconds": t}));
-            }
-        }
-        write_json(&a.out.join("timing.json"), &timings)?;
+    if !a.tree_sizes.is_empty() {
+        bench_timing(&a, &strategies, models.as_ref())?;
     }
     out!(
         "{} runs{}; rows in {}, summary in {}, plots *.svg",
@@ -1163,6 +954,83 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         a.out.join("summary.json").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl bench merge`.
+fn bench_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, String> {
+    use nngtl::bench;
+    let (params, rows) = bench::merge(dirs).map_err(|e| e.to_string())?;
+    let rep = bench::write_outputs(out, &params, None, &rows).map_err(|e| e.to_string())?;
+    out!("{}", bench::report::table_text(&rep).trim_end());
+    out!(
+        "merged {} shard(s): {} runs; outputs in {}",
+        dirs.len(),
+        rows.runs.len(),
+        out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses instances the models were trained on (when their seeds are known).
+fn bench_check_unseen(
+    instances: &[nngtl::bench::Instance],
+    seed: u64,
+    source: &ModelSource,
+    models_loaded: bool,
+) -> Result<(), String> {
+    use nngtl::bench;
+    match bench::training_seeds(source).map_err(|e| e.to_string())? {
+        Some((seeds, file)) => {
+            bench::check_unseen(instances, seed, &seeds, &file).map_err(|e| bench_error(&e))
+        }
+        None if models_loaded => {
+            eprintln!(
+                "note: {source} has no {}: cannot check that the instances are unseen",
+                bench::TRAINING_SEEDS_FILE
+            );
+            Ok(())
+        }
+        None => Ok(()),
+    }
+}
+
+/// `bench --tree-sizes`: time per iteration against the tree size.
+fn bench_timing(
+    a: &BenchArgs,
+    strategies: &[Strategy],
+    models: Option<&nngtl::nn::Models>,
+) -> Result<(), String> {
+    use nngtl::bench;
+    let mut timings = Vec::new();
+    for (what, text, refine) in [
+        (
+            "a tree that never reaches its goal",
+            bench::WALLED_SCENARIO,
+            false,
+        ),
+        (
+            "a refining tree, about half its nodes goals",
+            bench::GOALS_SCENARIO,
+            true,
+        ),
+    ] {
+        let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
+        out!("time per iteration (median of 200 iterations), {what}:");
+        for &s in strategies {
+            let t = bench::time_per_iteration(&sc, s, &a.tree_sizes, 200, a.seed, models, refine)
+                .map_err(|e| e.to_string())?;
+            for (size, secs) in &t {
+                out!(
+                    "  {:<8} {:>7} nodes: {:>9.2} us",
+                    s.name(),
+                    size,
+                    secs * 1e6
+                );
+            }
+            timings.push(serde_json::json!({"workload": sc.name, "strategy": s.name(), "per_iteration_seconds": t}));
+        }
+    }
+    write_json(&a.out.join("timing.json"), &timings)
 }
 
 fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> {

@@ -2,13 +2,13 @@
 //!
 //! May import: `planner`, `plan` (the README's code map; `tests/structure.rs` checks it).
 
-use std::ops::ControlFlow;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::planner::Observer;
+use crate::planner::observer::{CONTINUE, Flow};
 use crate::planner::observer::{IterationDone, TreeStarted};
-use crate::planner::{Observer, Stop};
 
 /// Shows a spinner with the tree and its size once a run has taken a second.
 #[derive(Debug)]
@@ -39,13 +39,14 @@ impl Progress {
 }
 
 impl Observer for Progress {
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
+    fn tree_started(&mut self, ev: &TreeStarted<'_>) -> Flow {
         self.phase = ev.phase.to_string();
+        CONTINUE
     }
 
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         if self.quiet || !ev.iteration.is_multiple_of(64) {
-            return ControlFlow::Continue(());
+            return CONTINUE;
         }
         if self.bar.is_none() && self.started.elapsed() > Duration::from_secs(1) {
             let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
@@ -67,6 +68,6 @@ impl Observer for Progress {
             ));
             bar.tick();
         }
-        ControlFlow::Continue(())
+        CONTINUE
     }
 }

@@ -15,6 +15,14 @@ pub fn temp_name(path: &Path) -> PathBuf {
     path.with_file_name(name)
 }
 
+/// Writes a picture as PNG through a temporary name (see [`write_atomic`]).
+pub fn save_png(img: &image::RgbImage, path: &Path) -> io::Result<()> {
+    let mut bytes = Vec::new();
+    img.write_to(&mut io::Cursor::new(&mut bytes), image::ImageFormat::Png)
+        .map_err(io::Error::other)?;
+    write_atomic(path, &bytes)
+}
+
 /// Writes `bytes` to `path` through a temporary name in the same folder,
 /// then renames it into place: an interrupted run never leaves a half-written
 /// file under `path` and never destroys the previous one. (No `fsync`: a power

@@ -407,10 +407,16 @@ fn training_instances_are_refused() {
     );
     assert!(!out.join("runs.csv").exists(), "nothing written");
     // The shipped list: the benchmark's documented seed is unseen.
-    let seeds = nngtl::bench::training_seeds(&root().join("models"))
-        .expect("readable")
-        .expect("models/ lists its training seeds");
+    let (seeds, _) =
+        nngtl::bench::training_seeds(&nngtl::nn::ModelSource::Dir(root().join("models")))
+            .expect("readable")
+            .expect("models/ lists its training seeds");
     assert_eq!(seeds.len(), 6000);
+    // The embedded list is the same file.
+    let (embedded, _) = nngtl::bench::training_seeds(&nngtl::nn::ModelSource::Shipped)
+        .expect("readable")
+        .expect("embedded");
+    assert_eq!(embedded, seeds);
     let inst: Vec<nngtl::bench::Instance> = (0..240)
         .map(|k| nngtl::bench::instance(4242, k, 0.5).expect("instance"))
         .collect();
@@ -436,7 +442,15 @@ fn bad_bench_options_are_refused() {
         (vec!["bench", "--shard", "3/2"], "shard"),
         (
             vec!["bench", "--strategies", "uniform,fast"],
-            "unknown strategy",
+            "invalid value 'fast' for '--strategies",
+        ),
+        (
+            vec!["bench", "--strategies", "biased,biased"],
+            "biased is listed twice",
+        ),
+        (
+            vec!["bench", "--tree-sizes", "1000,many"],
+            "invalid value 'many' for '--tree-sizes",
         ),
         (
             vec!["bench", "--shard", "1/2", "--tree-sizes", "1000"],

@@ -2,6 +2,8 @@
 //! errors for missing, corrupt and incompatible model files, and the
 //! NN-guided strategy end to end.
 
+#![cfg(feature = "nn")]
+
 use std::path::Path;
 
 use nngtl::check::check_plan;
@@ -205,5 +207,59 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
             "reproduce with the models the recording was made with",
         ],
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_binary_run_from_anywhere_finds_the_shipped_models() {
+    // The built binary copied out of the crate and run from an empty folder,
+    // without --models and NNGTL_MODELS: the models embedded in it.
+    let dir = std::env::temp_dir().join(format!("nngtl-anywhere-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let bin = dir.join("nngtl");
+    std::fs::copy(env!("CARGO_BIN_EXE_nngtl"), &bin).expect("copy the binary");
+    let run = |args: &[&std::ffi::OsStr], models_env: Option<&Path>| {
+        let mut c = std::process::Command::new(&bin);
+        c.current_dir(&dir)
+            .args(args)
+            .env_remove(nngtl::nn::MODELS_ENV);
+        if let Some(m) = models_env {
+            c.env(nngtl::nn::MODELS_ENV, m);
+        }
+        c.output().expect("run the copied binary")
+    };
+    let out = run(&["models".as_ref(), "check".as_ref()], None);
+    let text = succeeded(&out);
+    assert!(text.contains("embedded"), "{text}");
+    // The embedded bytes are the shipped files: same hashes.
+    for (file, hash) in models().hashes() {
+        assert!(text.contains(&hash), "{file} {hash} in:\n{text}");
+    }
+    let sc = root().join("scenarios/case_study.toml");
+    let plan_file = dir.join("plan.json");
+    let out = run(
+        &[
+            "plan".as_ref(),
+            sc.as_os_str(),
+            "--strategy".as_ref(),
+            "nn".as_ref(),
+            "--seed".as_ref(),
+            "1".as_ref(),
+            "--plan-out".as_ref(),
+            plan_file.as_os_str(),
+        ],
+        None,
+    );
+    assert!(succeeded(&out).contains("nn plan found"));
+    let file: PlanFile =
+        serde_json::from_str(&std::fs::read_to_string(&plan_file).expect("plan")).expect("json");
+    let scenario = Scenario::load(&sc).expect("scenario");
+    check_plan(&scenario.workspace, &scenario.formula, &file).expect("a valid plan");
+    // NNGTL_MODELS names a folder: used (and an empty one is an error naming it).
+    let empty = dir.join("empty");
+    std::fs::create_dir_all(&empty).expect("mkdir");
+    let out = run(&["models".as_ref(), "check".as_ref()], Some(&empty));
+    fails_with(&out, &["empty", PATHNET_FILE, "model file not found"]);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -9,6 +9,7 @@ use nngtl::bench::{run_one, summarize};
 use nngtl::check::check_plan;
 use nngtl::generate::{SHIPPED_CORPUS, generate};
 use nngtl::plan::PlanFile;
+use nngtl::planner::observer::{CONTINUE, Flow};
 use nngtl::planner::{Budget, NoopObserver, Planner};
 use nngtl::problem::Scenario;
 use nngtl::problem::problem_of;
@@ -125,7 +126,7 @@ fn generated_scenarios_every_plan_passes_check() {
     let mut judged = Judged::default();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     for (_, sc) in &scenarios {
-        for strategy in Strategy::MODEL_FREE {
+        for strategy in Strategy::model_free() {
             let rec = run_one(sc, strategy, seed, budget, f64::INFINITY, None);
             if let Some(plan) = &rec.plan {
                 match check_plan(&sc.workspace, &sc.formula, plan) {
@@ -148,7 +149,7 @@ fn generated_scenarios_every_plan_passes_check() {
         judged.mutants_accepted > 50 && judged.mutants_rejected > 50,
         "{judged:?}"
     );
-    for strategy in Strategy::MODEL_FREE {
+    for strategy in Strategy::model_free() {
         let s = summarize(&records, strategy, None);
         eprintln!(
             "{}: {} of {} runs found a plan within {budget} iterations per tree; {} without; prefix iterations median {} mean {:.1}",
@@ -191,7 +192,7 @@ fn generated_scenarios_every_plan_passes_check() {
 fn same_scenario_strategy_and_seed_give_the_same_plan() {
     for name in ["case_study.toml", "patrol.toml"] {
         let sc = shipped(name);
-        for strategy in Strategy::MODEL_FREE {
+        for strategy in Strategy::model_free() {
             let a = plan_file(&sc, strategy, 11, 20_000, 50).without_times();
             let b = plan_file(&sc, strategy, 11, 20_000, 50).without_times();
             assert_eq!(a, b, "{name} with {strategy}");
@@ -212,7 +213,7 @@ fn shipped_scenarios_plan_and_check() {
             continue;
         }
         let sc = Scenario::load(&path).expect("valid");
-        for strategy in Strategy::MODEL_FREE {
+        for strategy in Strategy::model_free() {
             let plan = plan_file(&sc, strategy, 1, 20_000, 0);
             check_plan(&sc.workspace, &sc.formula, &plan)
                 .unwrap_or_else(|e| panic!("{}: {strategy}: {e}", path.display()));
@@ -638,14 +639,12 @@ struct InvariantProbe<'p> {
 }
 
 impl nngtl::planner::Observer for InvariantProbe<'_> {
-    fn rewired(&mut self, _ev: &nngtl::planner::observer::Rewired) {
+    fn rewired(&mut self, _ev: &nngtl::planner::observer::Rewired) -> Flow {
         self.rewired += 1;
+        CONTINUE
     }
 
-    fn iteration_done(
-        &mut self,
-        ev: &nngtl::planner::observer::IterationDone,
-    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+    fn iteration_done(&mut self, ev: &nngtl::planner::observer::IterationDone) -> Flow {
         self.iterations += 1;
         let p = self.problem;
         let nodes = ev.tree.nodes();
@@ -697,7 +696,7 @@ impl nngtl::planner::Observer for InvariantProbe<'_> {
             }
             self.nodes_checked += 1;
         }
-        std::ops::ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
@@ -707,7 +706,7 @@ fn tree_invariants_hold_after_every_iteration() {
     let mut total = (0u64, 0u64, 0u64, 0u64);
     for (_, sc) in &scenarios {
         let problem = problem_of(sc, None).expect("problem");
-        for strategy in Strategy::MODEL_FREE {
+        for strategy in Strategy::model_free() {
             let probe = InvariantProbe {
                 problem: &problem,
                 iterations: 0,
@@ -749,7 +748,7 @@ struct ResumeProbe {
 }
 
 impl nngtl::planner::Observer for ResumeProbe {
-    fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) {
+    fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) -> Flow {
         match ev.phase {
             nngtl::tree::Phase::Prefix if ev.resumed => {
                 self.resumed += 1;
@@ -762,20 +761,19 @@ impl nngtl::planner::Observer for ResumeProbe {
                 self.in_resumed_prefix = false;
             }
         }
+        CONTINUE
     }
-    fn goal_found(&mut self, ev: &nngtl::planner::observer::GoalFound) {
+    fn goal_found(&mut self, ev: &nngtl::planner::observer::GoalFound) -> Flow {
         if self.in_resumed_prefix && ev.phase == nngtl::tree::Phase::Prefix {
             self.prefix_goals_after_resume += 1;
         }
+        CONTINUE
     }
-    fn iteration_done(
-        &mut self,
-        ev: &nngtl::planner::observer::IterationDone,
-    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+    fn iteration_done(&mut self, ev: &nngtl::planner::observer::IterationDone) -> Flow {
         if ev.phase == nngtl::tree::Phase::Prefix {
             self.prefix_iterations += 1;
         }
-        std::ops::ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
@@ -828,21 +826,18 @@ struct TreeAt {
 }
 
 impl nngtl::planner::Observer for TreeAt {
-    fn iteration_done(
-        &mut self,
-        ev: &nngtl::planner::observer::IterationDone,
-    ) -> std::ops::ControlFlow<nngtl::planner::Stop> {
+    fn iteration_done(&mut self, ev: &nngtl::planner::observer::IterationDone) -> Flow {
         if ev.phase == nngtl::tree::Phase::Prefix && ev.iteration == self.at {
             self.tree = Some(ev.tree.clone());
         }
-        std::ops::ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
 #[test]
 fn each_biased_step_does_what_the_paper_says() {
     use nngtl::buchi::UNREACHABLE;
-    use nngtl::sampling::{BiasedSampler, Decision, SampleContext, Sampler};
+    use nngtl::sampling::{BiasedDecision, BiasedSampler, SampleContext, Sampler};
     let scenarios = generate(SHIPPED_CORPUS, 20, 31).expect("generate");
     let (mut draws, mut in_d_min, mut with_succ, mut with_region) = (0, 0, 0, 0);
     for (_, sc) in &scenarios {
@@ -870,9 +865,10 @@ fn each_biased_step_does_what_the_paper_says() {
         let mut biased = BiasedSampler::new(&problem);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         for _ in 0..200 {
-            let s = biased.sample(&ctx, &mut rng);
-            let Decision::Biased(d) = &s.decision else {
-                panic!("the biased sampler always explains a draw");
+            let x_rand = biased.sample(&ctx, &mut rng);
+            let any: &dyn std::any::Any = biased.decision();
+            let Some(d) = any.downcast_ref::<BiasedDecision>() else {
+                panic!("the biased sampler explains a draw with a BiasedDecision");
             };
             draws += 1;
             // S-1: a prefix-goal state.
@@ -912,7 +908,7 @@ fn each_biased_step_does_what_the_paper_says() {
                 }
             }
             // S-6: a free sample.
-            assert!(problem.workspace.is_free(&s.point));
+            assert!(problem.workspace.is_free(&x_rand));
         }
     }
     eprintln!(

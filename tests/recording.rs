@@ -8,24 +8,28 @@
 //! Benchmarks (bytes per iteration, recording overhead) are ignored tests:
 //! `cargo test --test recording -- --ignored --nocapture bench`.
 
+#![cfg(feature = "rerun")]
+
 use std::collections::{BTreeMap, BTreeSet};
-use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use nngtl::buchi::{Buchi, Cube, Edge, Guard};
 use nngtl::planner::observer::{
-    Extension, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
+    CONTINUE, Extension, Flow, GuidanceReady, IterationDone, NodeAdded, Observer, Rewired, Sampled,
+    TreeFinished, TreeStarted,
 };
-use nngtl::planner::{Budget, NoopObserver, Outcome, Planner, Stop};
+use nngtl::planner::{Budget, NoopObserver, Outcome, Planner};
 use nngtl::problem::Problem;
 use nngtl::problem::Scenario;
 use nngtl::recording::reader::{RecordedNode, RecordingReader};
 use nngtl::recording::{
-    LiveViewer, NnPredictions, Recording, RecordingHeader, RunOutcome, RunSpec, SceneRef, TIMELINE,
-    TreeLayout, partial_path, read_metadata,
+    LiveViewer, Recording, RecordingHeader, RunOutcome, RunSpec, SceneRef, TIMELINE, TreeLayout,
+    partial_path, read_metadata,
 };
-use nngtl::sampling::{BiasedSampler, Decision, Sample, Sampler, Strategy, UniformSampler};
+use nngtl::sampling::{
+    BiasedSampler, Guidance, Heatmap, Sampler, Strategy, UniformDecision, UniformSampler,
+};
 use nngtl::tree::Phase;
 use nngtl::tree::{Node, Tree};
 use nngtl::workspace::Point;
@@ -175,7 +179,7 @@ fn header(strategies: &[&str]) -> RecordingHeader {
 
 fn spec(strategy: &str, seed: u64, budget: Budget) -> RunSpec {
     RunSpec {
-        strategy: strategy_named(strategy),
+        strategy: strategy_named(strategy).to_string(),
         seed,
         budget,
         command_line: Some(format!(
@@ -226,7 +230,7 @@ impl Probe {
 }
 
 impl Observer for Probe {
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
+    fn tree_started(&mut self, ev: &TreeStarted<'_>) -> Flow {
         let mut tree = Tree::new(ev.root.clone(), self.min, self.max);
         // A resumed tree comes with every node it has (parents before children
         // need not hold after rewiring: add all, then set the parents).
@@ -245,25 +249,29 @@ impl Observer for Probe {
         }
         self.trees.push((ev.phase, tree));
         self.snap(ev.iteration);
+        CONTINUE
     }
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
+    fn node_added(&mut self, ev: &NodeAdded<'_>) -> Flow {
         let (_, tree) = self.trees.last_mut().expect("a tree");
         let id = tree.add(ev.node.clone());
         assert_eq!(id, ev.id, "node ids are sequential");
+        CONTINUE
     }
-    fn rewired(&mut self, ev: &Rewired) {
+    fn rewired(&mut self, ev: &Rewired) -> Flow {
         let (_, tree) = self.trees.last_mut().expect("a tree");
         tree.rewire(ev.node, ev.new_parent, ev.new_cost);
+        CONTINUE
     }
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         self.iterations += 1;
         if ev.iteration.is_multiple_of(self.every) {
             self.snap(ev.iteration);
         }
-        ControlFlow::Continue(())
+        CONTINUE
     }
-    fn tree_finished(&mut self, ev: &TreeFinished) {
+    fn tree_finished(&mut self, ev: &TreeFinished) -> Flow {
         self.snap(ev.iteration);
+        CONTINUE
     }
 }
 
@@ -676,7 +684,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
         md.scenario_path.as_deref(),
         Some("scenarios/case_study.toml")
     );
-    assert_eq!(md.strategies, vec![Strategy::Biased]);
+    assert_eq!(md.strategies, vec!["biased".to_string()]);
     assert_eq!(md.nngtl_version, env!("CARGO_PKG_VERSION"));
     assert_eq!(md.rerun_version, "0.36.3");
     assert!(md.model_hashes.is_empty());
@@ -703,7 +711,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
     .unwrap();
     let again = Planner::new(
         &p2,
-        sampler(run.strategy.name(), &p2),
+        sampler(&run.strategy, &p2),
         NoopObserver,
         run.seed,
         run.budget,
@@ -889,7 +897,7 @@ fn synthetic_events_without_a_problem() {
     let root = n(0.0, None, 0.0);
     let mut tree = Tree::new(root.clone(), sc.workspace.min, sc.workspace.max);
     let mut expected = BTreeMap::new();
-    recorder.tree_started(&TreeStarted {
+    let _ = recorder.tree_started(&TreeStarted {
         phase: Phase::Prefix,
         iteration: 0,
         root: &root,
@@ -903,21 +911,19 @@ fn synthetic_events_without_a_problem() {
     for it in 1..=9u64 {
         let id = it as usize;
         let node = n(id as f64 * 0.05, Some(id - 1), id as f64);
-        let sample = Sample {
-            point: node.point,
-            decision: Decision::Uniform,
-        };
-        recorder.sampled(&Sampled {
+        let x_rand = node.point;
+        let _ = recorder.sampled(&Sampled {
             phase: Phase::Prefix,
             iteration: it,
             tree_iteration: it,
-            sample: &sample,
+            x_rand,
+            decision: &UniformDecision,
             nearest: id - 1,
             tree: &tree,
             x_new: Some(node.point),
         });
         tree.add(node.clone());
-        recorder.node_added(&NodeAdded {
+        let _ = recorder.node_added(&NodeAdded {
             phase: Phase::Prefix,
             iteration: it,
             id,
@@ -928,7 +934,7 @@ fn synthetic_events_without_a_problem() {
             // Node 2 moves under the root: nodes 3..9 (buckets 0, 1 and the tail) get cheaper.
             let old = tree.node(2).cost;
             tree.rewire(2, 0, 0.5);
-            recorder.rewired(&Rewired {
+            let _ = recorder.rewired(&Rewired {
                 phase: Phase::Prefix,
                 iteration: it,
                 node: 2,
@@ -954,13 +960,19 @@ fn synthetic_events_without_a_problem() {
         });
         expected.insert(it, tree.nodes().to_vec());
     }
-    recorder.nn_predictions(&NnPredictions {
+    recorder.guidance(&GuidanceReady {
         phase: Phase::Prefix,
         iteration: 9,
-        heatmap: &[0.0, 0.5, 1.0, 0.25, 0.75, 0.1],
-        width: 3,
-        height: 2,
-        state_probabilities: &[0.1, 0.2, 0.3, 0.2, 0.2],
+        guidance: &Guidance {
+            source: "a test",
+            heatmap: Some(Heatmap {
+                width: 3,
+                height: 2,
+                values: vec![0.0, 0.5, 1.0, 0.25, 0.75, 0.1],
+            }),
+            state_weights: Some(vec![0.1, 0.2, 0.3, 0.2, 0.2]),
+            seconds: 0.0,
+        },
     });
     drop(recorder);
     rec.finish().unwrap();
@@ -1191,7 +1203,7 @@ fn png_of_a_recorded_tree_and_plan() {
     // Straight from the recording file (`nngtl render`): the same picture.
     let again = nngtl::recording::png::render_recording(
         &path,
-        Some(Strategy::Biased),
+        Some("biased"),
         &nngtl::recording::png::RenderOptions::default(),
     )
     .unwrap();
@@ -1200,8 +1212,7 @@ fn png_of_a_recorded_tree_and_plan() {
         "the recording renders like the planner's trees"
     );
     assert!(
-        nngtl::recording::png::render_recording(&path, Some(Strategy::Nn), &Default::default())
-            .is_err()
+        nngtl::recording::png::render_recording(&path, Some("nn"), &Default::default()).is_err()
     );
 }
 
@@ -1212,9 +1223,9 @@ fn png_of_a_recorded_tree_and_plan() {
 struct Count(u64);
 
 impl Observer for Count {
-    fn iteration_done(&mut self, _: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, _: &IterationDone) -> Flow {
         self.0 += 1;
-        ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
@@ -1865,7 +1876,7 @@ fn make_lone_node_recording() {
     };
     let root = node(Point::new(0.1, 0.1), None, 0.0);
     let mut tree = Tree::new(root.clone(), sc.workspace.min, sc.workspace.max);
-    recorder.tree_started(&TreeStarted {
+    let _ = recorder.tree_started(&TreeStarted {
         phase: Phase::Prefix,
         iteration: 0,
         root: &root,
@@ -1885,22 +1896,20 @@ fn make_lone_node_recording() {
                 id - 1,
             ),
         };
-        let sample = Sample {
-            point: p,
-            decision: Decision::Uniform,
-        };
-        recorder.sampled(&Sampled {
+        let x_rand = p;
+        let _ = recorder.sampled(&Sampled {
             phase: Phase::Prefix,
             iteration: it,
             tree_iteration: it,
-            sample: &sample,
+            x_rand,
+            decision: &UniformDecision,
             nearest: parent,
             tree: &tree,
             x_new: Some(p),
         });
         let outcome = if it <= last {
             tree.add(node(p, Some(parent), id as f64));
-            recorder.node_added(&NodeAdded {
+            let _ = recorder.node_added(&NodeAdded {
                 phase: Phase::Prefix,
                 iteration: it,
                 id,

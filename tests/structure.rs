@@ -40,7 +40,6 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "tree",
             "plan",
             "check",
-            "nn",
             "sampling",
         ],
     ),
@@ -97,7 +96,8 @@ fn imports() -> BTreeMap<String, BTreeSet<String>> {
                 .to_string_lossy()
                 .trim_end_matches(".rs")
                 .to_string();
-            if module == "lib" || module == "main" {
+            // The binary (`main.rs` and its `cli/`) may use the whole library.
+            if module == "lib" || module == "main" || module == "cli" {
                 continue;
             }
             let text = std::fs::read_to_string(&path).expect("source readable");

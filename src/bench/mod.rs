@@ -11,9 +11,6 @@
 //! [`merge`] gives the unsharded rows. Everything the summary holds is
 //! computed from the rows ([`report`]).
 //!
-//! Module graph: `bench` uses `generate`, `task`, `planner`, `check`,
-//! `optimum` and (for the models' hashes) `nn`; nothing below it uses `bench`.
-//!
 //! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `check`, `optimum`, `generate`, `nn`, `sampling`, `planner`; never `recording` (the README's code map; `tests/structure.rs` checks it).
 
 pub mod csv;
@@ -23,7 +20,7 @@ pub mod timing;
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::Duration;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -33,10 +30,10 @@ pub use report::{Center, Report, Summary, TaskClass, summarize};
 pub use timing::{GOALS_SCENARIO, IterationTimer, WALLED_SCENARIO, time_per_iteration};
 
 use crate::generate::{self, instance_seed};
-use crate::nn::Models;
+use crate::nn::{ModelSource, Models};
 use crate::plan::PlanFile;
-use crate::planner::observer::IterationDone;
-use crate::planner::{Budget, Observer, PlanError, Planner, Stop};
+use crate::planner::observer::{CONTINUE, Flow, IterationDone};
+use crate::planner::{Budget, NoopObserver, Observer, PlanError, Planner, Stop, Termination};
 use crate::problem::Scenario;
 use crate::problem::problem_of;
 use crate::sampling::Strategy;
@@ -48,7 +45,7 @@ pub const FORMAT: &str = "nngtl-bench-1";
 
 /// The file in a models directory that lists the seeds of the instances the
 /// models were trained on (one per line).
-pub const TRAINING_SEEDS_FILE: &str = "training-seeds.txt";
+pub use crate::nn::TRAINING_SEEDS_FILE;
 
 /// What can go wrong in a benchmark.
 #[derive(Debug, Error)]
@@ -304,14 +301,20 @@ pub fn instance(seed: u64, k: usize, min_optimum: f64) -> Result<Instance, Bench
     })
 }
 
-/// The training seeds listed in `models_dir` ([`TRAINING_SEEDS_FILE`]), or
-/// `None` when the directory has no such file.
-pub fn training_seeds(models_dir: &Path) -> Result<Option<Vec<u64>>, BenchError> {
-    let path = models_dir.join(TRAINING_SEEDS_FILE);
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
-        Err(source) => return Err(BenchError::Io { path, source }),
+/// The training seeds that go with the models of `source`
+/// ([`TRAINING_SEEDS_FILE`]; embedded with the shipped models), with the
+/// file they came from, or `None` when a models directory has no such file.
+pub fn training_seeds(source: &ModelSource) -> Result<Option<(Vec<u64>, PathBuf)>, BenchError> {
+    let (path, text) = match source.training_seeds() {
+        Ok(Some(found)) => found,
+        Ok(None) => return Ok(None),
+        Err(e) => {
+            let path = match source {
+                ModelSource::Dir(d) => d.join(TRAINING_SEEDS_FILE),
+                ModelSource::Shipped => PathBuf::from(TRAINING_SEEDS_FILE),
+            };
+            return Err(BenchError::Io { path, source: e });
+        }
     };
     let mut out = Vec::new();
     for (k, l) in text.lines().enumerate() {
@@ -326,7 +329,7 @@ pub fn training_seeds(models_dir: &Path) -> Result<Option<Vec<u64>>, BenchError>
         })?);
     }
     out.sort_unstable();
-    Ok(Some(out))
+    Ok(Some((out, path)))
 }
 
 /// Refuses an instance whose seed is a training seed (`training` sorted).
@@ -347,24 +350,6 @@ pub fn check_unseen(
             models: file.to_path_buf(),
         }),
         None => Ok(()),
-    }
-}
-
-/// Stops a run after `cap` seconds of wall-clock time.
-struct TimeCap {
-    started: Instant,
-    cap: f64,
-}
-
-impl Observer for TimeCap {
-    fn iteration_done(&mut self, _ev: &IterationDone) -> ControlFlow<Stop> {
-        if self.started.elapsed().as_secs_f64() > self.cap {
-            ControlFlow::Break(Stop {
-                reason: format!("time cap of {} s reached", self.cap),
-            })
-        } else {
-            ControlFlow::Continue(())
-        }
     }
 }
 
@@ -419,11 +404,8 @@ pub fn run_one(
             return rec;
         }
     };
-    let cap = TimeCap {
-        started: Instant::now(),
-        cap: time_cap_seconds,
-    };
-    let mut planner = Planner::new(&problem, sampler, cap, seed, budget);
+    let until = Termination::from(budget).with_time_cap(cap_of(time_cap_seconds));
+    let mut planner = Planner::new(&problem, sampler, NoopObserver, seed, until);
     match planner.run() {
         Ok(out) => {
             rec.found = true;
@@ -465,6 +447,11 @@ pub fn run_one(
     rec
 }
 
+/// A time cap in seconds as a duration (a cap too large to represent is none).
+fn cap_of(seconds: f64) -> Duration {
+    Duration::try_from_secs_f64(seconds).unwrap_or(Duration::MAX)
+}
+
 /// Sets the optimum of a record's instance and its length ratio.
 pub fn set_optimum(rec: &mut RunRecord, optimum: Option<f64>) {
     rec.optimum = optimum;
@@ -482,16 +469,16 @@ struct Anytime {
 }
 
 impl Observer for Anytime {
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         if ev.phase != Phase::Prefix {
-            return ControlFlow::Break(Stop {
+            return ControlFlow::Break(Stop::Requested {
                 reason: "the anytime curve needs the prefix tree only".into(),
             });
         }
         if ev.iteration.is_multiple_of(self.every) {
             self.points.push((ev.iteration, ev.best_cost));
         }
-        ControlFlow::Continue(())
+        CONTINUE
     }
 }
 
@@ -517,19 +504,14 @@ pub fn anytime_run(
         refine: iterations,
         max_suffix_trees: 1,
     };
-    let obs = (
-        Anytime {
-            every: (iterations / 50).max(1),
-            points: Vec::new(),
-        },
-        TimeCap {
-            started: Instant::now(),
-            cap: time_cap_seconds,
-        },
-    );
-    let mut planner = Planner::new(&problem, sampler, obs, seed, budget);
+    let obs = Anytime {
+        every: (iterations / 50).max(1),
+        points: Vec::new(),
+    };
+    let until = Termination::from(budget).with_time_cap(cap_of(time_cap_seconds));
+    let mut planner = Planner::new(&problem, sampler, obs, seed, until);
     let _ = planner.run();
-    let (anytime, _) = planner.into_observer();
+    let anytime = planner.into_observer();
     anytime
         .points
         .into_iter()

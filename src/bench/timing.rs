@@ -5,6 +5,7 @@ use std::ops::ControlFlow;
 
 use super::report::Center;
 use crate::planner::observer::IterationDone;
+use crate::planner::observer::{CONTINUE, Flow};
 use crate::planner::{Budget, Observer, Planner, Stop};
 use crate::problem::Scenario;
 use crate::problem::{LoadError, problem_of};
@@ -37,7 +38,7 @@ impl IterationTimer {
 }
 
 impl Observer for IterationTimer {
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         for (k, &s) in self.sizes.iter().enumerate() {
             let v = &mut self.samples[k].1;
             if ev.tree_size >= s && v.len() < self.window {
@@ -45,11 +46,11 @@ impl Observer for IterationTimer {
             }
         }
         if self.done() {
-            ControlFlow::Break(Stop {
+            ControlFlow::Break(Stop::Requested {
                 reason: "every timing window is full".into(),
             })
         } else {
-            ControlFlow::Continue(())
+            CONTINUE
         }
     }
 }

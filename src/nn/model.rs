@@ -11,16 +11,18 @@
 //! state nodes `0..num_states` are read).
 
 use std::path::{Path, PathBuf};
+
 use std::sync::Arc;
 use std::time::Instant;
 
 use sha2::{Digest, Sha256};
 
 use crate::util::hex;
-use thiserror::Error;
 use tract_onnx::prelude::*;
 
-use super::encode::{self, EncodeError, GRID, MAP_CHANNELS, MAX_NODES, NODE_FEATURES};
+use super::ModelError;
+
+use super::encode::{self, GRID, MAP_CHANNELS, MAX_NODES, NODE_FEATURES};
 use crate::problem::Problem;
 use crate::workspace::Point;
 
@@ -28,56 +30,14 @@ use crate::workspace::Point;
 pub const PATHNET_FILE: &str = "pathnet.onnx";
 /// File name of StateNet in a models directory.
 pub const STATENET_FILE: &str = "statenet.onnx";
+/// How errors name the embedded models' folder.
+pub const EMBEDDED: &str = "<embedded>";
+/// The shipped PathNet, `models/pathnet.onnx` as built.
+const SHIPPED_PATHNET: &[u8] = include_bytes!("../../models/pathnet.onnx");
+/// The shipped StateNet, `models/statenet.onnx` as built.
+const SHIPPED_STATENET: &[u8] = include_bytes!("../../models/statenet.onnx");
 /// ONNX opsets (default domain) the models may use.
 pub const OPSETS: std::ops::RangeInclusive<i64> = 11..=18;
-
-/// Why a model cannot be used.
-#[derive(Debug, Error)]
-pub enum ModelError {
-    /// The file is not there.
-    #[error("{}: model file not found", path.display())]
-    Missing {
-        /// The model file.
-        path: PathBuf,
-    },
-    /// The file is not a readable ONNX model.
-    #[error("{}: not a usable ONNX model: {message}", path.display())]
-    Corrupt {
-        /// The model file.
-        path: PathBuf,
-        /// What tract said.
-        message: String,
-    },
-    /// A model, but not one this version of nngtl can feed.
-    #[error("{}: incompatible model: {message}", path.display())]
-    Incompatible {
-        /// The model file.
-        path: PathBuf,
-        /// What differs.
-        message: String,
-    },
-    /// The model's hash differs from the one a recording was made with.
-    #[error("{}: SHA-256 {found} differs from the recording's {expected}", path.display())]
-    HashMismatch {
-        /// The model file.
-        path: PathBuf,
-        /// The recording's hash.
-        expected: String,
-        /// This file's hash.
-        found: String,
-    },
-    /// The problem does not fit the networks.
-    #[error(transparent)]
-    Encode(#[from] EncodeError),
-    /// Running the model failed.
-    #[error("{}: inference failed: {message}", path.display())]
-    Inference {
-        /// The model file.
-        path: PathBuf,
-        /// What tract said.
-        message: String,
-    },
-}
 
 /// One loaded network.
 #[derive(Clone)]
@@ -121,7 +81,18 @@ impl Net {
                 message: format!("cannot read: {e}"),
             },
         })?;
-        let sha256 = hex(&Sha256::digest(&bytes));
+        Net::from_bytes(&bytes, path, kind, output)
+    }
+
+    /// Checks and loads a model from its bytes; `path` names it in errors
+    /// (for the embedded models, `<embedded>/pathnet.onnx`).
+    pub fn from_bytes(
+        bytes: &[u8],
+        path: &Path,
+        kind: &str,
+        output: &[usize],
+    ) -> Result<Net, ModelError> {
+        let sha256 = hex(&Sha256::digest(bytes));
         let corrupt = |e: &dyn std::fmt::Display| ModelError::Corrupt {
             path: path.to_path_buf(),
             message: e.to_string(),
@@ -132,7 +103,7 @@ impl Net {
         };
         let onnx = tract_onnx::onnx();
         let proto = onnx
-            .proto_model_for_read(&mut bytes.as_slice())
+            .proto_model_for_read(&mut &bytes[..])
             .map_err(|e| corrupt(&e))?;
         let opset = proto
             .opset_import
@@ -261,8 +232,8 @@ pub struct Models {
     pub pathnet: Net,
     /// StateNet.
     pub statenet: Net,
-    /// The directory.
-    pub dir: PathBuf,
+    /// The directory they were loaded from; `None` for the embedded ones.
+    pub dir: Option<PathBuf>,
 }
 
 /// What the networks said for one tree root.
@@ -284,7 +255,30 @@ impl Models {
         Ok(Models {
             pathnet,
             statenet,
-            dir: dir.to_path_buf(),
+            dir: Some(dir.to_path_buf()),
+        })
+    }
+
+    /// The models shipped in `models/`, embedded in the binary at build
+    /// time (the same bytes, so the same SHA-256).
+    pub fn shipped() -> Result<Models, ModelError> {
+        let at = |file: &str| Path::new(EMBEDDED).join(file);
+        let pathnet = Net::from_bytes(
+            SHIPPED_PATHNET,
+            &at(PATHNET_FILE),
+            "pathnet",
+            &[1, GRID, GRID],
+        )?;
+        let statenet = Net::from_bytes(
+            SHIPPED_STATENET,
+            &at(STATENET_FILE),
+            "statenet",
+            &[1, MAX_NODES],
+        )?;
+        Ok(Models {
+            pathnet,
+            statenet,
+            dir: None,
         })
     }
 

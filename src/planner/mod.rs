@@ -7,13 +7,21 @@
 //! strategies are compared on the same tree growth rule.
 
 //!
-//! May import: `buchi`, `workspace`, `problem`, `tree`, `plan`, `check`,
-//! `nn` (the predictions it passes on) and `sampling`; never `recording` or
-//! `bench` (they are observers).
+//! Lifecycle: [`Planner::new`] takes the problem, the sampler, the observer,
+//! the seed and the [`Termination`]; [`Planner::run`] starts from scratch
+//! every time (counters reset, generator re-seeded), so a second call plans
+//! the same again.
+//!
+//! May import: `buchi`, `workspace`, `problem`, `tree`, `plan`, `check` and
+//! `sampling`; never `nn` (a strategy's guidance reaches the observer as
+//! [`crate::sampling::Guidance`]), `recording` or `bench` (they are
+//! observers).
 
 pub mod observer;
+mod termination;
 
-pub use observer::{NoopObserver, Observer, Stop};
+pub use observer::{Flow, NoopObserver, Observer, ObserverError, Stop};
+pub use termination::{Budget, Progress, Termination};
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -23,14 +31,14 @@ use thiserror::Error;
 
 use crate::buchi::{Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::plan::{Plan, PlanStats, TreeStats};
-use crate::problem::{PlannerConfig, Problem, ProblemError};
+use crate::problem::{Problem, ProblemError};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
 use crate::tree::{Node, NodeId, Phase, Tree};
 use crate::workspace::Point;
 use observer::{
-    Extension, GoalFound, IterationDone, NnPredictions, NodeAdded, Rewired, Sampled, TreeFinished,
-    TreeStarted,
+    Extension, GoalFound, IterationDone, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
 };
+use observer::{GuidanceReady, ObserverError as ObsError};
 
 /// Why planning failed.
 #[derive(Debug, Error)]
@@ -55,15 +63,27 @@ pub enum PlanError {
         /// What went wrong.
         message: String,
     },
-    /// An observer stopped the run (a time cap, an interrupt).
+    /// A termination condition (a time cap, a cap on the whole run) or an
+    /// observer (an interrupt) stopped the run.
     #[error("stopped in the {phase} tree at iteration {iteration}: {reason}")]
     Stopped {
         /// The tree growing then.
         phase: Phase,
         /// Global iteration counter then.
         iteration: u64,
-        /// The observer's reason.
+        /// The reason.
         reason: String,
+    },
+    /// An observer failed (a recording that cannot be written): the run
+    /// ended at once.
+    #[error("stopped in the {phase} tree at iteration {iteration}: {source}")]
+    Observer {
+        /// The tree growing then.
+        phase: Phase,
+        /// Global iteration counter then.
+        iteration: u64,
+        /// What failed.
+        source: ObsError,
     },
     /// No suffix tree closed a cycle within its budget.
     #[error(
@@ -75,29 +95,6 @@ pub enum PlanError {
         /// Iterations per suffix tree.
         iterations: u64,
     },
-}
-
-/// How long to grow: the explicit termination condition of a run (as
-/// recordings store it, too).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Budget {
-    /// Iteration budget of each tree.
-    pub max_iterations: u64,
-    /// Iterations to keep growing each tree after its first goal (`--refine`).
-    pub refine: u64,
-    /// Suffix trees to grow at most (one per prefix goal, cheapest prefix first).
-    pub max_suffix_trees: usize,
-}
-
-impl Budget {
-    /// The budget of a scenario's `[planner]` table, first-feasible.
-    pub fn from_config(cfg: &PlannerConfig) -> Budget {
-        Budget {
-            max_iterations: cfg.max_iterations as u64,
-            refine: 0,
-            max_suffix_trees: cfg.max_suffix_trees,
-        }
-    }
 }
 
 /// Result of a successful run.
@@ -246,30 +243,70 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     problem: &'p Problem,
     sampler: S,
     observer: O,
+    seed: u64,
     rng: PlannerRng,
+    termination: Termination,
+    /// The iteration budgets (`termination.budget`).
     budget: Budget,
     iteration: u64,
     scratch: Scratch,
     inference_seconds: f64,
     /// Iterations run past a tree's first goal (`--refine`), over all trees.
     refine_iterations: u64,
+    /// When the run started (the termination's clock).
+    run_started: Instant,
+    /// The first stop an observer or the termination asked for; the run
+    /// ends once the iteration it came in is complete.
+    halt: Option<Stop>,
+}
+
+/// Keeps the first stop of `flow` in `halt`.
+fn note(halt: &mut Option<Stop>, flow: Flow) {
+    if let (ControlFlow::Break(stop), None) = (flow, halt.as_ref()) {
+        *halt = Some(stop);
+    }
 }
 
 impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
     /// A planner for `problem` drawing from `sampler`, reporting to `observer`,
-    /// with every random choice from a generator seeded by `seed`.
-    pub fn new(problem: &'p Problem, sampler: S, observer: O, seed: u64, budget: Budget) -> Self {
+    /// with every random choice from a generator seeded by `seed`, until
+    /// `termination` (a [`Budget`] alone, or a [`Termination`] with more
+    /// conditions).
+    pub fn new(
+        problem: &'p Problem,
+        sampler: S,
+        observer: O,
+        seed: u64,
+        termination: impl Into<Termination>,
+    ) -> Self {
+        let termination = termination.into();
         Planner {
             problem,
             sampler,
             observer,
+            seed,
             rng: PlannerRng::seed_from_u64(seed),
-            budget,
+            budget: termination.budget,
+            termination,
             iteration: 0,
             scratch: Scratch::default(),
             inference_seconds: 0.0,
             refine_iterations: 0,
+            run_started: Instant::now(),
+            halt: None,
         }
+    }
+
+    /// Back to the state [`Planner::new`] left: counters zero, the
+    /// generator re-seeded (the sampler keeps only caches that depend on
+    /// the problem and the tree root). [`Planner::run`] calls it first.
+    pub fn clear(&mut self) {
+        self.rng = PlannerRng::seed_from_u64(self.seed);
+        self.iteration = 0;
+        self.inference_seconds = 0.0;
+        self.refine_iterations = 0;
+        self.run_started = Instant::now();
+        self.halt = None;
     }
 
     /// The observer, e.g. to finish a recording.
@@ -284,14 +321,40 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
 
     /// Plans: the prefix tree until its first goal (plus `refine` iterations),
     /// then suffix trees for the cheapest prefix goals; returns the plan
-    /// minimising `lambda * J_pre + (1 - lambda) * J_suf`.
+    /// minimising `lambda * J_pre + (1 - lambda) * J_suf`. Starts from
+    /// scratch ([`Planner::clear`]): the same planner plans the same again.
     pub fn run(&mut self) -> Result<Outcome, PlanError> {
+        self.clear();
         let problem = self.problem;
-        self.observer.problem(problem);
-        let result = self.run_inner();
-        self.observer
+        let flow = self.observer.problem(problem);
+        note(&mut self.halt, flow);
+        let result = match self.halt.take() {
+            Some(stop) => Err(self.stop_error(Phase::Prefix, stop)),
+            None => self.run_inner(),
+        };
+        let flow = self
+            .observer
             .finished(self.iteration, result.as_ref().ok().map(|o| &o.plan));
-        result
+        match (result, flow) {
+            (Ok(_), ControlFlow::Break(stop)) => Err(self.stop_error(Phase::Prefix, stop)),
+            (result, _) => result,
+        }
+    }
+
+    /// The error a stop ends the run with.
+    fn stop_error(&self, phase: Phase, stop: Stop) -> PlanError {
+        match stop {
+            Stop::Requested { reason } => PlanError::Stopped {
+                phase,
+                iteration: self.iteration,
+                reason,
+            },
+            Stop::Failed(source) => PlanError::Observer {
+                phase,
+                iteration: self.iteration,
+                source,
+            },
+        }
     }
 
     fn run_inner(&mut self) -> Result<Outcome, PlanError> {
@@ -385,8 +448,12 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                         lambda,
                         total,
                     };
-                    self.observer.plan_improved(self.iteration, &plan);
+                    let flow = self.observer.plan_improved(self.iteration, &plan);
+                    note(&mut self.halt, flow);
                     best = Some((total, plan, first));
+                    if let Some(stop) = self.halt.take() {
+                        return Err(self.stop_error(Phase::Suffix(k), stop));
+                    }
                 }
             }
             if best.is_some()
@@ -444,7 +511,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         };
         let strategy = self.sampler.name();
         // A tree done at its root (a trivial suffix, or a first-feasible
-        // prefix whose start is a goal) draws no sample: no inference.
+        // prefix whose start is a goal) draws no sample: no guidance.
         let root_node = tree.node(0);
         let closure = stutter_states(aut, root_node.state, root_node.letter);
         let done_at_root = match cycle {
@@ -462,13 +529,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                         .any(|&p| aut.has_transition(p, root_node.letter, q))
             }
         };
-        let predicted = if done_at_root {
+        let guidance = if done_at_root {
             None
         } else {
             self.sampler
                 .tree_started(&ctx)
-                .map_err(|message| PlanError::Sampler { strategy, message })?
-                .cloned()
+                .map_err(|e| PlanError::Sampler {
+                    strategy,
+                    message: e.to_string(),
+                })?
         };
         let started = Instant::now();
         let mut run = TreeRun {
@@ -486,7 +555,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             scanned: 0,
         };
         let goal_distance = run.goal_distance(self.problem);
-        self.observer.tree_started(&TreeStarted {
+        let flow = self.observer.tree_started(&TreeStarted {
             phase,
             iteration: self.iteration,
             root: run.tree.node(0),
@@ -495,7 +564,16 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             resumed: false,
             goal_distance,
         });
-        self.report_predictions(phase, predicted.as_ref());
+        note(&mut self.halt, flow);
+        if let Some(g) = guidance {
+            self.inference_seconds += g.seconds;
+            let flow = self.observer.guidance(&GuidanceReady {
+                phase,
+                iteration: self.iteration,
+                guidance: g,
+            });
+            note(&mut self.halt, flow);
+        }
         let root = run.tree.node(0);
         match cycle {
             None if self.is_prefix_goal(root) => {
@@ -534,8 +612,20 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // Two budgets: `max_iterations` to the first goal, then `refine`
         // more, whatever the first one left (`--refine N` means N).
         let mut extra = 0u64;
-        let mut stopped = None;
         loop {
+            if self.halt.is_some() {
+                break;
+            }
+            let progress = Progress {
+                phase,
+                iteration: self.iteration,
+                tree_iterations: run.iterations,
+                elapsed: self.run_started.elapsed(),
+            };
+            if let Some(reason) = self.termination.check(&progress) {
+                self.halt = Some(Stop::Requested { reason });
+                break;
+            }
             if let Some(g) = until_goals {
                 if run.goals.len() > g || run.iterations >= self.budget.max_iterations {
                     break;
@@ -550,12 +640,9 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 extra += 1;
                 self.refine_iterations += 1;
             }
-            if let ControlFlow::Break(stop) = self.iterate(run, started) {
-                stopped = Some(stop);
-                break;
-            }
+            self.iterate(run, started);
         }
-        self.observer.tree_finished(&TreeFinished {
+        let flow = self.observer.tree_finished(&TreeFinished {
             phase,
             iteration: self.iteration,
             iterations: run.iterations,
@@ -563,12 +650,9 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             goals: run.goals.len(),
             tree: &run.tree,
         });
-        match stopped {
-            Some(stop) => Err(PlanError::Stopped {
-                phase,
-                iteration: self.iteration,
-                reason: stop.reason,
-            }),
+        note(&mut self.halt, flow);
+        match self.halt.take() {
+            Some(stop) => Err(self.stop_error(phase, stop)),
             None => Ok(()),
         }
     }
@@ -585,13 +669,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             phase: run.phase,
             cycle: run.cycle,
         };
-        let predicted = self
+        let guidance = self
             .sampler
             .tree_started(&ctx)
-            .map_err(|message| PlanError::Sampler { strategy, message })?
-            .cloned();
+            .map_err(|e| PlanError::Sampler {
+                strategy,
+                message: e.to_string(),
+            })?;
         let goal_distance = run.goal_distance(self.problem);
-        self.observer.tree_started(&TreeStarted {
+        let flow = self.observer.tree_started(&TreeStarted {
             phase: run.phase,
             iteration: self.iteration,
             root: run.tree.node(0),
@@ -600,24 +686,18 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             resumed: true,
             goal_distance,
         });
-        self.report_predictions(run.phase, predicted.as_ref());
+        note(&mut self.halt, flow);
+        if let Some(g) = guidance {
+            self.inference_seconds += g.seconds;
+            let flow = self.observer.guidance(&GuidanceReady {
+                phase: run.phase,
+                iteration: self.iteration,
+                guidance: g,
+            });
+            note(&mut self.halt, flow);
+        }
         let goals = run.goals.len();
         self.advance(run, Some(goals))
-    }
-
-    /// Counts a tree root's network time and hands its predictions to the observer.
-    fn report_predictions(&mut self, phase: Phase, predicted: Option<&crate::nn::Predictions>) {
-        if let Some(p) = predicted {
-            self.inference_seconds += p.seconds;
-            self.observer.nn_predictions(&NnPredictions {
-                phase,
-                iteration: self.iteration,
-                heatmap: &p.heatmap,
-                width: crate::nn::encode::GRID,
-                height: crate::nn::encode::GRID,
-                state_probabilities: &p.state_prob,
-            });
-        }
     }
 
     /// A lower bound on the suffix cycle of prefix goal `n`: 0 when it can
@@ -666,18 +746,19 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 seconds: started.elapsed().as_secs_f64(),
             });
         }
-        self.observer.goal_found(&GoalFound {
+        let flow = self.observer.goal_found(&GoalFound {
             phase: run.phase,
             iteration: self.iteration,
             node: id,
             cost: run.goal_cost(id),
             first,
         });
+        note(&mut self.halt, flow);
     }
 
     /// One TL-RRT* iteration: sample, steer, extend with the cheapest valid
     /// parent for each reachable automaton state, rewire, detect goals.
-    fn iterate(&mut self, run: &mut TreeRun, started: Instant) -> ControlFlow<Stop> {
+    fn iterate(&mut self, run: &mut TreeRun, started: Instant) {
         let t0 = Instant::now();
         let problem = self.problem;
         self.iteration += 1;
@@ -688,26 +769,28 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             phase: run.phase,
             cycle: run.cycle,
         };
-        let sample = self.sampler.sample(&ctx, &mut self.rng);
-        let nearest = run.tree.nearest(&sample.point);
+        let x_rand = self.sampler.sample(&ctx, &mut self.rng);
+        let nearest = run.tree.nearest(&x_rand);
         let x_near = run.tree.node(nearest).point;
-        let x_new = steer(&x_near, &sample.point, problem.step());
+        let x_new = steer(&x_near, &x_rand, problem.step());
         let x_new = problem.is_free(&x_new).then_some(x_new);
-        self.observer.sampled(&Sampled {
+        let flow = self.observer.sampled(&Sampled {
             phase: run.phase,
             iteration: self.iteration,
             tree_iteration: run.iterations,
-            sample: &sample,
+            x_rand,
+            decision: self.sampler.decision(),
             nearest,
             tree: &run.tree,
             x_new,
         });
+        note(&mut self.halt, flow);
         let outcome = match x_new {
             Some(x_new) => self.extend(run, x_new, nearest, started),
             None => Extension::NotFree,
         };
         let goal_distance = run.goal_distance(problem);
-        self.observer.iteration_done(&IterationDone {
+        let flow = self.observer.iteration_done(&IterationDone {
             phase: run.phase,
             tree: &run.tree,
             iteration: self.iteration,
@@ -716,7 +799,8 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree_size: run.tree.len(),
             best_cost: run.best_goal().map(|g| g.1),
             seconds: t0.elapsed().as_secs_f64(),
-        })
+        });
+        note(&mut self.halt, flow);
     }
 
     /// Adds the nodes at `x_new`, rewires through them and detects goals;
@@ -808,7 +892,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     run.rewire(id, new_id, c);
                     rewired += 1;
                     let point = |n: NodeId| run.tree.node(n).point;
-                    self.observer.rewired(&Rewired {
+                    let flow = self.observer.rewired(&Rewired {
                         phase: run.phase,
                         iteration: self.iteration,
                         node: id,
@@ -818,6 +902,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                         old_cost,
                         points: [point(id), point(old_parent), point(new_id)],
                     });
+                    note(&mut self.halt, flow);
                 }
             }
         }
@@ -917,13 +1002,14 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 });
                 s.id_of[q] = Some(id);
                 s.added.push(id);
-                self.observer.node_added(&NodeAdded {
+                let flow = self.observer.node_added(&NodeAdded {
                     phase: run.phase,
                     iteration: self.iteration,
                     id,
                     node: run.tree.node(id),
                     parent_point: run.tree.node(parent).point,
                 });
+                note(&mut self.halt, flow);
             }
             for &q2 in aut.successors(q, letter) {
                 if s.id_of[q2].is_some() {

@@ -1,15 +1,18 @@
 //! The planner pushes events into an [`Observer`], as ripgrep's searcher pushes
 //! matches into a `Sink`: one method per kind of event, each with a no-op
-//! default, each taking a borrowed event. The Rerun recorder, the progress bar,
+//! default, each taking a borrowed event, each able to stop the run. The Rerun recorder, the progress bar,
 //! the benchmark's counters and the tests' probes are all observers; the
 //! planner never knows which.
 
 use std::ops::ControlFlow;
 
+use thiserror::Error;
+
 use crate::plan::Plan;
 use crate::problem::Problem;
-use crate::sampling::Sample;
+use crate::sampling::{Decision, Guidance};
 use crate::tree::{Node, NodeId, Phase, Tree};
+use crate::workspace::Point;
 
 /// The start of one tree: the prefix tree, or the suffix tree of prefix goal `k`.
 #[derive(Debug)]
@@ -33,7 +36,7 @@ pub struct TreeStarted<'a> {
 }
 
 /// One sample drawn by the sampler.
-#[derive(Debug)]
+#[derive(Debug, Clone, Copy)]
 pub struct Sampled<'a> {
     /// Which tree is growing.
     pub phase: Phase,
@@ -41,8 +44,10 @@ pub struct Sampled<'a> {
     pub iteration: u64,
     /// Iteration within this tree, from 1.
     pub tree_iteration: u64,
-    /// The sample and the decision that produced it.
-    pub sample: &'a Sample,
+    /// `x_rand`.
+    pub x_rand: Point,
+    /// Why it was drawn: the sampler's record of the draw, lent.
+    pub decision: &'a dyn Decision,
     /// The tree node nearest to `x_rand`, from which the tree is steered.
     pub nearest: NodeId,
     /// The growing tree as the sample was drawn (the decision names its nodes).
@@ -176,214 +181,154 @@ pub struct TreeFinished<'a> {
     pub tree: &'a Tree,
 }
 
-/// What the NN strategy predicted for a tree root (once per tree, before its
-/// first iteration): the hook for PathNet and StateNet (the Rerun recorder
-/// draws the heatmap and the probabilities).
+/// What a strategy prepared for a tree (once per tree root, before its
+/// first iteration; again when the prefix tree resumes): its [`Guidance`],
+/// e.g. the NN-guided strategy's heatmap and state probabilities.
 #[derive(Clone, Copy, Debug)]
-pub struct NnPredictions<'a> {
+pub struct GuidanceReady<'a> {
     /// Which tree is growing.
     pub phase: Phase,
     /// Global iteration counter.
     pub iteration: u64,
-    /// PathNet's heatmap, row-major, `width * height` values in `[0, 1]`; row 0
-    /// is the top of the workspace (largest y), column 0 its left (smallest x).
-    pub heatmap: &'a [f32],
-    /// Heatmap width in cells.
-    pub width: usize,
-    /// Heatmap height in cells.
-    pub height: usize,
-    /// StateNet's probability of each automaton state, by state id.
-    pub state_probabilities: &'a [f32],
+    /// What the strategy prepared.
+    pub guidance: &'a Guidance,
 }
 
-/// Why an observer stopped a run (see [`Observer::iteration_done`]).
+/// An observer failed and the run cannot go on as asked (e.g. a recording
+/// that cannot be written).
+#[derive(Clone, Debug, Error, PartialEq, Eq)]
+#[error("{observer}: {message}")]
+pub struct ObserverError {
+    /// Which observer, in words ("recording").
+    pub observer: &'static str,
+    /// What went wrong.
+    pub message: String,
+}
+
+/// Why an observer stopped a run.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Stop {
-    /// In words, for the user: "time cap of 600 s reached".
-    pub reason: String,
+pub enum Stop {
+    /// Asked to stop, in words for the user ("interrupted").
+    Requested {
+        /// The reason.
+        reason: String,
+    },
+    /// The observer failed: the run ends at once with this error.
+    Failed(ObserverError),
 }
 
-/// Receives the planner's events. Every method defaults to doing nothing.
+/// What every event returns: go on, or stop the run ([`Stop`]).
+pub type Flow = ControlFlow<Stop>;
+
+/// Go on.
+pub const CONTINUE: Flow = ControlFlow::Continue(());
+
+/// Receives the planner's events. Every method defaults to doing nothing;
+/// every one may stop the run by returning [`ControlFlow::Break`]: the
+/// planner ends the run at once with
+/// [`PlanError::Stopped`](super::PlanError::Stopped) or
+/// [`PlanError::Observer`](super::PlanError::Observer), after telling the
+/// observer [`Observer::tree_finished`] and [`Observer::finished`].
 pub trait Observer {
     /// Once, before planning: the problem (workspace, automaton, parameters).
-    fn problem(&mut self, _problem: &Problem) {}
+    fn problem(&mut self, _problem: &Problem) -> Flow {
+        CONTINUE
+    }
     /// A tree starts growing.
-    fn tree_started(&mut self, _ev: &TreeStarted<'_>) {}
+    fn tree_started(&mut self, _ev: &TreeStarted<'_>) -> Flow {
+        CONTINUE
+    }
+    /// The strategy's guidance for the tree that starts.
+    fn guidance(&mut self, _ev: &GuidanceReady<'_>) -> Flow {
+        CONTINUE
+    }
     /// A sample was drawn and steered.
-    fn sampled(&mut self, _ev: &Sampled<'_>) {}
+    fn sampled(&mut self, _ev: &Sampled<'_>) -> Flow {
+        CONTINUE
+    }
     /// A node was added.
-    fn node_added(&mut self, _ev: &NodeAdded<'_>) {}
+    fn node_added(&mut self, _ev: &NodeAdded<'_>) -> Flow {
+        CONTINUE
+    }
     /// A node was rewired.
-    fn rewired(&mut self, _ev: &Rewired) {}
+    fn rewired(&mut self, _ev: &Rewired) -> Flow {
+        CONTINUE
+    }
     /// A goal was found.
-    fn goal_found(&mut self, _ev: &GoalFound) {}
-    /// An iteration ended. Returning [`ControlFlow::Break`] stops the run: the
-    /// planner ends it with [`PlanError::Stopped`](super::PlanError::Stopped),
-    /// carrying the reason (a time cap, a user's interrupt).
-    fn iteration_done(&mut self, _ev: &IterationDone) -> ControlFlow<Stop> {
-        ControlFlow::Continue(())
+    fn goal_found(&mut self, _ev: &GoalFound) -> Flow {
+        CONTINUE
+    }
+    /// An iteration ended.
+    fn iteration_done(&mut self, _ev: &IterationDone) -> Flow {
+        CONTINUE
     }
     /// A tree stopped growing.
-    fn tree_finished(&mut self, _ev: &TreeFinished<'_>) {}
+    fn tree_finished(&mut self, _ev: &TreeFinished<'_>) -> Flow {
+        CONTINUE
+    }
     /// The best complete plan improved (also called for the first plan).
-    fn plan_improved(&mut self, _iteration: u64, _plan: &Plan) {}
-    /// Planning ended, with the final plan when there is one.
-    fn finished(&mut self, _iteration: u64, _plan: Option<&Plan>) {}
-    /// The NN-guided sampler's predictions (PathNet heatmap, StateNet probabilities).
-    fn nn_predictions(&mut self, _ev: &NnPredictions<'_>) {}
+    fn plan_improved(&mut self, _iteration: u64, _plan: &Plan) -> Flow {
+        CONTINUE
+    }
+    /// Planning ended, with the final plan when there is one. (A stop it
+    /// returns is an error of the observer's own: a recording that could not
+    /// be finished.)
+    fn finished(&mut self, _iteration: u64, _plan: Option<&Plan>) -> Flow {
+        CONTINUE
+    }
 }
 
-/// The observer that ignores everything (benchmarks).
+/// The observer that ignores everything (a run nobody watches: `reproduce`,
+/// the optimum's checks; benchmarks use it under a time cap).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NoopObserver;
 
 impl Observer for NoopObserver {}
 
-impl<O: Observer + ?Sized> Observer for &mut O {
-    fn problem(&mut self, p: &Problem) {
-        (**self).problem(p)
-    }
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        (**self).tree_started(ev)
-    }
-    fn sampled(&mut self, ev: &Sampled<'_>) {
-        (**self).sampled(ev)
-    }
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
-        (**self).node_added(ev)
-    }
-    fn rewired(&mut self, ev: &Rewired) {
-        (**self).rewired(ev)
-    }
-    fn goal_found(&mut self, ev: &GoalFound) {
-        (**self).goal_found(ev)
-    }
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
-        (**self).iteration_done(ev)
-    }
-    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
-        (**self).tree_finished(ev)
-    }
-    fn plan_improved(&mut self, it: u64, plan: &Plan) {
-        (**self).plan_improved(it, plan)
-    }
-    fn finished(&mut self, it: u64, plan: Option<&Plan>) {
-        (**self).finished(it, plan)
-    }
-    fn nn_predictions(&mut self, ev: &NnPredictions<'_>) {
-        (**self).nn_predictions(ev)
-    }
+/// Forwards every event (one line per method).
+macro_rules! forward {
+    ($($method:ident($($arg:ident: $ty:ty),*);)+) => {
+        impl<O: Observer + ?Sized> Observer for &mut O {
+            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+                (**self).$method($($arg),*)
+            })+
+        }
+
+        /// Two observers fed the same events, `.0` first; both see every
+        /// event, and the first to stop gives the reason.
+        impl<A: Observer, B: Observer> Observer for (A, B) {
+            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+                let a = self.0.$method($($arg),*);
+                let b = self.1.$method($($arg),*);
+                match (a, b) {
+                    (ControlFlow::Break(s), _) | (_, ControlFlow::Break(s)) => ControlFlow::Break(s),
+                    _ => CONTINUE,
+                }
+            })+
+        }
+
+        /// An observer that may be absent (e.g. a recorder only when `--record` is given).
+        impl<O: Observer> Observer for Option<O> {
+            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+                match self {
+                    Some(o) => o.$method($($arg),*),
+                    None => CONTINUE,
+                }
+            })+
+        }
+    };
 }
 
-/// Two observers fed the same events, `.0` first.
-impl<A: Observer, B: Observer> Observer for (A, B) {
-    fn problem(&mut self, p: &Problem) {
-        self.0.problem(p);
-        self.1.problem(p);
-    }
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        self.0.tree_started(ev);
-        self.1.tree_started(ev);
-    }
-    fn sampled(&mut self, ev: &Sampled<'_>) {
-        self.0.sampled(ev);
-        self.1.sampled(ev);
-    }
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
-        self.0.node_added(ev);
-        self.1.node_added(ev);
-    }
-    fn rewired(&mut self, ev: &Rewired) {
-        self.0.rewired(ev);
-        self.1.rewired(ev);
-    }
-    fn goal_found(&mut self, ev: &GoalFound) {
-        self.0.goal_found(ev);
-        self.1.goal_found(ev);
-    }
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
-        // Both see the event; the first to stop gives the reason.
-        let a = self.0.iteration_done(ev);
-        let b = self.1.iteration_done(ev);
-        match (a, b) {
-            (ControlFlow::Break(s), _) | (_, ControlFlow::Break(s)) => ControlFlow::Break(s),
-            _ => ControlFlow::Continue(()),
-        }
-    }
-    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
-        self.0.tree_finished(ev);
-        self.1.tree_finished(ev);
-    }
-    fn plan_improved(&mut self, it: u64, plan: &Plan) {
-        self.0.plan_improved(it, plan);
-        self.1.plan_improved(it, plan);
-    }
-    fn finished(&mut self, it: u64, plan: Option<&Plan>) {
-        self.0.finished(it, plan);
-        self.1.finished(it, plan);
-    }
-    fn nn_predictions(&mut self, ev: &NnPredictions<'_>) {
-        self.0.nn_predictions(ev);
-        self.1.nn_predictions(ev);
-    }
-}
-
-/// An observer that may be absent (e.g. a recorder only when `--record` is given).
-impl<O: Observer> Observer for Option<O> {
-    fn problem(&mut self, p: &Problem) {
-        if let Some(o) = self {
-            o.problem(p)
-        }
-    }
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
-        if let Some(o) = self {
-            o.tree_started(ev)
-        }
-    }
-    fn sampled(&mut self, ev: &Sampled<'_>) {
-        if let Some(o) = self {
-            o.sampled(ev)
-        }
-    }
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
-        if let Some(o) = self {
-            o.node_added(ev)
-        }
-    }
-    fn rewired(&mut self, ev: &Rewired) {
-        if let Some(o) = self {
-            o.rewired(ev)
-        }
-    }
-    fn goal_found(&mut self, ev: &GoalFound) {
-        if let Some(o) = self {
-            o.goal_found(ev)
-        }
-    }
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
-        match self {
-            Some(o) => o.iteration_done(ev),
-            None => ControlFlow::Continue(()),
-        }
-    }
-    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
-        if let Some(o) = self {
-            o.tree_finished(ev)
-        }
-    }
-    fn plan_improved(&mut self, it: u64, plan: &Plan) {
-        if let Some(o) = self {
-            o.plan_improved(it, plan)
-        }
-    }
-    fn finished(&mut self, it: u64, plan: Option<&Plan>) {
-        if let Some(o) = self {
-            o.finished(it, plan)
-        }
-    }
-    fn nn_predictions(&mut self, ev: &NnPredictions<'_>) {
-        if let Some(o) = self {
-            o.nn_predictions(ev)
-        }
-    }
+forward! {
+    problem(p: &Problem);
+    tree_started(ev: &TreeStarted<'_>);
+    guidance(ev: &GuidanceReady<'_>);
+    sampled(ev: &Sampled<'_>);
+    node_added(ev: &NodeAdded<'_>);
+    rewired(ev: &Rewired);
+    goal_found(ev: &GoalFound);
+    iteration_done(ev: &IterationDone);
+    tree_finished(ev: &TreeFinished<'_>);
+    plan_improved(it: u64, plan: &Plan);
+    finished(it: u64, plan: Option<&Plan>);
 }

@@ -22,7 +22,6 @@ use super::{RERUN_VERSION, RecordingError, RecordingHeader, RunSpec};
 use crate::plan::Plan;
 use crate::planner::Budget;
 use crate::problem::PlannerConfig;
-use crate::sampling::Strategy;
 use crate::workspace::Point;
 
 const JSON: &str = "nngtl.json";
@@ -106,8 +105,8 @@ pub enum RunOutcome {
 /// One run in a recording.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RecordedRun {
-    /// The strategy (its name is the run's entity subtree).
-    pub strategy: Strategy,
+    /// The strategy's name (the run's entity subtree; see [`super::RunSpec::strategy`]).
+    pub strategy: String,
     /// The seed.
     pub seed: u64,
     /// The budget.
@@ -150,7 +149,7 @@ pub struct RecordingMetadata {
     /// Where the scenario was read from.
     pub scenario_path: Option<String>,
     /// The strategies the recording was made for.
-    pub strategies: Vec<Strategy>,
+    pub strategies: Vec<String>,
     /// `(model file, sha256)` pairs.
     pub model_hashes: Vec<(String, String)>,
     /// The automaton file (HOA) the runs used instead of translating the formula, if any.
@@ -163,9 +162,10 @@ pub struct RecordingMetadata {
 }
 
 impl RecordingMetadata {
-    /// The run of a strategy.
-    pub fn run(&self, strategy: Strategy) -> Option<&RecordedRun> {
-        self.runs.iter().find(|r| r.strategy == strategy)
+    /// The run of a strategy (by name, or a [`crate::sampling::Strategy`]).
+    pub fn run(&self, strategy: impl AsRef<str>) -> Option<&RecordedRun> {
+        let name = strategy.as_ref();
+        self.runs.iter().find(|r| r.strategy == name)
     }
 }
 
@@ -175,7 +175,7 @@ struct HeaderJson {
     rerun_version: String,
     scenario_name: String,
     scenario_path: Option<String>,
-    strategies: Vec<Strategy>,
+    strategies: Vec<String>,
     model_hashes: Vec<(String, String)>,
     #[serde(default)]
     automaton_source: Option<String>,
@@ -246,7 +246,7 @@ pub(crate) fn log_header(
             .with_component_from_data(
                 "strategies",
                 Arc::new(StringArray::from_iter_values(
-                    header.strategies.iter().map(|s| s.name()),
+                    header.strategies.iter().map(String::as_str),
                 )),
             ),
     )?;
@@ -329,8 +329,8 @@ fn states(chunk: &Chunk, field: &'static str) -> Vec<usize> {
 struct Found {
     header: Option<(HeaderJson, String)>,
     runs: Vec<(RunSpec, PlannerConfig)>,
-    results: Vec<(Strategy, u64, RunOutcome)>,
-    checkpoints: Vec<(Strategy, u64)>,
+    results: Vec<(String, u64, RunOutcome)>,
+    checkpoints: Vec<(String, u64)>,
 }
 
 fn bad(path: &Path, message: impl Into<String>) -> RecordingError {
@@ -349,8 +349,12 @@ fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingE
             found.header = Some((h, src));
         }
     } else if let Some(rest) = entity.strip_prefix("meta/runs/") {
-        let strategy_of =
-            |name: &str| Strategy::parse(name).map_err(|e| bad(path, format!("{entity}: {e}")));
+        let strategy_of = |name: &str| -> Result<String, RecordingError> {
+            if name.is_empty() || name.contains('/') {
+                return Err(bad(path, format!("{entity}: no strategy name")));
+            }
+            Ok(name.to_string())
+        };
         if let Some(strategy) = rest.strip_suffix("/checkpoint") {
             if let Some(a) = column::<UInt64Array>(chunk, "iteration")
                 && let Some(max) = a.values().iter().copied().max()
@@ -472,13 +476,13 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
             run.final_iteration = Some(iteration);
         }
     }
-    let order = |s: Strategy| {
+    let order = |s: &str| {
         h.strategies
             .iter()
-            .position(|&x| x == s)
+            .position(|x| x == s)
             .unwrap_or(usize::MAX)
     };
-    runs.sort_by_key(|r| order(r.strategy));
+    runs.sort_by_key(|r| order(&r.strategy));
     Ok(RecordingMetadata {
         nngtl_version: h.nngtl_version,
         rerun_version: h.rerun_version,

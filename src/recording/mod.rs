@@ -88,7 +88,6 @@ pub mod reader;
 mod recorder;
 mod scene;
 
-pub use crate::planner::observer::NnPredictions;
 pub use blueprint::blueprint;
 pub use metadata::{RecordedPlan, RecordedRun, RecordingMetadata, RunOutcome, read_metadata};
 pub use palette::state_color;
@@ -101,7 +100,6 @@ use std::sync::{Arc, Mutex};
 use thiserror::Error;
 
 use crate::planner::Budget;
-use crate::sampling::Strategy;
 
 /// The name of the sequence timeline every temporal entity is logged on.
 pub const TIMELINE: &str = "iteration";
@@ -204,8 +202,9 @@ pub struct RecordingHeader {
     pub scenario_path: Option<String>,
     /// The scenario's name.
     pub scenario_name: String,
-    /// The strategies the recording will hold, in the blueprint's order.
-    pub strategies: Vec<Strategy>,
+    /// The strategies the recording will hold (their samplers' names), in
+    /// the blueprint's order.
+    pub strategies: Vec<String>,
     /// `(file name, sha256)` of each model file used (NN strategy).
     pub model_hashes: Vec<(String, String)>,
     /// The automaton file's text (HOA) when the run used `--automaton` instead
@@ -218,13 +217,16 @@ impl RecordingHeader {
     pub fn new(
         scenario_name: impl Into<String>,
         scenario_source: impl Into<String>,
-        strategies: impl IntoIterator<Item = Strategy>,
+        strategies: impl IntoIterator<Item = impl AsRef<str>>,
     ) -> RecordingHeader {
         RecordingHeader {
             scenario_source: scenario_source.into(),
             scenario_path: None,
             scenario_name: scenario_name.into(),
-            strategies: strategies.into_iter().collect(),
+            strategies: strategies
+                .into_iter()
+                .map(|s| s.as_ref().to_string())
+                .collect(),
             model_hashes: Vec::new(),
             automaton_source: None,
         }
@@ -235,8 +237,10 @@ impl RecordingHeader {
 /// scenario (stored as JSON in the recording: `meta/runs/<S>`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunSpec {
-    /// The strategy; its name is the run's entity subtree.
-    pub strategy: Strategy,
+    /// The strategy: its sampler's name ([`crate::sampling::Sampler::name`];
+    /// `nngtl reproduce` knows the names of [`crate::sampling::Strategy`]),
+    /// which is the run's entity subtree.
+    pub strategy: String,
     /// The seed.
     pub seed: u64,
     /// The budget the planner ran with.
@@ -265,6 +269,8 @@ pub(crate) struct Shared {
     pub blueprint_sent: std::sync::atomic::AtomicBool,
     /// The first logging error, reported by [`Recording::finish`].
     pub first_error: Mutex<Option<String>>,
+    /// Whether `first_error` is set (read on every event).
+    pub failed: std::sync::atomic::AtomicBool,
 }
 
 impl Shared {
@@ -281,7 +287,7 @@ impl Shared {
         {
             return;
         }
-        let strategies: Vec<&str> = self.header.strategies.iter().map(|s| s.name()).collect();
+        let strategies: Vec<&str> = self.header.strategies.iter().map(String::as_str).collect();
         if let Err(e) = blueprint::send(rec, &strategies, extent) {
             self.report(e);
         }
@@ -292,7 +298,16 @@ impl Shared {
             && slot.is_none()
         {
             *slot = Some(err.to_string());
+            self.failed.store(true, std::sync::atomic::Ordering::SeqCst);
         }
+    }
+
+    /// The first logging error, if any (cheap when there is none).
+    pub(crate) fn first_error(&self) -> Option<String> {
+        if !self.failed.load(std::sync::atomic::Ordering::Relaxed) {
+            return None;
+        }
+        self.first_error.lock().ok().and_then(|s| s.clone())
     }
 }
 
@@ -368,12 +383,7 @@ fn builder(header: &RecordingHeader, tick_seconds: f64) -> rerun::RecordingStrea
         .recording_name(format!(
             "{} ({})",
             header.scenario_name,
-            header
-                .strategies
-                .iter()
-                .map(|s| s.name())
-                .collect::<Vec<_>>()
-                .join(", ")
+            header.strategies.join(", ")
         ))
         .batcher_config(batcher_config(tick_seconds))
         // Explicitly enabled: a `RERUN=off` environment must not silently drop a requested file.
@@ -493,6 +503,7 @@ impl Recording {
                 scene_logged: Default::default(),
                 blueprint_sent: Default::default(),
                 first_error: Default::default(),
+                failed: Default::default(),
             }),
             live_unreachable: None,
         };

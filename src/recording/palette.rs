@@ -47,7 +47,7 @@ pub const BACKGROUND: [u8; 4] = [255, 255, 255, 255];
 pub const SUCCESSOR: [u8; 4] = [90, 60, 200, 255];
 
 /// Every role with its name, as documented (for tests and the README).
-pub const ROLES: [(&str, [u8; 4]); 20] = [
+pub const ROLES: [(&str, [u8; 4]); 17] = [
     ("x_rand", X_RAND),
     ("x_nearest", NEAREST),
     ("steering line", STEER),
@@ -65,10 +65,17 @@ pub const ROLES: [(&str, [u8; 4]); 20] = [
     ("plan prefix", PLAN_PREFIX),
     ("plan suffix", PLAN_SUFFIX),
     ("S-3 successor state", SUCCESSOR),
-    ("strategy uniform", strategy_rgba(Strategy::Uniform)),
-    ("strategy biased", strategy_rgba(Strategy::Biased)),
-    ("strategy nn", strategy_rgba(Strategy::Nn)),
 ];
+
+/// Every role with its name, and every strategy's colour (`strategy NAME`,
+/// from the strategies' table).
+pub fn named_colors() -> Vec<(String, [u8; 4])> {
+    let roles = ROLES.iter().map(|(n, c)| (n.to_string(), *c));
+    let strategies = Strategy::ALL
+        .iter()
+        .map(|&s| (format!("strategy {s}"), strategy_rgba(s)));
+    roles.chain(strategies).collect()
+}
 
 /// The colour of a decision's mark ([`Role`]): S-1's goal state magenta like
 /// `x^L`, `q_closest` brown, S-3's states indigo, S-6's and C-2's areas a
@@ -141,10 +148,11 @@ mod tests {
 
     #[test]
     fn roles_are_told_apart() {
-        for (i, (a, ca)) in ROLES.iter().enumerate() {
-            for (b, cb) in &ROLES[i + 1..] {
+        let all = named_colors();
+        for (i, (a, ca)) in all.iter().enumerate() {
+            for (b, cb) in &all[i + 1..] {
                 // The target and its area are one hue by design (the area is see-through).
-                if [*a, *b] == ["x^L, waypoint", "sampling area"] {
+                if [a.as_str(), b.as_str()] == ["x^L, waypoint", "sampling area"] {
                     continue;
                 }
                 assert!(distance(*ca, *cb) >= 45.0, "{a} and {b} look alike");

@@ -12,8 +12,8 @@ use thiserror::Error;
 use super::palette::{self, state_color};
 use super::reader::RecordedNode;
 use crate::plan::Plan;
+use crate::planner::observer::{CONTINUE, Flow};
 use crate::planner::observer::{Observer, TreeFinished, TreeStarted};
-use crate::sampling::Strategy;
 use crate::tree::Phase;
 use crate::workspace::{Point, Polygon, Workspace};
 
@@ -303,7 +303,7 @@ pub fn render(
 /// run's final plan if it has one.
 pub fn render_recording(
     path: impl AsRef<Path>,
-    strategy: Option<Strategy>,
+    strategy: Option<&str>,
     opts: &RenderOptions,
 ) -> Result<RgbImage, RenderError> {
     let path = path.as_ref();
@@ -319,7 +319,7 @@ pub fn render_recording(
             strategy.map(|s| format!("'{s}' ")).unwrap_or_default(),
             md.runs
                 .iter()
-                .map(|r| r.strategy.name())
+                .map(|r| r.strategy.as_str())
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
@@ -337,9 +337,9 @@ pub fn render_recording(
         run.checkpoint.map_or(i64::MAX, |c| c as i64)
     };
     let mut trees = Vec::new();
-    for phase in reader.phases(run.strategy.name()) {
+    for phase in reader.phases(&run.strategy) {
         let nodes = reader
-            .tree_at(run.strategy.name(), &phase, at)
+            .tree_at(&run.strategy, &phase, at)
             .map_err(|message| RenderError::Run {
                 path: path.to_path_buf(),
                 message,
@@ -353,18 +353,9 @@ pub fn render_recording(
 /// Writes a picture as PNG, under a temporary name renamed on success.
 pub fn save(img: &RgbImage, path: impl AsRef<Path>) -> Result<(), RenderError> {
     let path = path.as_ref();
-    let err = |message: String| RenderError::Write {
+    crate::util::save_png(img, path).map_err(|e| RenderError::Write {
         path: path.to_path_buf(),
-        message,
-    };
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    img.save_with_format(&tmp, image::ImageFormat::Png)
-        .map_err(|e| err(e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        err(e.to_string())
+        message: e.to_string(),
     })
 }
 
@@ -415,15 +406,16 @@ impl TreeCollector {
 }
 
 impl Observer for TreeCollector {
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
+    fn tree_started(&mut self, ev: &TreeStarted<'_>) -> Flow {
         // A resumed tree replaces its earlier copy when it finishes again.
         if ev.resumed {
             self.trees.retain(|(p, _)| *p != ev.phase);
         }
         self.trees.push((ev.phase, Vec::new()));
+        CONTINUE
     }
 
-    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) -> Flow {
         // The tree as it ended, lent by the planner: no copy to keep up to date.
         let nodes = ev
             .tree
@@ -439,6 +431,7 @@ impl Observer for TreeCollector {
             Some(t) => t.1 = nodes,
             None => self.trees.push((ev.phase, nodes)),
         }
+        CONTINUE
     }
 }
 

@@ -24,7 +24,7 @@ use crate::buchi::StateId;
 use crate::plan::Plan;
 use crate::planner::Stop;
 use crate::planner::observer::Extension;
-use crate::planner::observer::NnPredictions;
+use crate::planner::observer::{CONTINUE, Flow, GuidanceReady, ObserverError};
 use crate::planner::observer::{
     GoalFound, IterationDone, NodeAdded, Observer, Rewired, Sampled, TreeFinished, TreeStarted,
 };
@@ -427,7 +427,8 @@ pub struct RecorderStats {
 ///
 /// Per iteration it does O(new + rewired) work and logs O(new + rewired) data
 /// (times the bucket size, a constant); it never re-logs the whole tree.
-/// Logging errors never panic: the first is kept and reported by
+/// Logging errors never panic: the first stops the run (the event returns
+/// [`Stop::Failed`]) and is reported by
 /// [`Recording::finish`](super::Recording::finish).
 pub struct RerunRecorder {
     rec: RecordingStream,
@@ -465,6 +466,8 @@ pub struct RerunRecorder {
     checkpoints_off: bool,
     stats: RecorderStats,
     begun: bool,
+    /// Whether this recorder stopped the run for a logging error already.
+    stopped: bool,
 }
 
 impl std::fmt::Debug for RerunRecorder {
@@ -500,7 +503,7 @@ impl RerunRecorder {
         layout: TreeLayout,
         shared: Arc<Shared>,
     ) -> RerunRecorder {
-        let paths = Paths::new(spec.strategy.name());
+        let paths = Paths::new(&spec.strategy);
         let columns = Columns::new();
         if columns.is_none() {
             shared.report("unexpected Arrow datatypes of Rerun's line strip components");
@@ -530,6 +533,7 @@ impl RerunRecorder {
             checkpoints_off: false,
             stats: RecorderStats::default(),
             begun: false,
+            stopped: false,
         }
     }
 
@@ -550,6 +554,24 @@ impl RerunRecorder {
 
     fn report(&self, e: impl std::fmt::Display) {
         self.shared.report(e);
+    }
+
+    /// What an event returns: stop the run at the first logging error (it
+    /// stays in the recording's first error for [`Recording::finish`](super::Recording::finish)).
+    fn flow(&mut self) -> Flow {
+        if self.stopped {
+            return CONTINUE;
+        }
+        match self.shared.first_error() {
+            Some(message) => {
+                self.stopped = true;
+                ControlFlow::Break(Stop::Failed(ObserverError {
+                    observer: "recording",
+                    message,
+                }))
+            }
+            None => CONTINUE,
+        }
     }
 
     fn ok<T>(&self, r: Result<T, rerun::RecordingStreamError>) {
@@ -603,17 +625,21 @@ impl RerunRecorder {
         self.ok(r);
     }
 
-    /// The hook for the NN strategy: logs PathNet's heatmap as an image aligned
-    /// with the workspace, StateNet's probabilities as a bar chart and as the
+    /// A strategy's guidance for a tree: its heatmap as an image aligned
+    /// with the workspace, its state weights as a bar chart and as the
     /// colours of the automaton graph's states.
-    pub fn nn_predictions(&mut self, ev: &NnPredictions<'_>) {
+    pub fn guidance(&mut self, ev: &GuidanceReady<'_>) {
         self.at(ev.iteration);
-        let (w, h) = (ev.width, ev.height);
-        if w > 0 && h > 0 && ev.heatmap.len() == w * h {
+        let g = ev.guidance;
+        let (w, h, heatmap) = g
+            .heatmap
+            .as_ref()
+            .map_or((0, 0, &[][..]), |h| (h.width, h.height, &h.values[..]));
+        let weights = g.state_weights.as_deref().unwrap_or(&[]);
+        if w > 0 && h > 0 && heatmap.len() == w * h {
             // Scaled to the heatmap's maximum and see-through where it is
             // cold, so the tree stays visible and the predicted path stands out.
-            let max = ev
-                .heatmap
+            let max = heatmap
                 .iter()
                 .copied()
                 .filter(|v| v.is_finite())
@@ -621,7 +647,7 @@ impl RerunRecorder {
                 .max(1e-6);
             let bg = palette::BACKGROUND;
             let mut rgb = Vec::with_capacity(w * h * 3);
-            for &v in ev.heatmap {
+            for &v in heatmap {
                 let t = (v / max).clamp(0.0, 1.0);
                 let a = (40.0 + 200.0 * t) / 255.0;
                 let c = heat_color(t);
@@ -652,22 +678,21 @@ impl RerunRecorder {
                     ),
             );
             self.ok(r);
-        } else if !ev.heatmap.is_empty() {
+        } else if !heatmap.is_empty() {
             self.report(format!(
-                "NN heatmap of {} values is not {w} x {h}",
-                ev.heatmap.len()
+                "the heatmap of {} values is not {w} x {h}",
+                heatmap.len()
             ));
         }
-        if !ev.state_probabilities.is_empty() {
+        if !weights.is_empty() {
             let r = self.rec.log(
                 self.paths.probabilities.clone(),
-                &rerun::BarChart::new(ev.state_probabilities),
+                &rerun::BarChart::new(weights),
             );
             self.ok(r);
             // The graph's base colours become the probabilities (the
             // chosen states still show in their marker colours).
-            self.graph_base = ev
-                .state_probabilities
+            self.graph_base = weights
                 .iter()
                 .map(|&p| {
                     let c = heat_color(p);
@@ -830,8 +855,9 @@ impl RerunRecorder {
     /// for the next tree) and joins the run's finished trees: one entity
     /// (`<S>/world/finished/tree`, their goals `.../finished/goals`), drawn
     /// faded and below the growing tree. A view so holds few entities
-    /// whatever the number of trees.
-    /// Logs the finished trees' nodes once per finished tree.
+    /// whatever the number of trees. Clears the growing tree's entities now
+    /// and queues the tree; the finished trees' entity is logged once, when
+    /// the time moves on (`log_finished`).
     fn collapse_tree(&mut self, t: &TreeLog, tree: &Tree) {
         for base in [&t.base, &t.goals_base] {
             let r = self
@@ -1131,7 +1157,7 @@ impl RerunRecorder {
 
     /// The decision's own drawing (its markers, lines and the automaton
     /// states it chose) and its numbers as data, whatever the strategy.
-    fn draw_decision(&mut self, decision: &Decision, tree: &Tree) {
+    fn draw_decision(&mut self, decision: &dyn Decision, tree: &Tree) {
         let point_of = |id: NodeId| tree.nodes().get(id).map(|n| n.point);
         let s = &self.scene;
         let frame = Frame {
@@ -1406,15 +1432,17 @@ fn plan_strips(plan: &Plan, layer: Layer) -> [Vec<[f32; 3]>; 2] {
 }
 
 impl Observer for RerunRecorder {
-    fn problem(&mut self, problem: &Problem) {
+    fn problem(&mut self, problem: &Problem) -> Flow {
         self.begin(&SceneRef::of(problem));
+        self.flow()
     }
 
-    fn nn_predictions(&mut self, ev: &NnPredictions<'_>) {
-        RerunRecorder::nn_predictions(self, ev);
+    fn guidance(&mut self, ev: &GuidanceReady<'_>) -> Flow {
+        RerunRecorder::guidance(self, ev);
+        self.flow()
     }
 
-    fn tree_started(&mut self, ev: &TreeStarted<'_>) {
+    fn tree_started(&mut self, ev: &TreeStarted<'_>) -> Flow {
         self.at(ev.iteration);
         self.log_tree_size(ev.tree.len());
         let tails = self.layout.bucket_size / self.layout.tail_size;
@@ -1476,7 +1504,7 @@ impl Observer for RerunRecorder {
         let r = scene::log_best_cost_style(
             &self.rec,
             &path,
-            self.spec.strategy.name(),
+            &self.spec.strategy,
             &ev.phase.to_string(),
         );
         self.ok(r);
@@ -1504,12 +1532,13 @@ impl Observer for RerunRecorder {
         self.best_cost_path = Some(path);
         self.overlay.clear();
         self.log_graph_style(true);
+        self.flow()
     }
 
-    fn sampled(&mut self, ev: &Sampled<'_>) {
+    fn sampled(&mut self, ev: &Sampled<'_>) -> Flow {
         self.at(ev.iteration);
         self.overlay.clear();
-        let x_rand = xy(&ev.sample.point);
+        let x_rand = xy(&ev.x_rand);
         // x_new is usually x_rand itself (the step rarely cuts): one marker
         // saying so, not two labels on top of each other.
         let same = ev.x_new.is_some_and(|x| xy(&x) == x_rand);
@@ -1531,13 +1560,13 @@ impl Observer for RerunRecorder {
             // Drawn even when it is x_rand (the label then says `x_rand = x_new`).
             self.overlay.point(xy(x), X_NEW, "x_new");
         }
-        self.draw_decision(&ev.sample.decision, ev.tree);
+        self.draw_decision(ev.decision, ev.tree);
         let names = Names {
             states: &self.scene.state_names,
             props: &self.scene.props,
             regions: &self.scene.region_labels,
         };
-        let decision = &ev.sample.decision;
+        let decision = ev.decision;
         let o = &mut self.overlay;
         let _ = write!(
             o.text,
@@ -1547,7 +1576,7 @@ impl Observer for RerunRecorder {
             decision.headline(&names)
         );
         decision.details(&names, &mut o.doc);
-        let (x, y) = (ev.sample.point.x, ev.sample.point.y);
+        let (x, y) = (ev.x_rand.x, ev.x_rand.y);
         let _ = match (&ev.x_new, same) {
             (Some(_), true) => writeln!(
                 o.doc,
@@ -1568,11 +1597,14 @@ impl Observer for RerunRecorder {
                 ev.nearest
             ),
         };
+        self.flow()
     }
 
-    fn node_added(&mut self, ev: &NodeAdded<'_>) {
+    fn node_added(&mut self, ev: &NodeAdded<'_>) -> Flow {
         self.at(ev.iteration);
-        let Some(t) = self.tree.as_mut() else { return };
+        let Some(t) = self.tree.as_mut() else {
+            return self.flow();
+        };
         let id = ev.id;
         t.grow(id + 1);
         t.mark(id as u32);
@@ -1584,14 +1616,17 @@ impl Observer for RerunRecorder {
         // Which nodes it joins is in the iteration's document (`<S>/why`).
         self.overlay
             .strip(&[from, xy(&ev.node.point)], color, "new edge".to_string());
+        self.flow()
     }
 
-    fn rewired(&mut self, ev: &Rewired) {
+    fn rewired(&mut self, ev: &Rewired) -> Flow {
         self.at(ev.iteration);
-        let Some(t) = self.tree.as_mut() else { return };
+        let Some(t) = self.tree.as_mut() else {
+            return self.flow();
+        };
         let (id, old, new) = (ev.node, ev.old_parent, ev.new_parent);
         if id >= t.len || new >= t.len {
-            return;
+            return self.flow();
         }
         // Its subtree's costs dropped too: marked at the iteration's end,
         // from the tree the planner lends then.
@@ -1611,11 +1646,14 @@ impl Observer for RerunRecorder {
             format!("rewired: new #{new} -> #{id} ({:.4})", ev.new_cost),
             REWIRE_RADIUS,
         );
+        self.flow()
     }
 
-    fn goal_found(&mut self, ev: &GoalFound) {
+    fn goal_found(&mut self, ev: &GoalFound) -> Flow {
         self.at(ev.iteration);
-        let Some(t) = self.tree.as_mut() else { return };
+        let Some(t) = self.tree.as_mut() else {
+            return self.flow();
+        };
         t.goals.push((ev.node as u32, ev.cost));
         self.overlay.goals.push((ev.node as u32, ev.cost));
         let phase = t.phase;
@@ -1627,9 +1665,10 @@ impl Observer for RerunRecorder {
             ev.cost
         );
         self.log_text(rerun::TextLogLevel::INFO, &line);
+        self.flow()
     }
 
-    fn iteration_done(&mut self, ev: &IterationDone) -> ControlFlow<Stop> {
+    fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         self.at(ev.iteration);
         self.stats.iterations += 1;
         let exact = self.layout.exact_costs;
@@ -1711,10 +1750,10 @@ impl Observer for RerunRecorder {
         self.log_plan_cost(ev.iteration);
         // Last: a checkpoint for this iteration means all of it is in the file.
         self.checkpoint(ev.iteration);
-        ControlFlow::Continue(())
+        self.flow()
     }
 
-    fn tree_finished(&mut self, ev: &TreeFinished<'_>) {
+    fn tree_finished(&mut self, ev: &TreeFinished<'_>) -> Flow {
         self.at(ev.iteration);
         // The time series reaches the tree's last iteration (the tree size
         // is logged every iteration already).
@@ -1732,9 +1771,10 @@ impl Observer for RerunRecorder {
         self.log_text(rerun::TextLogLevel::INFO, &line);
         // The bookkeeping of a finished tree is no longer needed: the recording has it.
         self.tree = None;
+        self.flow()
     }
 
-    fn plan_improved(&mut self, iteration: u64, plan: &Plan) {
+    fn plan_improved(&mut self, iteration: u64, plan: &Plan) -> Flow {
         self.at(iteration);
         let r = self.rec.log(
             self.paths.plan_best.clone(),
@@ -1754,9 +1794,10 @@ impl Observer for RerunRecorder {
             plan.total, plan.prefix_cost, plan.suffix_cost, plan.lambda
         );
         self.log_text(rerun::TextLogLevel::INFO, &line);
+        self.flow()
     }
 
-    fn finished(&mut self, iteration: u64, plan: Option<&Plan>) {
+    fn finished(&mut self, iteration: u64, plan: Option<&Plan>) -> Flow {
         self.at(iteration);
         if self.finished_pending {
             self.log_finished();
@@ -1796,11 +1837,12 @@ impl Observer for RerunRecorder {
             &rerun::StateChange::single("finished"),
         );
         self.ok(r);
-        let r = metadata::log_run_result(&self.rec, self.spec.strategy.name(), iteration, &outcome);
+        let r = metadata::log_run_result(&self.rec, &self.spec.strategy, iteration, &outcome);
         self.ok(r);
         if let Err(e) = self.rec.flush_async() {
             self.report(e);
         }
+        self.flow()
     }
 }
 

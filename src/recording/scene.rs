@@ -9,7 +9,6 @@ use rerun::RecordingStream;
 use super::{RecordingHeader, Shared};
 use crate::buchi::{Guard, PlanningAutomaton};
 use crate::problem::{PlannerConfig, Problem};
-use crate::sampling::Strategy;
 use crate::workspace::{Point, Polygon, Workspace};
 
 /// What the static logging needs of a problem, as plain borrowed data, so that
@@ -453,7 +452,7 @@ fn formula_markdown(scene: &SceneRef<'_>) -> String {
     s
 }
 
-fn description_markdown(strategies: &[Strategy]) -> String {
+fn description_markdown(strategies: &[String]) -> String {
     let mut s = String::from(
         "# NNgTL: TL-RRT* for an LTL task\n\n\
          The planner grows a tree over the product of the workspace and the Büchi automaton \

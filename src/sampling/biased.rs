@@ -13,14 +13,11 @@
 use rand::Rng;
 
 use super::steps::{self, ProductIndex};
-use super::{Decision, PlannerRng, Sample, SampleContext, Sampler};
+use super::{Decision, PlannerRng, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
-use crate::nn::encode::{self, GRID};
-use crate::nn::{ModelError, Models, Predictions};
 use crate::problem::Problem;
-use crate::tree::{NodeId, Phase};
-use crate::workspace::raster::rasterize;
-use crate::workspace::{Cell, Point, VisibilityGraph};
+use crate::tree::NodeId;
+use crate::workspace::{Point, VisibilityGraph};
 
 /// Where a biased sample was aimed (steps S-4, S-5).
 #[derive(Clone, Debug, PartialEq)]
@@ -81,64 +78,53 @@ pub struct BiasedDecision {
     pub polar: Option<(f64, f64)>,
     /// Why the draw fell back to uniform sampling, if it did.
     pub fallback: Option<&'static str>,
-    /// What the networks decided (NN-guided strategy only).
-    pub nn: Option<NnDecision>,
 }
 
-/// The choices of an NN-guided draw (C-1 and C-2 of the paper).
-#[derive(Clone, Debug, PartialEq)]
-pub struct NnDecision {
-    /// C-1: whether the `alpha` coin let StateNet's probabilities weight the
-    /// choices of S-1 to S-3 (else they are uniform, as in biased).
-    pub statenet: bool,
-    /// StateNet's probability of the accepting state (S-1).
-    pub p_accepting: f32,
-    /// StateNet's probability of `q_closest` (S-2).
-    pub p_closest: f32,
-    /// StateNet's probabilities of the successor states `(s1, s2)` (S-3).
-    pub p_succ: Option<(f32, f32)>,
-    /// C-2: the rectangle between `x^L` and `x_closest` (lower-left, upper-right)
-    /// that x_rand was drawn in, when it was.
-    pub rect: Option<(Point, Point)>,
-    /// C-2: the heatmap cell `(row, col)` drawn.
-    pub cell: Option<(usize, usize)>,
-    /// C-2: that cell's heatmap value, and its share of the rectangle's total weight.
-    pub cell_weight: Option<(f32, f64)>,
+impl Default for BiasedDecision {
+    /// The decision before any draw: nothing chosen.
+    fn default() -> Self {
+        BiasedDecision {
+            accepting: 0,
+            d_min: UNREACHABLE,
+            from_d_min: false,
+            closest: 0,
+            q_closest: 0,
+            letter_closest: 0,
+            d_closest: UNREACHABLE,
+            succ: None,
+            target: None,
+            toward_target: false,
+            polar: None,
+            fallback: Some("no draw yet"),
+        }
+    }
 }
 
-/// The biased sampler: owns the visibility graph of its workspace and an index
-/// of the current tree's nodes by product state; composes the steps of
-/// [`super::steps`].
+/// What biased and NN-guided sampling share (steps S-1 to S-5): the
+/// visibility graph of the workspace, the region centroids, and an index of
+/// the current tree's nodes by product state.
 #[derive(Debug)]
-pub struct BiasedSampler {
+pub(super) struct Biasing {
     visibility: VisibilityGraph,
     centroids: Vec<Point>,
     /// Suffix roots whose shortest-path tree is already in `visibility`.
     roots: Vec<Point>,
     /// The current tree's nodes by product state (S-2).
     index: ProductIndex,
-    /// The networks, for the NN-guided strategy.
-    guide: Option<Guide>,
 }
 
-/// What the NN-guided strategy adds to the biased steps: the networks, and
-/// their predictions for the current tree root.
-#[derive(Debug)]
-struct Guide {
-    models: Models,
-    alpha: f64,
-    /// Free (non-obstacle) cells of the `GRID x GRID` raster.
-    free: Vec<bool>,
-    /// The tree the predictions are for, and the predictions.
-    current: Option<((Phase, Point), Predictions)>,
-    /// Row prefix sums of the current heatmap (see [`steps::row_prefix_sums`]).
-    cum: Vec<f64>,
+/// What [`Biasing::aim`] leaves for the draw: the chosen node's point, and
+/// whether S-3 walked a shortest product path (NN-guided sampling reports
+/// StateNet's probabilities of the pair then).
+pub(super) struct Aimed {
+    pub x_closest: Point,
+    pub walked: bool,
 }
 
-impl BiasedSampler {
+impl Biasing {
     /// Builds the visibility graph and the region centroids once for `problem`.
-    pub fn new(problem: &Problem) -> BiasedSampler {
-        BiasedSampler {
+    pub fn new(problem: &Problem) -> Biasing {
+        Biasing {
             visibility: VisibilityGraph::new(&problem.workspace),
             centroids: problem
                 .workspace
@@ -148,32 +134,90 @@ impl BiasedSampler {
                 .collect(),
             roots: Vec::new(),
             index: ProductIndex::new(problem),
-            guide: None,
         }
     }
 
-    /// The NN-guided sampler (C-1, C-2): the biased steps with StateNet's
-    /// probabilities weighting the state choices (with probability `alpha`)
-    /// and PathNet's heatmap placing x_rand. Fails when the problem does not
-    /// fit the networks.
-    pub fn guided(problem: &Problem, models: Models) -> Result<BiasedSampler, ModelError> {
-        encode::check_fits(problem)?;
-        let raster = rasterize(&problem.workspace, GRID);
-        let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
-        let mut s = BiasedSampler::new(problem);
-        s.guide = Some(Guide {
-            models,
-            alpha: problem.config.alpha,
-            free,
-            current: None,
-            cum: Vec::new(),
-        });
-        Ok(s)
+    /// Whether there is anything to aim at (the planner refuses problems
+    /// without before sampling).
+    pub fn has_goal(ctx: &SampleContext<'_>) -> bool {
+        let problem = ctx.problem;
+        ctx.cycle.is_some()
+            || !problem.goal_states().is_empty()
+            || !problem.automaton.feasible_accepting().is_empty()
     }
 
-    /// The predictions for the current tree, when NN-guided.
-    pub fn predictions(&self) -> Option<&Predictions> {
-        self.guide.as_ref()?.current.as_ref().map(|c| &c.1)
+    /// S-1 to S-5 into `d` (its S-6 fields reset): the accepting state, the
+    /// closest node, the successor pair, the target and its waypoint, each
+    /// choice weighted by `weights` when given (C-1). `d.fallback` says why
+    /// there is no target when there is none.
+    pub fn aim(
+        &mut self,
+        ctx: &SampleContext<'_>,
+        weights: Option<&[f32]>,
+        rng: &mut PlannerRng,
+        d: &mut BiasedDecision,
+    ) -> Aimed {
+        let problem = ctx.problem;
+        let accepting = steps::accepting_state(ctx, weights, rng);
+        let dist = steps::goal_distances(ctx, accepting);
+        self.index.sync(ctx);
+        let closest = steps::closest_node(
+            &self.index,
+            ctx.tree,
+            dist,
+            problem.config.p_closest,
+            weights,
+            rng,
+        );
+        *d = BiasedDecision {
+            accepting,
+            d_min: closest.d_min,
+            from_d_min: closest.from_d_min,
+            closest: closest.node,
+            q_closest: closest.state,
+            letter_closest: closest.letter,
+            d_closest: closest.distance,
+            succ: None,
+            target: None,
+            toward_target: false,
+            polar: None,
+            fallback: None,
+        };
+        let x_closest = ctx.tree.node(closest.node).point;
+        // S-3 to S-5: what to aim at.
+        let aim = self.aim_at(ctx, dist, &closest, accepting, weights, rng);
+        d.succ = aim.succ;
+        match aim.target {
+            Ok(t) => d.target = Some(t),
+            Err(why) => d.fallback = Some(why),
+        }
+        Aimed {
+            x_closest,
+            walked: aim.walked,
+        }
+    }
+}
+
+/// The biased sampler (S-1 to S-6): composes the steps of [`super::steps`]
+/// in the paper's order, and keeps the decision of its last draw.
+#[derive(Debug)]
+pub struct BiasedSampler {
+    biasing: Biasing,
+    last: BiasedDecision,
+}
+
+impl BiasedSampler {
+    /// Builds the visibility graph and the region centroids once for `problem`.
+    pub fn new(problem: &Problem) -> BiasedSampler {
+        BiasedSampler {
+            biasing: Biasing::new(problem),
+            last: BiasedDecision::default(),
+        }
+    }
+
+    /// The decision of the last draw.
+    pub fn last(&self) -> &BiasedDecision {
+        &self.last
     }
 }
 
@@ -186,16 +230,7 @@ struct Aim {
     target: Result<Target, &'static str>,
 }
 
-impl BiasedSampler {
-    /// C-1: with probability `alpha`, StateNet's state probabilities weight
-    /// the choices of S-1 to S-3 (else they are uniform, as in biased);
-    /// `None` without networks (and then no coin is tossed).
-    fn statenet_weights(&self, rng: &mut PlannerRng) -> Option<Vec<f32>> {
-        let g = self.guide.as_ref()?;
-        let p = &g.current.as_ref()?.1.state_prob;
-        rng.random_bool(g.alpha.clamp(0.0, 1.0)).then(|| p.clone())
-    }
-
+impl Biasing {
     /// The suffix root as a target of the visibility graph (its shortest-path
     /// tree is built once per root).
     fn aim_at_root(&mut self, x_c: &Point, root: Point, steps: u32) -> Target {
@@ -285,135 +320,37 @@ impl BiasedSampler {
 
 impl Sampler for BiasedSampler {
     fn name(&self) -> &'static str {
-        if self.guide.is_some() { "nn" } else { "biased" }
+        "biased"
     }
 
-    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
-        let Some(guide) = self.guide.as_mut() else {
-            return Ok(None);
-        };
-        let root = ctx.tree.node(0).point;
-        let key = (ctx.phase, root);
-        if guide.current.as_ref().is_none_or(|c| c.0 != key) {
-            let p = guide
-                .models
-                .predict(ctx.problem, &root)
-                .map_err(|e| e.to_string())?;
-            guide.cum = steps::row_prefix_sums(&p.heatmap, &guide.free);
-            guide.current = Some((key, p));
-        }
-        Ok(guide.current.as_ref().map(|c| &c.1))
+    fn decision(&self) -> &dyn Decision {
+        &self.last
     }
 
-    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
+    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
         let problem = ctx.problem;
-        if ctx.cycle.is_none()
-            && problem.goal_states().is_empty()
-            && problem.automaton.feasible_accepting().is_empty()
-        {
-            // Nothing to aim at (the planner refuses such problems before sampling).
-            return Sample {
-                point: problem.workspace.sample_free(rng),
-                decision: Decision::Uniform,
+        if !Biasing::has_goal(ctx) {
+            self.last = BiasedDecision {
+                fallback: Some("there is no accepting state to aim at"),
+                ..BiasedDecision::default()
             };
+            return problem.workspace.sample_free(rng);
         }
-        let weights = self.statenet_weights(rng);
-        let weights = weights.as_deref();
-        let accepting = steps::accepting_state(ctx, weights, rng);
-        let dist = steps::goal_distances(ctx, accepting);
-        self.index.sync(ctx);
-        let closest = steps::closest_node(
-            &self.index,
-            ctx.tree,
-            dist,
-            problem.config.p_closest,
-            weights,
-            rng,
-        );
-        let mut decision = BiasedDecision {
-            accepting,
-            d_min: closest.d_min,
-            from_d_min: closest.from_d_min,
-            closest: closest.node,
-            q_closest: closest.state,
-            letter_closest: closest.letter,
-            d_closest: closest.distance,
-            succ: None,
-            target: None,
-            toward_target: false,
-            polar: None,
-            fallback: None,
-            nn: self.predictions().map(|p| NnDecision {
-                statenet: weights.is_some(),
-                p_accepting: p.state_prob[accepting],
-                p_closest: p.state_prob[closest.state],
-                p_succ: None,
-                rect: None,
-                cell: None,
-                cell_weight: None,
-            }),
-        };
-        let x_c = ctx.tree.node(closest.node).point;
-        // S-3 to S-5: what to aim at.
-        let aim = self.aim_at(ctx, dist, &closest, accepting, weights, rng);
-        decision.succ = aim.succ;
-        if let (true, Some(nn), Some(p), Some((s1, s2))) = (
-            aim.walked,
-            decision.nn.as_mut(),
-            self.predictions(),
-            aim.succ,
-        ) {
-            nn.p_succ = Some((p.state_prob[s1], p.state_prob[s2]));
-        }
-        match aim.target {
-            Ok(t) => decision.target = Some(t),
-            Err(why) => decision.fallback = Some(why),
-        }
-        // S-6 (or C-2): toward the target with probability y_rand.
-        if let Some(t) = &decision.target {
-            decision.toward_target = rng.random_bool(problem.config.y_rand);
-            let heatmap = self
-                .guide
-                .as_ref()
-                .and_then(|g| g.current.as_ref().map(|c| (&c.1.heatmap, &g.cum)));
-            match (decision.toward_target, heatmap) {
-                (true, Some((heatmap, cum))) => {
-                    // C-2: x_rand from PathNet's heatmap over the rectangle
-                    // between x^L and x_closest (S-5 and S-6 replaced).
-                    for _ in 0..steps::REDRAWS {
-                        let d = steps::heatmap_draw(problem, heatmap, cum, &t.point, &x_c, rng);
-                        if problem.is_free(&d.point) {
-                            if let Some(nn) = decision.nn.as_mut() {
-                                nn.rect = Some(d.rect);
-                                nn.cell = Some(d.cell);
-                                nn.cell_weight = Some((d.value, d.share));
-                            }
-                            return Sample {
-                                point: d.point,
-                                decision: Decision::Biased(Box::new(decision)),
-                            };
-                        }
-                    }
-                    decision.fallback = Some("16 heatmap draws left the free space");
-                }
-                (true, None) => match steps::toward_target(problem, &x_c, t, rng) {
+        let d = &mut self.last;
+        let aimed = self.biasing.aim(ctx, None, rng, d);
+        // S-6: toward the target with probability y_rand.
+        if let Some(t) = &d.target {
+            d.toward_target = rng.random_bool(problem.config.y_rand);
+            if d.toward_target {
+                match steps::toward_target(problem, &aimed.x_closest, t, rng) {
                     Some((point, polar)) => {
-                        decision.polar = Some(polar);
-                        return Sample {
-                            point,
-                            decision: Decision::Biased(Box::new(decision)),
-                        };
+                        d.polar = Some(polar);
+                        return point;
                     }
-                    None => {
-                        decision.fallback = Some("16 draws toward the target left the free space")
-                    }
-                },
-                (false, _) => {}
+                    None => d.fallback = Some("16 draws toward the target left the free space"),
+                }
             }
         }
-        Sample {
-            point: problem.workspace.sample_free(rng),
-            decision: Decision::Biased(Box::new(decision)),
-        }
+        problem.workspace.sample_free(rng)
     }
 }

@@ -59,31 +59,39 @@ fn steps(d: u32) -> String {
     }
 }
 
-impl Decision {
-    /// The headline: one short line in plain words (what was aimed at, how
-    /// `x_rand` was drawn).
-    pub fn headline(&self, names: &Names<'_>) -> String {
-        match self {
-            Decision::Uniform => "uniform sample over the free space".to_string(),
-            Decision::Biased(b) => b.headline(names),
+impl Decision for BiasedDecision {
+    fn headline(&self, names: &Names<'_>) -> String {
+        let mut s = self.aim_headline(names);
+        if let Some(why) = self.fallback {
+            let _ = write!(s, "; uniform sample ({why})");
+            return s;
         }
+        match (&self.target, self.toward_target) {
+            (Some(t), true) if !t.path => s.push_str("; sampled straight toward it (no free path)"),
+            (Some(t), true) if t.waypoint == t.point => {
+                s.push_str("; sampled toward it (in line of sight)")
+            }
+            (Some(_), true) => s.push_str("; sampled toward a corner on the shortest way"),
+            _ => s.push_str("; uniform sample (the y_rand coin)"),
+        }
+        s
     }
 
-    /// Appends the step-by-step breakdown to `out`: one Markdown bullet per
-    /// step, with the numbers and what the step means.
-    pub fn details(&self, names: &Names<'_>, out: &mut String) {
-        match self {
-            Decision::Uniform => out.push_str(
-                "- **Uniform.** `x_rand` uniform over the free space; the automaton plays no part.\n",
-            ),
-            Decision::Biased(b) => b.details(names, out),
+    fn details(&self, names: &Names<'_>, out: &mut String) {
+        self.aim_details(names, out);
+        self.draw_details(out);
+    }
+
+    fn sketch(&self, frame: &super::sketch::Frame<'_>, out: &mut dyn super::sketch::Sketch) {
+        if let Some(xc) = self.sketch_aim(frame, out) {
+            self.sketch_draw(xc, frame, out);
         }
     }
 }
 
 impl BiasedDecision {
-    /// See [`Decision::headline`].
-    pub fn headline(&self, names: &Names<'_>) -> String {
+    /// The headline's first part: what S-1 to S-4 aimed at.
+    pub fn aim_headline(&self, names: &Names<'_>) -> String {
         let mut s = String::new();
         match self.target.as_ref() {
             Some(t) => match t.region {
@@ -100,27 +108,11 @@ impl BiasedDecision {
                 let _ = write!(s, "aim at {}", names.state(self.accepting));
             }
         }
-        if let Some(why) = self.fallback {
-            let _ = write!(s, "; uniform sample ({why})");
-            return s;
-        }
-        if self.nn.as_ref().is_some_and(|nn| nn.rect.is_some()) {
-            s.push_str("; drawn from PathNet's heatmap on the way");
-            return s;
-        }
-        match (&self.target, self.toward_target) {
-            (Some(t), true) if !t.path => s.push_str("; sampled straight toward it (no free path)"),
-            (Some(t), true) if t.waypoint == t.point => {
-                s.push_str("; sampled toward it (in line of sight)")
-            }
-            (Some(_), true) => s.push_str("; sampled toward a corner on the shortest way"),
-            _ => s.push_str("; uniform sample (the y_rand coin)"),
-        }
         s
     }
 
-    /// See [`Decision::details`].
-    pub fn details(&self, names: &Names<'_>, out: &mut String) {
+    /// The breakdown of S-1 to S-5.
+    pub fn aim_details(&self, names: &Names<'_>, out: &mut String) {
         let _ = writeln!(
             out,
             "- **S-1 · the goal.** The accepting state `{}` (drawn among the reachable ones).",
@@ -200,47 +192,10 @@ impl BiasedDecision {
                 );
             }
         }
-        if let Some(nn) = &self.nn {
-            let _ = write!(
-                out,
-                "- **C-1 · StateNet.** The alpha coin {}: p(`{}`) = {:.2}, p(`{}`) = {:.2}",
-                if nn.statenet {
-                    "let StateNet's probabilities weight the choices of S-1 to S-3"
-                } else {
-                    "made S-1 to S-3 choose as in biased sampling"
-                },
-                names.state(self.accepting),
-                nn.p_accepting,
-                names.state(self.q_closest),
-                nn.p_closest
-            );
-            if let (Some((a, b)), Some((s1, s2))) = (nn.p_succ, self.succ) {
-                let _ = write!(
-                    out,
-                    ", p(`{}`) = {a:.2}, p(`{}`) = {b:.2}",
-                    names.state(s1),
-                    names.state(s2)
-                );
-            }
-            out.push_str(".\n");
-            if let (Some((lo, hi)), Some((r, c)), Some((v, share))) =
-                (nn.rect, nn.cell, nn.cell_weight)
-            {
-                let _ = writeln!(
-                    out,
-                    "- **C-2 · PathNet.** `x_rand` drawn from PathNet's heatmap inside the \
-                     rectangle ({:.3}, {:.3})-({:.3}, {:.3}) between node #{} and x^L: cell \
-                     ({r}, {c}), heat {v:.3}, {:.2}% of the rectangle's weight.",
-                    lo.x,
-                    lo.y,
-                    hi.x,
-                    hi.y,
-                    self.closest,
-                    share * 100.0
-                );
-                return;
-            }
-        }
+    }
+
+    /// The breakdown of the draw: S-6, or why it fell back to uniform.
+    pub fn draw_details(&self, out: &mut String) {
         match (self.fallback, self.toward_target, self.polar) {
             (Some(why), _, _) => {
                 let _ = writeln!(

@@ -1,26 +1,39 @@
 //! How each `x_rand` is drawn: one [`Sampler`] trait, one implementation per
-//! strategy. Every draw returns, besides the point, the [`Decision`] that
-//! produced it, so that a recording can say why the sample was drawn.
+//! strategy, each its own file and a peer of the others (as OMPL's state
+//! samplers plug into one planner). A draw returns the point; the sampler
+//! keeps the [`Decision`] behind its last draw and lends it on request, so
+//! that a recording can say why the sample was drawn while a run nobody
+//! watches allocates nothing for it. A strategy that prepares something per
+//! tree (the NN-guided one runs its networks) returns it as [`Guidance`],
+//! which observers show without knowing what made it.
 //!
 //! May import: `buchi`, `workspace`, `problem`, `tree`, `nn`; never `planner` (the planner calls samplers) or `recording` (a decision sketches itself into any `Sketch`) (the README's code map; `tests/structure.rs` checks it).
 
 mod biased;
 mod explain;
+#[cfg(feature = "nn")]
+mod nn;
 pub mod sketch;
 pub mod steps;
 mod strategy;
 mod uniform;
 
-pub use biased::{BiasedDecision, BiasedSampler, NnDecision, Target};
+pub use biased::{BiasedDecision, BiasedSampler, Target};
 pub use explain::Names;
+#[cfg(feature = "nn")]
+pub use nn::{NnChoices, NnDecision, NnSampler};
 pub use strategy::{Strategy, StrategyError, models_for};
-pub use uniform::UniformSampler;
+pub use uniform::{UniformDecision, UniformSampler};
+
+use std::any::Any;
+
+use thiserror::Error;
 
 use crate::buchi::StateId;
-use crate::nn::Predictions;
 use crate::problem::Problem;
 use crate::tree::{Phase, Tree};
 use crate::workspace::Point;
+use sketch::{Datum, Frame, Sketch};
 
 /// The random generator every planner draw comes from (seeded, portable).
 pub type PlannerRng = rand_chacha::ChaCha8Rng;
@@ -38,23 +51,62 @@ pub struct SampleContext<'a> {
     pub cycle: Option<(StateId, Point)>,
 }
 
-/// A sample point and why it was drawn.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Sample {
-    /// `x_rand`.
-    pub point: Point,
-    /// The decision that produced it.
-    pub decision: Decision,
+/// Why a draw was made, in a strategy's own terms: every strategy has its
+/// decision type, which explains itself in words ([`Decision::headline`],
+/// [`Decision::details`]), draws itself ([`Decision::sketch`]) and names its
+/// numbers ([`Decision::data`]). The recorder knows decisions only through
+/// these methods; a test that wants the fields downcasts (`&dyn Any`).
+pub trait Decision: std::fmt::Debug + Any {
+    /// One short line in plain words: what was aimed at, how `x_rand` was drawn.
+    fn headline(&self, names: &Names<'_>) -> String;
+    /// Appends the step-by-step breakdown to `out`: one Markdown bullet per
+    /// step, with the numbers and what the step means.
+    fn details(&self, names: &Names<'_>, out: &mut String);
+    /// Draws what the decision chose into `out` (default: nothing).
+    fn sketch(&self, _frame: &Frame<'_>, _out: &mut dyn Sketch) {}
+    /// The numbers the draw made, as `(entity, [(name, value)])` under the
+    /// run's subtree, when the strategy records any (default: none).
+    fn data(&self) -> Option<(&'static str, Vec<(&'static str, Datum)>)> {
+        None
+    }
 }
 
-/// The decision behind a sample.
+/// A map over the workspace's bounds that a strategy draws from, as
+/// observers show it: row-major, row 0 the top of the workspace (largest
+/// y), column 0 its left (smallest x).
 #[derive(Clone, Debug, PartialEq)]
-pub enum Decision {
-    /// Uniform over the free space.
-    Uniform,
-    /// Biased sampling, steps S-1 to S-6 of the paper.
-    Biased(Box<BiasedDecision>),
+pub struct Heatmap {
+    /// Cells across.
+    pub width: usize,
+    /// Cells down.
+    pub height: usize,
+    /// `width * height` values, larger where samples are likelier.
+    pub values: Vec<f32>,
 }
+
+/// What a strategy prepared for one tree before its first iteration (its
+/// tree root's guidance): a heatmap over the workspace, a weight per
+/// automaton state, and the time it took. The planner reports the time
+/// apart from the tree's (`inference_seconds`) and hands the guidance to
+/// the observer; neither knows where it came from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Guidance {
+    /// Who made it, in words for a viewer ("PathNet's heatmap and StateNet's
+    /// probabilities").
+    pub source: &'static str,
+    /// Where the strategy expects the path to run.
+    pub heatmap: Option<Heatmap>,
+    /// A weight in `[0, 1]` per automaton state, by state id (how likely
+    /// the state is on the path).
+    pub state_weights: Option<Vec<f32>>,
+    /// Seconds spent making it.
+    pub seconds: f64,
+}
+
+/// A sampler could not prepare a tree (e.g. a network failed to run).
+#[derive(Debug, Error)]
+#[error("{0}")]
+pub struct SamplerError(pub String);
 
 /// A sampling strategy. The planner asks it for points without knowing how they are made.
 pub trait Sampler {
@@ -62,12 +114,20 @@ pub trait Sampler {
     fn name(&self) -> &'static str;
 
     /// Draws `x_rand` for the next iteration.
-    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample;
+    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point;
 
-    /// Called once per tree, holding only its root, before the tree's clock
-    /// starts: a strategy with networks runs them here and returns what they
-    /// predicted (the planner passes it to the observer).
-    fn tree_started(&mut self, _ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
+    /// Why the last [`Sampler::sample`] drew its point: the sampler's own
+    /// record of the draw, lent (before the first draw: a default).
+    fn decision(&self) -> &dyn Decision;
+
+    /// Called once per tree before the tree's clock starts (for a resumed
+    /// prefix tree, again when it resumes): a strategy that prepares
+    /// per-tree guidance makes it here and lends it (the planner passes it
+    /// to the observer). Default: none.
+    fn tree_started(
+        &mut self,
+        _ctx: &SampleContext<'_>,
+    ) -> Result<Option<&Guidance>, SamplerError> {
         Ok(None)
     }
 }
@@ -76,11 +136,14 @@ impl<S: Sampler + ?Sized> Sampler for &mut S {
     fn name(&self) -> &'static str {
         (**self).name()
     }
-    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
-        (**self).tree_started(ctx)
-    }
-    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
+    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
         (**self).sample(ctx, rng)
+    }
+    fn decision(&self) -> &dyn Decision {
+        (**self).decision()
+    }
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
+        (**self).tree_started(ctx)
     }
 }
 
@@ -88,10 +151,13 @@ impl<S: Sampler + ?Sized> Sampler for Box<S> {
     fn name(&self) -> &'static str {
         (**self).name()
     }
-    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Predictions>, String> {
-        (**self).tree_started(ctx)
-    }
-    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Sample {
+    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
         (**self).sample(ctx, rng)
+    }
+    fn decision(&self) -> &dyn Decision {
+        (**self).decision()
+    }
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
+        (**self).tree_started(ctx)
     }
 }

@@ -5,7 +5,7 @@
 //! recorder shows any strategy without knowing it by name, as the planner
 //! runs any sampler.
 
-use super::{BiasedDecision, Decision, NnDecision};
+use super::BiasedDecision;
 use crate::buchi::StateId;
 use crate::tree::NodeId;
 use crate::workspace::Point;
@@ -58,57 +58,11 @@ pub enum Datum {
     Number(f64),
 }
 
-impl Decision {
-    /// Draws what the decision chose into `out` (nothing for a uniform draw).
-    pub fn sketch(&self, frame: &Frame<'_>, out: &mut dyn Sketch) {
-        match self {
-            Decision::Uniform => {}
-            Decision::Biased(b) => b.sketch(frame, out),
-        }
-    }
-
-    /// The numbers the draw made, as `(entity, [(name, value)])` under the
-    /// run's subtree, when the strategy records any (the NN-guided one: its
-    /// StateNet probabilities and heatmap cell, at `nn/sample`).
-    pub fn data(&self) -> Option<(&'static str, Vec<(&'static str, Datum)>)> {
-        match self {
-            Decision::Uniform => None,
-            Decision::Biased(b) => b.nn.as_ref().map(|nn| ("nn/sample", nn.data())),
-        }
-    }
-}
-
-impl NnDecision {
-    /// C-1 and C-2's numbers, by name.
-    pub fn data(&self) -> Vec<(&'static str, Datum)> {
-        let n = Datum::Number;
-        let nan = f64::NAN;
-        let (s1, s2) = self
-            .p_succ
-            .map_or((nan, nan), |(a, b)| (f64::from(a), f64::from(b)));
-        let (row, col) = self.cell.map_or((nan, nan), |(r, c)| (r as f64, c as f64));
-        let (heat, share) = self
-            .cell_weight
-            .map_or((nan, nan), |(v, w)| (f64::from(v), w));
-        vec![
-            ("alpha_coin_statenet", Datum::Flag(self.statenet)),
-            ("p_accepting", n(f64::from(self.p_accepting))),
-            ("p_closest", n(f64::from(self.p_closest))),
-            ("p_succ1", n(s1)),
-            ("p_succ2", n(s2)),
-            ("heatmap_row", n(row)),
-            ("heatmap_col", n(col)),
-            ("heatmap_value", n(heat)),
-            ("heatmap_share", n(share)),
-        ]
-    }
-}
-
 impl BiasedDecision {
     /// S-1 to S-3's states in the automaton; `x_closest`, `x^L` and the
-    /// waypoint in the workspace; and the area the sample was drawn from:
-    /// C-2's rectangle, or S-5's line with S-6's 2-sigma wedge.
-    pub fn sketch(&self, frame: &Frame<'_>, out: &mut dyn Sketch) {
+    /// waypoint in the workspace. Returns `x_closest` when there is a
+    /// target to draw the way to.
+    pub fn sketch_aim(&self, frame: &Frame<'_>, out: &mut dyn Sketch) -> Option<Point> {
         let xc = (frame.point_of)(self.closest);
         if let Some(p) = xc {
             out.point(p, Role::Closest, "q_closest");
@@ -119,18 +73,16 @@ impl BiasedDecision {
             out.state(s1, Role::Successor);
             out.state(s2, Role::Successor);
         }
-        let Some(target) = &self.target else { return };
+        let target = self.target.as_ref()?;
         out.point(target.point, Role::Target, "x^L");
         out.point(target.waypoint, Role::Target, "waypoint");
-        let Some(xc) = xc else { return };
-        if let Some((lo, hi)) = self.nn.as_ref().and_then(|nn| nn.rect) {
-            out.line(
-                &[lo, Point::new(hi.x, lo.y), hi, Point::new(lo.x, hi.y), lo],
-                Role::Area,
-                "C-2: x_rand drawn from PathNet's heatmap inside this rectangle",
-            );
-            return;
-        }
+        xc
+    }
+
+    /// The area the sample was drawn from: S-5's line from `xc` with S-6's
+    /// 2-sigma wedge.
+    pub fn sketch_draw(&self, xc: Point, frame: &Frame<'_>, out: &mut dyn Sketch) {
+        let Some(target) = &self.target else { return };
         let w = target.waypoint;
         out.line(
             &[xc, w],
@@ -175,15 +127,16 @@ fn wedge(xc: Point, w: Point, frame: &Frame<'_>) -> [Point; 19] {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
-    use crate::sampling::Target;
+    use crate::sampling::{Decision, Target, UniformDecision};
 
+    /// A sketch that keeps what it is given.
     #[derive(Default)]
-    struct Probe {
-        points: Vec<(Point, Role, String)>,
-        lines: Vec<(Vec<Point>, Role, String)>,
-        states: Vec<(StateId, Role)>,
+    pub(crate) struct Probe {
+        pub points: Vec<(Point, Role, String)>,
+        pub lines: Vec<(Vec<Point>, Role, String)>,
+        pub states: Vec<(StateId, Role)>,
     }
 
     impl Sketch for Probe {
@@ -199,10 +152,10 @@ mod tests {
     }
 
     /// Two tree nodes: the root and `x_closest` (node 1).
-    const NODES: [Point; 2] = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
+    pub(crate) const NODES: [Point; 2] = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
 
     /// The unit square, S-6's heading sd 0.5 and distance sd `distance_sd`.
-    fn unit_frame<'a>(
+    pub(crate) fn unit_frame<'a>(
         point_of: &'a dyn Fn(NodeId) -> Option<Point>,
         distance_sd: f64,
     ) -> Frame<'a> {
@@ -214,7 +167,7 @@ mod tests {
         }
     }
 
-    fn decision() -> BiasedDecision {
+    pub(crate) fn decision() -> BiasedDecision {
         BiasedDecision {
             accepting: 3,
             d_min: 2,
@@ -235,7 +188,6 @@ mod tests {
             toward_target: true,
             polar: Some((0.05, 0.3)),
             fallback: None,
-            nn: None,
         }
     }
 
@@ -245,7 +197,7 @@ mod tests {
         let point_of = |id: NodeId| NODES.get(id).copied();
         let frame = unit_frame(&point_of, 0.4);
         let mut probe = Probe::default();
-        Decision::Biased(Box::new(decision())).sketch(&frame, &mut probe);
+        decision().sketch(&frame, &mut probe);
         let labels: Vec<&str> = probe.points.iter().map(|p| p.2.as_str()).collect();
         assert_eq!(labels, ["q_closest", "x^L", "waypoint"]);
         assert_eq!(probe.points[0].0, nodes[1], "q_closest at x_closest");
@@ -279,41 +231,12 @@ mod tests {
         let mut d = decision();
         d.toward_target = false;
         let mut probe = Probe::default();
-        Decision::Biased(Box::new(d)).sketch(&frame, &mut probe);
+        d.sketch(&frame, &mut probe);
         assert_eq!(probe.lines.len(), 1);
         let mut probe = Probe::default();
-        Decision::Uniform.sketch(&frame, &mut probe);
+        UniformDecision.sketch(&frame, &mut probe);
         assert!(probe.points.is_empty() && probe.lines.is_empty() && probe.states.is_empty());
-        assert!(Decision::Uniform.data().is_none());
-        assert!(Decision::Biased(Box::new(decision())).data().is_none());
-    }
-
-    #[test]
-    fn an_nn_draw_sketches_its_rectangle_and_records_its_numbers() {
-        let mut d = decision();
-        d.nn = Some(NnDecision {
-            statenet: true,
-            p_accepting: 0.5,
-            p_closest: 0.25,
-            p_succ: None,
-            rect: Some((Point::new(0.2, 0.3), Point::new(0.6, 0.7))),
-            cell: Some((4, 5)),
-            cell_weight: Some((0.75, 0.125)),
-        });
-        let point_of = |id: NodeId| NODES.get(id).copied();
-        let frame = unit_frame(&point_of, 0.1);
-        let mut probe = Probe::default();
-        let d = Decision::Biased(Box::new(d));
-        d.sketch(&frame, &mut probe);
-        assert_eq!(probe.lines.len(), 1, "the rectangle replaces S-5 and S-6");
-        assert_eq!(probe.lines[0].0.len(), 5);
-        assert!(probe.lines[0].2.starts_with("C-2"));
-        let (entity, data) = d.data().expect("nn numbers");
-        assert_eq!(entity, "nn/sample");
-        assert_eq!(data[0], ("alpha_coin_statenet", Datum::Flag(true)));
-        assert_eq!(data[1], ("p_accepting", Datum::Number(0.5)));
-        assert!(matches!(data[3], ("p_succ1", Datum::Number(x)) if x.is_nan()));
-        assert_eq!(data[5], ("heatmap_row", Datum::Number(4.0)));
-        assert_eq!(data[8], ("heatmap_share", Datum::Number(0.125)));
+        assert!(UniformDecision.data().is_none());
+        assert!(decision().data().is_none());
     }
 }

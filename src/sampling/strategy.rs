@@ -1,22 +1,24 @@
-//! The strategies by name: a typed value from the command line to the
-//! recording header and back, and the one place that builds a strategy's
-//! sampler from what it needs (the problem; the models, for `nn`).
-
-use std::path::Path;
+//! The strategies by name: one table ([`strategies!`] below) from which the
+//! typed [`Strategy`], its command-line names, its list, its colour and the
+//! one place that builds its sampler all follow. Adding a strategy is its
+//! sampler's file plus one row here.
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::{BiasedSampler, Sampler, UniformSampler};
-use crate::nn::{ModelError, Models};
+use crate::nn::{ModelError, ModelSource, Models};
 use crate::problem::Problem;
 
 /// Why a strategy cannot be had.
 #[derive(Debug, Error)]
 pub enum StrategyError {
     /// A name that is no strategy.
-    #[error("unknown strategy '{0}' (expected uniform, biased or nn)")]
-    Unknown(String),
+    #[error("unknown strategy '{name}' (expected one of: {})", Strategy::names().join(", "))]
+    Unknown {
+        /// The name given.
+        name: String,
+    },
     /// The strategy runs networks and none were loaded.
     #[error("{0}: no models loaded")]
     NoModels(Strategy),
@@ -25,92 +27,153 @@ pub enum StrategyError {
     Model(#[from] ModelError),
 }
 
-/// A sampling strategy, as named on the command line and in recordings.
-#[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    Hash,
-    PartialOrd,
-    Ord,
-    clap::ValueEnum,
-    Serialize,
-    Deserialize,
-)]
-#[serde(rename_all = "lowercase")]
-pub enum Strategy {
+/// The table of strategies: `Variant = "name", colour, needs models, |problem,
+/// models| sampler`, each with its doc line.
+macro_rules! strategies {
+    ($(
+        $(#[doc = $doc:literal])+
+        $variant:ident = $name:literal, $color:expr, models: $models:literal,
+        |$p:ident, $r:ident| $build:expr;
+    )+) => {
+        /// A sampling strategy, as named on the command line and in recordings.
+        #[derive(
+            Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize,
+        )]
+        pub enum Strategy {
+            $(
+                $(#[doc = $doc])+
+                #[serde(rename = $name)]
+                $variant,
+            )+
+        }
+
+        impl Strategy {
+            /// Every strategy, in the table's order.
+            pub const ALL: &'static [Strategy] = &[$(Strategy::$variant),+];
+
+            /// The command-line name.
+            pub const fn name(self) -> &'static str {
+                match self {
+                    $(Strategy::$variant => $name,)+
+                }
+            }
+
+            /// The strategy's colour wherever strategies are told apart
+            /// (benchmark plots, compare recordings).
+            pub const fn color(self) -> [u8; 3] {
+                match self {
+                    $(Strategy::$variant => $color,)+
+                }
+            }
+
+            /// Whether the strategy runs the networks of a models directory.
+            pub const fn needs_models(self) -> bool {
+                match self {
+                    $(Strategy::$variant => $models,)+
+                }
+            }
+
+            /// The sampler of this strategy for `problem`; a strategy with
+            /// networks needs `models` (see [`crate::nn::ModelSource`]) and a
+            /// problem that fits them.
+            pub fn sampler(
+                self,
+                problem: &Problem,
+                models: Option<&Models>,
+            ) -> Result<Box<dyn Sampler>, StrategyError> {
+                match self {
+                    $(Strategy::$variant => {
+                        let ($p, $r) = (problem, models);
+                        $build
+                    })+
+                }
+            }
+        }
+    };
+}
+
+strategies! {
     /// Uniform over the free space.
-    Uniform,
+    Uniform = "uniform", [112, 112, 112], models: false,
+        |_p, _r| Ok(Box::new(UniformSampler));
     /// Biased toward the automaton's accepting states (S-1 to S-6).
-    Biased,
+    Biased = "biased", [31, 119, 180], models: false,
+        |p, _r| Ok(Box::new(BiasedSampler::new(p)));
     /// NN-guided: the biased steps with StateNet and PathNet (C-1, C-2).
-    Nn,
+    Nn = "nn", [148, 52, 160], models: true,
+        |p, r| nn_sampler(p, r);
+}
+
+#[cfg(feature = "nn")]
+fn nn_sampler(
+    problem: &Problem,
+    models: Option<&Models>,
+) -> Result<Box<dyn Sampler>, StrategyError> {
+    let models = models.ok_or(StrategyError::NoModels(Strategy::Nn))?;
+    Ok(Box::new(super::NnSampler::new(problem, models.clone())?))
+}
+
+#[cfg(not(feature = "nn"))]
+fn nn_sampler(
+    _problem: &Problem,
+    _models: Option<&Models>,
+) -> Result<Box<dyn Sampler>, StrategyError> {
+    Err(StrategyError::Model(ModelError::FeatureOff))
 }
 
 impl Strategy {
-    /// Every strategy.
-    pub const ALL: [Strategy; 3] = [Strategy::Uniform, Strategy::Biased, Strategy::Nn];
-    /// The strategies that need no model files.
-    pub const MODEL_FREE: [Strategy; 2] = [Strategy::Uniform, Strategy::Biased];
+    /// Every strategy's name, in the table's order.
+    pub fn names() -> Vec<&'static str> {
+        Strategy::ALL.iter().map(|s| s.name()).collect()
+    }
 
-    /// The command-line name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Strategy::Uniform => "uniform",
-            Strategy::Biased => "biased",
-            Strategy::Nn => "nn",
-        }
+    /// The strategies that need no model files.
+    pub fn model_free() -> impl Iterator<Item = Strategy> {
+        Strategy::ALL.iter().copied().filter(|s| !s.needs_models())
     }
 
     /// Parses a name (as in `--strategies` lists and recordings).
     pub fn parse(s: &str) -> Result<Strategy, StrategyError> {
-        match s.trim() {
-            "uniform" => Ok(Strategy::Uniform),
-            "biased" => Ok(Strategy::Biased),
-            "nn" => Ok(Strategy::Nn),
-            other => Err(StrategyError::Unknown(other.to_string())),
-        }
-    }
-
-    /// The strategy's colour wherever strategies are told apart (benchmark
-    /// plots, compare recordings): grey, blue, purple.
-    pub const fn color(self) -> [u8; 3] {
-        match self {
-            Strategy::Uniform => [112, 112, 112],
-            Strategy::Biased => [31, 119, 180],
-            Strategy::Nn => [148, 52, 160],
-        }
-    }
-
-    /// Whether the strategy runs the networks of a models directory.
-    pub fn needs_models(self) -> bool {
-        self == Strategy::Nn
-    }
-
-    /// The sampler of this strategy for `problem`; the NN strategy needs
-    /// `models` (see [`Models::load`]) and a problem that fits the networks.
-    pub fn sampler(
-        self,
-        problem: &Problem,
-        models: Option<&Models>,
-    ) -> Result<Box<dyn Sampler>, StrategyError> {
-        Ok(match self {
-            Strategy::Uniform => Box::new(UniformSampler),
-            Strategy::Biased => Box::new(BiasedSampler::new(problem)),
-            Strategy::Nn => {
-                let models = models.ok_or(StrategyError::NoModels(self))?;
-                Box::new(BiasedSampler::guided(problem, models.clone())?)
-            }
-        })
+        let s = s.trim();
+        Strategy::ALL
+            .iter()
+            .copied()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| StrategyError::Unknown {
+                name: s.to_string(),
+            })
     }
 }
 
-/// Loads the models of `dir` when any of `strategies` needs them.
-pub fn models_for(strategies: &[Strategy], dir: &Path) -> Result<Option<Models>, ModelError> {
+impl std::str::FromStr for Strategy {
+    type Err = StrategyError;
+    fn from_str(s: &str) -> Result<Strategy, StrategyError> {
+        Strategy::parse(s)
+    }
+}
+
+impl AsRef<str> for Strategy {
+    fn as_ref(&self) -> &str {
+        self.name()
+    }
+}
+
+impl clap::ValueEnum for Strategy {
+    fn value_variants<'a>() -> &'a [Self] {
+        Strategy::ALL
+    }
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(self.name()))
+    }
+}
+
+/// Loads the models of `source` when any of `strategies` needs them.
+pub fn models_for(
+    strategies: &[Strategy],
+    source: &ModelSource,
+) -> Result<Option<Models>, ModelError> {
     if strategies.iter().any(|s| s.needs_models()) {
-        Ok(Some(Models::load(dir)?))
+        Ok(Some(source.load()?))
     } else {
         Ok(None)
     }

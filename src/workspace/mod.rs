@@ -258,8 +258,9 @@ impl Workspace {
         .contains(p)
     }
 
-    /// Extent of the bounds along x (1 for the unit square): the unit of the
-    /// planner's step size and sampling distances.
+    /// Extent of the bounds along x (1 for the unit square). The planner's
+    /// step size and sampling distances are scaled by the problem's length
+    /// scale (`Problem::length_scale`), not by this.
     pub fn width(&self) -> f64 {
         self.max.x - self.min.x
     }

@@ -1,0 +1,302 @@
+//! The commands and options that need the `rerun` feature: recordings
+//! (`plan --record`, `compare`, `reproduce`, `render`) and `plan --png`.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use nngtl::nn::{ModelSource, Models};
+use nngtl::plan::Plan;
+use nngtl::planner::{Budget, NoopObserver, Planner};
+use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
+use nngtl::recording::png::{self, RenderOptions, TreeCollector};
+use nngtl::recording::{
+    LiveViewer, RecordedRun, Recording, RecordingHeader, RerunRecorder, RunOutcome, RunSpec,
+    read_metadata,
+};
+use nngtl::sampling::{Strategy, models_for};
+use nngtl::workspace::Workspace;
+
+use crate::{
+    CompareArgs, RecordArgs, RenderArgs, ReproduceArgs, RunArgs, models_error, plan_error,
+    strategy_error,
+};
+
+/// What `plan` writes besides the plan: a recording, a picture.
+pub struct Outputs {
+    rec: Option<Recording>,
+    png: Option<PathBuf>,
+}
+
+/// The observers that feed [`Outputs`].
+pub type Watch = (Option<RerunRecorder>, Option<TreeCollector>);
+
+/// The header of a recording of `strategies` on scenario `sc` (read from `path`).
+pub fn header(
+    sc: &Scenario,
+    path: &Path,
+    strategies: &[Strategy],
+    automaton: Option<&Path>,
+    models: Option<&Models>,
+) -> Result<RecordingHeader, String> {
+    let mut h = RecordingHeader::new(sc.name.clone(), sc.source.clone(), strategies);
+    h.scenario_path = Some(path.display().to_string());
+    if let Some(m) = models {
+        h.model_hashes = m.hashes();
+    }
+    if let Some(a) = automaton {
+        h.automaton_source = Some(
+            std::fs::read_to_string(a).map_err(|e| format!("{}: cannot read: {e}", a.display()))?,
+        );
+    }
+    Ok(h)
+}
+
+impl RecordArgs {
+    fn wanted(&self) -> bool {
+        self.record.is_some() || self.connect.is_some() || self.spawn
+    }
+
+    fn open(&self, header: RecordingHeader) -> Result<Option<Recording>, String> {
+        if !self.wanted() {
+            return Ok(None);
+        }
+        let live = match (&self.connect, self.spawn) {
+            (Some(url), _) => Some(LiveViewer::Connect((!url.is_empty()).then(|| url.clone()))),
+            (None, true) => Some(LiveViewer::Spawn),
+            (None, false) => None,
+        };
+        Recording::create(self.record.as_deref(), live.as_ref(), header)
+            .map(Some)
+            .map_err(|e| e.to_string())
+    }
+}
+
+impl Outputs {
+    /// Opens the recording `args` asks for (with `header`), and notes the picture.
+    pub fn open(
+        args: &RecordArgs,
+        png: Option<&Path>,
+        header: impl FnOnce() -> Result<RecordingHeader, String>,
+    ) -> Result<Outputs, String> {
+        let rec = if args.wanted() {
+            args.open(header()?)?
+        } else {
+            None
+        };
+        Ok(Outputs {
+            rec,
+            png: png.map(Path::to_path_buf),
+        })
+    }
+
+    /// The observers for one run.
+    pub fn watch(&self, strategy: Strategy, run: &RunArgs, budget: Budget) -> Watch {
+        let recorder = recorder_for(self.rec.as_ref(), strategy.name(), run.seed, budget);
+        (recorder, self.png.as_ref().map(|_| TreeCollector::new()))
+    }
+
+    /// Finishes the recording and draws the picture (whether or not a plan was found).
+    pub fn finish(
+        self,
+        watch: Watch,
+        ws: &Workspace,
+        plan: Option<&Plan>,
+        quiet: bool,
+    ) -> Result<(), String> {
+        let (recorder, collector) = watch;
+        drop(recorder);
+        finish_recording(self.rec, quiet)?;
+        if let (Some(path), Some(collector)) = (&self.png, &collector) {
+            let img = png::render(ws, &collector.edges(), plan, &RenderOptions::default());
+            png::save(&img, path).map_err(|e| e.to_string())?;
+            if !quiet {
+                crate::out!("  picture written to {}", path.display());
+            }
+        }
+        Ok(())
+    }
+}
+
+fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
+    let Some(rec) = rec else { return Ok(()) };
+    let done = rec.finish().map_err(|e| format!("recording: {e}"))?;
+    if let Some(e) = done.live_error {
+        eprintln!("warning: the live viewer may have missed data: {e}");
+    }
+    if let (Some(path), false) = (done.path, quiet) {
+        crate::out!(
+            "  recording written to {} (open it with `rerun {}`)",
+            path.display(),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// A recorder for one run, when there is a recording.
+fn recorder_for(
+    rec: Option<&Recording>,
+    strategy: &str,
+    seed: u64,
+    budget: Budget,
+) -> Option<RerunRecorder> {
+    rec.map(|r| {
+        r.recorder(RunSpec {
+            strategy: strategy.to_string(),
+            seed,
+            budget,
+            command_line: Some(std::env::args().collect::<Vec<_>>().join(" ")),
+        })
+    })
+}
+
+/// `nngtl compare`.
+pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
+    let strategies = crate::distinct(&a.strategies)?;
+    if !a.record.wanted() {
+        return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
+    }
+    let (sc, problem) = load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
+    let source = ModelSource::resolve(a.models.as_deref());
+    let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
+    let samplers = strategies
+        .iter()
+        .map(|s| s.sampler(&problem, models.as_ref()))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+    let budget = a.run.budget(&problem);
+    crate::announce(&a.run, budget, &problem, strategies.len());
+    let rec = a.record.open(header(
+        &sc,
+        &a.scenario,
+        &strategies,
+        None,
+        models.as_ref(),
+    )?)?;
+    for (&strategy, sampler) in strategies.iter().zip(samplers) {
+        let recorder = recorder_for(rec.as_ref(), strategy.name(), a.run.seed, budget);
+        let mut planner = Planner::new(
+            &problem,
+            sampler,
+            recorder,
+            a.run.seed,
+            a.run.termination(budget),
+        );
+        match planner.run() {
+            Ok(o) => crate::out!(
+                "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
+                o.stats.prefix.iterations,
+                o.stats.prefix.nodes,
+                o.stats.suffix.iterations,
+                o.plan.total
+            ),
+            Err(e) => crate::out!("{strategy}: no plan: {}", plan_error(&e)),
+        }
+    }
+    finish_recording(rec, false)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl render`.
+pub fn render_cmd(a: RenderArgs) -> Result<ExitCode, String> {
+    let opts = RenderOptions {
+        size: a.size,
+        ..RenderOptions::default()
+    };
+    let strategy = a.strategy.map(Strategy::name);
+    let img = png::render_recording(&a.recording, strategy, &opts).map_err(|e| e.to_string())?;
+    png::save(&img, &a.png).map_err(|e| e.to_string())?;
+    crate::out!("picture written to {}", a.png.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl reproduce`: rerun the planner from what a recording holds.
+pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
+    let path = a.recording.as_path();
+    let md = read_metadata(path).map_err(|e| e.to_string())?;
+    let sc = Scenario::from_toml_str(
+        &md.scenario_source,
+        &format!("{} (embedded scenario)", path.display()),
+    )
+    .map_err(|e| e.to_string())?;
+    let mut problem = match &md.automaton_source {
+        Some(hoa) => problem_with_hoa(&sc, hoa, path),
+        None => problem_of(&sc, None),
+    }
+    .map_err(|e| e.to_string())?;
+    if md.nngtl_version != env!("CARGO_PKG_VERSION") {
+        eprintln!(
+            "note: recorded with nngtl {}, reproducing with {}",
+            md.nngtl_version,
+            env!("CARGO_PKG_VERSION")
+        );
+    }
+    crate::out!(
+        "{}: scenario {}, {} run(s)",
+        path.display(),
+        md.scenario_name,
+        md.runs.len()
+    );
+    let strategies = md
+        .runs
+        .iter()
+        .map(|r| Strategy::parse(&r.strategy))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("{}: {e}: this nngtl cannot rerun it", path.display()))?;
+    let source = ModelSource::resolve(a.models.as_deref());
+    let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
+    if let Some(m) = &models {
+        m.check_hashes(&md.model_hashes)
+            .map_err(|e| models_error(&e))?;
+    }
+    let mut all_same = true;
+    for (run, &strategy) in md.runs.iter().zip(&strategies) {
+        run.config
+            .validate()
+            .map_err(|(key, e)| format!("{}: recorded planner.{key}: {e}", path.display()))?;
+        problem.config = run.config.clone();
+        let sampler = strategy
+            .sampler(&problem, models.as_ref())
+            .map_err(|e| format!("{}: {}", path.display(), strategy_error(&e)))?;
+        let result = Planner::new(&problem, sampler, NoopObserver, run.seed, run.budget).run();
+        let (same, verdict) = verdict(run, &result);
+        all_same &= same;
+        crate::out!("  {} seed {}: {verdict}", run.strategy, run.seed);
+    }
+    Ok(if all_same {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
+}
+
+/// Whether a rerun gave what a run recorded, and the verdict in words.
+fn verdict(
+    run: &RecordedRun,
+    result: &Result<nngtl::planner::Outcome, nngtl::planner::PlanError>,
+) -> (bool, String) {
+    match (&run.outcome, result) {
+        (None, _) => (
+            false,
+            "the recording was interrupted before this run ended: nothing to compare".into(),
+        ),
+        (Some(RunOutcome::Failed), Err(e)) => (true, format!("same: no plan, as recorded ({e})")),
+        (Some(RunOutcome::Planned(p)), Ok(o)) if p.same_as(&o.plan) => {
+            (true, format!("same plan (cost {:.6})", o.plan.total))
+        }
+        (Some(RunOutcome::Planned(p)), Ok(o)) => (
+            false,
+            format!(
+                "DIFFERENT plan: recorded cost {:.6}, now {:.6}",
+                p.total, o.plan.total
+            ),
+        ),
+        (Some(RunOutcome::Planned(_)), Err(e)) => {
+            (false, format!("DIFFERENT: recorded a plan, now none ({e})"))
+        }
+        (Some(RunOutcome::Failed), Ok(o)) => (
+            false,
+            format!("DIFFERENT: recorded no plan, now cost {:.6}", o.plan.total),
+        ),
+    }
+}

@@ -1,0 +1,343 @@
+//! NN-guided sampling (NNgTL, C-1 and C-2): the biased steps S-1 to S-5,
+//! with StateNet's probabilities weighting their state choices (with
+//! probability `alpha`) and PathNet's heatmap placing `x_rand` between the
+//! chosen node and the target instead of S-6. The networks run once per
+//! tree root ([`Sampler::tree_started`]); their output is this strategy's
+//! [`Guidance`].
+
+use rand::Rng;
+
+use super::biased::Biasing;
+use super::explain::Names;
+use super::sketch::{Datum, Frame, Role, Sketch};
+use super::steps;
+use super::{
+    BiasedDecision, Decision, Guidance, Heatmap, PlannerRng, SampleContext, Sampler, SamplerError,
+};
+use crate::nn::encode::{self, GRID};
+use crate::nn::{ModelError, Models};
+use crate::problem::Problem;
+use crate::tree::Phase;
+use crate::workspace::raster::rasterize;
+use crate::workspace::{Cell, Point};
+
+/// The choices of an NN-guided draw (C-1 and C-2 of the paper).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NnChoices {
+    /// C-1: whether the `alpha` coin let StateNet's probabilities weight the
+    /// choices of S-1 to S-3 (else they are uniform, as in biased).
+    pub statenet: bool,
+    /// StateNet's probability of the accepting state (S-1).
+    pub p_accepting: f32,
+    /// StateNet's probability of `q_closest` (S-2).
+    pub p_closest: f32,
+    /// StateNet's probabilities of the successor states `(s1, s2)` (S-3).
+    pub p_succ: Option<(f32, f32)>,
+    /// C-2: the rectangle between `x^L` and `x_closest` (lower-left, upper-right)
+    /// that x_rand was drawn in, when it was.
+    pub rect: Option<(Point, Point)>,
+    /// C-2: the heatmap cell `(row, col)` drawn.
+    pub cell: Option<(usize, usize)>,
+    /// C-2: that cell's heatmap value, and its share of the rectangle's total weight.
+    pub cell_weight: Option<(f32, f64)>,
+}
+
+/// Every choice an NN-guided draw made: the biased steps, and what the
+/// networks decided (`None` before the networks ran for the tree).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NnDecision {
+    /// S-1 to S-6 (S-6 only when C-2 had no heatmap).
+    pub steps: BiasedDecision,
+    /// C-1 and C-2.
+    pub nn: Option<NnChoices>,
+}
+
+impl NnChoices {
+    /// C-1 and C-2's numbers, by name.
+    pub fn data(&self) -> Vec<(&'static str, Datum)> {
+        let n = Datum::Number;
+        let nan = f64::NAN;
+        let (s1, s2) = self
+            .p_succ
+            .map_or((nan, nan), |(a, b)| (f64::from(a), f64::from(b)));
+        let (row, col) = self.cell.map_or((nan, nan), |(r, c)| (r as f64, c as f64));
+        let (heat, share) = self
+            .cell_weight
+            .map_or((nan, nan), |(v, w)| (f64::from(v), w));
+        vec![
+            ("alpha_coin_statenet", Datum::Flag(self.statenet)),
+            ("p_accepting", n(f64::from(self.p_accepting))),
+            ("p_closest", n(f64::from(self.p_closest))),
+            ("p_succ1", n(s1)),
+            ("p_succ2", n(s2)),
+            ("heatmap_row", n(row)),
+            ("heatmap_col", n(col)),
+            ("heatmap_value", n(heat)),
+            ("heatmap_share", n(share)),
+        ]
+    }
+}
+
+impl Decision for NnDecision {
+    fn headline(&self, names: &Names<'_>) -> String {
+        if self.steps.fallback.is_none() && self.nn.as_ref().is_some_and(|nn| nn.rect.is_some()) {
+            let mut s = self.steps.aim_headline(names);
+            s.push_str("; drawn from PathNet's heatmap on the way");
+            return s;
+        }
+        self.steps.headline(names)
+    }
+
+    fn details(&self, names: &Names<'_>, out: &mut String) {
+        use std::fmt::Write as _;
+        let d = &self.steps;
+        d.aim_details(names, out);
+        if let Some(nn) = &self.nn {
+            let _ = write!(
+                out,
+                "- **C-1 · StateNet.** The alpha coin {}: p(`{}`) = {:.2}, p(`{}`) = {:.2}",
+                if nn.statenet {
+                    "let StateNet's probabilities weight the choices of S-1 to S-3"
+                } else {
+                    "made S-1 to S-3 choose as in biased sampling"
+                },
+                names.state(d.accepting),
+                nn.p_accepting,
+                names.state(d.q_closest),
+                nn.p_closest
+            );
+            if let (Some((a, b)), Some((s1, s2))) = (nn.p_succ, d.succ) {
+                let _ = write!(
+                    out,
+                    ", p(`{}`) = {a:.2}, p(`{}`) = {b:.2}",
+                    names.state(s1),
+                    names.state(s2)
+                );
+            }
+            out.push_str(".\n");
+            if let (Some((lo, hi)), Some((r, c)), Some((v, share))) =
+                (nn.rect, nn.cell, nn.cell_weight)
+            {
+                let _ = writeln!(
+                    out,
+                    "- **C-2 · PathNet.** `x_rand` drawn from PathNet's heatmap inside the \
+                     rectangle ({:.3}, {:.3})-({:.3}, {:.3}) between node #{} and x^L: cell \
+                     ({r}, {c}), heat {v:.3}, {:.2}% of the rectangle's weight.",
+                    lo.x,
+                    lo.y,
+                    hi.x,
+                    hi.y,
+                    d.closest,
+                    share * 100.0
+                );
+                return;
+            }
+        }
+        d.draw_details(out);
+    }
+
+    /// The biased steps' drawing, with C-2's rectangle in place of S-5's
+    /// line and S-6's wedge when the heatmap placed the sample.
+    fn sketch(&self, frame: &Frame<'_>, out: &mut dyn Sketch) {
+        let Some(xc) = self.steps.sketch_aim(frame, out) else {
+            return;
+        };
+        match self.nn.as_ref().and_then(|nn| nn.rect) {
+            Some((lo, hi)) => out.line(
+                &[lo, Point::new(hi.x, lo.y), hi, Point::new(lo.x, hi.y), lo],
+                Role::Area,
+                "C-2: x_rand drawn from PathNet's heatmap inside this rectangle",
+            ),
+            None => self.steps.sketch_draw(xc, frame, out),
+        }
+    }
+
+    fn data(&self) -> Option<(&'static str, Vec<(&'static str, Datum)>)> {
+        self.nn.as_ref().map(|nn| ("nn/sample", nn.data()))
+    }
+}
+
+/// The NN-guided sampler: the biased steps composed with C-1 and C-2.
+#[derive(Debug)]
+pub struct NnSampler {
+    biasing: Biasing,
+    models: Models,
+    alpha: f64,
+    /// Free (non-obstacle) cells of the `GRID x GRID` raster.
+    free: Vec<bool>,
+    /// The tree the guidance is for, and the guidance.
+    current: Option<((Phase, Point), Guidance)>,
+    /// Row prefix sums of the current heatmap (see [`steps::row_prefix_sums`]).
+    cum: Vec<f64>,
+    last: NnDecision,
+}
+
+impl NnSampler {
+    /// The NN-guided sampler for `problem` with `models`; fails when the
+    /// problem does not fit the networks.
+    pub fn new(problem: &Problem, models: Models) -> Result<NnSampler, ModelError> {
+        encode::check_fits(problem)?;
+        let raster = rasterize(&problem.workspace, GRID);
+        let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
+        Ok(NnSampler {
+            biasing: Biasing::new(problem),
+            models,
+            alpha: problem.config.alpha,
+            free,
+            current: None,
+            cum: Vec::new(),
+            last: NnDecision::default(),
+        })
+    }
+
+    /// The guidance for the current tree, once the networks ran.
+    pub fn guidance(&self) -> Option<&Guidance> {
+        self.current.as_ref().map(|c| &c.1)
+    }
+
+    /// The decision of the last draw.
+    pub fn last(&self) -> &NnDecision {
+        &self.last
+    }
+}
+
+impl Sampler for NnSampler {
+    fn name(&self) -> &'static str {
+        "nn"
+    }
+
+    fn decision(&self) -> &dyn Decision {
+        &self.last
+    }
+
+    fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
+        let root = ctx.tree.node(0).point;
+        let key = (ctx.phase, root);
+        if self.current.as_ref().is_none_or(|c| c.0 != key) {
+            let p = self
+                .models
+                .predict(ctx.problem, &root)
+                .map_err(|e| SamplerError(e.to_string()))?;
+            self.cum = steps::row_prefix_sums(&p.heatmap, &self.free);
+            let guidance = Guidance {
+                source: "PathNet's heatmap and StateNet's probabilities",
+                heatmap: Some(Heatmap {
+                    width: GRID,
+                    height: GRID,
+                    values: p.heatmap,
+                }),
+                state_weights: Some(p.state_prob),
+                seconds: p.seconds,
+            };
+            self.current = Some((key, guidance));
+        }
+        Ok(self.guidance())
+    }
+
+    fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
+        let problem = ctx.problem;
+        if !Biasing::has_goal(ctx) {
+            self.last = NnDecision {
+                steps: BiasedDecision {
+                    fallback: Some("there is no accepting state to aim at"),
+                    ..BiasedDecision::default()
+                },
+                nn: None,
+            };
+            return problem.workspace.sample_free(rng);
+        }
+        let guidance = self.current.as_ref().map(|c| &c.1);
+        let probs = guidance.and_then(|g| g.state_weights.as_deref());
+        let heatmap = guidance.and_then(|g| g.heatmap.as_ref());
+        // C-1: with probability alpha, StateNet's probabilities weight S-1 to S-3.
+        let weights = probs.filter(|_| rng.random_bool(self.alpha.clamp(0.0, 1.0)));
+        let last = &mut self.last;
+        let aimed = self.biasing.aim(ctx, weights, rng, &mut last.steps);
+        let d = &mut last.steps;
+        last.nn = probs.map(|p| NnChoices {
+            statenet: weights.is_some(),
+            p_accepting: p[d.accepting],
+            p_closest: p[d.q_closest],
+            p_succ: d
+                .succ
+                .filter(|_| aimed.walked)
+                .map(|(s1, s2)| (p[s1], p[s2])),
+            rect: None,
+            cell: None,
+            cell_weight: None,
+        });
+        let Some(t) = &d.target else {
+            return problem.workspace.sample_free(rng);
+        };
+        d.toward_target = rng.random_bool(problem.config.y_rand);
+        if !d.toward_target {
+            return problem.workspace.sample_free(rng);
+        }
+        let x_c = aimed.x_closest;
+        match heatmap {
+            // C-2: x_rand from the heatmap over the rectangle between x^L
+            // and x_closest (S-5 and S-6 replaced).
+            Some(h) => {
+                for _ in 0..steps::REDRAWS {
+                    let draw =
+                        steps::heatmap_draw(problem, &h.values, &self.cum, &t.point, &x_c, rng);
+                    if problem.is_free(&draw.point) {
+                        if let Some(nn) = last.nn.as_mut() {
+                            nn.rect = Some(draw.rect);
+                            nn.cell = Some(draw.cell);
+                            nn.cell_weight = Some((draw.value, draw.share));
+                        }
+                        return draw.point;
+                    }
+                }
+                d.fallback = Some("16 heatmap draws left the free space");
+            }
+            None => match steps::toward_target(problem, &x_c, t, rng) {
+                Some((point, polar)) => {
+                    d.polar = Some(polar);
+                    return point;
+                }
+                None => d.fallback = Some("16 draws toward the target left the free space"),
+            },
+        }
+        problem.workspace.sample_free(rng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::sketch::tests::{NODES, Probe, decision, unit_frame};
+    use crate::tree::NodeId;
+
+    #[test]
+    fn an_nn_draw_sketches_its_rectangle_and_records_its_numbers() {
+        let d = decision();
+        let d = NnDecision {
+            steps: d,
+            nn: Some(NnChoices {
+                statenet: true,
+                p_accepting: 0.5,
+                p_closest: 0.25,
+                p_succ: None,
+                rect: Some((Point::new(0.2, 0.3), Point::new(0.6, 0.7))),
+                cell: Some((4, 5)),
+                cell_weight: Some((0.75, 0.125)),
+            }),
+        };
+        let point_of = |id: NodeId| NODES.get(id).copied();
+        let frame = unit_frame(&point_of, 0.1);
+        let mut probe = Probe::default();
+        d.sketch(&frame, &mut probe);
+        assert_eq!(probe.lines.len(), 1, "the rectangle replaces S-5 and S-6");
+        assert_eq!(probe.lines[0].0.len(), 5);
+        assert!(probe.lines[0].2.starts_with("C-2"));
+        let (entity, data) = d.data().expect("nn numbers");
+        assert_eq!(entity, "nn/sample");
+        assert_eq!(data[0], ("alpha_coin_statenet", Datum::Flag(true)));
+        assert_eq!(data[1], ("p_accepting", Datum::Number(0.5)));
+        assert!(matches!(data[3], ("p_succ1", Datum::Number(x)) if x.is_nan()));
+        assert_eq!(data[5], ("heatmap_row", Datum::Number(4.0)));
+        assert_eq!(data[8], ("heatmap_share", Datum::Number(0.125)));
+    }
+}

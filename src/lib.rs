@@ -13,7 +13,13 @@
 //! - [`nn`]: the networks' encodings, models (tract-onnx) and training data;
 //! - [`sampling`]: the sampler trait, the strategies and their steps, decisions that explain and draw themselves;
 //! - [`planner`]: TL-RRT* and the observer trait;
-//! - [`progress`], [`recording`], [`bench`]: observers and harnesses (progress bar, Rerun recorder, benchmark).
+//! - [`progress`], `recording`, [`bench`]: observers and harnesses (progress bar, Rerun recorder, benchmark).
+//!
+//! Features (both default): `rerun` (the [`recording`](crate) module: recordings,
+//! `compare`, `reproduce`, `render`, `plan --png`) and `nn` (the trained networks
+//! through tract-onnx: `--strategy nn`, `models check`). Without them the crate
+//! is the translator, the planner with uniform and biased sampling, the checker,
+//! the optimum, the generator, the data set and the benchmark.
 
 #![warn(missing_docs)]
 
@@ -28,6 +34,7 @@ pub mod plan;
 pub mod planner;
 pub mod problem;
 pub mod progress;
+#[cfg(feature = "rerun")]
 pub mod recording;
 pub mod sampling;
 pub mod tree;

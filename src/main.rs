@@ -13,7 +13,7 @@ use nngtl::check::check_plan;
 use nngtl::nn::{ModelError, ModelSource};
 use nngtl::plan::PlanFile;
 use nngtl::planner::{Budget, PlanError, Planner, Termination};
-use nngtl::problem::{Problem, Scenario, load_problem, problem_of};
+use nngtl::problem::{Problem, Scenario, load_problem};
 use nngtl::sampling::{Strategy, StrategyError, models_for};
 use nngtl::util::write_atomic;
 
@@ -725,7 +725,7 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
         "case_study.toml",
     )
     .map_err(|e| e.to_string())?;
-    let problem = problem_of(&sc, None).map_err(|e| e.to_string())?;
+    let problem = nngtl::problem::problem_of(&sc, None).map_err(|e| e.to_string())?;
     let p = models
         .predict(&problem, &problem.workspace.start)
         .map_err(|e| e.to_string())?;

@@ -918,3 +918,105 @@ fn each_biased_step_does_what_the_paper_says() {
         draws >= 2000 && in_d_min > draws / 2 && with_succ > draws / 3 && with_region > draws / 4
     );
 }
+
+/// Stops the run at a chosen iteration: asking to (`Requested`), or failing.
+struct StopAt {
+    at: u64,
+    fail: bool,
+    samples_after: usize,
+    stopped: bool,
+}
+
+impl nngtl::planner::Observer for StopAt {
+    fn sampled(&mut self, ev: &nngtl::planner::observer::Sampled<'_>) -> Flow {
+        if self.stopped {
+            self.samples_after += 1;
+        }
+        if ev.iteration < self.at {
+            return CONTINUE;
+        }
+        self.stopped = true;
+        std::ops::ControlFlow::Break(if self.fail {
+            nngtl::planner::Stop::Failed(nngtl::planner::ObserverError {
+                observer: "a test",
+                message: "disk full".into(),
+            })
+        } else {
+            nngtl::planner::Stop::Requested {
+                reason: "enough".into(),
+            }
+        })
+    }
+}
+
+#[test]
+fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
+    let sc = shipped("patrol.toml");
+    let problem = problem_of(&sc, None).expect("problem");
+    let budget = Budget::from_config(&problem.config);
+    // run() twice on one planner: the same plan and the same counters.
+    let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+    let mut planner = Planner::new(&problem, sampler, NoopObserver, 3, budget);
+    let a = planner.run().expect("plan");
+    let b = planner.run().expect("plan again");
+    assert_eq!(a.plan, b.plan);
+    assert_eq!(a.stats.total_iterations, b.stats.total_iterations);
+    assert_eq!(a.stats.prefix.iterations, b.stats.prefix.iterations);
+    // An observer's stop from `sampled` ends the run after that iteration:
+    // the error names the reason, or the observer's typed error.
+    for fail in [false, true] {
+        let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+        let obs = StopAt {
+            at: 5,
+            fail,
+            samples_after: 0,
+            stopped: false,
+        };
+        let mut planner = Planner::new(&problem, sampler, obs, 3, budget);
+        let e = planner.run().expect_err("stopped");
+        match (&e, fail) {
+            (
+                nngtl::planner::PlanError::Stopped {
+                    reason, iteration, ..
+                },
+                false,
+            ) => {
+                assert_eq!((reason.as_str(), *iteration), ("enough", 5));
+            }
+            (
+                nngtl::planner::PlanError::Observer {
+                    source, iteration, ..
+                },
+                true,
+            ) => {
+                assert_eq!(source.message, "disk full");
+                assert_eq!(*iteration, 5);
+                assert!(e.to_string().contains("a test: disk full"), "{e}");
+            }
+            _ => panic!("unexpected: {e}"),
+        }
+        // Only the rest of iteration 5 ran: no other sample was drawn.
+        assert_eq!(planner.into_observer().samples_after, 0);
+    }
+    // The termination: a cap on the whole run, and a condition of the caller's.
+    let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+    let until = nngtl::planner::Termination::from(budget).with_max_total_iterations(7);
+    let e = Planner::new(&problem, sampler, NoopObserver, 1, until)
+        .run()
+        .expect_err("capped");
+    assert!(e.to_string().contains("cap of 7 iterations"), "{e}");
+    let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+    let until = nngtl::planner::Termination::from(budget)
+        .or(|p| (p.tree_iterations >= 3).then(|| "three is plenty".to_string()));
+    let e = Planner::new(&problem, sampler, NoopObserver, 1, until)
+        .run()
+        .expect_err("stopped by the condition");
+    match e {
+        nngtl::planner::PlanError::Stopped {
+            reason, iteration, ..
+        } => {
+            assert_eq!((reason.as_str(), iteration), ("three is plenty", 3));
+        }
+        e => panic!("unexpected: {e}"),
+    }
+}

@@ -29,3 +29,16 @@ pub const TRAINING_SEEDS_FILE: &str = "training-seeds.txt";
 #[cfg(not(feature = "nn"))]
 #[derive(Clone, Debug)]
 pub enum Models {}
+
+#[cfg(not(feature = "nn"))]
+impl Models {
+    /// The files' hashes (no models: never called).
+    pub fn hashes(&self) -> Vec<(String, String)> {
+        match *self {}
+    }
+
+    /// Checks the files' hashes (no models: never called).
+    pub fn check_hashes(&self, _expected: &[(String, String)]) -> Result<(), ModelError> {
+        match *self {}
+    }
+}

@@ -118,6 +118,7 @@ pub(super) struct Biasing {
 /// StateNet's probabilities of the pair then).
 pub(super) struct Aimed {
     pub x_closest: Point,
+    #[cfg_attr(not(feature = "nn"), allow(dead_code))]
     pub walked: bool,
 }
 

@@ -261,8 +261,11 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
 }
 
 /// Keeps the first stop of `flow` in `halt`.
+#[inline(always)]
 fn note(halt: &mut Option<Stop>, flow: Flow) {
-    if let (ControlFlow::Break(stop), None) = (flow, halt.as_ref()) {
+    if let ControlFlow::Break(stop) = flow
+        && halt.is_none()
+    {
         *halt = Some(stop);
     }
 }
@@ -616,15 +619,17 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             if self.halt.is_some() {
                 break;
             }
-            let progress = Progress {
-                phase,
-                iteration: self.iteration,
-                tree_iterations: run.iterations,
-                elapsed: self.run_started.elapsed(),
-            };
-            if let Some(reason) = self.termination.check(&progress) {
-                self.halt = Some(Stop::Requested { reason });
-                break;
+            if self.termination.has_conditions() {
+                let progress = Progress {
+                    phase,
+                    iteration: self.iteration,
+                    tree_iterations: run.iterations,
+                    elapsed: self.run_started.elapsed(),
+                };
+                if let Some(reason) = self.termination.check(&progress) {
+                    self.halt = Some(Stop::Requested { reason });
+                    break;
+                }
             }
             if let Some(g) = until_goals {
                 if run.goals.len() > g || run.iterations >= self.budget.max_iterations {

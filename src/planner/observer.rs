@@ -289,7 +289,8 @@ impl Observer for NoopObserver {}
 macro_rules! forward {
     ($($method:ident($($arg:ident: $ty:ty),*);)+) => {
         impl<O: Observer + ?Sized> Observer for &mut O {
-            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+            $(#[inline]
+            fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 (**self).$method($($arg),*)
             })+
         }
@@ -297,19 +298,18 @@ macro_rules! forward {
         /// Two observers fed the same events, `.0` first; both see every
         /// event, and the first to stop gives the reason.
         impl<A: Observer, B: Observer> Observer for (A, B) {
-            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+            $(#[inline]
+            fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 let a = self.0.$method($($arg),*);
                 let b = self.1.$method($($arg),*);
-                match (a, b) {
-                    (ControlFlow::Break(s), _) | (_, ControlFlow::Break(s)) => ControlFlow::Break(s),
-                    _ => CONTINUE,
-                }
+                if a.is_break() { a } else { b }
             })+
         }
 
         /// An observer that may be absent (e.g. a recorder only when `--record` is given).
         impl<O: Observer> Observer for Option<O> {
-            $(fn $method(&mut self, $($arg: $ty),*) -> Flow {
+            $(#[inline]
+            fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 match self {
                     Some(o) => o.$method($($arg),*),
                     None => CONTINUE,

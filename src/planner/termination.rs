@@ -108,6 +108,12 @@ impl Termination {
         self
     }
 
+    /// Whether anything besides the budget can stop the run (else the
+    /// planner skips [`Termination::check`], and reads no clock).
+    pub fn has_conditions(&self) -> bool {
+        self.time_cap.is_some() || self.max_total_iterations.is_some() || !self.conditions.is_empty()
+    }
+
     /// Before an iteration: the reason to stop now, if any.
     pub fn check(&mut self, p: &Progress) -> Option<String> {
         if let Some(cap) = self.time_cap

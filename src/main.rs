@@ -71,6 +71,18 @@ struct RunArgs {
     /// Stop the whole run (every tree together) after N iterations.
     #[arg(long)]
     max_total_iterations: Option<u64>,
+    /// With this probability a draw aimed at a region samples inside it
+    /// (biased and nn; overrides `[planner] p_region`, default 0).
+    #[arg(long, value_parser = unit_interval)]
+    p_region: Option<f64>,
+}
+
+/// A probability on the command line.
+fn unit_interval(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a number in [0, 1]")),
+    }
 }
 
 /// Runs above this many iterations at most are announced before they start.
@@ -85,6 +97,13 @@ impl RunArgs {
         }
         budget.refine = self.refine;
         budget
+    }
+
+    /// The command line's overrides of the problem's `[planner]` table.
+    fn configure(&self, problem: &mut Problem) {
+        if let Some(p) = self.p_region {
+            problem.config.p_region = p;
+        }
     }
 
     /// The run's termination: `budget`, and `--max-total-iterations`.
@@ -249,8 +268,9 @@ struct PlanArgs {
 struct CompareArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
-    /// Strategies, comma separated (default: every strategy).
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::ALL.to_vec())]
+    /// Strategies, comma separated (default: the paper's three; the ablation
+    /// arms nn-flat, nn-regions, nn-oracle, nn-nostate on request).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::main())]
     strategies: Vec<Strategy>,
     #[command(flatten)]
     run: RunArgs,
@@ -326,9 +346,14 @@ struct BenchArgs {
     /// Seed of the instances and of the planners.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Strategies, comma separated (default: every strategy).
-    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::ALL.to_vec())]
+    /// Strategies, comma separated (default: the paper's three; the ablation
+    /// arms nn-flat, nn-regions, nn-oracle, nn-nostate on request).
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::main())]
     strategies: Vec<Strategy>,
+    /// `[planner] p_region` for every run: with this probability a draw aimed
+    /// at a region samples inside it (default 0, the paper's algorithm).
+    #[arg(long, value_parser = unit_interval)]
+    p_region: Option<f64>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
@@ -612,8 +637,9 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
 }
 
 fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
-    let (sc, problem) =
+    let (sc, mut problem) =
         load_problem(&a.scenario, a.automaton.as_deref()).map_err(|e| e.to_string())?;
+    a.run.configure(&mut problem);
     let source = ModelSource::resolve(a.models.models.as_deref());
     let models = models_for(&[a.strategy], &source).map_err(|e| models_error(&e))?;
     let sampler = a
@@ -862,7 +888,7 @@ fn strategy_error(e: &StrategyError) -> String {
     match e {
         StrategyError::NoModels(_) => format!("{e} (pass --models DIR)"),
         StrategyError::Model(m) => models_error(m),
-        StrategyError::Unknown { .. } => e.to_string(),
+        StrategyError::Unknown { .. } | StrategyError::Arm { .. } => e.to_string(),
     }
 }
 
@@ -926,6 +952,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         anytime_instances: a.anytime_instances,
         anytime_iterations: a.anytime_iterations,
         models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
+        p_region: a.p_region.unwrap_or(0.0),
     };
     let rows = pool(a.threads)?.install(|| -> Result<_, String> {
         let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;

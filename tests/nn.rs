@@ -263,3 +263,96 @@ fn a_binary_run_from_anywhere_finds_the_shipped_models() {
     fails_with(&out, &["empty", PATHNET_FILE, "model file not found"]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Keeps every guidance a run gets, and counts the draws whose decision
+/// says the `p_region` coin placed them.
+#[derive(Default)]
+struct GuidanceProbe {
+    heatmaps: Vec<Vec<f32>>,
+    sources: Vec<&'static str>,
+    in_region: usize,
+    draws: usize,
+}
+
+impl nngtl::planner::Observer for GuidanceProbe {
+    fn guidance(
+        &mut self,
+        ev: &nngtl::planner::observer::GuidanceReady<'_>,
+    ) -> nngtl::planner::Flow {
+        self.sources.push(ev.guidance.source);
+        if let Some(h) = &ev.guidance.heatmap {
+            self.heatmaps.push(h.values.clone());
+        }
+        nngtl::planner::observer::CONTINUE
+    }
+    fn sampled(&mut self, ev: &nngtl::planner::observer::Sampled<'_>) -> nngtl::planner::Flow {
+        let any: &dyn std::any::Any = ev.decision;
+        if let Some(d) = any.downcast_ref::<nngtl::sampling::NnDecision>() {
+            self.draws += 1;
+            self.in_region += usize::from(d.steps.in_region);
+        }
+        nngtl::planner::observer::CONTINUE
+    }
+}
+
+#[test]
+fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
+    let m = models();
+    let sc = Scenario::load(&root().join("scenarios/case_study.toml")).expect("scenario");
+    let p = problem_of(&sc, None).expect("problem");
+    let run = |s: Strategy, p: &nngtl::problem::Problem| {
+        let sampler = s.sampler(p, Some(&m)).expect("sampler");
+        assert_eq!(sampler.name(), s.name());
+        let mut planner = Planner::new(
+            p,
+            sampler,
+            GuidanceProbe::default(),
+            5,
+            Budget::from_config(&p.config),
+        );
+        let out = planner.run().unwrap_or_else(|e| panic!("{s}: {e}"));
+        let file = PlanFile::new(&sc.name, &sc.formula, s.name(), 5, &out.plan, &out.stats);
+        check_plan(&sc.workspace, &sc.formula, &file).unwrap_or_else(|e| panic!("{s}: {e}"));
+        (out, planner.into_observer())
+    };
+    let (full, g_full) = run(Strategy::Nn, &p);
+    assert!(g_full.sources[0].starts_with("PathNet"));
+    // nn-flat: one constant heatmap.
+    let (_, g) = run(Strategy::NnFlat, &p);
+    assert!(g.heatmaps.iter().all(|h| h.iter().all(|&v| v == 1.0)));
+    // nn-regions: the hand prior, hot on the regions, not PathNet's.
+    let (_, g) = run(Strategy::NnRegions, &p);
+    assert_eq!(g.heatmaps[0], nngtl::sampling::ablation::region_prior(&p));
+    assert_ne!(g.heatmaps[0], g_full.heatmaps[0]);
+    // nn-oracle: the optimal prefix's cells at 1, the rest at the floor.
+    let (_, g) = run(Strategy::NnOracle, &p);
+    let h = &g.heatmaps[0];
+    assert!(
+        h.iter()
+            .all(|&v| v == 1.0 || v == nngtl::sampling::ablation::ORACLE_FLOOR)
+    );
+    assert!(
+        h.iter().filter(|&&v| v == 1.0).count() > 20,
+        "a path of cells"
+    );
+    // nn-nostate: PathNet's heatmap, StateNet never weighs a choice.
+    let (nostate, g) = run(Strategy::NnNostate, &p);
+    assert_eq!(g.heatmaps[0], g_full.heatmaps[0]);
+    assert_ne!(
+        (nostate.stats.prefix.iterations, nostate.plan.prefix_cost),
+        (full.stats.prefix.iterations, full.plan.prefix_cost),
+        "the alpha coin changes the draws"
+    );
+    // p_region: 0 by default (no draw inside a region); at 0.5 about half
+    // the draws that aim at a region land inside it.
+    assert_eq!(g_full.in_region, 0);
+    let mut p1 = problem_of(&sc, None).expect("problem");
+    p1.config.p_region = 0.5;
+    let (_, g) = run(Strategy::Nn, &p1);
+    assert!(
+        g.in_region > 0 && g.in_region <= g.draws,
+        "{} of {}",
+        g.in_region,
+        g.draws
+    );
+}

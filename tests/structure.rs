@@ -30,7 +30,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "generate",
         ],
     ),
-    ("sampling", &["buchi", "workspace", "problem", "tree", "nn"]),
+    (
+        "sampling",
+        &["buchi", "workspace", "problem", "tree", "optimum", "nn"],
+    ),
     (
         "planner",
         &[

@@ -137,6 +137,9 @@ pub struct BenchParams {
     pub anytime_iterations: u64,
     /// `(file, sha256)` of the models, when a strategy uses them.
     pub models: Vec<(String, String)>,
+    /// `[planner] p_region` for every run (0: the paper's algorithm).
+    #[serde(default)]
+    pub p_region: f64,
 }
 
 /// How a run ended.
@@ -570,8 +573,10 @@ pub fn run(
         .map(|&(k, s, r)| {
             let inst = &instances[k];
             let seed = params.seed.wrapping_add(r as u64);
+            let mut scenario = inst.scenario.clone();
+            scenario.planner.p_region = params.p_region;
             let mut rec = run_one(
-                &inst.scenario,
+                &scenario,
                 s,
                 seed,
                 params.max_iterations,

@@ -276,6 +276,13 @@ pub struct Ratio {
     pub paper_iterations_ratio: Option<f64>,
     /// The paper's mean T over mean T.
     pub paper_seconds_ratio: Option<f64>,
+    /// Paired: the median over (instance, repeat) pairs where both found a
+    /// plan of `n_a / n_b` (pairs with `n_b = 0` left out).
+    #[serde(default)]
+    pub paired_median_ratio: Option<f64>,
+    /// How many pairs that median is over.
+    #[serde(default)]
+    pub pairs: usize,
 }
 
 fn ratio(a: f64, b: f64) -> f64 {
@@ -296,7 +303,37 @@ pub fn ratio_of(a: &Summary, b: &Summary) -> Ratio {
         seconds_median_ratio: ratio(a.seconds.median, b.seconds.median),
         paper_iterations_ratio: pa.zip(pb).map(|(x, y)| x.iterations / y.iterations),
         paper_seconds_ratio: pa.zip(pb).map(|(x, y)| x.seconds / y.seconds),
+        paired_median_ratio: None,
+        pairs: 0,
     }
+}
+
+/// The paired ratios of `a`'s to `b`'s iterations on the same instance and
+/// repeat (same planner seed), both found, `b`'s above 0: their median and count.
+pub fn paired_ratio(
+    rows: &[RunRecord],
+    a: Strategy,
+    b: Strategy,
+    class: Option<TaskClass>,
+) -> (Option<f64>, usize) {
+    let key = |r: &RunRecord| (r.instance, r.repeat);
+    let of = |s: Strategy| -> std::collections::BTreeMap<(usize, usize), u64> {
+        rows.iter()
+            .filter(|r| r.strategy == s && r.found && class.is_none_or(|c| r.class == c))
+            .map(|r| (key(r), r.iterations))
+            .collect()
+    };
+    let (xa, xb) = (of(a), of(b));
+    let mut v: Vec<f64> = xa
+        .iter()
+        .filter_map(|(k, &na)| {
+            let nb = *xb.get(k)?;
+            (nb > 0).then(|| na as f64 / nb as f64)
+        })
+        .collect();
+    let n = v.len();
+    let c = Center::of(&mut v);
+    ((n > 0).then_some(c.median), n)
 }
 
 /// One point of the anytime curve: after `iteration` prefix iterations, the
@@ -386,13 +423,21 @@ pub fn report(params: &BenchParams, rows: &[RunRecord], anytime: &[AnytimeRow]) 
             .map(|&s| summarize(rows, s, class))
             .collect();
         let find = |s: Strategy| of_class.iter().find(|x| x.strategy == s);
-        for (a, b) in [
-            (Strategy::Nn, Strategy::Biased),
-            (Strategy::Biased, Strategy::Uniform),
-            (Strategy::Nn, Strategy::Uniform),
-        ] {
+        // Every guided strategy against biased (the ablation arms too), and
+        // biased and nn against uniform.
+        let mut pairs: Vec<(Strategy, Strategy)> = params
+            .strategies
+            .iter()
+            .filter(|s| !matches!(s, Strategy::Biased | Strategy::Uniform))
+            .map(|&s| (s, Strategy::Biased))
+            .collect();
+        pairs.push((Strategy::Biased, Strategy::Uniform));
+        pairs.push((Strategy::Nn, Strategy::Uniform));
+        for (a, b) in pairs {
             if let (Some(x), Some(y)) = (find(a), find(b)) {
-                ratios.push(ratio_of(x, y));
+                let mut q = ratio_of(x, y);
+                (q.paired_median_ratio, q.pairs) = paired_ratio(rows, a, b, class);
+                ratios.push(q);
             }
         }
         summaries.extend(of_class);
@@ -497,16 +542,21 @@ Ours: mean / median over the runs with a plan; paper: mean (Python, i7-13700K)."
         );
     }
     if !r.ratios.is_empty() {
-        let _ = writeln!(t, "ratios (ours: of means / of medians; paper: of means):");
+        let _ = writeln!(
+            t,
+            "ratios (ours: of means / of medians / median of paired per-run ratios; paper: of means):"
+        );
         for q in &r.ratios {
             let _ = writeln!(
                 t,
-                "  {:<8} {:>7}/{:<8} n {} / {} (paper {}), T {} / {} (paper {})",
+                "  {:<8} {:>10}/{:<8} n {} / {} / {} ({} pairs) (paper {}), T {} / {} (paper {})",
                 q.class,
                 q.numerator.name(),
                 q.denominator.name(),
                 num(q.iterations_mean_ratio, 3),
                 num(q.iterations_median_ratio, 3),
+                opt(q.paired_median_ratio, 3),
+                q.pairs,
                 opt(q.paper_iterations_ratio, 3),
                 num(q.seconds_mean_ratio, 4),
                 num(q.seconds_median_ratio, 4),

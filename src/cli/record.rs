@@ -156,7 +156,8 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
     if !a.record.wanted() {
         return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
     }
-    let (sc, problem) = load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
+    let (sc, mut problem) = load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
+    a.run.configure(&mut problem);
     let source = ModelSource::resolve(a.models.as_deref());
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     let samplers = strategies

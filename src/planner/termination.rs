@@ -111,7 +111,9 @@ impl Termination {
     /// Whether anything besides the budget can stop the run (else the
     /// planner skips [`Termination::check`], and reads no clock).
     pub fn has_conditions(&self) -> bool {
-        self.time_cap.is_some() || self.max_total_iterations.is_some() || !self.conditions.is_empty()
+        self.time_cap.is_some()
+            || self.max_total_iterations.is_some()
+            || !self.conditions.is_empty()
     }
 
     /// Before an iteration: the reason to stop now, if any.

@@ -24,6 +24,11 @@ pub struct PlannerConfig {
     pub y_rand: f64,
     /// Probability of following the networks' predictions (NN-guided, C-1).
     pub alpha: f64,
+    /// Probability that a draw with a target region (S-4) samples inside
+    /// that region's free part instead of S-6 or C-2 (biased and NN-guided
+    /// alike). 0, the paper's algorithm, by default; draws no random number
+    /// when 0.
+    pub p_region: f64,
     /// Standard deviation of the biased sample's distance, as a fraction of the
     /// workspace's length scale (the square root of its free area).
     pub distance_sd: f64,
@@ -46,6 +51,7 @@ impl PlannerConfig {
             ("p_closest", self.p_closest),
             ("y_rand", self.y_rand),
             ("alpha", self.alpha),
+            ("p_region", self.p_region),
         ];
         for (key, v) in unit {
             if !(0.0..=1.0).contains(&v) {
@@ -86,6 +92,7 @@ impl Default for PlannerConfig {
             p_closest: 0.9,
             y_rand: 0.8,
             alpha: 0.8,
+            p_region: 0.0,
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,

@@ -17,7 +17,7 @@ use super::{Decision, PlannerRng, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::problem::Problem;
 use crate::tree::NodeId;
-use crate::workspace::{Point, VisibilityGraph};
+use crate::workspace::{Location, Point, VisibilityGraph};
 
 /// Where a biased sample was aimed (steps S-4, S-5).
 #[derive(Clone, Debug, PartialEq)]
@@ -76,6 +76,9 @@ pub struct BiasedDecision {
     pub toward_target: bool,
     /// S-6: the distance and heading drawn, when sampling toward the target.
     pub polar: Option<(f64, f64)>,
+    /// Whether the `p_region` coin placed `x_rand` inside the target region
+    /// (`[planner] p_region`; never with the default 0).
+    pub in_region: bool,
     /// Why the draw fell back to uniform sampling, if it did.
     pub fallback: Option<&'static str>,
 }
@@ -95,6 +98,7 @@ impl Default for BiasedDecision {
             target: None,
             toward_target: false,
             polar: None,
+            in_region: false,
             fallback: Some("no draw yet"),
         }
     }
@@ -182,6 +186,7 @@ impl Biasing {
             target: None,
             toward_target: false,
             polar: None,
+            in_region: false,
             fallback: None,
         };
         let x_closest = ctx.tree.node(closest.node).point;
@@ -196,6 +201,36 @@ impl Biasing {
             x_closest,
             walked: aim.walked,
         }
+    }
+
+    /// The region draw (`[planner] p_region`): with that probability, when
+    /// the target is a region, a point uniform over the region's free part
+    /// (by rejection in its box; `None` after 64 misses, or when the coin
+    /// says no). No random number is drawn when `p_region` is 0.
+    pub fn region_draw(
+        problem: &Problem,
+        d: &mut BiasedDecision,
+        rng: &mut PlannerRng,
+    ) -> Option<Point> {
+        let p = problem.config.p_region;
+        let r = d.target.as_ref()?.region?;
+        if p <= 0.0 || !rng.random_bool(p.min(1.0)) {
+            return None;
+        }
+        let polygon = &problem.workspace.regions[r].polygon;
+        let b = polygon.aabb();
+        for _ in 0..64 {
+            let x = Point::new(
+                b.min.x + rng.random::<f64>() * (b.max.x - b.min.x),
+                b.min.y + rng.random::<f64>() * (b.max.y - b.min.y),
+            );
+            if polygon.locate(&x) != Location::Outside && problem.is_free(&x) {
+                d.in_region = true;
+                return Some(x);
+            }
+        }
+        d.fallback = Some("64 draws in the target region's box found no free point of it");
+        None
     }
 }
 
@@ -339,6 +374,9 @@ impl Sampler for BiasedSampler {
         }
         let d = &mut self.last;
         let aimed = self.biasing.aim(ctx, None, rng, d);
+        if let Some(x) = Biasing::region_draw(problem, d, rng) {
+            return x;
+        }
         // S-6: toward the target with probability y_rand.
         if let Some(t) = &d.target {
             d.toward_target = rng.random_bool(problem.config.y_rand);

@@ -66,6 +66,10 @@ impl Decision for BiasedDecision {
             let _ = write!(s, "; uniform sample ({why})");
             return s;
         }
+        if self.in_region {
+            s.push_str("; sampled inside it (the p_region coin)");
+            return s;
+        }
         match (&self.target, self.toward_target) {
             (Some(t), true) if !t.path => s.push_str("; sampled straight toward it (no free path)"),
             (Some(t), true) if t.waypoint == t.point => {
@@ -196,6 +200,13 @@ impl BiasedDecision {
 
     /// The breakdown of the draw: S-6, or why it fell back to uniform.
     pub fn draw_details(&self, out: &mut String) {
+        if self.in_region {
+            out.push_str(
+                "- **Region draw.** The p_region coin: `x_rand` uniform over the target \
+                 region's free part (instead of S-6).\n",
+            );
+            return;
+        }
         match (self.fallback, self.toward_target, self.polar) {
             (Some(why), _, _) => {
                 let _ = writeln!(

@@ -7,8 +7,11 @@
 //! tree (the NN-guided one runs its networks) returns it as [`Guidance`],
 //! which observers show without knowing what made it.
 //!
-//! May import: `buchi`, `workspace`, `problem`, `tree`, `nn`; never `planner` (the planner calls samplers) or `recording` (a decision sketches itself into any `Sketch`) (the README's code map; `tests/structure.rs` checks it).
+//! May import: `buchi`, `workspace`, `problem`, `tree`, `optimum` (the
+//! `nn-oracle` ablation's heatmap), `nn`; never `planner` (the planner calls samplers) or `recording` (a decision sketches itself into any `Sketch`) (the README's code map; `tests/structure.rs` checks it).
 
+#[cfg(feature = "nn")]
+pub mod ablation;
 mod biased;
 mod explain;
 #[cfg(feature = "nn")]
@@ -21,7 +24,7 @@ mod uniform;
 pub use biased::{BiasedDecision, BiasedSampler, Target};
 pub use explain::Names;
 #[cfg(feature = "nn")]
-pub use nn::{NnChoices, NnDecision, NnSampler};
+pub use nn::{ArmError, NnChoices, NnDecision, NnSampler};
 pub use strategy::{Strategy, StrategyError, models_for};
 pub use uniform::{UniformDecision, UniformSampler};
 

@@ -7,6 +7,7 @@
 
 use rand::Rng;
 
+use super::ablation::{Arm, Stand};
 use super::biased::Biasing;
 use super::explain::Names;
 use super::sketch::{Datum, Frame, Role, Sketch};
@@ -157,11 +158,15 @@ impl Decision for NnDecision {
     }
 }
 
-/// The NN-guided sampler: the biased steps composed with C-1 and C-2.
+/// The NN-guided sampler: the biased steps composed with C-1 and C-2 (or,
+/// for an ablation [`Arm`], with parts of them swapped out).
 #[derive(Debug)]
 pub struct NnSampler {
     biasing: Biasing,
     models: Models,
+    arm: Arm,
+    /// The arm's heatmap in place of PathNet's, if any.
+    stand: Stand,
     alpha: f64,
     /// Free (non-obstacle) cells of the `GRID x GRID` raster.
     free: Vec<bool>,
@@ -176,18 +181,52 @@ impl NnSampler {
     /// The NN-guided sampler for `problem` with `models`; fails when the
     /// problem does not fit the networks.
     pub fn new(problem: &Problem, models: Models) -> Result<NnSampler, ModelError> {
+        NnSampler::build(problem, models, Arm::Full, Stand::PathNet)
+    }
+
+    /// The sampler of an ablation arm (see [`Arm`]).
+    pub fn arm(problem: &Problem, models: Models, arm: Arm) -> Result<NnSampler, ArmError> {
+        encode::check_fits(problem).map_err(ModelError::from)?;
+        let stand = Stand::of(arm, problem).map_err(ArmError::Stand)?;
+        Ok(NnSampler::build(problem, models, arm, stand)?)
+    }
+
+    fn build(
+        problem: &Problem,
+        models: Models,
+        arm: Arm,
+        stand: Stand,
+    ) -> Result<NnSampler, ModelError> {
         encode::check_fits(problem)?;
         let raster = rasterize(&problem.workspace, GRID);
         let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
+        let alpha = match arm {
+            Arm::NoState => 0.0,
+            _ => problem.config.alpha,
+        };
         Ok(NnSampler {
             biasing: Biasing::new(problem),
             models,
-            alpha: problem.config.alpha,
+            arm,
+            stand,
+            alpha,
             free,
             current: None,
             cum: Vec::new(),
             last: NnDecision::default(),
         })
+    }
+
+    /// What the arm's guidance is, in words.
+    fn stand_source(&self) -> &'static str {
+        match self.arm {
+            Arm::Flat => "a flat heatmap (no PathNet) and StateNet's probabilities",
+            Arm::Regions => {
+                "a hand prior on the task's regions (no PathNet) and StateNet's probabilities"
+            }
+            Arm::Oracle => "the optimal path's cells (no PathNet) and StateNet's probabilities",
+            Arm::Full | Arm::NoState => "PathNet's heatmap",
+        }
     }
 
     /// The guidance for the current tree, once the networks ran.
@@ -201,9 +240,26 @@ impl NnSampler {
     }
 }
 
+/// Why an ablation arm cannot be had.
+#[derive(Debug, thiserror::Error)]
+pub enum ArmError {
+    /// The networks do not load or fit.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The arm's heatmap cannot be made (the oracle without an optimum).
+    #[error("{0}")]
+    Stand(String),
+}
+
 impl Sampler for NnSampler {
     fn name(&self) -> &'static str {
-        "nn"
+        match self.arm {
+            Arm::Full => "nn",
+            Arm::Flat => "nn-flat",
+            Arm::Regions => "nn-regions",
+            Arm::Oracle => "nn-oracle",
+            Arm::NoState => "nn-nostate",
+        }
     }
 
     fn decision(&self) -> &dyn Decision {
@@ -218,13 +274,17 @@ impl Sampler for NnSampler {
                 .models
                 .predict(ctx.problem, &root)
                 .map_err(|e| SamplerError(e.to_string()))?;
-            self.cum = steps::row_prefix_sums(&p.heatmap, &self.free);
+            let (source, heat) = match self.stand.for_phase(ctx.phase) {
+                None => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
+                Some(h) => (self.stand_source(), h.to_vec()),
+            };
+            self.cum = steps::row_prefix_sums(&heat, &self.free);
             let guidance = Guidance {
-                source: "PathNet's heatmap and StateNet's probabilities",
+                source,
                 heatmap: Some(Heatmap {
                     width: GRID,
                     height: GRID,
-                    values: p.heatmap,
+                    values: heat,
                 }),
                 state_weights: Some(p.state_prob),
                 seconds: p.seconds,
@@ -266,6 +326,9 @@ impl Sampler for NnSampler {
             cell: None,
             cell_weight: None,
         });
+        if let Some(x) = Biasing::region_draw(problem, d, rng) {
+            return x;
+        }
         let Some(t) = &d.target else {
             return problem.workspace.sample_free(rng);
         };

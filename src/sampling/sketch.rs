@@ -187,6 +187,7 @@ pub(crate) mod tests {
             }),
             toward_target: true,
             polar: Some((0.05, 0.3)),
+            in_region: false,
             fallback: None,
         }
     }

@@ -25,6 +25,14 @@ pub enum StrategyError {
     /// The models do not load, or do not fit the problem.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// An ablation arm's stand-in cannot be made for the problem.
+    #[error("{strategy}: {message}")]
+    Arm {
+        /// The arm.
+        strategy: Strategy,
+        /// Why.
+        message: String,
+    },
 }
 
 /// The table of strategies: `Variant = "name", colour, needs models, |problem,
@@ -32,7 +40,7 @@ pub enum StrategyError {
 macro_rules! strategies {
     ($(
         $(#[doc = $doc:literal])+
-        $variant:ident = $name:literal, $color:expr, models: $models:literal,
+        $variant:ident = $name:literal, $color:expr, models: $models:literal, main: $main:literal,
         |$p:ident, $r:ident| $build:expr;
     )+) => {
         /// A sampling strategy, as named on the command line and in recordings.
@@ -73,6 +81,14 @@ macro_rules! strategies {
                 }
             }
 
+            /// Whether the strategy is one of the paper's (what `compare`
+            /// and `bench` run by default), not an ablation arm.
+            pub const fn is_main(self) -> bool {
+                match self {
+                    $(Strategy::$variant => $main,)+
+                }
+            }
+
             /// The sampler of this strategy for `problem`; a strategy with
             /// networks needs `models` (see [`crate::nn::ModelSource`]) and a
             /// problem that fits them.
@@ -94,29 +110,57 @@ macro_rules! strategies {
 
 strategies! {
     /// Uniform over the free space.
-    Uniform = "uniform", [112, 112, 112], models: false,
+    Uniform = "uniform", [112, 112, 112], models: false, main: true,
         |_p, _r| Ok(Box::new(UniformSampler));
     /// Biased toward the automaton's accepting states (S-1 to S-6).
-    Biased = "biased", [31, 119, 180], models: false,
+    Biased = "biased", [31, 119, 180], models: false, main: true,
         |p, _r| Ok(Box::new(BiasedSampler::new(p)));
     /// NN-guided: the biased steps with StateNet and PathNet (C-1, C-2).
-    Nn = "nn", [148, 52, 160], models: true,
-        |p, r| nn_sampler(p, r);
+    Nn = "nn", [148, 52, 160], models: true, main: true,
+        |p, r| nn_sampler(p, r, "nn");
+    /// Ablation: NN-guided with a flat heatmap in C-2 (no PathNet).
+    NnFlat = "nn-flat", [227, 119, 194], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-flat");
+    /// Ablation: NN-guided with a hand prior on the task's regions in C-2 (no PathNet).
+    NnRegions = "nn-regions", [44, 160, 44], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-regions");
+    /// Ablation: NN-guided with the optimal path's cells in C-2 (PathNet's label, an upper bound).
+    NnOracle = "nn-oracle", [188, 189, 34], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-oracle");
+    /// Ablation: NN-guided without StateNet (alpha = 0).
+    NnNostate = "nn-nostate", [23, 190, 207], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-nostate");
 }
 
+/// The sampler of the NN-guided strategy or one of its ablation arms.
 #[cfg(feature = "nn")]
 fn nn_sampler(
     problem: &Problem,
     models: Option<&Models>,
+    name: &str,
 ) -> Result<Box<dyn Sampler>, StrategyError> {
-    let models = models.ok_or(StrategyError::NoModels(Strategy::Nn))?;
-    Ok(Box::new(super::NnSampler::new(problem, models.clone())?))
+    use super::ablation::Arm;
+    let strategy = Strategy::parse(name)?;
+    let models = models.ok_or(StrategyError::NoModels(strategy))?;
+    let arm = match strategy {
+        Strategy::NnFlat => Arm::Flat,
+        Strategy::NnRegions => Arm::Regions,
+        Strategy::NnOracle => Arm::Oracle,
+        Strategy::NnNostate => Arm::NoState,
+        _ => Arm::Full,
+    };
+    match super::NnSampler::arm(problem, models.clone(), arm) {
+        Ok(s) => Ok(Box::new(s)),
+        Err(super::ArmError::Model(e)) => Err(StrategyError::Model(e)),
+        Err(super::ArmError::Stand(message)) => Err(StrategyError::Arm { strategy, message }),
+    }
 }
 
 #[cfg(not(feature = "nn"))]
 fn nn_sampler(
     _problem: &Problem,
     _models: Option<&Models>,
+    _name: &str,
 ) -> Result<Box<dyn Sampler>, StrategyError> {
     Err(StrategyError::Model(ModelError::FeatureOff))
 }
@@ -125,6 +169,16 @@ impl Strategy {
     /// Every strategy's name, in the table's order.
     pub fn names() -> Vec<&'static str> {
         Strategy::ALL.iter().map(|s| s.name()).collect()
+    }
+
+    /// The paper's strategies (uniform, biased, nn): the default of
+    /// `compare` and `bench`.
+    pub fn main() -> Vec<Strategy> {
+        Strategy::ALL
+            .iter()
+            .copied()
+            .filter(|s| s.is_main())
+            .collect()
     }
 
     /// The strategies that need no model files.

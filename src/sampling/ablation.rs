@@ -1,0 +1,158 @@
+//! The NN-guided strategy with parts swapped out, to measure what each part
+//! adds (`nn-flat`, `nn-regions`, `nn-oracle`, `nn-nostate`): the heatmap C-2
+//! draws from, and whether StateNet weights S-1 to S-3 (C-1). Each arm is the
+//! [`super::NnSampler`] with another [`Arm`]; the heatmaps here are the
+//! simplest stand-ins for PathNet, and the best it could learn.
+
+use crate::nn::encode::{GRID, path_mask};
+use crate::optimum::{OptimumOptions, optimum};
+use crate::problem::Problem;
+use crate::tree::Phase;
+use crate::workspace::{Location, Point};
+
+/// Which parts of the NN-guided strategy run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arm {
+    /// PathNet's heatmap and StateNet's weights (the strategy as published).
+    Full,
+    /// C-2 from a constant heatmap: uniform over the rectangle's free cells.
+    Flat,
+    /// C-2 from a hand prior: Gaussian blobs on the formula's regions.
+    Regions,
+    /// C-2 from the optimal path's cells (`nngtl optimum`): the training
+    /// label itself, the best PathNet could predict.
+    Oracle,
+    /// PathNet's heatmap, StateNet never consulted (alpha = 0).
+    NoState,
+}
+
+/// Standard deviation of a region blob, in cells.
+pub const BLOB_SD_CELLS: f64 = 3.0;
+/// The hand prior's value far from every region.
+pub const BLOB_FLOOR: f32 = 0.05;
+/// The oracle heatmap's value off the optimal path.
+pub const ORACLE_FLOOR: f32 = 0.01;
+
+/// The heatmaps an arm draws from instead of PathNet's (`None`: PathNet's).
+#[derive(Clone, Debug)]
+pub enum Stand {
+    /// PathNet's heatmap.
+    PathNet,
+    /// One heatmap for every tree.
+    Fixed(Vec<f32>),
+    /// The optimal prefix for the prefix tree, the optimal cycle for suffix trees.
+    ByPhase {
+        /// The prefix tree's.
+        prefix: Vec<f32>,
+        /// Every suffix tree's.
+        suffix: Vec<f32>,
+    },
+}
+
+impl Stand {
+    /// The stand-in heatmap of `arm` for `problem` (`GRID x GRID`, row 0 at
+    /// the top); the oracle's fails when the problem has no optimum.
+    pub fn of(arm: Arm, problem: &Problem) -> Result<Stand, String> {
+        Ok(match arm {
+            Arm::Full | Arm::NoState => Stand::PathNet,
+            Arm::Flat => Stand::Fixed(vec![1.0; GRID * GRID]),
+            Arm::Regions => Stand::Fixed(region_prior(problem)),
+            Arm::Oracle => {
+                let opts = OptimumOptions {
+                    max_resolution: 32,
+                    ..OptimumOptions::default()
+                };
+                let opt = optimum(problem, &opts).map_err(|e| format!("nn-oracle: {e}"))?;
+                let mask = |path: &[Point]| -> Vec<f32> {
+                    path_mask(problem, path)
+                        .into_iter()
+                        .map(|v| if v > 0 { 1.0 } else { ORACLE_FLOOR })
+                        .collect()
+                };
+                let mut cycle = opt.plan.suffix.clone();
+                cycle.extend(opt.plan.suffix.first().copied());
+                Stand::ByPhase {
+                    prefix: mask(&opt.prefix.points),
+                    suffix: mask(&cycle),
+                }
+            }
+        })
+    }
+
+    /// The heatmap for a tree of `phase`, when this is a stand-in.
+    pub fn for_phase(&self, phase: Phase) -> Option<&[f32]> {
+        match (self, phase) {
+            (Stand::PathNet, _) => None,
+            (Stand::Fixed(h), _) => Some(h),
+            (Stand::ByPhase { prefix, .. }, Phase::Prefix) => Some(prefix),
+            (Stand::ByPhase { suffix, .. }, Phase::Suffix(_)) => Some(suffix),
+        }
+    }
+}
+
+/// The hand prior: for every cell, `exp(-d^2 / (2 sd^2))` with `d` the
+/// distance in cells from the cell's centre to the nearest region the
+/// formula reads (0 inside it), at least [`BLOB_FLOOR`].
+pub fn region_prior(problem: &Problem) -> Vec<f32> {
+    let ws = &problem.workspace;
+    let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+    let cell = (w / GRID as f64).max(h / GRID as f64);
+    let regions: Vec<usize> = (0..ws.regions.len())
+        .filter(|&r| problem.region_letter(r) != 0)
+        .collect();
+    let mut out = vec![BLOB_FLOOR; GRID * GRID];
+    for row in 0..GRID {
+        for col in 0..GRID {
+            let p = Point::new(
+                ws.min.x + (col as f64 + 0.5) * w / GRID as f64,
+                ws.max.y - (row as f64 + 0.5) * h / GRID as f64,
+            );
+            let d = regions
+                .iter()
+                .map(|&r| {
+                    let poly = &ws.regions[r].polygon;
+                    if poly.locate(&p) == Location::Outside {
+                        poly.boundary_distance(&p) / cell
+                    } else {
+                        0.0
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+            if d.is_finite() {
+                let v = (-d * d / (2.0 * BLOB_SD_CELLS * BLOB_SD_CELLS)).exp() as f32;
+                out[row * GRID + col] = v.max(BLOB_FLOOR);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{Scenario, problem_of};
+
+    #[test]
+    fn the_region_prior_is_hot_on_the_regions_and_floored_elsewhere() {
+        let text = "formula = \"<> l1\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.1, 0.1]\n[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]\n[[workspace.regions]]\nlabel = \"l9\"\npolygon = [[0.1, 0.8], [0.2, 0.8], [0.2, 0.9], [0.1, 0.9]]\n";
+        let sc = Scenario::from_toml_str(text, "t.toml").expect("scenario");
+        let p = problem_of(&sc, None).expect("problem");
+        let h = region_prior(&p);
+        let at = |x: f64, y: f64| {
+            let col = (x * GRID as f64) as usize;
+            let row = ((1.0 - y) * GRID as f64) as usize;
+            h[row * GRID + col]
+        };
+        assert_eq!(at(0.85, 0.85), 1.0, "inside l1");
+        // The cell whose centre is 3.5 cells right of l1's edge (x = 0.9175).
+        let expected = (-(3.5f32 * 3.5) / (2.0 * 9.0)).exp();
+        assert!(
+            (at(0.9175, 0.85) - expected).abs() < 1e-3,
+            "{}",
+            at(0.9175, 0.85)
+        );
+        // l9 is not in the formula: no blob there, the floor.
+        assert_eq!(at(0.15, 0.85), BLOB_FLOOR);
+        assert_eq!(at(0.5, 0.2), BLOB_FLOOR);
+    }
+}

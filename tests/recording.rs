@@ -22,6 +22,7 @@ use nngtl::planner::observer::{
 use nngtl::planner::{Budget, NoopObserver, Outcome, Planner};
 use nngtl::problem::Problem;
 use nngtl::problem::Scenario;
+use nngtl::recording::paths::{self, Entities, Stat};
 use nngtl::recording::reader::{RecordedNode, RecordingReader};
 use nngtl::recording::{
     LiveViewer, Recording, RecordingHeader, RunOutcome, RunSpec, SceneRef, TIMELINE, TreeLayout,
@@ -407,51 +408,56 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     assert_eq!(r.last_iteration(), Some(probe.iterations as i64));
 
     let entities = r.entity_paths();
-    for e in [
-        "world",
-        "world/workspace/bounds",
-        "world/workspace/obstacles",
-        "world/workspace/regions",
-        "world/workspace/start",
-        "task/formula",
-        "task/scenario",
-        "task/description",
-        "meta/recording",
-        "meta/runs/biased",
-        "meta/runs/biased/result",
-        "biased/automaton",
-        "biased/log",
-        "biased/phase",
-        "biased/stats/tree_size",
-        "biased/stats/best_cost",
-        "biased/stats/iteration_ms",
-        "biased/stats/plan_cost",
-        "biased/world/iteration/points",
-        "biased/world/iteration/lines",
-        "biased/world/plan/best",
-        "biased/world/plan/final",
-        "biased/world/goals/0",
-        "biased/world/tree/0",
-        "biased/world/finished/tree",
-        "biased/world/finished/goals",
-        "biased/why",
-    ] {
+    let b = Entities::of("biased");
+    let expected = [
+        paths::WORLD,
+        paths::WORKSPACE_BOUNDS,
+        paths::WORKSPACE_OBSTACLES,
+        paths::WORKSPACE_REGIONS,
+        paths::WORKSPACE_START,
+        paths::TASK_FORMULA,
+        paths::TASK_SCENARIO,
+        paths::TASK_DESCRIPTION,
+        paths::META_RECORDING,
+        &b.run,
+        &b.result,
+        &b.automaton,
+        &b.log,
+        &b.phase,
+        &b.stat(Stat::TreeSize),
+        &b.stat(Stat::BestCost),
+        &b.stat(Stat::IterationMs),
+        &b.stat(Stat::PlanCost),
+        &b.points,
+        &b.lines,
+        &b.plan_best,
+        &b.plan_final,
+        &b.goal_bucket(0),
+        &b.tree_bucket(0),
+        &b.finished_tree,
+        &b.finished_goals,
+        &b.why,
+    ];
+    // The paths as the entity table of the module documentation spells them.
+    assert_eq!(b.tree_bucket(0), "biased/world/tree/0");
+    assert_eq!(b.stat(Stat::PlanCost), "biased/stats/plan_cost");
+    for e in expected {
         assert!(
             entities.iter().any(|x| x == e),
             "missing entity {e}; have {entities:?}"
         );
     }
     let arch = |e: &str| r.archetypes(e);
-    assert!(arch("world/workspace/obstacles").contains("LineStrips3D"));
-    assert!(arch("world/workspace/start").contains("Points3D"));
-    assert!(arch("task/description").contains("TextDocument"));
-    assert!(arch("biased/automaton").contains("GraphNodes"));
-    assert!(arch("biased/automaton").contains("GraphEdges"));
-    assert!(arch("biased/log").contains("TextLog"));
-    assert!(arch("biased/phase").contains("StateChange"));
-    assert!(arch("biased/stats/tree_size").contains("Scalars"));
-    assert!(arch("biased/stats/tree_size").contains("SeriesLines"));
-    for bucket in ["biased/world/tree/0", "biased/world/finished/tree"] {
+    assert!(arch(paths::WORKSPACE_OBSTACLES).contains("LineStrips3D"));
+    assert!(arch(paths::WORKSPACE_START).contains("Points3D"));
+    assert!(arch(paths::TASK_DESCRIPTION).contains("TextDocument"));
+    assert!(arch(&b.automaton).contains("GraphNodes"));
+    assert!(arch(&b.automaton).contains("GraphEdges"));
+    assert!(arch(&b.log).contains("TextLog"));
+    assert!(arch(&b.phase).contains("StateChange"));
+    assert!(arch(&b.stat(Stat::TreeSize)).contains("Scalars"));
+    assert!(arch(&b.stat(Stat::TreeSize)).contains("SeriesLines"));
+    for bucket in [b.tree_bucket(0).as_str(), b.finished_tree.as_str()] {
         // Edges only (a node is where its edge ends): one visualizer per entity.
         assert_eq!(
             arch(bucket),
@@ -473,11 +479,11 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     }
     // The description links to entities, as Rerun's examples do.
     let doc = r
-        .latest_string("task/description", "TextDocument:text", None)
+        .latest_string(paths::TASK_DESCRIPTION, "TextDocument:text", None)
         .expect("description");
-    assert!(doc.contains("recording://biased/world/tree"), "{doc}");
+    assert!(doc.contains(&format!("recording://{}", b.tree)), "{doc}");
     let scen = r
-        .latest_string("task/scenario", "TextDocument:text", None)
+        .latest_string(paths::TASK_SCENARIO, "TextDocument:text", None)
         .unwrap();
     assert!(scen.contains("[[workspace.regions]]"));
 
@@ -487,20 +493,32 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         .map(|q| p.automaton.edges_from(q).count())
         .sum();
     assert_eq!(
-        r.latest_len("biased/automaton", "GraphNodes:node_ids", None),
+        r.latest_len(&b.automaton, "GraphNodes:node_ids", None),
         p.automaton.num_states() + usable
     );
     assert_eq!(
-        r.latest_len("biased/automaton", "GraphEdges:edges", None),
+        r.latest_len(&b.automaton, "GraphEdges:edges", None),
         2 * usable
     );
 
     // Both trees, rebuilt from the recording at their last iteration, equal the planner's.
     let phases = r.phases("biased");
     assert!(
-        phases.contains(&"prefix".to_string()) && phases.contains(&"suffix_0".to_string()),
+        phases.contains(&paths::phase_name(Phase::Prefix))
+            && phases.contains(&paths::phase_name(Phase::Suffix(0))),
         "{phases:?}"
     );
+    // The growing tree's phase, the `<S>/phase` state and the log spell a tree alike.
+    let states: BTreeSet<String> = content(&path)
+        .into_iter()
+        .filter(|row| row.0.trim_start_matches('/') == b.phase)
+        .map(|row| row.3)
+        .collect();
+    assert!(
+        states.iter().any(|v| v.contains("\"suffix_0\"")),
+        "{states:?}"
+    );
+    assert!(!states.iter().any(|v| v.contains("suffix 0")), "{states:?}");
     for (phase, tree) in &probe.trees {
         let last = probe
             .snapshots
@@ -522,6 +540,12 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     // Two levels of "why" per iteration: a short headline in the log, and
     // a Markdown document with every step.
     let lines = r.log_lines("biased");
+    assert!(
+        lines
+            .iter()
+            .any(|(_, l)| l.starts_with("suffix_0 tree started at")),
+        "the log names a tree as its entities do"
+    );
     let headlines: Vec<&(i64, String)> = lines.iter().filter(|(_, l)| l.starts_with('[')).collect();
     assert_eq!(headlines.len() as u64, probe.iterations);
     let docs = r.documents("biased");
@@ -581,11 +605,7 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     );
     // The final plan is in the recording.
     assert_eq!(
-        r.latest_len(
-            "biased/world/plan/final",
-            "LineStrips3D:strips",
-            Some(i64::MAX)
-        ),
+        r.latest_len(&b.plan_final, "LineStrips3D:strips", Some(i64::MAX)),
         2
     );
     let md = read_metadata(&path).expect("metadata");
@@ -829,17 +849,17 @@ fn compare_puts_strategies_side_by_side_in_one_recording() {
         assert!(
             entities
                 .iter()
-                .any(|e| e.starts_with(&format!("{s}/world/tree/"))),
+                .any(|e| Entities::of(s).is_tree_node_entity(e)),
             "{s} tree"
         );
         assert!(
             entities
                 .iter()
-                .any(|e| e == &format!("{s}/stats/tree_size")),
+                .any(|e| e == &Entities::of(s).stat(Stat::TreeSize)),
             "{s} series"
         );
         assert!(
-            entities.iter().any(|e| e == &format!("{s}/automaton")),
+            entities.iter().any(|e| e == &Entities::of(s).automaton),
             "{s} automaton"
         );
     }
@@ -983,23 +1003,25 @@ fn synthetic_events_without_a_problem() {
     }
     // The heatmap: a textured rectangle on the workspace (3D views draw no
     // images outside a camera), 3 x 2 texels.
-    assert!(r.archetypes("uniform/world/nn/heatmap").contains("Mesh3D"));
+    let u = Entities::of("uniform");
+    assert_eq!(u.heatmap, "uniform/world/guidance/heatmap");
+    assert_eq!(u.state_weights, "uniform/guidance/state_weights");
+    assert!(r.archetypes(&u.heatmap).contains("Mesh3D"));
     assert_eq!(
-        r.latest_len(
-            "uniform/world/nn/heatmap",
-            "Mesh3D:vertex_positions",
-            Some(9)
-        ),
+        r.latest_len(&u.heatmap, "Mesh3D:vertex_positions", Some(9)),
         4
     );
     assert_eq!(
-        r.latest_len("uniform/nn/state_probabilities", "BarChart:values", Some(9)),
+        r.latest_len(&u.state_weights, "BarChart:values", Some(9)),
         1
     );
-    assert_eq!(
-        r.latest_len("uniform/automaton", "GraphNodes:colors", Some(9)),
-        5
+    // No entity names a network.
+    assert!(
+        !r.entity_paths().iter().any(|e| e.contains("nn/")),
+        "{:?}",
+        r.entity_paths()
     );
+    assert_eq!(r.latest_len(&u.automaton, "GraphNodes:colors", Some(9)), 5);
     let lines = r.log_lines("uniform");
     assert!(
         lines
@@ -1584,7 +1606,9 @@ fn the_recording_opens_paused_with_the_panels_collapsed() {
         .map(|(_, _, v)| v.clone())
         .collect();
     assert!(
-        origins.iter().any(|v| v.contains("biased/why")),
+        origins
+            .iter()
+            .any(|v| v.contains(&Entities::of("biased").why)),
         "{origins:?}"
     );
 }
@@ -1622,7 +1646,10 @@ fn a_tree_node_hovers_with_its_data() {
         let trees: Vec<String> = r
             .entity_paths()
             .into_iter()
-            .filter(|e| e.contains("/world/tree/") || e.ends_with("/world/finished/tree"))
+            .filter(|e| {
+                let s = Entities::of(e.split('/').next().unwrap_or(""));
+                s.is_tree_node_entity(e) || *e == s.finished_tree
+            })
             .filter(|e| r.components(e).contains("node"))
             .collect();
         assert!(trees.len() > 4, "{file}: tree entities {trees:?}");
@@ -1653,7 +1680,8 @@ fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
         let r = RecordingReader::open(shipped(&format!("recordings/{file}.rrd"))).expect("decodes");
         let last = r.last_iteration().expect("iterations");
         for s in strategies {
-            let root = format!("{s}/world/");
+            let ents = Entities::of(s);
+            let root = format!("{}/", ents.world);
             let phases = r.phases(s);
             assert!(!phases.is_empty(), "{file} {s}: no trees");
             let (mut nodes, mut goals) = (0, 0);
@@ -1662,14 +1690,10 @@ fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
                 nodes = nodes.max(tree.len());
             }
             let labels = r
-                .latest(
-                    &format!("{s}/world/finished/goals"),
-                    "Points3D:labels",
-                    Some(last),
-                )
+                .latest(&ents.finished_goals, "Points3D:labels", Some(last))
                 .map_or(0, |a| a.len());
             goals = goals.max(labels);
-            let held = r.view_entities(&["world/", &root]);
+            let held = r.view_entities(&[&format!("{}/", paths::WORLD), &root]);
             let offset: Vec<_> = held.iter().filter(|d| d.depth_offset).collect();
             assert!(offset.is_empty(), "{file} {s}: 2D drawings: {offset:#?}");
             for kind in ["points", "lines"] {
@@ -1706,7 +1730,7 @@ fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
             assert!(!finished.is_empty());
             for d in &held {
                 let e = &d.entity;
-                if e.starts_with(&format!("{root}tree/")) {
+                if ents.is_tree_node_entity(e) {
                     assert_eq!(
                         r.latest_len(e, "LineStrips3D:strips", Some(last)),
                         0,
@@ -1781,8 +1805,8 @@ fn the_palette_is_used_consistently() {
         for s in strategies {
             for at in 0..=last {
                 for (entity, arch) in [
-                    (format!("{s}/world/iteration/points"), "Points3D"),
-                    (format!("{s}/world/iteration/lines"), "LineStrips3D"),
+                    (Entities::of(s).points, "Points3D"),
+                    (Entities::of(s).lines, "LineStrips3D"),
                 ] {
                     for (c, label) in colored_labels(&r, &entity, arch, at) {
                         if let Some(want) = role(&label) {
@@ -1797,25 +1821,26 @@ fn the_palette_is_used_consistently() {
                         }
                     }
                 }
-                for (c, _) in colored_labels(&r, &format!("{s}/world/goals/0"), "Points3D", at) {
+                let goals = Entities::of(s).goal_bucket(0);
+                for (c, _) in colored_labels(&r, &goals, "Points3D", at) {
                     assert_eq!(c, pal::GOAL, "{file} {s} goal at {at}");
                 }
             }
             let at = last;
-            let plan = colored_labels(&r, &format!("{s}/world/plan/final"), "LineStrips3D", at);
+            let e = Entities::of(s);
+            let plan = colored_labels(&r, &e.plan_final, "LineStrips3D", at);
             let plan: Vec<[u8; 4]> = plan.into_iter().map(|(c, _)| c).collect();
             assert_eq!(
                 plan,
                 [pal::PLAN_PREFIX, pal::PLAN_SUFFIX],
                 "{file} {s} plan"
             );
-            let finished =
-                colored_labels(&r, &format!("{s}/world/finished/tree"), "LineStrips3D", at);
+            let finished = colored_labels(&r, &e.finished_tree, "LineStrips3D", at);
             assert!(
                 !finished.is_empty() && finished.iter().all(|(c, _)| *c == pal::FINISHED_TREE),
                 "{file} {s}: finished trees {finished:?}"
             );
-            let series = colored_labels(&r, &format!("{s}/stats/tree_size"), "SeriesLines", at);
+            let series = colored_labels(&r, &e.stat(Stat::TreeSize), "SeriesLines", at);
             assert_eq!(
                 series.first().map(|x| x.0),
                 Some(pal::strategy(s)),
@@ -1938,9 +1963,116 @@ fn make_lone_node_recording() {
     rec.finish().unwrap();
     let r = RecordingReader::open(&path).unwrap();
     assert_eq!(
-        r.latest_len("uniform/world/tree/open/0", "node", Some(last as i64 + 1)),
+        r.latest_len(
+            &Entities::of("uniform").tree_tail(0),
+            "node",
+            Some(last as i64 + 1)
+        ),
         1,
         "node #64 alone in the first tail sub-bucket"
     );
     println!("{}", path.display());
+}
+
+/// Where the bytes of any recording go (`NNGTL_RRD=FILE.rrd`): encoded bytes,
+/// chunks and rows by entity group (the growing tree's buckets as
+/// `<S>/world/tree/*`), and the number of tree rows per iteration.
+#[test]
+#[ignore = "analysis: NNGTL_RRD=FILE.rrd cargo test --test recording bytes_of_a_file -- --ignored --nocapture"]
+fn bench_bytes_of_a_file() {
+    let Some(path) = std::env::var_os("NNGTL_RRD") else {
+        return;
+    };
+    let file = std::fs::File::open(&path).unwrap();
+    let mut by: BTreeMap<String, (u64, u64, u64)> = BTreeMap::new();
+    let (mut total, mut chunks) = (0u64, 0u64);
+    let mut rows_hist: BTreeMap<usize, (u64, u64)> = BTreeMap::new();
+    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let Ok(msg) = msg else { break };
+        let mut enc = rerun::external::re_log_encoding::Encoder::local().unwrap();
+        let b = enc.append(&msg).unwrap();
+        total += b;
+        let (key, rows) = match &msg {
+            rerun::log::LogMsg::ArrowMsg(s, a) if s.kind() == rerun::StoreKind::Recording => {
+                let c = Chunk::from_arrow_msg(a).unwrap();
+                chunks += 1;
+                let e = c.entity_path().to_string();
+                let e = match e.split_once("/tree/") {
+                    Some((head, rest)) if rest.starts_with("open") => {
+                        head.to_string() + "/tree/open/*"
+                    }
+                    Some((head, _)) => head.to_string() + "/tree/<b>",
+                    None => match e.split_once("/goals/") {
+                        Some((head, _)) => head.to_string() + "/goals/*",
+                        None => e,
+                    },
+                };
+                if e.contains("/tree/<b>") && std::env::var_os("NNGTL_ROWS").is_some() {
+                    let n = c.num_rows();
+                    let slot = rows_hist.entry(n.min(20)).or_insert((0u64, 0u64));
+                    slot.0 += 1;
+                    slot.1 += b;
+                }
+                (e, c.num_rows() as u64)
+            }
+            _ => ("other".to_string(), 0),
+        };
+        let ent = by.entry(key).or_default();
+        ent.0 += b;
+        ent.1 += 1;
+        ent.2 += rows;
+    }
+    println!("{total} bytes, {chunks} recording chunks");
+    for (n, (c, b)) in &rows_hist {
+        println!(
+            "bucket chunks of {n} rows: {c}, {} bytes each",
+            b / c.max(&1)
+        );
+    }
+    for (k, (b, m, r)) in &by {
+        println!("{k:40} {b:>11} bytes {m:>7} chunks {r:>9} rows");
+    }
+}
+
+/// The logical content of two recordings (`NNGTL_RRD_A`, `NNGTL_RRD_B`)
+/// compared row by row (wall-clock data aside, as in
+/// `same_seed_same_logical_content`): prints the rows only one has.
+#[test]
+#[ignore = "analysis: NNGTL_RRD_A=A.rrd NNGTL_RRD_B=B.rrd cargo test --test recording content_of_two -- --ignored --nocapture"]
+fn bench_content_of_two_files() {
+    let (Some(a), Some(b)) = (
+        std::env::var_os("NNGTL_RRD_A"),
+        std::env::var_os("NNGTL_RRD_B"),
+    ) else {
+        return;
+    };
+    let (a, b) = (content(Path::new(&a)), content(Path::new(&b)));
+    let (sa, sb): (BTreeSet<_>, BTreeSet<_>) = (a.iter().collect(), b.iter().collect());
+    let only_a: Vec<_> = sa.difference(&sb).collect();
+    let only_b: Vec<_> = sb.difference(&sa).collect();
+    println!(
+        "{} and {} rows; {} only in A, {} only in B",
+        a.len(),
+        b.len(),
+        only_a.len(),
+        only_b.len()
+    );
+    let mut by: BTreeMap<(char, String), usize> = BTreeMap::new();
+    for (side, rows) in [('A', &only_a), ('B', &only_b)] {
+        for r in rows.iter() {
+            *by.entry((side, format!("{} {}", r.0, r.2))).or_default() += 1;
+        }
+    }
+    for ((side, k), n) in &by {
+        println!("{side} {k}: {n}");
+    }
+    let pick = std::env::var("NNGTL_PICK").unwrap_or_default();
+    for r in only_a
+        .iter()
+        .filter(|r| r.0.contains(&pick))
+        .take(1)
+        .chain(only_b.iter().filter(|r| r.0.contains(&pick)).take(1))
+    {
+        println!("{r:?}");
+    }
 }

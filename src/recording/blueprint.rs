@@ -29,6 +29,8 @@ use rerun::external::re_sdk_types::blueprint::archetypes::{
 use rerun::log::LogMsg;
 use rerun::{EntityPath, RecordingStream, RecordingStreamResult};
 
+use super::paths::{self, Entities, Stat};
+
 /// The margin around the workspace in its views, as a fraction of its larger side.
 pub(crate) const VIEW_MARGIN: f64 = 0.04;
 
@@ -62,7 +64,10 @@ pub(crate) fn camera(extent: &Extent) -> ([f32; 3], [f32; 3]) {
 fn workspace_view(strategy: &str) -> (ContainerLike, EntityPath) {
     let view: ContainerLike = Spatial3DView::new(format!("{strategy}: workspace and tree"))
         .with_origin("/")
-        .with_contents(["+ /world/**".to_string(), format!("+ /{strategy}/world/**")])
+        .with_contents([
+            format!("+ /{}/**", paths::WORLD),
+            format!("+ /{}/**", Entities::of(strategy).world),
+        ])
         // The tree's rows carry no radii nor label switches (bytes): these
         // defaults size them. Points are flat discs, as on paper.
         .with_defaults(
@@ -94,15 +99,15 @@ struct Properties {
 }
 
 /// A time series view of `stat` for every strategy.
-fn series(props: &mut Properties, name: &str, strategies: &[&str], stat: &str) -> ContainerLike {
+fn series(props: &mut Properties, name: &str, strategies: &[&str], stat: Stat) -> ContainerLike {
     series_of(props, name, strategies, &[stat])
 }
 
 /// Where a plot's legend goes: away from its series. Sizes and times grow
 /// (the upper left is empty), steps and costs fall (the upper right is).
-fn legend_corner(stat: &str) -> Corner2D {
+fn legend_corner(stat: Stat) -> Corner2D {
     match stat {
-        "tree_size" | "iteration_ms" => Corner2D::LeftTop,
+        Stat::TreeSize | Stat::IterationMs => Corner2D::LeftTop,
         _ => Corner2D::RightTop,
     }
 }
@@ -112,17 +117,16 @@ fn series_of(
     props: &mut Properties,
     name: &str,
     strategies: &[&str],
-    stats: &[&str],
+    stats: &[Stat],
 ) -> ContainerLike {
     // `best_cost` has one series per tree below it.
     let view: ContainerLike = TimeSeriesView::new(name)
         .with_origin("/")
         .with_contents(strategies.iter().flat_map(|s| {
-            stats.iter().flat_map(move |stat| {
-                [
-                    format!("+ /{s}/stats/{stat}"),
-                    format!("+ /{s}/stats/{stat}/**"),
-                ]
+            let e = Entities::of(s);
+            stats.iter().flat_map(move |&stat| {
+                let path = e.stat(stat);
+                [format!("+ /{path}"), format!("+ /{path}/**")]
             })
         }))
         .into();
@@ -137,26 +141,26 @@ fn series_of(
 /// The per-iteration explanation of a strategy (`<S>/why`).
 fn this_iteration(s: &str) -> ContainerLike {
     TextDocumentView::new(format!("{s}: this iteration"))
-        .with_origin(format!("/{s}/why"))
+        .with_origin(format!("/{}", Entities::of(s).why))
         .into()
 }
 
 fn automaton(s: &str) -> ContainerLike {
     GraphView::new(format!("{s}: automaton"))
-        .with_origin(format!("/{s}/automaton"))
+        .with_origin(format!("/{}", Entities::of(s).automaton))
         .into()
 }
 
 fn documents() -> Vec<ContainerLike> {
     vec![
         TextDocumentView::new("description")
-            .with_origin("/task/description")
+            .with_origin(format!("/{}", paths::TASK_DESCRIPTION))
             .into(),
         TextDocumentView::new("task")
-            .with_origin("/task/formula")
+            .with_origin(format!("/{}", paths::TASK_FORMULA))
             .into(),
         TextDocumentView::new("scenario")
-            .with_origin("/task/scenario")
+            .with_origin(format!("/{}", paths::TASK_SCENARIO))
             .into(),
     ]
 }
@@ -169,11 +173,21 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
         [] => return (Blueprint::auto(), props),
         [s] => {
             let plots = [
-                series(&mut props, "tree size", strategies, "tree_size"),
-                series(&mut props, "steps to the goal", strategies, "goal_distance"),
-                series(&mut props, "best goal cost", strategies, "best_cost"),
-                series(&mut props, "plan cost", strategies, "plan_cost"),
-                series(&mut props, "ms per iteration", strategies, "iteration_ms"),
+                series(&mut props, "tree size", strategies, Stat::TreeSize),
+                series(
+                    &mut props,
+                    "steps to the goal",
+                    strategies,
+                    Stat::GoalDistance,
+                ),
+                series(&mut props, "best goal cost", strategies, Stat::BestCost),
+                series(&mut props, "plan cost", strategies, Stat::PlanCost),
+                series(
+                    &mut props,
+                    "ms per iteration",
+                    strategies,
+                    Stat::IterationMs,
+                ),
             ];
             let side = Vertical::new([
                 automaton(s),
@@ -181,7 +195,7 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
                 Tabs::new(
                     std::iter::once(
                         TextLogView::new(format!("{s}: why each sample"))
-                            .with_origin(format!("/{s}/log"))
+                            .with_origin(format!("/{}", Entities::of(s).log))
                             .into(),
                     )
                     .chain(plots)
@@ -205,7 +219,7 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
                     let below = Tabs::new([
                         this_iteration(s),
                         TextLogView::new(format!("{s}: log"))
-                            .with_origin(format!("/{s}/log"))
+                            .with_origin(format!("/{}", Entities::of(s).log))
                             .into(),
                         automaton(s),
                     ]);
@@ -217,24 +231,28 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
             let top = Horizontal::new(columns);
             // The time series every strategy shares, their x axes linked.
             let bottom = Horizontal::new([
-                series(&mut props, "tree size", strategies, "tree_size"),
+                series(&mut props, "tree size", strategies, Stat::TreeSize),
                 series(
                     &mut props,
                     "steps to the goal (growing tree)",
                     strategies,
-                    "goal_distance",
+                    Stat::GoalDistance,
                 ),
                 series_of(
                     &mut props,
                     "cost: best goal (growing tree), best plan",
                     strategies,
-                    &["best_cost", "plan_cost"],
+                    &[Stat::BestCost, Stat::PlanCost],
                 ),
                 Tabs::new(
                     std::iter::once(
                         StateTimelineView::new("phase")
                             .with_origin("/")
-                            .with_contents(strategies.iter().map(|s| format!("+ /{s}/phase")))
+                            .with_contents(
+                                strategies
+                                    .iter()
+                                    .map(|s| format!("+ /{}", Entities::of(s).phase)),
+                            )
                             .into(),
                     )
                     .chain(documents()),

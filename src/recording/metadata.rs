@@ -18,6 +18,7 @@ use rerun::log::{Chunk, LogMsg};
 use rerun::{ComponentDescriptor, RecordingStream, SerializedComponentBatch, StoreKind};
 use serde::{Deserialize, Serialize};
 
+use super::paths::{self, Entities};
 use super::{RERUN_VERSION, RecordingError, RecordingHeader, RunSpec};
 use crate::plan::Plan;
 use crate::planner::Budget;
@@ -224,7 +225,7 @@ pub(crate) fn log_header(
         automaton_source: header.automaton_source.clone(),
     };
     rec.log_serialized_batches(
-        "meta/recording",
+        paths::META_RECORDING,
         true,
         [
             utf8(JSON, &json(&h)?),
@@ -264,7 +265,7 @@ pub(crate) fn log_run_spec(
         })
     })?;
     rec.log_serialized_batches(
-        format!("meta/runs/{}", spec.strategy),
+        Entities::of(&spec.strategy).run,
         true,
         [utf8(JSON, &json(spec)?), utf8(PLANNER, &planner)],
     )
@@ -276,7 +277,7 @@ pub(crate) fn log_run_result(
     iteration: u64,
     outcome: &RunOutcome,
 ) -> Result<(), rerun::RecordingStreamError> {
-    let path = format!("meta/runs/{strategy}/result");
+    let path = Entities::of(strategy).result;
     let it = SerializedComponentBatch::new(
         Arc::new(UInt64Array::from(vec![iteration])),
         ComponentDescriptor::partial(FINAL_ITERATION),
@@ -343,12 +344,15 @@ fn bad(path: &Path, message: impl Into<String>) -> RecordingError {
 fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingError> {
     let entity = chunk.entity_path().to_string();
     let entity = entity.trim_start_matches('/');
-    if entity == "meta/recording" {
+    if entity == paths::META_RECORDING {
         if let (Some(j), Some(src)) = (string(chunk, JSON), string(chunk, SCENARIO)) {
             let h: HeaderJson = serde_json::from_str(&j).map_err(|e| bad(path, e.to_string()))?;
             found.header = Some((h, src));
         }
-    } else if let Some(rest) = entity.strip_prefix("meta/runs/") {
+    } else if let Some(rest) = entity
+        .strip_prefix(paths::META_RUNS)
+        .and_then(|r| r.strip_prefix('/'))
+    {
         let strategy_of = |name: &str| -> Result<String, RecordingError> {
             if name.is_empty() || name.contains('/') {
                 return Err(bad(path, format!("{entity}: no strategy name")));

@@ -9,7 +9,7 @@
 //! `uniform`, `biased`, `nn`), so that `nngtl compare` puts several strategies in
 //! one recording. Spatial entities live under a `world` entity whose transform
 //! scales the workspace so that its larger side is 1: positions are logged in
-//! workspace coordinates (x, y) and on a layer (z, `scene::Layer`: heatmap,
+//! workspace coordinates (x, y) and on a layer (z, `scene::Layer`: guidance heatmap,
 //! finished trees, workspace, tree, goals, the iteration's lines and markers,
 //! plans, start, bottom to top). The workspace views are 3D views looking
 //! straight down (`blueprint`): the viewer gives 2D drawings a depth offset
@@ -22,7 +22,7 @@
 //! | `task/{description,formula,scenario}` | `TextDocument` (Markdown; the description links to entities with `recording://`) | static |
 //! | `meta/recording`, `meta/runs/<S>`, `meta/runs/<S>/result` | `AnyValues`: scenario text, JSON, planner TOML, exact plan | static |
 //! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here | every [`FLUSH_SECONDS`] |
-//! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, StateNet's colours, over time |
+//! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, the guidance's state weights as colours, over time |
 //! | `<S>/world/tree` | `AnyValues` (`phase`): which tree the growing tree's entities show | at each tree start |
 //! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips3D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
 //! | `<S>/world/goals/<k>` | `Points3D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
@@ -30,11 +30,12 @@
 //! | `<S>/world/iteration/points` | `Points3D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint, and the labels moved off a crowded place (each on a tiny point of its own, `labels`) | every iteration; `Clear` at the end of each tree and of the run |
 //! | `<S>/world/iteration/lines` | `LineStrips3D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
 //! | `<S>/world/plan/{best,final}` | `LineStrips3D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
-//! | `<S>/world/nn/heatmap` | `Mesh3D`: a rectangle on the workspace, PathNet's heatmap as its texture (blended onto the background: meshes are drawn opaque) | when the NN strategy predicts |
-//! | `<S>/nn/state_probabilities` | `BarChart` | when the NN strategy predicts |
+//! | `<S>/world/guidance/heatmap` | `Mesh3D`: a rectangle on the workspace, the strategy's guidance heatmap as its texture (blended onto the background: meshes are drawn opaque) | when a strategy's guidance for a tree has a heatmap |
+//! | `<S>/guidance/state_weights` | `BarChart`: the guidance's weight per automaton state (also the graph's state colours) | when a strategy's guidance for a tree has state weights |
+//! | `<S>/<entity>` | `AnyValues`: a draw's numbers (`Decision::data`, e.g. `nn/sample`) | every iteration whose decision has data |
 //! | `<S>/log` | `TextLog`: one headline per iteration (why the sample was drawn, what it added or why nothing) | every iteration, and on events |
 //! | `<S>/why` | `TextDocument` (Markdown): the iteration step by step, with numbers and meanings | every iteration |
-//! | `<S>/phase` | `StateChange`: `prefix`, `suffix 0`, ..., `finished` | at each tree start |
+//! | `<S>/phase` | `StateChange`: `prefix`, `suffix_0`, ..., `finished` | at each tree start |
 //! | `<S>/stats/{tree_size,goal_distance}` | `Scalars` (+ static `SeriesLines`): the tree size, its fewest automaton steps to the goal | every iteration, and at each tree start |
 //! | `<S>/stats/iteration_ms` | `Scalars` (+ static `SeriesLines`): mean milliseconds per iteration | every 10 iterations and at each tree's end |
 //! | `<S>/stats/best_cost/<phase>` | `Scalars` (+ static `SeriesPoints`: markers, one series per tree) | every iteration once that tree has a goal |
@@ -44,7 +45,10 @@
 //! every workspace view on the workspace (see `blueprint::send`); a recording
 //! that never logs a scene gets it at [`Recording::finish`].
 //!
-//! `<phase>` (the `phase` values) is `prefix` or `suffix_<k>`. A workspace
+//! Every path is defined once, in [`paths`] (the writer, the reader, the
+//! blueprint and the tests use it). `<phase>` (the `phase` values, and the
+//! trees' names in the log and the documents) is `prefix` or `suffix_<k>`
+//! ([`paths::phase_name`]). A workspace
 //! view draws no 2D entity, and few entities whatever the number of trees
 //! (see `recordings/README.md`, "Entities per view"). Every temporal entity is on the
 //! sequence timeline [`TIMELINE`] (`iteration`, the planner's global counter);
@@ -80,19 +84,28 @@
 //! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `nn`, `sampling`, `planner`; it knows strategies only as `Strategy` values and decisions only through `Decision::headline`, `details`, `sketch` and `data` (the README's code map; `tests/structure.rs` checks it).
 
 mod blueprint;
+mod columns;
+mod guidance;
 mod labels;
 mod metadata;
+mod narration;
+mod overlay;
 pub mod palette;
+pub mod paths;
 pub mod png;
 pub mod reader;
 mod recorder;
 mod scene;
+mod series;
+mod tree_log;
+mod writer;
 
 pub use blueprint::blueprint;
 pub use metadata::{RecordedPlan, RecordedRun, RecordingMetadata, RunOutcome, read_metadata};
 pub use palette::state_color;
-pub use recorder::{RecorderStats, RerunRecorder, TreeLayout};
+pub use recorder::{RecorderStats, RerunRecorder};
 pub use scene::{SceneRef, exclusive_guard_text, guard_text};
+pub use tree_log::TreeLayout;
 
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

@@ -39,7 +39,7 @@ pub const FINISHED_TREE: [u8; 4] = [190, 190, 190, 255];
 pub const PLAN_PREFIX: [u8; 4] = [25, 45, 150, 255];
 /// The plan's suffix cycle: crimson, thick.
 pub const PLAN_SUFFIX: [u8; 4] = [190, 20, 70, 255];
-/// What PathNet's heatmap is blended onto (the viewer draws meshes opaque):
+/// What a guidance heatmap is blended onto (the viewer draws meshes opaque):
 /// white, the light theme's background (the views' background follows the
 /// viewer's theme).
 pub const BACKGROUND: [u8; 4] = [255, 255, 255, 255];

@@ -17,6 +17,7 @@ use rerun::external::re_entity_db::EntityDb;
 use rerun::log::LogMsg;
 use rerun::{ComponentIdentifier, EntityPath, StoreKind, TimelineName};
 
+use super::paths::Entities;
 use super::{RecordingError, TIMELINE};
 
 /// One thing a spatial view draws: an entity and a kind (`points`, `lines`,
@@ -257,7 +258,7 @@ impl RecordingReader {
     /// file is known to hold everything (see [`super::RecordedRun::checkpoint`]).
     pub fn checkpoint(&self, strategy: &str) -> Option<i64> {
         let a = self.latest(
-            &format!("meta/runs/{strategy}/checkpoint"),
+            &Entities::of(strategy).checkpoint,
             "iteration",
             Some(i64::MAX),
         )?;
@@ -270,7 +271,7 @@ impl RecordingReader {
     /// The tree phases a strategy recorded (`prefix`, `suffix_0`, ...).
     pub fn phases(&self, strategy: &str) -> Vec<String> {
         let out: BTreeSet<String> = self
-            .texts(&format!("{strategy}/world/tree"), "phase")
+            .texts(&Entities::of(strategy).tree, "phase")
             .into_iter()
             .map(|(_, p)| p)
             .collect();
@@ -289,14 +290,15 @@ impl RecordingReader {
         phase: &str,
         at: i64,
     ) -> Result<Vec<RecordedNode>, String> {
-        let base = format!("{strategy}/world/tree");
-        let head = format!("{base}/");
-        let growing = self.latest_string(&base, "phase", Some(at)).as_deref() == Some(phase);
-        let finished = format!("{strategy}/world/finished/tree");
+        let paths = Entities::of(strategy);
+        let growing = self
+            .latest_string(&paths.tree, "phase", Some(at))
+            .as_deref()
+            == Some(phase);
         let mut nodes: BTreeMap<u32, RecordedNode> = BTreeMap::new();
         for e in self.entity_paths() {
-            let bucket = growing && e.starts_with(&head);
-            if !bucket && e != finished {
+            let bucket = growing && paths.is_tree_node_entity(&e);
+            if !bucket && e != paths.finished_tree {
                 continue;
             }
             let get = |c: &str| self.latest(&e, c, Some(at));
@@ -367,13 +369,13 @@ impl RecordingReader {
 
     /// Every line a strategy's text log holds, with its iteration, in order.
     pub fn log_lines(&self, strategy: &str) -> Vec<(i64, String)> {
-        self.texts(&format!("{strategy}/log"), "TextLog:text")
+        self.texts(&Entities::of(strategy).log, "TextLog:text")
     }
 
     /// Every per-iteration document (`<strategy>/why`, Markdown) with its
     /// iteration, in order.
     pub fn documents(&self, strategy: &str) -> Vec<(i64, String)> {
-        self.texts(&format!("{strategy}/why"), "TextDocument:text")
+        self.texts(&Entities::of(strategy).why, "TextDocument:text")
     }
 
     /// The iterations of the rows of `entity` that hold `component`, in

@@ -6,6 +6,7 @@ use std::sync::atomic::Ordering;
 
 use rerun::RecordingStream;
 
+use super::paths::{self, Entities, Stat};
 use super::{RecordingHeader, Shared};
 use crate::buchi::{Guard, PlanningAutomaton};
 use crate::problem::{PlannerConfig, Problem};
@@ -201,7 +202,7 @@ pub(crate) fn hatch(poly: &Polygon, spacing: f64) -> Vec<[[f32; 2]; 2]> {
 /// tree has one per 64 nodes). `recordings/qa/depth_offsets.py` shows both.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub(crate) enum Layer {
-    /// PathNet's heatmap.
+    /// The guidance heatmap.
     Heatmap,
     /// The finished trees and their goals, faded.
     Finished,
@@ -329,12 +330,12 @@ fn log_shared(
     header: &RecordingHeader,
 ) -> Result<(), rerun::RecordingStreamError> {
     let ws = scene.workspace;
-    rec.log_static("world", &world_transform(ws))?;
+    rec.log_static(paths::WORLD, &world_transform(ws))?;
     let (min, max) = (xy(&ws.min), xy(&ws.max));
     let thin = rerun::Radius::new_ui_points(0.75);
     let z = Layer::Workspace.z();
     rec.log_static(
-        "world/workspace/bounds",
+        paths::WORKSPACE_BOUNDS,
         &rerun::LineStrips3D::new([[min, [max[0], min[1]], max, [min[0], max[1]], min].map(on(z))])
             .with_colors([palette::BOUNDS])
             .with_radii([thin]),
@@ -351,7 +352,7 @@ fn log_shared(
         }
     }
     rec.log_static(
-        "world/workspace/obstacles",
+        paths::WORKSPACE_OBSTACLES,
         &rerun::LineStrips3D::new(strips.into_iter().map(|s| strip_on(z, s)))
             .with_colors([palette::OBSTACLE])
             .with_radii([rerun::Radius::new_ui_points(1.0)])
@@ -359,7 +360,7 @@ fn log_shared(
             .with_show_labels(false),
     )?;
     rec.log_static(
-        "world/workspace/regions",
+        paths::WORKSPACE_REGIONS,
         &rerun::LineStrips3D::new(ws.regions.iter().map(|r| strip_on(z, closed(&r.polygon))))
             .with_colors(ws.regions.iter().enumerate().map(|(i, _)| region_color(i)))
             .with_radii([rerun::Radius::new_ui_points(1.5)])
@@ -367,7 +368,7 @@ fn log_shared(
             .with_show_labels(false),
     )?;
     rec.log_static(
-        "world/workspace/region_labels",
+        paths::WORKSPACE_REGION_LABELS,
         &rerun::Points3D::new(
             ws.regions
                 .iter()
@@ -379,13 +380,13 @@ fn log_shared(
         .with_show_labels(true),
     )?;
     rec.log_static(
-        "world/workspace/start",
+        paths::WORKSPACE_START,
         &rerun::Points3D::new([lift(xy(&ws.start), Layer::Start.z())])
             .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(6.0)]),
     )?;
     rec.log_static(
-        "world/workspace/start/label",
+        paths::WORKSPACE_START_LABEL,
         &rerun::Points3D::new([lift(start_label_at(ws), Layer::Markers.z())])
             .with_colors([palette::START])
             .with_radii([rerun::Radius::new_ui_points(0.1)])
@@ -393,11 +394,11 @@ fn log_shared(
             .with_show_labels(true),
     )?;
     rec.log_static(
-        "task/formula",
+        paths::TASK_FORMULA,
         &rerun::TextDocument::from_markdown(formula_markdown(scene)),
     )?;
     rec.log_static(
-        "task/scenario",
+        paths::TASK_SCENARIO,
         &rerun::TextDocument::from_markdown(format!(
             "# Scenario `{}`\n\n{}```toml\n{}\n```\n",
             header.scenario_name,
@@ -410,7 +411,7 @@ fn log_shared(
         )),
     )?;
     rec.log_static(
-        "task/description",
+        paths::TASK_DESCRIPTION,
         &rerun::TextDocument::from_markdown(description_markdown(&header.strategies)),
     )?;
     Ok(())
@@ -485,6 +486,10 @@ fn description_markdown(strategies: &[String]) -> String {
                [`{st}/automaton`](recording://{st}/automaton).\n\
              * [`{st}/world/finished`](recording://{st}/world/finished): the finished trees, \
                light grey, below the growing one (hide them with their eye icon).\n\
+             * [`{st}/world/guidance`](recording://{st}/world/guidance), \
+               [`{st}/guidance`](recording://{st}/guidance): the strategy's guidance for the \
+               growing tree, when it has any: a heatmap under the tree, state weights (also the \
+               automaton's colours).\n\
              * [`{st}/world/iteration`](recording://{st}/world/iteration): this iteration's \
                `x_rand`, nearest node, `x_new`, `q_closest`, target `x^L` and waypoint, the \
                region the sample was drawn from, the new edges and every rewired edge (old: dark \
@@ -513,12 +518,13 @@ pub(crate) fn log_strategy_static(
     prefix: &str,
     scene: &SceneRef<'_>,
 ) -> Result<(), rerun::RecordingStreamError> {
-    rec.log_static(format!("{prefix}/world"), &world_transform(scene.workspace))?;
+    let e = Entities::of(prefix);
+    rec.log_static(e.world.as_str(), &world_transform(scene.workspace))?;
     // Tree nodes and edges carry their automaton state as a class id: this
     // context gives each state its colour and its name (shown on hover).
     let names = &scene.automaton.buchi().names;
     rec.log_static(
-        format!("{prefix}/world"),
+        e.world.as_str(),
         &rerun::AnnotationContext::new(names.iter().enumerate().map(|(q, name)| {
             let c = state_color(q);
             (
@@ -591,7 +597,7 @@ pub(crate) fn log_strategy_static(
         }
     }
     rec.log_static(
-        format!("{prefix}/automaton"),
+        e.automaton.as_str(),
         &[
             &rerun::GraphNodes::new(ids)
                 .with_positions(positions)
@@ -603,15 +609,16 @@ pub(crate) fn log_strategy_static(
     // Colours and sizes of the state nodes are temporal (they show the chosen
     // states and the NN's probabilities): the recorder logs them.
     let color = palette::strategy(prefix);
-    for (name, what) in [
-        ("tree_size", "tree size"),
-        ("goal_distance", "steps to the goal"),
-        ("best_cost", "best goal cost of the growing tree"),
-        ("iteration_ms", "milliseconds per iteration (mean of 10)"),
-        ("plan_cost", "best plan cost"),
-    ] {
-        let path = format!("{prefix}/stats/{name}");
-        if name == "plan_cost" {
+    for stat in Stat::ALL {
+        let what = match stat {
+            Stat::TreeSize => "tree size",
+            Stat::GoalDistance => "steps to the goal",
+            Stat::BestCost => "best goal cost of the growing tree",
+            Stat::IterationMs => "milliseconds per iteration (mean of 10)",
+            Stat::PlanCost => "best plan cost",
+        };
+        let path = e.stat(stat);
+        if stat == Stat::PlanCost {
             // Markers: a single plan (one suffix tree) is one value, which a line would not show.
             rec.log_static(
                 path,
@@ -625,7 +632,7 @@ pub(crate) fn log_strategy_static(
         let mut style = rerun::SeriesLines::new()
             .with_names([format!("{prefix}: {what}")])
             .with_colors([color]);
-        if name == "best_cost" {
+        if stat == Stat::BestCost {
             style = style.with_interpolation_mode(rerun::components::InterpolationMode::StepAfter);
         }
         rec.log_static(path, &style)?;

@@ -1,0 +1,304 @@
+//! The narration: every iteration's headline (one line of `<S>/log`) and
+//! its step-by-step document (`<S>/why`, Markdown: the decision's steps,
+//! Steer, Extend, goals), and the log's lines for the run's events (a tree
+//! starts, finishes, finds a goal; the plan improves; the run ends).
+
+use std::fmt::Write as _;
+
+use rerun::EntityPath;
+
+use super::paths::phase_name;
+use super::writer::Writer;
+use crate::plan::Plan;
+use crate::planner::observer::{Extension, GoalFound, Sampled, TreeFinished, TreeStarted};
+use crate::sampling::Names;
+use crate::workspace::SegmentFault;
+
+/// The iteration's text, built as its events come (reused buffers).
+#[derive(Debug, Default)]
+pub(crate) struct Narration {
+    /// The iteration's headline (one log line).
+    pub text: String,
+    /// The iteration's steps in Markdown.
+    doc: String,
+    /// The page logged to `<S>/why`: the headline above the steps.
+    pub page: String,
+    /// Goals found in this iteration: (node, cost).
+    goals: Vec<(u32, f64)>,
+    /// Nodes added in this iteration: (node, state).
+    new_nodes: Vec<(u32, u32)>,
+}
+
+/// The name of automaton state `q` (`?` for a state the names lack).
+fn state<'a>(names: &Names<'a>, q: usize) -> &'a str {
+    names.states.get(q).map_or("?", String::as_str)
+}
+
+impl Narration {
+    /// Forgets the iteration's text.
+    pub fn clear(&mut self) {
+        self.text.clear();
+        self.doc.clear();
+        self.goals.clear();
+        self.new_nodes.clear();
+    }
+
+    /// The sample: the headline's start (`[phase #k] ` and the decision's
+    /// headline), the decision's steps, and what the steering made of it.
+    pub fn sampled(&mut self, ev: &Sampled<'_>, names: &Names<'_>) {
+        let same = ev
+            .x_new
+            .is_some_and(|x| super::scene::xy(&x) == super::scene::xy(&ev.x_rand));
+        let _ = write!(
+            self.text,
+            "[{} #{}] {}",
+            phase_name(ev.phase),
+            ev.tree_iteration,
+            ev.decision.headline(names)
+        );
+        ev.decision.details(names, &mut self.doc);
+        let (x, y) = (ev.x_rand.x, ev.x_rand.y);
+        let _ = match (&ev.x_new, same) {
+            (Some(_), true) => writeln!(
+                self.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is within a step of the nearest node \
+                 #{}: `x_new` = `x_rand`.",
+                ev.nearest
+            ),
+            (Some(p), false) => writeln!(
+                self.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is over a step from the nearest node \
+                 #{}: `x_new` ({:.3}, {:.3}), one step toward it.",
+                ev.nearest, p.x, p.y
+            ),
+            (None, _) => writeln!(
+                self.doc,
+                "- **Steer.** `x_rand` ({x:.3}, {y:.3}); a step from the nearest node #{} \
+                 toward it is inside an obstacle.",
+                ev.nearest
+            ),
+        };
+    }
+
+    /// A node joined the tree in this iteration, in automaton state `state`.
+    pub fn node_added(&mut self, id: u32, state: u32) {
+        self.new_nodes.push((id, state));
+    }
+
+    /// A goal was found in this iteration.
+    pub fn goal(&mut self, node: u32, cost: f64) {
+        self.goals.push((node, cost));
+    }
+
+    /// Ends the iteration's headline and steps with what the planner made of
+    /// the sample (the nodes added, or which check kept it from adding any)
+    /// and its goals, and builds the page. `suffix`: the tree is a suffix tree.
+    pub fn explain_outcome(&mut self, outcome: &Extension, suffix: bool, names: &Names<'_>) {
+        let (short, long) = match *outcome {
+            Extension::Added { nodes, rewired } => {
+                // One node per automaton state reachable from a near node
+                // with a valid segment, each from its cheapest parent.
+                let mut long = "- **Extend.** Added".to_string();
+                for &(id, q) in &self.new_nodes {
+                    let _ = write!(long, " #{id} (`{}`)", state(names, q as usize));
+                }
+                let mut short = format!("added {nodes} node{}", if nodes == 1 { "" } else { "s" });
+                if rewired > 0 {
+                    let _ = write!(short, ", rewired {rewired}");
+                    let _ = write!(long, "; rewired {rewired} (a cheaper path through them)");
+                }
+                long.push('.');
+                (short, long)
+            }
+            Extension::NotFree => (
+                "nothing added: x_new is inside an obstacle".to_string(),
+                "- **Extend.** Nothing added: `x_new` is inside an obstacle.".to_string(),
+            ),
+            Extension::Duplicate => (
+                "nothing added: x_new is already a tree node".to_string(),
+                "- **Extend.** Nothing added: `x_new` is the nearest node's own point.".to_string(),
+            ),
+            Extension::NoValidSegment { near, nearest } => {
+                let region = |r: usize| names.regions.get(r).map_or("?", String::as_str);
+                let (short, why) = match nearest {
+                    Some(SegmentFault::Obstacle(_)) => (
+                        "the step crosses an obstacle".to_string(),
+                        "the segment from the nearest node crosses an obstacle".to_string(),
+                    ),
+                    Some(SegmentFault::Label(r)) => (
+                        format!("the step would cross {} on the way", region(r)),
+                        format!(
+                            "the segment from the nearest node would change the label twice \
+                             (through or around {}), and the label may change at most once \
+                             per step (the paper's transition rule)",
+                            region(r)
+                        ),
+                    ),
+                    Some(SegmentFault::OutOfBounds) => (
+                        "the step leaves the workspace".to_string(),
+                        "the segment from the nearest node leaves the workspace".to_string(),
+                    ),
+                    None => (
+                        "no near node has a valid segment".to_string(),
+                        "the nearest node's own segment is valid but gives no state".to_string(),
+                    ),
+                };
+                (
+                    format!("nothing added: {short}"),
+                    format!(
+                        "- **Extend.** Nothing added: no valid segment (no obstacle, one label \
+                         change at most) from the {near} near node{}; {why}.",
+                        if near == 1 { "" } else { "s" }
+                    ),
+                )
+            }
+            Extension::NoTransition { valid } => (
+                "nothing added: the automaton allows no move there".to_string(),
+                format!(
+                    "- **Extend.** Nothing added: {valid} near node{} could move to `x_new`, \
+                     but the automaton has no transition from their states on their labels.",
+                    if valid == 1 { "" } else { "s" }
+                ),
+            ),
+        };
+        let _ = write!(self.text, "; {short}");
+        self.doc.push_str(&long);
+        self.doc.push('\n');
+        for &(g, c) in &self.goals {
+            let _ = write!(self.text, "; goal #{g}");
+            let _ = writeln!(
+                self.doc,
+                "- **Goal.** Node #{g} {} (cost {c:.4}).",
+                if suffix {
+                    "closes the cycle back to the suffix root"
+                } else {
+                    "is in an accepting state and can close a cycle there"
+                }
+            );
+        }
+        // The page: the headline, then the steps.
+        self.page.clear();
+        let _ = write!(self.page, "**{}**\n\n{}", self.text, self.doc);
+    }
+
+    /// Logs the iteration: its headline to `log` (a debug line) and its
+    /// page to `why`.
+    pub fn log(&self, w: &Writer, log: &EntityPath, why: &EntityPath) {
+        log_text(w, log, rerun::TextLogLevel::DEBUG, &self.text);
+        w.log(why, &rerun::TextDocument::from_markdown(self.page.as_str()));
+    }
+}
+
+/// Logs one line of text to `log` at `level`.
+pub(crate) fn log_text(w: &Writer, log: &EntityPath, level: &str, text: &str) {
+    w.log(log, &rerun::TextLog::new(text).with_level(level));
+}
+
+/// The log's line for a tree that starts (or resumes).
+pub(crate) fn tree_started(ev: &TreeStarted<'_>, names: &Names<'_>) -> String {
+    let root = ev.root;
+    let mut line = format!(
+        "{} tree {} at ({:.3}, {:.3}) in state {}",
+        phase_name(ev.phase),
+        if ev.resumed {
+            "resumed (every suffix failed for the goals so far; it grows for another goal), rooted"
+        } else {
+            "started"
+        },
+        root.point.x,
+        root.point.y,
+        state(names, root.state)
+    );
+    if let Some(q) = ev.cycle_state {
+        let _ = write!(line, "; the cycle must return to {}", state(names, q));
+    }
+    line
+}
+
+/// The log's line for a goal.
+pub(crate) fn goal_found(ev: &GoalFound) -> String {
+    format!(
+        "{}goal in the {} tree: node #{} (cost {:.4})",
+        if ev.first { "first " } else { "" },
+        phase_name(ev.phase),
+        ev.node,
+        ev.cost
+    )
+}
+
+/// The log's line for a tree that stops growing.
+pub(crate) fn tree_finished(ev: &TreeFinished<'_>) -> String {
+    format!(
+        "{} tree finished: {} iterations, {} nodes, {} goal(s)",
+        phase_name(ev.phase),
+        ev.iterations,
+        ev.nodes,
+        ev.goals
+    )
+}
+
+/// The log's line for a better plan.
+pub(crate) fn plan_improved(plan: &Plan) -> String {
+    format!(
+        "plan improved: total cost {:.4} (prefix {:.4}, suffix {:.4}, lambda {})",
+        plan.total, plan.prefix_cost, plan.suffix_cost, plan.lambda
+    )
+}
+
+/// The log's line for the end of the run with a plan.
+pub(crate) fn finished(plan: &Plan) -> String {
+    format!("finished: plan of total cost {:.4}", plan.total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names<'a>(states: &'a [String], regions: &'a [String]) -> Names<'a> {
+        Names {
+            states,
+            props: regions,
+            regions,
+        }
+    }
+
+    #[test]
+    fn an_iteration_that_adds_nothing_says_which_check_failed() {
+        let (states, regions) = (vec!["q0".to_string()], vec!["l1".to_string()]);
+        let mut n = Narration::default();
+        n.text.push_str("[prefix #1] uniform sample");
+        let outcome = Extension::NoValidSegment {
+            near: 1,
+            nearest: Some(SegmentFault::Label(0)),
+        };
+        n.explain_outcome(&outcome, false, &names(&states, &regions));
+        assert_eq!(
+            n.text,
+            "[prefix #1] uniform sample; nothing added: the step would cross l1 on the way"
+        );
+        assert!(
+            n.page
+                .starts_with("**[prefix #1] uniform sample; nothing added")
+        );
+        assert!(n.page.contains("from the 1 near node;"), "{}", n.page);
+    }
+
+    #[test]
+    fn added_nodes_and_goals_are_listed() {
+        let (states, regions) = (vec!["q0".to_string(), "acc".to_string()], vec![]);
+        let mut n = Narration::default();
+        n.node_added(7, 1);
+        n.goal(7, 1.25);
+        let outcome = Extension::Added {
+            nodes: 1,
+            rewired: 2,
+        };
+        n.explain_outcome(&outcome, true, &names(&states, &regions));
+        assert_eq!(n.text, "; added 1 node, rewired 2; goal #7");
+        assert!(n.page.contains("- **Extend.** Added #7 (`acc`); rewired 2"));
+        assert!(
+            n.page
+                .contains("closes the cycle back to the suffix root (cost 1.2500)")
+        );
+    }
+}

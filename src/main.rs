@@ -197,6 +197,8 @@ enum Command {
     /// The paper's Table I on generated instances, against each instance's
     /// optimum; `bench merge` combines shards.
     Bench(BenchArgs),
+    /// Import a ROS occupancy map (map_server / Nav2 YAML with a PGM or PNG) and a regions file as a scenario.
+    ImportMap(ImportMapArgs),
 }
 
 /// `nngtl nba`: print the Büchi automaton of an LTL formula.
@@ -626,6 +628,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
         Command::Check(a) => check_cmd(a),
         Command::Generate(a) => generate_cmd(a),
         Command::Bench(a) => bench_cmd(a),
+        Command::ImportMap(a) => import_map_cmd(a),
     }
 }
 
@@ -1170,4 +1173,76 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> 
     text.push('\n');
     write_atomic(path, text.as_bytes())
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// `nngtl import-map`: a ROS occupancy map and a regions file to a scenario.
+#[derive(clap::Args, Debug)]
+struct ImportMapArgs {
+    /// The map's YAML file (image, resolution, origin, negate, occupied_thresh, free_thresh; mode).
+    map: PathBuf,
+    /// The regions file: a scenario without bounds and obstacles (formula, start, regions, [planner]), in map coordinates (metres).
+    #[arg(long)]
+    regions: PathBuf,
+    /// Where to write the scenario (TOML).
+    #[arg(long)]
+    out: PathBuf,
+    /// Simplification tolerance in cells: an obstacle grows by at most this much (0: no simplification).
+    #[arg(long, default_value_t = 1.0)]
+    tolerance: f64,
+    /// How to read unknown cells.
+    #[arg(long, value_parser = ["obstacle", "free"], default_value = "obstacle")]
+    unknown: String,
+}
+
+fn import_map_cmd(a: ImportMapArgs) -> Result<ExitCode, String> {
+    use nngtl::problem::import::{ImportOptions, import_map};
+    use nngtl::workspace::occupancy::{MapMode, TraceOptions};
+    let opts = ImportOptions {
+        trace: TraceOptions {
+            tolerance: a.tolerance,
+            unknown_is_obstacle: a.unknown == "obstacle",
+        },
+    };
+    let im = import_map(&a.map, &a.regions, &opts).map_err(|e| e.to_string())?;
+    let meta = &im.map.meta;
+    for (key, line) in &meta.ignored {
+        eprintln!("note: {}:{line}: key `{key}` is not used", a.map.display());
+    }
+    if meta.mode == MapMode::Scale {
+        eprintln!("note: {}: mode `scale` is read as trinary", a.map.display());
+    }
+    write_atomic(&a.out, im.text.as_bytes())
+        .map_err(|e| format!("{}: cannot write: {e}", a.out.display()))?;
+    let (free, occupied, unknown) = im.map.counts();
+    let t = &im.traced;
+    out!(
+        "map {}: {} x {} cells of {} m; {free} free, {occupied} occupied, {unknown} unknown (read as {})",
+        a.map.display(),
+        im.map.width,
+        im.map.height,
+        meta.resolution,
+        a.unknown
+    );
+    out!(
+        "traced {} components ({} holes, {} specks, {} corner contacts joined) into {} polygons ({} cuts through the holes)",
+        t.components,
+        t.holes,
+        t.specks,
+        t.corner_contacts,
+        t.polygons.len(),
+        t.cuts
+    );
+    out!(
+        "vertices: {} traced, {} after simplification (tolerance {} cells)",
+        t.vertices_traced,
+        t.vertices,
+        a.tolerance
+    );
+    out!(
+        "wrote {} ({} regions) in {:.3} s",
+        a.out.display(),
+        im.scenario.workspace.regions.len(),
+        im.seconds
+    );
+    Ok(ExitCode::SUCCESS)
 }

@@ -415,12 +415,15 @@ fn nesting_is_bounded_and_errors_do_not_overflow_the_stack() {
     let deep_nots = format!("{}a", "!".repeat(5000));
     let glued = format!("{}a", "GF".repeat(5000));
     let right_chain = format!("{}a", "a U ".repeat(5000));
-    let left_chain = format!("{}a", "a & ".repeat(5000));
-    for input in [deep_parens, deep_nots, glued, right_chain, left_chain] {
+    for input in [deep_parens, deep_nots, glued, right_chain] {
         let err = parse(&input).unwrap_err();
         assert_eq!(err.kind, ParseErrorKind::TooDeep, "{}", &input[..20]);
         assert!(err.message.contains("too deeply"));
     }
+    // A flat chain of `&` is not nesting (`Formula::chain`): it parses shallow.
+    let left_chain = format!("{}a", "a & ".repeat(5000));
+    let f = parse(&left_chain).expect("a chain parses");
+    assert!(f.depth() < 32, "depth {}", f.depth());
     // formulas close to the limit work with every function, on a test
     // thread's default stack
     let near = MAX_DEPTH - 10;

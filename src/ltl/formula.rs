@@ -38,7 +38,69 @@ pub enum Formula {
     Globally(Box<Formula>),
 }
 
+/// A chain of `&` (or of `|`) of up to this many operands is built
+/// left-associated, `((a & b) & c) & d`, as written; a longer one balanced,
+/// so that its depth grows with the logarithm of its length: a conjunction
+/// of 1,000 clauses is not 1,000 levels deep (see [`Formula::chain`]).
+pub const CHAIN_RUN: usize = 8;
+
 impl Formula {
+    /// The conjunction (`conj`) or disjunction of `operands`, in the shape
+    /// the parser gives `a & b & c & ...`: up to [`CHAIN_RUN`] operands
+    /// left-associated, more split in two halves (the first `n / 2`
+    /// operands, then the rest), each built the same way. `true` (`false`)
+    /// for no operand.
+    pub fn chain(conj: bool, mut operands: Vec<Formula>) -> Formula {
+        let join = |a: Formula, b: Formula| {
+            if conj {
+                Formula::and(a, b)
+            } else {
+                Formula::or(a, b)
+            }
+        };
+        let n = operands.len();
+        if n == 0 {
+            return if conj { Formula::True } else { Formula::False };
+        }
+        if n <= CHAIN_RUN {
+            let mut iter = operands.into_iter();
+            let first = iter.next().unwrap_or(Formula::True);
+            return iter.fold(first, join);
+        }
+        let right = operands.split_off(n / 2);
+        join(Formula::chain(conj, operands), Formula::chain(conj, right))
+    }
+
+    /// The operands `o_1 .. o_n` (`n >= 2`, as many as possible) with
+    /// `Formula::chain(conj, [o_1, .., o_n]) == *self`, when `self` is a `&`
+    /// (`conj`) or `|`; `None` for other operators. An operand may be a
+    /// `&` itself (written in parentheses).
+    pub fn chain_operands(&self, conj: bool) -> Option<Vec<&Formula>> {
+        let is_op = |f: &Formula| {
+            if conj {
+                matches!(f, Formula::And(..))
+            } else {
+                matches!(f, Formula::Or(..))
+            }
+        };
+        if !is_op(self) {
+            return None;
+        }
+        // The number of operands when every nested `&` is one.
+        let mut total = 0usize;
+        let mut stack = vec![self];
+        while let Some(f) = stack.pop() {
+            if is_op(f) {
+                stack.extend(f.children());
+            } else {
+                total += 1;
+            }
+        }
+        (2..=total)
+            .rev()
+            .find_map(|n| unchain(self, n, conj).filter(|v| v.len() == n))
+    }
+
     /// The atomic proposition `name`.
     pub fn atom(name: impl Into<String>) -> Formula {
         Formula::Atom(name.into())
@@ -174,6 +236,26 @@ impl Formula {
             Formula::Not(a) => matches!(**a, Formula::Atom(_)),
             _ => false,
         }
+    }
+}
+
+/// The `n` operands of `f` as a chain built by [`Formula::chain`], if it is one.
+fn unchain(f: &Formula, n: usize, conj: bool) -> Option<Vec<&Formula>> {
+    if n == 1 {
+        return Some(vec![f]);
+    }
+    let (l, r) = match (f, conj) {
+        (Formula::And(l, r), true) | (Formula::Or(l, r), false) => (&**l, &**r),
+        _ => return None,
+    };
+    if n <= CHAIN_RUN {
+        let mut v = unchain(l, n - 1, conj)?;
+        v.push(r);
+        Some(v)
+    } else {
+        let mut v = unchain(l, n / 2, conj)?;
+        v.extend(unchain(r, n - n / 2, conj)?);
+        Some(v)
     }
 }
 

@@ -23,5 +23,5 @@ mod print;
 pub mod random;
 mod simplify;
 
-pub use formula::Formula;
+pub use formula::{CHAIN_RUN, Formula};
 pub use parse::{MAX_DEPTH, ParseError, ParseErrorKind, parse};

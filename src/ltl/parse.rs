@@ -499,11 +499,15 @@ impl Parser {
     }
 
     /// A formula whose binary operators bind at least as tightly as
-    /// `min_power`; returns it with its tree depth.
+    /// `min_power`; returns it with its tree depth. A run of the same `&` or
+    /// `|` is one chain ([`Formula::chain`]): its length is not nesting.
     fn expr(&mut self, min_power: u8) -> Result<(Formula, usize), ParseError> {
         let start = self.peek(Mode::Operand)?.start;
         self.enter(start)?;
         let (mut lhs, mut depth) = self.unary()?;
+        // The chain being read: `&` (true) or `|`, its operands and the
+        // position of its first operator.
+        let mut chain: Option<(bool, Vec<Formula>, usize)> = None;
         loop {
             let op = self.peek(Mode::Operator)?;
             let Some((power, right_assoc)) = binary_power(&op.tok) else {
@@ -514,22 +518,40 @@ impl Parser {
             }
             self.bump(&op);
             let (rhs, rhs_depth) = self.expr(if right_assoc { power } else { power + 1 })?;
-            depth = depth.max(rhs_depth) + 1;
+            let junction = match op.tok {
+                Tok::And => Some(true),
+                Tok::Or => Some(false),
+                _ => None,
+            };
+            if let Some(conj) = junction {
+                if let Some((c, ops, _)) = &mut chain
+                    && *c == conj
+                {
+                    ops.push(rhs);
+                } else {
+                    let (l, d) = finish_chain(chain.take(), lhs, depth)?;
+                    lhs = l;
+                    depth = d;
+                    chain = Some((conj, vec![rhs], op.start));
+                }
+                continue;
+            }
+            let (l, d) = finish_chain(chain.take(), lhs, depth)?;
+            depth = d.max(rhs_depth) + 1;
             if depth > MAX_DEPTH {
                 return Err(too_deep(op.start));
             }
-            let (l, r) = (Box::new(lhs), Box::new(rhs));
+            let (l, r) = (Box::new(l), Box::new(rhs));
             lhs = match op.tok {
                 Tok::Equiv => Formula::Equiv(l, r),
                 Tok::Implies => Formula::Implies(l, r),
-                Tok::Or => Formula::Or(l, r),
-                Tok::And => Formula::And(l, r),
                 Tok::U => Formula::Until(l, r),
                 Tok::R => Formula::Release(l, r),
                 Tok::W => Formula::WeakUntil(l, r),
                 _ => Formula::StrongRelease(l, r),
             };
         }
+        let (lhs, depth) = finish_chain(chain, lhs, depth)?;
         self.nesting -= 1;
         Ok((lhs, depth))
     }
@@ -647,6 +669,27 @@ impl Parser {
         }
         Ok(result)
     }
+}
+
+/// `first` and the chain's operands as one formula ([`Formula::chain`]),
+/// with its depth; `first` alone without a chain.
+fn finish_chain(
+    chain: Option<(bool, Vec<Formula>, usize)>,
+    first: Formula,
+    first_depth: usize,
+) -> Result<(Formula, usize), ParseError> {
+    let Some((conj, ops, at)) = chain else {
+        return Ok((first, first_depth));
+    };
+    let mut all = Vec::with_capacity(ops.len() + 1);
+    all.push(first);
+    all.extend(ops);
+    let f = Formula::chain(conj, all);
+    let depth = f.depth();
+    if depth > MAX_DEPTH {
+        return Err(too_deep(at));
+    }
+    Ok((f, depth))
 }
 
 fn too_deep(at: usize) -> ParseError {

@@ -33,7 +33,10 @@ fn write_operand(f: &Formula, out: &mut fmt::Formatter<'_>, parens: bool) -> fmt
 /// Spot syntax, with parentheses only where the parser needs them, so that
 /// `parse(&f.to_string()) == Ok(f)` for every formula whose propositions
 /// hold no `"`: `G(e | f) & Fd U !G(g | Fd)`, `a U (b U c)`, `(a U b) U c`,
-/// `a & (b & c)`, `a & b & c` (that is `(a & b) & c`).
+/// `a & (b & c)`, `a & b & c` (that is `(a & b) & c`). A chain of `&` (or
+/// `|`) prints as the operands [`Formula::chain`] builds it from, so a long
+/// balanced chain prints flat and a tree of another shape gets the
+/// parentheses that rebuild it.
 ///
 /// Constants print as `1` and `0`; unary operators are glued to their operand
 /// (`GFa`, `F!b`, `G(a | b)`), except that a space separates `F`/`G` from a
@@ -75,8 +78,20 @@ impl fmt::Display for Formula {
             Formula::Not(a) => unary(out, "!", a),
             Formula::Eventually(a) => unary(out, "F", a),
             Formula::Globally(a) => unary(out, "G", a),
-            Formula::And(a, b) => binary(out, "&", a, b),
-            Formula::Or(a, b) => binary(out, "|", a, b),
+            Formula::And(..) | Formula::Or(..) => {
+                // As one chain (the parser's shape, `Formula::chain`): its
+                // operands, `&` (`|`) ones in parentheses.
+                let conj = matches!(self, Formula::And(..));
+                let p = power(self);
+                let ops = self.chain_operands(conj).unwrap_or_default();
+                for (k, o) in ops.iter().enumerate() {
+                    if k > 0 {
+                        out.write_str(if conj { " & " } else { " | " })?;
+                    }
+                    write_operand(o, out, power(o) <= p)?;
+                }
+                Ok(())
+            }
             Formula::Implies(a, b) => binary(out, "->", a, b),
             Formula::Equiv(a, b) => binary(out, "<->", a, b),
             Formula::Until(a, b) => binary(out, "U", a, b),

@@ -44,7 +44,9 @@ impl Formula {
     ///   `(a R b) & (a R c) = a R (b & c)`, `(a R c) | (b R c) = (a | b) R c`.
     ///
     /// Chains of `&` (and of `|`) are treated as one list for these laws and
-    /// rebuilt left-associated in their original order. `F (a | b)` is not
+    /// rebuilt in their original order as the parser builds them
+    /// ([`Formula::chain`]: left-associated up to [`crate::ltl::CHAIN_RUN`]
+    /// operands, balanced beyond). `F (a | b)` is not
     /// split into `F a | F b`: the merged form is smaller.
     ///
     /// The rewrites introduce no operator outside negation normal form, so
@@ -251,15 +253,7 @@ fn junction(f: &Formula, conj: bool) -> Option<Formula> {
         }
         break;
     }
-    let mut iter = ops.into_iter();
-    let first = iter.next().unwrap_or(unit);
-    let rebuilt = iter.fold(first, |acc, op| {
-        if conj {
-            And(bx(acc), bx(op))
-        } else {
-            Or(bx(acc), bx(op))
-        }
-    });
+    let rebuilt = Formula::chain(conj, ops);
     (rebuilt != *f).then_some(rebuilt)
 }
 
@@ -302,8 +296,15 @@ fn implied_operand_is_redundant(x: &Formula, other: &Formula, conj: bool) -> boo
 
 /// Two operands of a conjunction (`conj`) or disjunction merged into one.
 fn merge(x: &Formula, y: &Formula, conj: bool) -> Option<Formula> {
+    // `a & b`, or one chain of both operands' operands when long (merging
+    // many clauses in turn must not nest them deeper and deeper).
     let op = |a: &Formula, b: &Formula| {
-        if conj {
+        let mut ops = Vec::new();
+        flatten(a, conj, &mut ops);
+        flatten(b, conj, &mut ops);
+        if ops.len() > super::CHAIN_RUN {
+            Formula::chain(conj, ops.into_iter().cloned().collect())
+        } else if conj {
             And(bx(a.clone()), bx(b.clone()))
         } else {
             Or(bx(a.clone()), bx(b.clone()))

@@ -110,7 +110,11 @@ pub fn problem_of(scenario: &Scenario, automaton: Option<&Path>) -> Result<Probl
     })?;
     let buchi: Buchi = match automaton {
         None => {
-            scenario.check_propositions_with(&formula.props(), scenario.planner.allow_unbacked)?;
+            let props = formula.props();
+            if props.len() > crate::buchi::PlanningAutomaton::MAX_PROPS {
+                return Err(ProblemError::FormulaTooManyPropositions(props.len()).into());
+            }
+            scenario.check_propositions_with(&props, scenario.planner.allow_unbacked)?;
             buchi::translate(
                 &formula,
                 &TranslateOptions {

@@ -9,6 +9,7 @@
 //! README's code map; `tests/structure.rs` checks it).
 
 pub mod config;
+pub mod import;
 pub mod load;
 pub mod scenario;
 
@@ -27,6 +28,12 @@ pub enum ProblemError {
     /// The automaton has more propositions than the planner supports.
     #[error("the automaton has {0} propositions; the planner supports at most 63")]
     TooManyPropositions(usize),
+    /// The formula has more propositions than the planner supports (refused
+    /// before translating it).
+    #[error(
+        "the formula has {0} atomic propositions; the planner supports at most 63 (a letter is a 64-bit set: one bit per proposition and the empty letter)"
+    )]
+    FormulaTooManyPropositions(usize),
     /// No accepting state is reachable from the initial state and on a cycle
     /// (one the workspace can close: see [`Problem::is_goal_letter`]).
     #[error(

@@ -27,11 +27,23 @@
 //! - with both endpoints in `P`, the segment lies in `P` iff no contact is
 //!   left towards outside.
 //!
-//! A polygon's AABB is tested first; no allocation happens per call.
+//! A broad phase ([`super::broad`]) picks what to test: a grid over the
+//! workspace lists the obstacle edges near each cell and the obstacles whose
+//! box covers it, so a segment query tests only the edges along the segment
+//! (stopping at the first that enters an interior) and a point query only
+//! the obstacles around the point; a polygon of many vertices has its own
+//! grid of edges for point location and contacts. Those tests are the exact
+//! ones above, so every answer is the one a scan of every edge gives. No
+//! allocation happens per call.
 
+use super::broad::{Buckets, CellGrid};
 use super::predicates::{Location, locate, on_collinear_segment, orient, same_direction};
 use super::{Aabb, Point, Polygon, Workspace};
 use std::cmp::Ordering;
+
+/// Polygons with more vertices than this get their own grid of edges
+/// ([`ShapeIndex`]) for point location and segment contacts.
+const INDEXED: usize = 48;
 
 /// Local state of the segment just before or just after a contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,6 +60,47 @@ pub(crate) struct Shape {
     pub(crate) verts: Vec<Point>,
     pub(crate) aabb: Aabb,
     convex: bool,
+    /// The edge grid of a polygon of more than [`INDEXED`] vertices.
+    index: Option<Box<ShapeIndex>>,
+}
+
+/// A grid over one polygon's box listing the edges that may touch each
+/// cell, each with the previous column (in the same row) it is listed in
+/// (`u32::MAX` for none), so that a rightward ray counts it once.
+#[derive(Clone, Debug)]
+struct ShapeIndex {
+    grid: CellGrid,
+    edges: Buckets<(u32, u32)>,
+}
+
+impl ShapeIndex {
+    fn new(verts: &[Point], aabb: &Aabb) -> ShapeIndex {
+        let n = verts.len();
+        let grid = CellGrid::new(aabb.min, aabb.max, n);
+        let nx = grid.nx;
+        let mut cells: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * n);
+        for i in 0..n {
+            grid.segment_cells(&verts[i], &verts[(i + 1) % n], |c| {
+                cells.push(((c / nx) as u32, (c % nx) as u32, i as u32));
+                true
+            });
+        }
+        cells.sort_by_key(|&(row, col, e)| (e, row, col));
+        cells.dedup();
+        let mut pairs = Vec::with_capacity(cells.len());
+        for k in 0..cells.len() {
+            let (row, col, e) = cells[k];
+            let prev = match k.checked_sub(1).map(|j| cells[j]) {
+                Some((r, c, f)) if f == e && r == row => c,
+                _ => u32::MAX,
+            };
+            pairs.push((row * nx as u32 + col, (e, prev)));
+        }
+        ShapeIndex {
+            edges: Buckets::new(grid.len(), pairs),
+            grid,
+        }
+    }
 }
 
 /// What a scan of one polygon against one segment found.
@@ -110,10 +163,53 @@ impl Shape {
                 orient(&verts[(i + n - 1) % n], &verts[i], &verts[(i + 1) % n]) != Ordering::Less
             });
         let aabb = Aabb::of_points(&verts);
+        let index = (verts.len() > INDEXED).then(|| Box::new(ShapeIndex::new(&verts, &aabb)));
         Shape {
             verts,
             aabb,
             convex,
+            index,
+        }
+    }
+
+    /// Exact location of `p` through the edge grid: the edges of `p`'s cell
+    /// for the boundary, then the crossing number of a rightward ray over
+    /// the cells of `p`'s row from `p`'s column, each edge counted at the
+    /// first of them it is listed in (the rule of [`locate`]).
+    fn locate_indexed(&self, ix: &ShapeIndex, p: &Point) -> Location {
+        let n = self.verts.len();
+        let (col0, row) = (ix.grid.ix(p.x), ix.grid.iy(p.y));
+        let nx = ix.grid.nx;
+        for &(e, _) in ix.edges.get(row * nx + col0) {
+            let (a, b) = (&self.verts[e as usize], &self.verts[(e as usize + 1) % n]);
+            if Aabb::of_segment(a, b).contains(p) && orient(a, b, p) == Ordering::Equal {
+                return Location::Boundary;
+            }
+        }
+        let mut inside = false;
+        for col in col0..nx {
+            for &(e, prev) in ix.edges.get(row * nx + col) {
+                if col != col0 && prev != u32::MAX && (prev as usize) >= col0 {
+                    continue;
+                }
+                let (a, b) = (&self.verts[e as usize], &self.verts[(e as usize + 1) % n]);
+                if (a.y > p.y) != (b.y > p.y) && a.x.max(b.x) >= p.x {
+                    let o = orient(a, b, p);
+                    let right = if b.y > a.y {
+                        o == Ordering::Greater
+                    } else {
+                        o == Ordering::Less
+                    };
+                    if right {
+                        inside = !inside;
+                    }
+                }
+            }
+        }
+        if inside {
+            Location::Inside
+        } else {
+            Location::Outside
         }
     }
 
@@ -122,6 +218,9 @@ impl Shape {
     pub(crate) fn locate(&self, p: &Point) -> Location {
         if !self.aabb.contains(p) {
             return Location::Outside;
+        }
+        if let Some(ix) = &self.index {
+            return self.locate_indexed(ix, p);
         }
         if self.convex {
             let n = self.verts.len();
@@ -188,6 +287,82 @@ impl Shape {
         }
     }
 
+    /// The contacts of edge `i` (from vertex `i` to `i + 1`) with the
+    /// segment `[a, b]` (`a != b`): vertex `i` on the segment, or the edge's
+    /// open interior crossing it; `o_p`, `o_q` are the orientations of the
+    /// edge's ends with respect to `ab`.
+    #[inline]
+    fn edge_contact(
+        &self,
+        i: usize,
+        a: &Point,
+        b: &Point,
+        o_p: Ordering,
+        o_q: Ordering,
+        c: &mut Contacts,
+    ) {
+        let j = (i + 1) % self.verts.len();
+        let p = &self.verts[i];
+        // Vertex i on the closed segment.
+        if o_p == Ordering::Equal && on_collinear_segment(a, b, p) {
+            let before = if p == a {
+                None
+            } else {
+                Some(self.vertex_side(i, a))
+            };
+            let after = if p == b {
+                None
+            } else {
+                Some(self.vertex_side(i, b))
+            };
+            c.add(before, after);
+        }
+        // Edge i's open interior strictly straddles the line ab.
+        if (o_p == Ordering::Less && o_q == Ordering::Greater)
+            || (o_p == Ordering::Greater && o_q == Ordering::Less)
+        {
+            let q = &self.verts[j];
+            let oa = orient(p, q, a);
+            let ob = orient(p, q, b);
+            let side = |o: Ordering| {
+                if o == Ordering::Greater {
+                    Side::In
+                } else {
+                    Side::Out
+                }
+            };
+            if oa != Ordering::Equal && ob != Ordering::Equal {
+                if oa != ob {
+                    c.add(Some(side(oa)), Some(side(ob)));
+                }
+            } else if oa == Ordering::Equal {
+                c.add(None, Some(side(ob)));
+            } else {
+                c.add(Some(side(oa)), None);
+            }
+        }
+    }
+
+    /// [`Shape::edge_contact`] of edge `i`, with the orientations computed,
+    /// skipped when the edge's box misses the segment's (no common point).
+    #[inline]
+    fn edge_contact_of(&self, i: usize, a: &Point, b: &Point, seg: &Aabb, c: &mut Contacts) {
+        let (p, q) = (&self.verts[i], &self.verts[(i + 1) % self.verts.len()]);
+        if !Aabb::of_segment(p, q).intersects(seg) {
+            return;
+        }
+        self.edge_contact(i, a, b, orient(a, b, p), orient(a, b, q), c);
+    }
+
+    /// Whether edge `i` has a contact with `[a, b]` (`a != b`) with the
+    /// segment in the open interior just before or after it.
+    #[inline]
+    pub(crate) fn edge_enters(&self, i: usize, a: &Point, b: &Point, seg: &Aabb) -> bool {
+        let mut c = Contacts::default();
+        self.edge_contact_of(i, a, b, seg, &mut c);
+        c.interior
+    }
+
     /// Scans the contacts of the segment `[a, b]` (`a != b`) with the boundary.
     fn contacts(&self, a: &Point, b: &Point) -> Contacts {
         let n = self.verts.len();
@@ -195,10 +370,21 @@ impl Shape {
         if n < 3 {
             return c;
         }
+        if let Some(ix) = &self.index {
+            // Only the edges listed in the cells the segment may touch can
+            // have a contact; an edge met twice only repeats its flags.
+            let seg = Aabb::of_segment(a, b);
+            ix.grid.segment_cells(a, b, |cell| {
+                for &(e, _) in ix.edges.get(cell) {
+                    self.edge_contact_of(e as usize, a, b, &seg, &mut c);
+                }
+                true
+            });
+            return c;
+        }
         let o_first = orient(a, b, &self.verts[0]);
         let mut o_prev = o_first;
         for i in 0..n {
-            let p = &self.verts[i];
             let o_p = o_prev;
             let j = (i + 1) % n;
             let o_q = if j == 0 {
@@ -207,44 +393,7 @@ impl Shape {
                 orient(a, b, &self.verts[j])
             };
             o_prev = o_q;
-            // Vertex i on the closed segment.
-            if o_p == Ordering::Equal && on_collinear_segment(a, b, p) {
-                let before = if p == a {
-                    None
-                } else {
-                    Some(self.vertex_side(i, a))
-                };
-                let after = if p == b {
-                    None
-                } else {
-                    Some(self.vertex_side(i, b))
-                };
-                c.add(before, after);
-            }
-            // Edge i's open interior strictly straddles the line ab.
-            if (o_p == Ordering::Less && o_q == Ordering::Greater)
-                || (o_p == Ordering::Greater && o_q == Ordering::Less)
-            {
-                let q = &self.verts[j];
-                let oa = orient(p, q, a);
-                let ob = orient(p, q, b);
-                let side = |o: Ordering| {
-                    if o == Ordering::Greater {
-                        Side::In
-                    } else {
-                        Side::Out
-                    }
-                };
-                if oa != Ordering::Equal && ob != Ordering::Equal {
-                    if oa != ob {
-                        c.add(Some(side(oa)), Some(side(ob)));
-                    }
-                } else if oa == Ordering::Equal {
-                    c.add(None, Some(side(ob)));
-                } else {
-                    c.add(Some(side(oa)), None);
-                }
-            }
+            self.edge_contact(i, a, b, o_p, o_q, &mut c);
         }
         c
     }
@@ -291,6 +440,56 @@ pub struct Geometry {
     relevant: Vec<bool>,
     /// Indices of the relevant regions.
     relevant_idx: Vec<usize>,
+    /// The broad phase over the obstacles.
+    index: ObstacleIndex,
+}
+
+/// A grid over the workspace listing, per cell, the obstacle edges that may
+/// touch it (`(obstacle, edge)`) and the obstacles whose box covers it.
+#[derive(Clone, Debug)]
+struct ObstacleIndex {
+    grid: CellGrid,
+    edges: Buckets<(u32, u32)>,
+    shapes: Buckets<u32>,
+}
+
+impl ObstacleIndex {
+    fn new(ws: &Workspace, obstacles: &[Shape]) -> ObstacleIndex {
+        let mut bb = Aabb {
+            min: ws.min,
+            max: ws.max,
+        };
+        for o in obstacles {
+            if o.aabb.min.x <= o.aabb.max.x {
+                bb.min.x = bb.min.x.min(o.aabb.min.x);
+                bb.min.y = bb.min.y.min(o.aabb.min.y);
+                bb.max.x = bb.max.x.max(o.aabb.max.x);
+                bb.max.y = bb.max.y.max(o.aabb.max.y);
+            }
+        }
+        let edges: usize = obstacles.iter().map(|o| o.verts.len()).sum();
+        let grid = CellGrid::new(bb.min, bb.max, 2 * edges);
+        let mut edge_pairs = Vec::with_capacity(3 * edges);
+        let mut shape_pairs = Vec::new();
+        for (s, o) in obstacles.iter().enumerate() {
+            let n = o.verts.len();
+            if n < 3 {
+                continue;
+            }
+            for i in 0..n {
+                grid.segment_cells(&o.verts[i], &o.verts[(i + 1) % n], |c| {
+                    edge_pairs.push((c as u32, (s as u32, i as u32)));
+                    true
+                });
+            }
+            grid.box_cells(&o.aabb, |c| shape_pairs.push((c as u32, s as u32)));
+        }
+        ObstacleIndex {
+            edges: Buckets::new(grid.len(), edge_pairs),
+            shapes: Buckets::new(grid.len(), shape_pairs),
+            grid,
+        }
+    }
 }
 
 impl Geometry {
@@ -301,14 +500,63 @@ impl Geometry {
         let mut relevant = relevant;
         relevant.resize(ws.regions.len(), false);
         let relevant_idx = (0..ws.regions.len()).filter(|&i| relevant[i]).collect();
+        let obstacles: Vec<Shape> = ws.obstacles.iter().map(Shape::new).collect();
+        let index = ObstacleIndex::new(ws, &obstacles);
         Geometry {
             min: ws.min,
             max: ws.max,
-            obstacles: ws.obstacles.iter().map(Shape::new).collect(),
+            obstacles,
             regions: ws.regions.iter().map(|r| Shape::new(&r.polygon)).collect(),
             relevant,
             relevant_idx,
+            index,
         }
+    }
+
+    /// The prepared obstacles.
+    pub(crate) fn obstacle_shapes(&self) -> &[Shape] {
+        &self.obstacles
+    }
+
+    /// Indices of the obstacles whose box may contain a point of the box
+    /// `bb` (ascending, without repeats): a superset of those it meets.
+    pub(crate) fn obstacles_near(&self, bb: &Aabb) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.index.grid.box_cells(bb, |c| {
+            out.extend(self.index.shapes.get(c).iter().map(|&s| s as usize));
+        });
+        out.sort_unstable();
+        out.dedup();
+        out.retain(|&s| self.obstacles[s].aabb.intersects(bb));
+        out
+    }
+
+    /// Whether `p` lies in some obstacle's open interior.
+    #[inline]
+    fn in_obstacle(&self, p: &Point) -> bool {
+        let c = self.index.grid.cell(p);
+        self.index
+            .shapes
+            .get(c)
+            .iter()
+            .any(|&s| self.obstacles[s as usize].locate(p) == Location::Inside)
+    }
+
+    /// Whether no obstacle edge has a contact with `[a, b]` (`a != b`) with
+    /// the segment in an obstacle's interior on either side: with `a` outside
+    /// every interior, exactly whether the segment avoids them all.
+    #[inline]
+    pub(crate) fn segment_clear(&self, a: &Point, b: &Point) -> bool {
+        let seg = Aabb::of_segment(a, b);
+        self.index.grid.segment_cells(a, b, |cell| {
+            for &(s, e) in self.index.edges.get(cell) {
+                let o = &self.obstacles[s as usize];
+                if o.aabb.overlaps_open(&seg) && o.edge_enters(e as usize, a, b, &seg) {
+                    return false;
+                }
+            }
+            true
+        })
     }
 
     /// `relevant[i]`: whether region `i` matters to the transition rule.
@@ -325,11 +573,7 @@ impl Geometry {
     /// Whether `p` is in the bounds and in no obstacle's interior.
     #[inline]
     pub fn is_free(&self, p: &Point) -> bool {
-        self.in_bounds(p)
-            && self
-                .obstacles
-                .iter()
-                .all(|o| o.locate(p) != Location::Inside)
+        self.in_bounds(p) && !self.in_obstacle(p)
     }
 
     /// Index of the region containing `p` (boundary included), if any.
@@ -355,14 +599,13 @@ impl Geometry {
     /// segment does).
     #[inline]
     pub fn segment_free(&self, a: &Point, b: &Point) -> bool {
-        if !self.in_bounds(a) || !self.in_bounds(b) {
+        // An obstacle meets the segment iff `a` is in its interior or one of
+        // its edges has a contact with an interior side (see the module docs):
+        // the broad phase finds every edge that has a contact at all.
+        if !self.in_bounds(a) || !self.in_bounds(b) || self.in_obstacle(a) {
             return false;
         }
-        let seg = Aabb::of_segment(a, b);
-        !self
-            .obstacles
-            .iter()
-            .any(|o| o.segment_hits_interior(a, b, &seg))
+        a == b || self.segment_clear(a, b)
     }
 
     /// Why the move `a -> b` breaks the transition rule of [`segment_ok`](Self::segment_ok),

@@ -28,8 +28,10 @@
 use nalgebra::Point2;
 use rand::Rng;
 
+mod broad;
 pub mod generate;
 pub mod geometry;
+pub mod occupancy;
 pub mod predicates;
 pub mod raster;
 pub mod trace;
@@ -236,17 +238,20 @@ impl Workspace {
     pub fn region_at(&self, p: &Point) -> Option<usize> {
         self.regions
             .iter()
-            .position(|r| r.polygon.aabb().contains(p) && r.polygon.locate(p) != Location::Outside)
+            .position(|r| r.polygon.locate(p) != Location::Outside)
     }
 
     /// Whether `p` is inside the bounds (boundary included) and outside
-    /// every obstacle's interior (an obstacle's boundary is free).
+    /// every obstacle's interior (an obstacle's boundary is free). One pass
+    /// over the vertices, no box computed ([`predicates::locate`] only
+    /// orients the edges that can matter); for many queries on one
+    /// workspace, [`Geometry::is_free`] answers the same through a broad phase.
     pub fn is_free(&self, p: &Point) -> bool {
         self.in_bounds(p)
             && self
                 .obstacles
                 .iter()
-                .all(|o| !o.aabb().contains(p) || o.locate(p) != Location::Inside)
+                .all(|o| o.locate(p) != Location::Inside)
     }
 
     /// Whether `p` lies in the closed bounds.

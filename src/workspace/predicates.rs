@@ -194,19 +194,31 @@ pub enum Location {
 
 /// Locates `p` with respect to the polygon with vertices `poly` (either
 /// orientation, simple), exactly: an on-edge test, then the crossing number
-/// of a rightward ray with exact orientation signs.
+/// of a rightward ray with exact orientation signs. Only edges whose box
+/// contains `p`, or that cross `p`'s horizontal line not wholly to its left,
+/// are oriented (the others can neither hold `p` nor cross the ray).
 pub fn locate(poly: &[Point], p: &Point) -> Location {
     let n = poly.len();
     let mut inside = false;
+    let mut boundary = false;
     for i in 0..n {
         let a = &poly[i];
         let b = &poly[(i + 1) % n];
-        let o = orient(a, b, p);
-        if o == Ordering::Equal && on_collinear_segment(a, b, p) {
-            return Location::Boundary;
-        }
         // Half-open rule on y: the edge counts when it straddles the ray's line.
-        if (a.y > p.y) != (b.y > p.y) {
+        let straddles = (a.y > p.y) != (b.y > p.y);
+        let in_box = a.x.min(b.x) <= p.x
+            && p.x <= a.x.max(b.x)
+            && a.y.min(b.y) <= p.y
+            && p.y <= a.y.max(b.y);
+        if !in_box && !(straddles && a.x.max(b.x) >= p.x) {
+            continue;
+        }
+        let o = orient(a, b, p);
+        if o == Ordering::Equal && in_box {
+            boundary = true;
+            break;
+        }
+        if straddles {
             // The edge crosses the horizontal line through p; it is to the
             // right of p iff p is left of the upward-directed edge.
             let right = if b.y > a.y {
@@ -219,7 +231,9 @@ pub fn locate(poly: &[Point], p: &Point) -> Location {
             }
         }
     }
-    if inside {
+    if boundary {
+        Location::Boundary
+    } else if inside {
         Location::Inside
     } else {
         Location::Outside

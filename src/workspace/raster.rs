@@ -15,37 +15,25 @@
 //! (closed) region, else [`Cell::Free`]. For the generator's workspaces at
 //! `n = 200` this reproduces its grid exactly.
 //!
-//! # Why parry2d (`f32`) here, and not in the planner
+//! # Scanlines, exact near edges
 //!
-//! The rasteriser classifies whole grids (40 000 centres at `n = 200`, for
-//! every network input and PNG), so it builds, once per call, one parry2d
-//! shape per obstacle and region: its vertices as `f32` vectors for
-//! [`point_in_poly2d`] (crossing parity), its closed boundary as a
-//! [`Polyline`] (with parry's BVH) for the distance to the boundary, and its
-//! parry [`Aabb`] as the broad phase, each polygon being tested only on the
-//! cells whose centres its box covers. parry2d 0.31 is `f32`-only (glam
-//! vectors), which is plenty away from the boundary but cannot decide a
-//! point *on* an edge — and that is exactly what the planner's transition
-//! rule must decide (a path sliding along an obstacle's edge is free, a
-//! region's edge is labeled). So the transition rule ([`Geometry`]) stays on
-//! the exact `f64` predicates, and so does the rasteriser wherever `f32`
-//! could be wrong: a centre whose `f32` distance to a polygon's boundary is
-//! within a tolerance (`1e-4` times the largest coordinate measured from the
-//! bounds' centre: about a thousand times the `f32` errors, and `5e-5`, a
-//! hundredth of a cell at `n = 200`, on the unit square) is decided by the
-//! exact [`Polygon::locate`]. The raster is therefore
-//! identical to classifying every centre with [`Workspace::is_free`] and
+//! Each polygon is painted row by row: its edges are sorted into the rows
+//! whose centre line they cross or touch, and along a row the centres
+//! between two crossings of the line take their class from the number of
+//! crossings to their right (the rule of [`Polygon::locate`]: half-open in
+//! `y`). The cost is the polygon's edges times the rows each spans plus the
+//! cells of its box, not cells times vertices, so a map-wide traced
+//! polygon rasterises in one pass. A centre within a tolerance of a
+//! crossing, or of an edge lying on or ending on its line (`1e-9` times the
+//! largest coordinate: a million times the rounding of a crossing's `x`), is
+//! decided by exact orientations over that row's edges, exactly as
+//! [`Polygon::locate`] decides it. The raster is therefore identical to
+//! classifying every centre with [`Workspace::is_free`] and
 //! [`Workspace::region_at`].
-//!
-//! [`Geometry`]: super::Geometry
 
-use super::predicates::Location;
+use super::predicates::orient;
 use super::{Point, Polygon, Workspace};
-use parry2d::bounding_volume::{Aabb, BoundingVolume};
-use parry2d::math::Vector;
-use parry2d::query::PointQueryWithLocation;
-use parry2d::shape::Polyline;
-use parry2d::utils::point_in_poly2d;
+use std::cmp::Ordering;
 
 /// The class of one cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -120,139 +108,203 @@ impl Raster {
     }
 }
 
-/// Relative tolerance: centres nearer than `TOL * scale` to a polygon's
-/// boundary (in `f32`) are decided exactly.
-const TOL: f64 = 1e-4;
+/// Centres nearer than `TOL` times the largest coordinate to a crossing
+/// (or to an edge on their line) are decided exactly.
+const TOL: f64 = 1e-9;
 
-/// The `f32` frame: coordinates relative to the centre of the bounds (so
-/// that `f32` keeps their low bits), and the absolute tolerance.
-struct Frame {
-    origin: Point,
-    tol: f32,
-    /// Whether the `f32` path is usable at all (finite, representable).
-    ok: bool,
+/// One row's view of a polygon: the `x` of the crossings of the centre line
+/// (sorted), and the edges that cross or touch it.
+struct Row {
+    crossings: Vec<f64>,
+    /// `[x0, x1]` of the edges lying on the line or ending on it.
+    touches: Vec<(f64, f64)>,
+    edges: Vec<usize>,
 }
 
-impl Frame {
-    fn new(ws: &Workspace) -> Frame {
-        let origin = Point::from((ws.min.coords + ws.max.coords) * 0.5);
-        let mut scale = 0.0f64;
-        let polys = ws
-            .obstacles
-            .iter()
-            .chain(ws.regions.iter().map(|r| &r.polygon));
-        for v in polys.flat_map(|p| &p.vertices).chain([&ws.min, &ws.max]) {
-            scale = scale
-                .max((v.x - origin.x).abs())
-                .max((v.y - origin.y).abs());
+/// The grid being painted: its centres' coordinates and the tolerance.
+struct Frame<'a> {
+    raster: &'a Raster,
+    /// `x` of each column's centres.
+    xs: &'a [f64],
+    /// `y` of each row's centres.
+    ys: &'a [f64],
+    tol: f64,
+}
+
+/// Paints the free cells whose centre `poly` contains (its interior, or
+/// the closed polygon when `closed`) with `class`.
+fn paint(poly: &Polygon, closed: bool, class: Cell, frame: &Frame<'_>, cells: &mut [Cell]) {
+    let Frame {
+        raster,
+        xs,
+        ys,
+        tol,
+    } = *frame;
+    let v = &poly.vertices;
+    let m = v.len();
+    let n = raster.n;
+    if m == 0 || n == 0 {
+        return;
+    }
+    let contains = |loc: super::Location| match loc {
+        super::Location::Inside => true,
+        super::Location::Boundary => closed,
+        super::Location::Outside => false,
+    };
+    let dx = (raster.max.x - raster.min.x) / n as f64;
+    let dy = (raster.max.y - raster.min.y) / n as f64;
+    let bb = poly.aabb();
+    if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) || m < 3 {
+        // Degenerate grid or polygon: every centre in the box, exactly.
+        for row in 0..n {
+            for col in 0..n {
+                let k = row * n + col;
+                let c = Point::new(xs[col], ys[row]);
+                if cells[k] == Cell::Free
+                    && bb.min.x - tol <= c.x
+                    && c.x <= bb.max.x + tol
+                    && bb.min.y - tol <= c.y
+                    && c.y <= bb.max.y + tol
+                    && contains(poly.locate(&c))
+                {
+                    cells[k] = class;
+                }
+            }
         }
-        let tol = (TOL * scale) as f32;
-        // Non-finite or f32-overflowing data: leave everything to the exact path.
-        let ok = scale.is_finite() && (scale as f32).is_finite() && tol > 0.0;
-        Frame { origin, tol, ok }
+        return;
     }
-
-    /// `p` in the frame, as parry's `f32` vector.
-    #[inline]
-    fn to_f32(&self, p: &Point) -> Vector {
-        Vector::new((p.x - self.origin.x) as f32, (p.y - self.origin.y) as f32)
-    }
-}
-
-/// One polygon as parry2d shapes (see the module docs).
-struct ParryPolygon<'a> {
-    /// The exact polygon, for centres near its boundary.
-    exact: &'a Polygon,
-    /// Vertices in the frame, for [`point_in_poly2d`].
-    ring: Vec<Vector>,
-    /// The closed boundary, for the distance to it.
-    boundary: Polyline,
-    /// The vertices' box in the frame, loosened by the tolerance.
-    aabb: Aabb,
-    /// `f32` unusable (see [`Frame::ok`]): every centre goes to the exact test.
-    exact_only: bool,
-}
-
-impl<'a> ParryPolygon<'a> {
-    fn new(poly: &'a Polygon, frame: &Frame) -> ParryPolygon<'a> {
-        let ring: Vec<Vector> = poly.vertices.iter().map(|v| frame.to_f32(v)).collect();
-        let exact_only = !frame.ok || ring.iter().any(|v| !v.is_finite());
-        let m = ring.len() as u32;
-        let indices = (0..m).map(|i| [i, (i + 1) % m]).collect();
-        let boundary = Polyline::new(ring.clone(), Some(indices));
-        let aabb = if ring.is_empty() {
-            Aabb::new_invalid() // no vertex: `cell_range` is empty
+    // Rows whose centre y lies in [lo, hi] (a superset, clamped).
+    let rows_of = |lo: f64, hi: f64| {
+        let first = ((raster.max.y - hi) / dy - 0.5).floor() - 1.0;
+        let last = ((raster.max.y - lo) / dy - 0.5).ceil() + 1.0;
+        let first = first.max(0.0) as usize;
+        let last = last.min(n as f64 - 1.0);
+        if last < 0.0 || first as f64 > last {
+            0..0
         } else {
-            Aabb::from_points(ring.iter().copied()).loosened(frame.tol)
-        };
-        ParryPolygon {
-            exact: poly,
-            ring,
-            boundary,
-            aabb,
-            exact_only,
+            first..last as usize + 1
         }
-    }
-
-    /// Whether the centre (`c` exactly, `c32` in the frame) is in the
-    /// polygon: its interior when `closed` is false, else the closed polygon.
-    #[inline]
-    fn contains(&self, c: &Point, c32: Vector, tol: f32, closed: bool) -> bool {
-        if !self.exact_only {
-            let near = self
-                .boundary
-                .project_local_point_and_get_location_with_max_dist(c32, false, tol)
-                .is_some_and(|(proj, _)| (proj.point - c32).length() <= tol);
-            if !near {
-                return point_in_poly2d(c32, &self.ring);
+    };
+    let cols = {
+        let first = ((bb.min.x - tol - raster.min.x) / dx - 0.5).floor() - 1.0;
+        let last = ((bb.max.x + tol - raster.min.x) / dx - 0.5).ceil() + 1.0;
+        let first = first.max(0.0) as usize;
+        let last = last.min(n as f64 - 1.0);
+        if last < 0.0 || first as f64 > last {
+            0..0
+        } else {
+            first..last as usize + 1
+        }
+    };
+    // Each edge in the rows it crosses or touches.
+    let mut by_row: Vec<(usize, usize)> = Vec::with_capacity(2 * m);
+    for i in 0..m {
+        let (a, b) = (&v[i], &v[(i + 1) % m]);
+        let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
+        for row in rows_of(lo, hi) {
+            let y = ys[row];
+            if (a.y > y) != (b.y > y) || (lo <= y && y <= hi) {
+                by_row.push((row, i));
             }
         }
-        match self.exact.locate(c) {
-            Location::Inside => true,
-            Location::Boundary => closed,
-            Location::Outside => false,
-        }
     }
-
-    /// The cells `(rows, cols)` whose centres may lie in the box: parry's
-    /// AABB mapped to the grid conservatively (one cell of slack each way);
-    /// the whole grid when only the exact path is usable.
-    fn cell_range(
-        &self,
-        r: &Raster,
-        frame: &Frame,
-    ) -> (std::ops::Range<usize>, std::ops::Range<usize>) {
-        let n = r.n;
-        if self.exact_only {
-            return (0..n, 0..n);
-        }
-        if self.ring.is_empty() {
-            return (0..0, 0..0);
-        }
-        let dx = (r.max.x - r.min.x) / n as f64;
-        let dy = (r.max.y - r.min.y) / n as f64;
-        let (lo, hi) = (self.aabb.mins, self.aabb.maxs);
-        let (x0, x1) = (lo.x as f64 + frame.origin.x, hi.x as f64 + frame.origin.x);
-        let (y0, y1) = (lo.y as f64 + frame.origin.y, hi.y as f64 + frame.origin.y);
-        // Centre of column c: min.x + (c + 0.5) dx; of row r: max.y - (r + 0.5) dy.
-        let span = |a: f64, b: f64| {
-            let first = (a.floor() - 1.0).max(0.0);
-            let last = (b.ceil() + 1.0).min(n as f64 - 1.0);
-            // `max`/`min` drop a NaN (degenerate bounds): the full span then.
-            if first > last {
-                0..0
+    by_row.sort_unstable();
+    let mut k = 0;
+    let mut row_data = Row {
+        crossings: Vec::new(),
+        touches: Vec::new(),
+        edges: Vec::new(),
+    };
+    while k < by_row.len() {
+        let row = by_row[k].0;
+        let y = ys[row];
+        row_data.crossings.clear();
+        row_data.touches.clear();
+        row_data.edges.clear();
+        while k < by_row.len() && by_row[k].0 == row {
+            let i = by_row[k].1;
+            k += 1;
+            let (a, b) = (&v[i], &v[(i + 1) % m]);
+            row_data.edges.push(i);
+            if (a.y > y) != (b.y > y) {
+                row_data
+                    .crossings
+                    .push(a.x + (y - a.y) * ((b.x - a.x) / (b.y - a.y)));
+            } else if a.y == y && b.y == y {
+                row_data.touches.push((a.x.min(b.x), a.x.max(b.x)));
             } else {
-                first as usize..last as usize + 1
+                let x = if a.y == y { a.x } else { b.x };
+                row_data.touches.push((x, x));
             }
-        };
-        let cols = span((x0 - r.min.x) / dx - 0.5, (x1 - r.min.x) / dx - 0.5);
-        let rows = span((r.max.y - y1) / dy - 0.5, (r.max.y - y0) / dy - 0.5);
-        (rows, cols)
+        }
+        row_data.crossings.sort_by(f64::total_cmp);
+        let total = row_data.crossings.len();
+        let mut left = 0; // crossings at or left of the centre
+        for col in cols.clone() {
+            let cell = row * n + col;
+            let x = xs[col];
+            while left < total && row_data.crossings[left] <= x {
+                left += 1;
+            }
+            if cells[cell] != Cell::Free {
+                continue;
+            }
+            let near = (left > 0 && x - row_data.crossings[left - 1] <= tol)
+                || (left < total && row_data.crossings[left] - x <= tol)
+                || row_data
+                    .touches
+                    .iter()
+                    .any(|&(x0, x1)| x0 - tol <= x && x <= x1 + tol);
+            let loc = if near {
+                exact(v, &row_data.edges, &Point::new(x, y))
+            } else if (total - left) % 2 == 1 {
+                super::Location::Inside
+            } else {
+                super::Location::Outside
+            };
+            if contains(loc) {
+                cells[cell] = class;
+            }
+        }
+    }
+}
+
+/// [`Polygon::locate`] of `p` over the edges `edges` of the polygon `v`:
+/// every edge that can hold `p` or cross its rightward ray (those crossing
+/// or touching `p`'s horizontal line).
+fn exact(v: &[Point], edges: &[usize], p: &Point) -> super::Location {
+    let m = v.len();
+    let mut inside = false;
+    for &i in edges {
+        let (a, b) = (&v[i], &v[(i + 1) % m]);
+        let o = orient(a, b, p);
+        let in_box = a.x.min(b.x) <= p.x
+            && p.x <= a.x.max(b.x)
+            && a.y.min(b.y) <= p.y
+            && p.y <= a.y.max(b.y);
+        if o == Ordering::Equal && in_box {
+            return super::Location::Boundary;
+        }
+        if (a.y > p.y) != (b.y > p.y) {
+            let right = if b.y > a.y {
+                o == Ordering::Greater
+            } else {
+                o == Ordering::Less
+            };
+            if right {
+                inside = !inside;
+            }
+        }
+    }
+    if inside {
+        super::Location::Inside
+    } else {
+        super::Location::Outside
     }
 }
 
 /// Rasterises `ws` at `n x n` cells (see the module docs for the convention
-/// and for how parry2d is used).
+/// and the method).
 pub fn rasterize(ws: &Workspace, n: usize) -> Raster {
     let mut raster = Raster {
         n,
@@ -260,41 +312,47 @@ pub fn rasterize(ws: &Workspace, n: usize) -> Raster {
         max: ws.max,
         cells: Vec::new(),
     };
-    let frame = Frame::new(ws);
-    // Cell centres, exactly as `Raster::center` computes them, and in the frame.
-    let centres: Vec<Point> = (0..n * n).map(|k| raster.center(k / n, k % n)).collect();
-    let centres32: Vec<Vector> = centres.iter().map(|c| frame.to_f32(c)).collect();
-    // Centres outside the bounds (only with degenerate bounds) are not free.
-    let mut cells: Vec<Cell> = centres
+    // Cell centres, exactly as `Raster::center` computes them.
+    let xs: Vec<f64> = (0..n).map(|col| raster.center(0, col).x).collect();
+    let ys: Vec<f64> = (0..n).map(|row| raster.center(row, 0).y).collect();
+    let mut scale = ws
+        .min
+        .x
+        .abs()
+        .max(ws.min.y.abs())
+        .max(ws.max.x.abs())
+        .max(ws.max.y.abs());
+    for p in ws
+        .obstacles
         .iter()
-        .map(|c| {
-            if ws.in_bounds(c) {
+        .chain(ws.regions.iter().map(|r| &r.polygon))
+        .flat_map(|p| &p.vertices)
+    {
+        scale = scale.max(p.x.abs()).max(p.y.abs());
+    }
+    let tol = TOL * scale.max(f64::MIN_POSITIVE);
+    // Centres outside the bounds (only with degenerate bounds) are not free.
+    let mut cells: Vec<Cell> = (0..n * n)
+        .map(|k| {
+            if ws.in_bounds(&Point::new(xs[k % n], ys[k / n])) {
                 Cell::Free
             } else {
                 Cell::Obstacle
             }
         })
         .collect();
-    let paint = |poly: &Polygon, closed: bool, class: Cell, cells: &mut [Cell]| {
-        let shape = ParryPolygon::new(poly, &frame);
-        let (rows, cols) = shape.cell_range(&raster, &frame);
-        for row in rows {
-            for col in cols.clone() {
-                let k = row * n + col;
-                // Obstacles first, then regions in order: the first class wins.
-                if cells[k] == Cell::Free
-                    && shape.contains(&centres[k], centres32[k], frame.tol, closed)
-                {
-                    cells[k] = class;
-                }
-            }
-        }
+    let frame = Frame {
+        raster: &raster,
+        xs: &xs,
+        ys: &ys,
+        tol,
     };
+    // Obstacles first, then regions in order: the first class wins.
     for o in &ws.obstacles {
-        paint(o, false, Cell::Obstacle, &mut cells);
+        paint(o, false, Cell::Obstacle, &frame, &mut cells);
     }
     for (i, r) in ws.regions.iter().enumerate() {
-        paint(&r.polygon, true, Cell::Region(i), &mut cells);
+        paint(&r.polygon, true, Cell::Region(i), &frame, &mut cells);
     }
     raster.cells = cells;
     raster
@@ -396,10 +454,10 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
 
-        /// The parry-based raster agrees with the exact predicates at every
+        /// The scanline raster agrees with the exact predicates at every
         /// cell centre not within 1e-5 of a polygon edge.
         #[test]
-        fn parry_raster_matches_exact_predicates(seed in any::<u64>(), n in 1usize..=200) {
+        fn scanline_raster_matches_exact_predicates(seed in any::<u64>(), n in 1usize..=200) {
             let ws = workspace(seed);
             let r = rasterize(&ws, n);
             prop_assert_eq!(r.cells.len(), n * n);
@@ -469,8 +527,8 @@ mod tests {
         let exact = t.elapsed() / 20;
         let t = Instant::now();
         let b: Vec<Raster> = wss.iter().map(|ws| rasterize(ws, 200)).collect();
-        let parry = t.elapsed() / 20;
+        let scan = t.elapsed() / 20;
         assert_eq!(a, b);
-        println!("rasterize(ws, 200): exact per centre {exact:?}, parry2d {parry:?}");
+        println!("rasterize(ws, 200): exact per centre {exact:?}, scanlines {scan:?}");
     }
 }

@@ -12,9 +12,14 @@
 //! fine). The first broken rule is reported as a [`Violation`] naming the rule
 //! and the item.
 
+use super::Geometry;
+use super::broad::{Buckets, CellGrid};
 use super::geometry::Shape;
 use super::predicates::{Location, locate, orient, same_direction, segments_intersect};
 use super::{Aabb, Point, Polygon, Workspace};
+
+/// Polygons of at most this many vertices are checked pair by pair.
+const SMALL: usize = 32;
 use std::cmp::Ordering;
 use std::fmt;
 
@@ -167,25 +172,62 @@ pub fn check_simple(poly: &Polygon) -> Result<(), (Rule, String)> {
             "zero area: all vertices are collinear".to_string(),
         ));
     }
-    for i in 0..n {
+    let fault = |i: usize, j: usize| -> Option<String> {
         let (a, b) = (&v[i], &v[(i + 1) % n]);
-        for j in (i + 1)..n {
-            let (c, d) = (&v[j], &v[(j + 1) % n]);
-            let adjacent_next = j == i + 1;
-            let adjacent_prev = i == 0 && j == n - 1;
-            if adjacent_next || adjacent_prev {
-                // Shared vertex s; the edges overlap beyond it iff collinear
-                // and pointing the same way from s.
-                let (s, x, y) = if adjacent_next { (b, a, d) } else { (a, b, c) };
-                if orient(s, x, y) == Ordering::Equal && same_direction(s, x, y) {
-                    return Err((Rule::SimplePolygon, format!("edges {i} and {j} overlap")));
+        let (c, d) = (&v[j], &v[(j + 1) % n]);
+        let adjacent_next = j == i + 1;
+        let adjacent_prev = i == 0 && j == n - 1;
+        if adjacent_next || adjacent_prev {
+            // Shared vertex s; the edges overlap beyond it iff collinear
+            // and pointing the same way from s.
+            let (s, x, y) = if adjacent_next { (b, a, d) } else { (a, b, c) };
+            (orient(s, x, y) == Ordering::Equal && same_direction(s, x, y))
+                .then(|| format!("edges {i} and {j} overlap"))
+        } else {
+            segments_intersect(a, b, c, d).then(|| format!("edges {i} and {j} intersect"))
+        }
+    };
+    if n <= SMALL {
+        for i in 0..n {
+            for j in (i + 1)..n {
+                if let Some(detail) = fault(i, j) {
+                    return Err((Rule::SimplePolygon, detail));
                 }
-            } else if segments_intersect(a, b, c, d) {
-                return Err((Rule::SimplePolygon, format!("edges {i} and {j} intersect")));
+            }
+        }
+        return Ok(());
+    }
+    // Many edges: only pairs listed in a common cell of a grid can meet (a
+    // common point has one cell, which both list). The first pair in the
+    // order of the scan above is reported, as the scan would.
+    let grid = CellGrid::new(poly.aabb().min, poly.aabb().max, n);
+    let mut pairs = Vec::with_capacity(3 * n);
+    for i in 0..n {
+        grid.segment_cells(&v[i], &v[(i + 1) % n], |c| {
+            pairs.push((c as u32, i as u32));
+            true
+        });
+    }
+    let cells = Buckets::new(grid.len(), pairs);
+    let mut first: Option<(usize, usize, String)> = None;
+    for c in 0..grid.len() {
+        let es = cells.get(c);
+        for (x, &i) in es.iter().enumerate() {
+            for &j in &es[x + 1..] {
+                let (i, j) = (i.min(j) as usize, i.max(j) as usize);
+                if i == j || first.as_ref().is_some_and(|f| (f.0, f.1) <= (i, j)) {
+                    continue;
+                }
+                if let Some(detail) = fault(i, j) {
+                    first = Some((i, j, detail));
+                }
             }
         }
     }
-    Ok(())
+    match first {
+        Some((_, _, detail)) => Err((Rule::SimplePolygon, detail)),
+        None => Ok(()),
+    }
 }
 
 /// A point of the open interior of a simple polygon: the centroid of an ear
@@ -257,6 +299,13 @@ fn region_meets_obstacle_interior(region: &Shape, obstacle: &Shape) -> bool {
         }
     }
     region.locate(&interior_point(obstacle)) != Location::Outside
+}
+
+/// Whether the closed polygon `closed` meets the open interior of the
+/// polygon `open` (both simple): the test of "a region is clear of an
+/// obstacle", for any two polygons.
+pub fn closed_meets_open(closed: &Polygon, open: &Polygon) -> bool {
+    region_meets_obstacle_interior(&Shape::new(closed), &Shape::new(open))
 }
 
 /// Checks the workspace rules (see the module documentation).
@@ -331,7 +380,10 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             ));
         }
     }
-    let obstacles: Vec<Shape> = ws.obstacles.iter().map(Shape::new).collect();
+    // The obstacles' broad phase: each region meets only the obstacles near
+    // its box (in index order, as a scan of every pair would find them).
+    let geometry = Geometry::new(ws, Vec::new());
+    let obstacles = geometry.obstacle_shapes();
     let regions: Vec<Shape> = ws.regions.iter().map(|r| Shape::new(&r.polygon)).collect();
     for i in 0..regions.len() {
         for j in (i + 1)..regions.len() {
@@ -345,8 +397,8 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
         }
     }
     for (i, r) in regions.iter().enumerate() {
-        for (j, o) in obstacles.iter().enumerate() {
-            if region_meets_obstacle_interior(r, o) {
+        for j in geometry.obstacles_near(&r.aabb) {
+            if region_meets_obstacle_interior(r, &obstacles[j]) {
                 return Err(violation(
                     Rule::RegionsClearOfObstacles,
                     region_name(ws, i),
@@ -367,9 +419,14 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             ),
         ));
     }
-    if let Some(j) = obstacles
-        .iter()
-        .position(|o| o.locate(&ws.start) == Location::Inside)
+    let at_start = Aabb {
+        min: ws.start,
+        max: ws.start,
+    };
+    if let Some(j) = geometry
+        .obstacles_near(&at_start)
+        .into_iter()
+        .find(|&j| obstacles[j].locate(&ws.start) == Location::Inside)
     {
         return Err(violation(
             Rule::StartFree,

@@ -2,31 +2,58 @@
 //!
 //! Nodes are the obstacles' **exact** convex corners (reflex and straight
 //! vertices never lie inside a shortest path), minus those in another
-//! obstacle's interior; two nodes are joined when the segment between them
-//! meets no obstacle's interior. Obstacles are open, so paths may touch
-//! corners and run along edges, exactly as the transition rule
+//! obstacle's interior, numbered in obstacle and vertex order (a point that
+//! is a corner of several obstacles is one node, found by hashing). Two
+//! nodes are joined when the segment between them meets no obstacle's
+//! interior and is **tangent** at both ends: at some convex corner of an
+//! obstacle there, the corner's two edges lie on one side of the segment's
+//! line (or on it). Obstacles are open, so paths may touch corners and run
+//! along edges, exactly as the transition rule
 //! ([`super::Geometry::segment_ok`]) allows; no outward offset is applied.
 //! The bounds are convex, so a segment between points in them stays in them.
+//!
+//! Why tangency loses no shortest path: where a shortest path turns at a
+//! point, something blocks the shortcut arbitrarily close to it, inside the
+//! turn; only a convex corner of an obstacle can (an edge or a reflex corner
+//! leaves a convex free wedge there), and that corner's wedge then lies
+//! between the path's two segments, on one side of each segment's line.
+//! So every segment of a shortest path between two of its turns is an edge,
+//! and the distances to a target are those of the full graph of visible
+//! pairs (which the graph was before: same nodes, same weights, the same
+//! shortest paths; only sums of equal real length may round differently).
+//! Candidate pairs are tested in that order, cheapest first: tangency by
+//! orientation signs, then visibility through the geometry's broad phase.
 //!
 //! Queries connect `from` and `to` to the nodes they see on the fly. Since
 //! the sampler's targets are region centroids ([`super::Polygon::centroid`]),
 //! [`VisibilityGraph::new`] precomputes a shortest-path tree towards each
 //! region's centroid: for each node, its distance to the target and its next
-//! hop. [`VisibilityGraph::next_waypoint`] to such a target then only tests
-//! visibility from `from` to the nodes, in order, skipping nodes that cannot
-//! beat the best found so far; it allocates nothing. Other targets (e.g. a
-//! suffix tree's root) work too: their trees are computed on first use and
-//! kept in a small cache (the 8 most recent), or can be added up front with
-//! [`VisibilityGraph::add_target`].
+//! hop. [`VisibilityGraph::next_waypoint`] to such a target then finds the
+//! node `v` seen from `from` minimising `|from - v| + dist(v)` (ties to the
+//! lower node index): over all nodes in index order when there are few, else
+//! over a grid of the nodes, cells in increasing order of a lower bound of
+//! that sum (`|from - cell| + |cell - target|`, the distance to the target
+//! being at least the straight line), stopping when the bound passes the
+//! best found; visibility is tested only for a node that would improve it.
+//! Other targets (e.g. a suffix tree's root) work too: their trees are
+//! computed on first use and kept in a small cache (the 8 most recent), or
+//! can be added up front with [`VisibilityGraph::add_target`].
 
-use super::geometry::Shape;
-use super::{Geometry, Point, Workspace};
+use super::broad::{Buckets, CellGrid};
+use super::predicates::orient;
+use super::{Aabb, Geometry, Point, Workspace};
 use petgraph::graph::{NodeIndex, UnGraph};
-use std::cmp::Ordering;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BinaryHeap, HashMap};
 use std::sync::{Arc, Mutex};
 
 /// How many trees towards non-precomputed targets are kept.
 const CACHE: usize = 8;
+
+/// Up to this many nodes, [`VisibilityGraph::next_waypoint`] scans every node.
+const SCAN: usize = 256;
 
 /// Shortest-path tree towards one target point.
 #[derive(Clone, Debug)]
@@ -38,11 +65,24 @@ struct Tree {
     next: Vec<Option<usize>>,
 }
 
+/// The nodes in a grid, for [`VisibilityGraph::next_waypoint`].
+#[derive(Clone, Debug)]
+struct NodeGrid {
+    grid: CellGrid,
+    nodes: Buckets<u32>,
+}
+
 /// Visibility graph of a workspace's obstacles, built once per scenario.
 #[derive(Debug)]
 pub struct VisibilityGraph {
     geometry: Geometry,
     graph: UnGraph<Point, f64>,
+    points: Vec<Point>,
+    /// Adjacency: node `i`'s `(neighbour, length)` in `adj[start[i]..start[i + 1]]`,
+    /// neighbours in decreasing index order (petgraph's order for this graph).
+    start: Vec<usize>,
+    adj: Vec<(u32, f64)>,
+    cells: NodeGrid,
     trees: Vec<Tree>,
     /// Trees towards other targets, most recent last.
     cache: Mutex<Vec<Arc<Tree>>>,
@@ -53,10 +93,68 @@ impl Clone for VisibilityGraph {
         VisibilityGraph {
             geometry: self.geometry.clone(),
             graph: self.graph.clone(),
+            points: self.points.clone(),
+            start: self.start.clone(),
+            adj: self.adj.clone(),
+            cells: self.cells.clone(),
             trees: self.trees.clone(),
             cache: Mutex::new(self.cached().clone()),
         }
     }
+}
+
+/// The two edge ends beside a convex corner, for the tangency test.
+type Corner = (Point, Point);
+
+/// Whether the line through `u` and `v` is tangent at `u` to one of the
+/// convex corners there: that corner's edges on one side of it (or on it).
+#[inline]
+fn tangent(u: &Point, corners: &[Corner], v: &Point) -> bool {
+    corners.iter().any(|(p, q)| {
+        let (o1, o2) = (orient(u, v, p), orient(u, v, q));
+        !matches!(
+            (o1, o2),
+            (Ordering::Greater, Ordering::Less) | (Ordering::Less, Ordering::Greater)
+        )
+    })
+}
+
+/// A thread's scratch for the grid search of [`VisibilityGraph::next_waypoint`].
+#[derive(Default)]
+struct Scratch {
+    stamp: Vec<u32>,
+    round: u32,
+    heap: BinaryHeap<Reverse<(Key, usize)>>,
+}
+
+/// An `f64` heap key (finite, non-negative).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key(f64);
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// Distance from `p` to the closed box `b`.
+#[inline]
+fn box_distance(p: &Point, b: &Aabb) -> f64 {
+    let dx = (b.min.x - p.x).max(p.x - b.max.x).max(0.0);
+    let dy = (b.min.y - p.y).max(p.y - b.max.y).max(0.0);
+    (dx * dx + dy * dy).sqrt()
 }
 
 impl VisibilityGraph {
@@ -70,37 +168,90 @@ impl VisibilityGraph {
     /// Builds the graph of `ws` and precomputes trees towards `targets`.
     pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
         let geometry = Geometry::new(ws, Vec::new());
-        let mut graph = UnGraph::<Point, f64>::default();
-        for poly in &ws.obstacles {
-            let s = Shape::new(poly);
+        // Nodes: free strictly convex corners, deduplicated by position.
+        let mut points: Vec<Point> = Vec::new();
+        let mut corners: Vec<Vec<Corner>> = Vec::new();
+        let mut by_point: HashMap<(u64, u64), usize> = HashMap::new();
+        for s in geometry.obstacle_shapes() {
             let n = s.verts.len();
+            if n < 3 {
+                continue;
+            }
             for i in 0..n {
                 let (u, v, w) = (
                     &s.verts[(i + n - 1) % n],
                     &s.verts[i],
                     &s.verts[(i + 1) % n],
                 );
-                if n >= 3
-                    && super::predicates::orient(u, v, w) == Ordering::Greater
-                    && geometry.is_free(v)
-                    && !graph.node_weights().any(|p| p == v)
-                {
-                    graph.add_node(*v);
+                if orient(u, v, w) != Ordering::Greater || !geometry.is_free(v) {
+                    continue;
                 }
+                // +0.0 makes -0.0 and 0.0 (equal points) one key.
+                let key = ((v.x + 0.0).to_bits(), (v.y + 0.0).to_bits());
+                let k = *by_point.entry(key).or_insert_with(|| {
+                    points.push(*v);
+                    corners.push(Vec::new());
+                    points.len() - 1
+                });
+                corners[k].push((*u, *w));
             }
         }
-        let nodes: Vec<NodeIndex> = graph.node_indices().collect();
-        for (k, &i) in nodes.iter().enumerate() {
-            for &j in &nodes[k + 1..] {
-                let (a, b) = (graph[i], graph[j]);
-                if geometry.segment_free(&a, &b) {
-                    graph.add_edge(i, j, (b - a).norm());
-                }
+        let n = points.len();
+        // Edges: tangent at both ends, then visible; each node's partners in parallel.
+        let partners: Vec<Vec<(u32, f64)>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let (a, ca) = (&points[i], &corners[i]);
+                (i + 1..n)
+                    .filter(|&j| {
+                        let b = &points[j];
+                        tangent(a, ca, b)
+                            && tangent(b, &corners[j], a)
+                            && geometry.segment_clear(a, b)
+                    })
+                    .map(|j| (j as u32, (points[j] - points[i]).norm()))
+                    .collect()
+            })
+            .collect();
+        let mut graph = UnGraph::<Point, f64>::with_capacity(n, 0);
+        for p in &points {
+            graph.add_node(*p);
+        }
+        let mut lists: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for (i, ps) in partners.iter().enumerate() {
+            for &(j, w) in ps {
+                graph.add_edge(NodeIndex::new(i), NodeIndex::new(j as usize), w);
+                lists[i].push((j, w));
+                lists[j as usize].push((i as u32, w));
             }
         }
+        let mut start = Vec::with_capacity(n + 1);
+        let mut adj = Vec::new();
+        start.push(0);
+        for mut l in lists {
+            l.sort_by(|x, y| y.0.cmp(&x.0));
+            adj.extend(l);
+            start.push(adj.len());
+        }
+        let grid = CellGrid::new(ws.min, ws.max, n.max(1));
+        let cells = NodeGrid {
+            nodes: Buckets::new(
+                grid.len(),
+                points
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| (grid.cell(p) as u32, k as u32))
+                    .collect(),
+            ),
+            grid,
+        };
         let mut vg = VisibilityGraph {
             geometry,
             graph,
+            points,
+            start,
+            adj,
+            cells,
             trees: Vec::new(),
             cache: Mutex::new(Vec::new()),
         };
@@ -150,52 +301,63 @@ impl VisibilityGraph {
         self.geometry.segment_free(a, b)
     }
 
-    /// Shortest-path tree towards `target`: Dijkstra (petgraph) from the
-    /// target, added as a node joined to the nodes it sees.
+    /// Shortest-path tree towards `target`: Dijkstra from the target, joined
+    /// to the nodes it sees. Each distance is the least, over the paths, of
+    /// the lengths summed from the target on (in `f64`): it does not depend
+    /// on the order the search takes.
     fn tree(&self, target: &Point) -> Tree {
-        let n = self.graph.node_count();
-        let mut g = self.graph.clone();
-        let t = g.add_node(*target);
+        let n = self.points.len();
+        let mut dist = vec![f64::INFINITY; n];
+        // Lengths of the target's own edges (infinite where not seen).
+        let mut direct = vec![f64::INFINITY; n];
         if self.geometry.is_free(target) {
-            for i in self.graph.node_indices() {
-                let p = self.graph[i];
-                if self.geometry.segment_free(&p, target) {
-                    g.add_edge(i, t, (target - p).norm());
+            let d: Vec<f64> = self
+                .points
+                .par_iter()
+                .map(|p| {
+                    if p == target || self.geometry.segment_clear(target, p) {
+                        (target - p).norm()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .collect();
+            direct = d;
+        }
+        let mut heap: BinaryHeap<Reverse<(Key, usize)>> = BinaryHeap::new();
+        for (i, &d) in direct.iter().enumerate() {
+            if d.is_finite() {
+                dist[i] = d;
+                heap.push(Reverse((Key(d), i)));
+            }
+        }
+        let mut done = vec![false; n];
+        while let Some(Reverse((Key(d), u))) = heap.pop() {
+            if done[u] || d > dist[u] {
+                continue;
+            }
+            done[u] = true;
+            for &(v, w) in &self.adj[self.start[u]..self.start[u + 1]] {
+                let v = v as usize;
+                let c = d + w;
+                if c < dist[v] {
+                    dist[v] = c;
+                    heap.push(Reverse((Key(c), v)));
                 }
             }
         }
-        let scores = petgraph::algo::dijkstra(&g, t, None, |e| *e.weight());
-        let dist: Vec<f64> = (0..n)
-            .map(|i| {
-                scores
-                    .get(&NodeIndex::new(i))
-                    .copied()
-                    .unwrap_or(f64::INFINITY)
-            })
-            .collect();
         let next = (0..n)
-            .map(|i| {
-                let v = NodeIndex::new(i);
+            .map(|v| {
+                // The target's edge first, then the nodes (decreasing index):
+                // ties keep the direct hop, then the first node met.
                 let mut best: Option<(f64, Option<usize>)> = None;
-                for e in g.edges(v) {
-                    let u = if petgraph::visit::EdgeRef::source(&e) == v {
-                        petgraph::visit::EdgeRef::target(&e)
-                    } else {
-                        petgraph::visit::EdgeRef::source(&e)
-                    };
-                    let (du, hop) = if u == t {
-                        (0.0, None)
-                    } else {
-                        (dist[u.index()], Some(u.index()))
-                    };
-                    let c = e.weight() + du;
-                    // Prefer the direct hop to the target on ties.
-                    let better = match best {
-                        None => true,
-                        Some((bc, bh)) => c < bc || (c == bc && hop.is_none() && bh.is_some()),
-                    };
-                    if c.is_finite() && better {
-                        best = Some((c, hop));
+                if direct[v].is_finite() {
+                    best = Some((direct[v], None));
+                }
+                for &(u, w) in &self.adj[self.start[v]..self.start[v + 1]] {
+                    let c = w + dist[u as usize];
+                    if c.is_finite() && best.is_none_or(|(bc, _)| c < bc) {
+                        best = Some((c, Some(u as usize)));
                     }
                 }
                 best.and_then(|(_, h)| h)
@@ -216,14 +378,90 @@ impl VisibilityGraph {
     }
 
     /// The first node of a shortest path from `from` to `to` via the graph:
-    /// the node `v` seen from `from` minimising `|from - v| + dist(v)`.
+    /// the node `v` seen from `from` minimising `|from - v| + dist(v)`, the
+    /// lower index on ties.
     fn first_node(&self, tree: &Tree, from: &Point) -> Option<usize> {
+        if self.points.len() <= SCAN {
+            return self.first_node_scan(tree, from);
+        }
+        let g = &self.cells.grid;
+        let t = &tree.target;
+        // A lower bound of `|from - v| + dist(v)` over a cell's nodes, below
+        // the sum's rounding (dist(v) >= |v - t| up to it).
+        let bound = |cell: usize| {
+            let b = g.cell_box(cell % g.nx, cell / g.nx);
+            let lb = box_distance(from, &b) + box_distance(t, &b);
+            lb * (1.0 - 1e-9) - 1e-12
+        };
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let s = &mut *s;
+            if s.stamp.len() < g.len() {
+                s.stamp = vec![0; g.len()];
+                s.round = 0;
+            }
+            s.round = s.round.wrapping_add(1);
+            if s.round == 0 {
+                s.stamp.iter_mut().for_each(|x| *x = 0);
+                s.round = 1;
+            }
+            s.heap.clear();
+            let first = g.cell(from);
+            s.stamp[first] = s.round;
+            s.heap.push(Reverse((Key(bound(first)), first)));
+            let mut best: Option<(f64, usize)> = None;
+            while let Some(Reverse((Key(lb), cell))) = s.heap.pop() {
+                if best.is_some_and(|(bc, _)| lb > bc) {
+                    break;
+                }
+                for &k in self.cells.nodes.get(cell) {
+                    let i = k as usize;
+                    let d = tree.dist[i];
+                    if !d.is_finite() {
+                        continue;
+                    }
+                    let p = &self.points[i];
+                    if p == from {
+                        continue;
+                    }
+                    let c = (p - from).norm() + d;
+                    let better = best.is_none_or(|(bc, bi)| c < bc || (c == bc && i < bi));
+                    if better && self.geometry.segment_free(from, p) {
+                        best = Some((c, i));
+                    }
+                }
+                let (col, row) = (cell % g.nx, cell / g.nx);
+                let mut push = |c: usize| {
+                    if s.stamp[c] != s.round {
+                        s.stamp[c] = s.round;
+                        s.heap.push(Reverse((Key(bound(c)), c)));
+                    }
+                };
+                if col > 0 {
+                    push(cell - 1);
+                }
+                if col + 1 < g.nx {
+                    push(cell + 1);
+                }
+                if row > 0 {
+                    push(cell - g.nx);
+                }
+                if row + 1 < g.ny {
+                    push(cell + g.nx);
+                }
+            }
+            best.map(|(_, i)| i)
+        })
+    }
+
+    /// [`VisibilityGraph::first_node`] over every node in index order.
+    fn first_node_scan(&self, tree: &Tree, from: &Point) -> Option<usize> {
         let mut best: Option<(f64, usize)> = None;
         for (i, &d) in tree.dist.iter().enumerate() {
             if !d.is_finite() {
                 continue;
             }
-            let p = &self.graph[NodeIndex::new(i)];
+            let p = &self.points[i];
             if p == from {
                 continue;
             }
@@ -259,7 +497,7 @@ impl VisibilityGraph {
         let mut path = vec![*from];
         // The tree is acyclic; the bound only guards against a broken one.
         for _ in 0..=tree.next.len() {
-            let p = self.graph[NodeIndex::new(i)];
+            let p = self.points[i];
             if path.last() != Some(&p) {
                 path.push(p);
             }
@@ -290,7 +528,7 @@ impl VisibilityGraph {
             Some(t) => self.first_node(t, from)?,
             None => self.first_node(&self.tree_for(to), from)?,
         };
-        Some(self.graph[NodeIndex::new(i)])
+        Some(self.points[i])
     }
 
     /// Length of a polyline.

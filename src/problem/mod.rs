@@ -152,7 +152,7 @@ impl Problem {
                 }
             }
         }
-        let length_scale = free_length_scale(&workspace);
+        let length_scale = free_length_scale(&workspace, &rule);
         let region_labels = workspace.regions.iter().map(|r| r.label.clone()).collect();
         Ok(Problem {
             name: name.into(),
@@ -458,8 +458,9 @@ impl ProductGraph {
     }
 }
 
-/// The length scale of `ws` ([`Problem::length_scale`]).
-fn free_length_scale(ws: &Workspace) -> f64 {
+/// The length scale of `ws` ([`Problem::length_scale`]), its free points
+/// counted through `rule` (the same answers as [`Workspace::is_free`]).
+fn free_length_scale(ws: &Workspace, rule: &Geometry) -> f64 {
     let (w, h) = (ws.width(), ws.height());
     let mut free = 0usize;
     for i in 0..AREA_GRID {
@@ -468,7 +469,7 @@ fn free_length_scale(ws: &Workspace) -> f64 {
                 ws.min.x + (i as f64 + 0.5) / AREA_GRID as f64 * w,
                 ws.min.y + (j as f64 + 0.5) / AREA_GRID as f64 * h,
             );
-            free += usize::from(ws.is_free(&p));
+            free += usize::from(rule.is_free(&p));
         }
     }
     (w * h * free.max(1) as f64 / (AREA_GRID * AREA_GRID) as f64).sqrt()

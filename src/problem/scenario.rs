@@ -208,8 +208,8 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// The item a violation names, as (obstacle index) or (region index), to
-/// find its line.
+/// The item a violation names, as (obstacle index) or (region index): its
+/// byte offset in the file, to find its line.
 fn item_line(v: &Violation, obstacle_lines: &[usize], region_lines: &[usize]) -> Option<usize> {
     let mut words = v.item.split_whitespace();
     let kind = words.next()?;
@@ -241,17 +241,18 @@ impl Scenario {
             message: e.message().to_string(),
         })?;
         let pt = |c: [f64; 2]| Point::new(c[0], c[1]);
+        // Byte offsets of the items; their lines are counted only for a message.
         let obstacle_lines: Vec<usize> = raw
             .workspace
             .obstacles
             .iter()
-            .map(|o| line_column(text, o.span().start).0)
+            .map(|o| o.span().start)
             .collect();
         let region_lines: Vec<usize> = raw
             .workspace
             .regions
             .iter()
-            .map(|r| line_column(text, r.span().start).0)
+            .map(|r| r.span().start)
             .collect();
         let workspace = Workspace {
             min: pt(raw.workspace.bounds[0]),
@@ -286,7 +287,8 @@ impl Scenario {
             origin: origin.to_string(),
         };
         scenario.check_rules().map_err(|violation| {
-            let line = item_line(&violation, &obstacle_lines, &region_lines);
+            let line = item_line(&violation, &obstacle_lines, &region_lines)
+                .map(|offset| line_column(text, offset).0);
             ScenarioError::Invalid {
                 origin: origin.to_string(),
                 line,

@@ -81,16 +81,18 @@ impl CellGrid {
     /// Column of `x` (monotone in `x`, clamped to the grid).
     #[inline]
     pub(crate) fn ix(&self, x: f64) -> usize {
-        let f = ((x - self.x0) * self.sx).floor();
-        // `as` saturates (and maps NaN to 0): still monotone on numbers.
-        (f.max(0.0) as usize).min(self.nx - 1)
+        // `as` truncates, which is the floor for the non-negative values that
+        // matter (negative ones clamp to 0), saturates, and maps NaN to 0:
+        // still monotone on numbers.
+        let f = (x - self.x0) * self.sx;
+        ((f as usize).min(self.nx - 1)) * usize::from(f > 0.0)
     }
 
     /// Row of `y` (monotone in `y`, clamped to the grid).
     #[inline]
     pub(crate) fn iy(&self, y: f64) -> usize {
-        let f = ((y - self.y0) * self.sy).floor();
-        (f.max(0.0) as usize).min(self.ny - 1)
+        let f = (y - self.y0) * self.sy;
+        ((f as usize).min(self.ny - 1)) * usize::from(f > 0.0)
     }
 
     /// The cell of `p`.

@@ -59,7 +59,7 @@ enum Side {
 pub(crate) struct Shape {
     pub(crate) verts: Vec<Point>,
     pub(crate) aabb: Aabb,
-    convex: bool,
+    pub(crate) convex: bool,
     /// The edge grid of a polygon of more than [`INDEXED`] vertices.
     index: Option<Box<ShapeIndex>>,
 }

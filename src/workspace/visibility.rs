@@ -70,6 +70,8 @@ struct Tree {
 struct NodeGrid {
     grid: CellGrid,
     nodes: Buckets<u32>,
+    /// Each cell's box, widened to hold every point of the cell.
+    boxes: Vec<Aabb>,
 }
 
 /// Visibility graph of a workspace's obstacles, built once per scenario.
@@ -116,6 +118,84 @@ fn tangent(u: &Point, corners: &[Corner], v: &Point) -> bool {
             (o1, o2),
             (Ordering::Greater, Ordering::Less) | (Ordering::Less, Ordering::Greater)
         )
+    })
+}
+
+/// A convex obstacle near a node `u`, as seen from `u`: two of its
+/// vertices `e1`, `e2` with the obstacle between the rays `u -> e1` and
+/// `u -> e2` (counter-clockwise), and the squared distance from `u` beyond
+/// which nothing of it lies (rounded up).
+#[derive(Clone, Copy, Debug)]
+struct Shadow {
+    e1: Point,
+    e2: Point,
+    far2: f64,
+}
+
+/// The shadows of the convex obstacles near `u` that do not touch it.
+fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
+    let shapes = geometry.obstacle_shapes();
+    let area = (ws.max.x - ws.min.x) * (ws.max.y - ws.min.y);
+    let r = 1.5 * (area / shapes.len().max(1) as f64).sqrt();
+    let near = geometry.obstacles_near(&Aabb {
+        min: Point::new(u.x - r, u.y - r),
+        max: Point::new(u.x + r, u.y + r),
+    });
+    let mut out = Vec::new();
+    for k in near {
+        let s = &shapes[k];
+        if !s.convex || s.locate(u) != super::Location::Outside {
+            continue;
+        }
+        // The extreme vertices by angle from the first one (the obstacle
+        // spans less than a half-turn from outside it).
+        let base = s.verts[0] - u;
+        let a0 = base.y.atan2(base.x);
+        let (mut lo, mut hi) = ((0.0f64, 0usize), (0.0f64, 0usize));
+        let mut far2 = 0.0f64;
+        for (m, w) in s.verts.iter().enumerate() {
+            let d = w - u;
+            let mut rel = d.y.atan2(d.x) - a0;
+            if rel > std::f64::consts::PI {
+                rel -= std::f64::consts::TAU;
+            } else if rel <= -std::f64::consts::PI {
+                rel += std::f64::consts::TAU;
+            }
+            if rel < lo.0 {
+                lo = (rel, m);
+            }
+            if rel > hi.0 {
+                hi = (rel, m);
+            }
+            far2 = far2.max(d.norm_squared());
+        }
+        if hi.0 - lo.0 >= 3.0 || lo.1 == hi.1 {
+            continue;
+        }
+        out.push(Shadow {
+            e1: s.verts[lo.1],
+            e2: s.verts[hi.1],
+            far2: far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+        });
+    }
+    // Widest first: the likeliest to hide a far node.
+    out.sort_by(|a, b| {
+        let w = |s: &Shadow| -((s.e1 - u).normalize().dot(&(s.e2 - u).normalize()));
+        w(b).total_cmp(&w(a))
+    });
+    out
+}
+
+/// Whether `v` is certainly hidden from `u` by one of `u`'s shadows: the
+/// direction to `v` strictly between the rays to `e1` and `e2` (exact
+/// orientations) crosses the open convex obstacle, and `v` lies beyond it.
+#[inline]
+fn in_shadow(u: &Point, shadows: &[Shadow], v: &Point) -> bool {
+    let d2 = (v - u).norm_squared();
+    shadows.iter().any(|s| {
+        d2 > s.far2
+            && orient(u, &s.e1, v) == Ordering::Greater
+            && orient(u, v, &s.e2) == Ordering::Greater
     })
 }
 
@@ -197,7 +277,16 @@ impl VisibilityGraph {
             }
         }
         let n = points.len();
-        // Edges: tangent at both ends, then visible; each node's partners in parallel.
+        // Edges: tangent at both ends, not in a near obstacle's shadow, then
+        // visible; each node's partners in parallel.
+        let shadows: Vec<Vec<Shadow>> = if n > SCAN {
+            (0..n)
+                .into_par_iter()
+                .map(|i| shadows_of(&geometry, ws, &points[i]))
+                .collect()
+        } else {
+            vec![Vec::new(); n]
+        };
         let partners: Vec<Vec<(u32, f64)>> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -207,6 +296,8 @@ impl VisibilityGraph {
                         let b = &points[j];
                         tangent(a, ca, b)
                             && tangent(b, &corners[j], a)
+                            && !in_shadow(a, &shadows[i], b)
+                            && !in_shadow(b, &shadows[j], a)
                             && geometry.segment_clear(a, b)
                     })
                     .map(|j| (j as u32, (points[j] - points[i]).norm()))
@@ -233,8 +324,12 @@ impl VisibilityGraph {
             adj.extend(l);
             start.push(adj.len());
         }
-        let grid = CellGrid::new(ws.min, ws.max, n.max(1));
+        // About 16 nodes a cell: few cells for the search to order.
+        let grid = CellGrid::new(ws.min, ws.max, (n / 16).max(1));
         let cells = NodeGrid {
+            boxes: (0..grid.len())
+                .map(|c| grid.cell_box(c % grid.nx, c / grid.nx))
+                .collect(),
             nodes: Buckets::new(
                 grid.len(),
                 points
@@ -389,8 +484,8 @@ impl VisibilityGraph {
         // A lower bound of `|from - v| + dist(v)` over a cell's nodes, below
         // the sum's rounding (dist(v) >= |v - t| up to it).
         let bound = |cell: usize| {
-            let b = g.cell_box(cell % g.nx, cell / g.nx);
-            let lb = box_distance(from, &b) + box_distance(t, &b);
+            let b = &self.cells.boxes[cell];
+            let lb = box_distance(from, b) + box_distance(t, b);
             lb * (1.0 - 1e-9) - 1e-12
         };
         SCRATCH.with(|s| {

@@ -121,22 +121,38 @@ fn tangent(u: &Point, corners: &[Corner], v: &Point) -> bool {
     })
 }
 
-/// A convex obstacle near a node `u`, as seen from `u`: two of its
-/// vertices `e1`, `e2` with the obstacle between the rays `u -> e1` and
-/// `u -> e2` (counter-clockwise), and the squared distance from `u` beyond
-/// which nothing of it lies (rounded up).
+/// A convex obstacle near a node `u`, as seen from `u`: the directions
+/// strictly inside the cone it spans, as angles `(lo, hi)` relative to the
+/// direction `a0` (narrowed by far more than the rounding of `atan2`), and
+/// the squared distance from `u` beyond which nothing of it lies (rounded up).
 #[derive(Clone, Copy, Debug)]
 struct Shadow {
-    e1: Point,
-    e2: Point,
+    a0: f64,
+    lo: f64,
+    hi: f64,
     far2: f64,
+}
+
+/// Margin of a shadow's angles, in radians.
+const SHADOW_MARGIN: f64 = 1e-9;
+
+/// `a` wrapped into `(-pi, pi]` (for `a` in `(-3 pi, 3 pi)`).
+#[inline]
+fn wrap(a: f64) -> f64 {
+    if a > std::f64::consts::PI {
+        a - std::f64::consts::TAU
+    } else if a <= -std::f64::consts::PI {
+        a + std::f64::consts::TAU
+    } else {
+        a
+    }
 }
 
 /// The shadows of the convex obstacles near `u` that do not touch it.
 fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
     let shapes = geometry.obstacle_shapes();
     let area = (ws.max.x - ws.min.x) * (ws.max.y - ws.min.y);
-    let r = 1.5 * (area / shapes.len().max(1) as f64).sqrt();
+    let r = 2.0 * (area / shapes.len().max(1) as f64).sqrt();
     let near = geometry.obstacles_near(&Aabb {
         min: Point::new(u.x - r, u.y - r),
         max: Point::new(u.x + r, u.y + r),
@@ -147,55 +163,41 @@ fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
         if !s.convex || s.locate(u) != super::Location::Outside {
             continue;
         }
-        // The extreme vertices by angle from the first one (the obstacle
-        // spans less than a half-turn from outside it).
+        // From outside a convex obstacle, it spans less than a half-turn.
         let base = s.verts[0] - u;
         let a0 = base.y.atan2(base.x);
-        let (mut lo, mut hi) = ((0.0f64, 0usize), (0.0f64, 0usize));
-        let mut far2 = 0.0f64;
-        for (m, w) in s.verts.iter().enumerate() {
+        let (mut lo, mut hi, mut far2) = (0.0f64, 0.0f64, 0.0f64);
+        for w in &s.verts {
             let d = w - u;
-            let mut rel = d.y.atan2(d.x) - a0;
-            if rel > std::f64::consts::PI {
-                rel -= std::f64::consts::TAU;
-            } else if rel <= -std::f64::consts::PI {
-                rel += std::f64::consts::TAU;
-            }
-            if rel < lo.0 {
-                lo = (rel, m);
-            }
-            if rel > hi.0 {
-                hi = (rel, m);
-            }
+            let rel = wrap(d.y.atan2(d.x) - a0);
+            lo = lo.min(rel);
+            hi = hi.max(rel);
             far2 = far2.max(d.norm_squared());
         }
-        if hi.0 - lo.0 >= 3.0 || lo.1 == hi.1 {
+        if hi - lo >= 3.0 || hi - lo <= 4.0 * SHADOW_MARGIN {
             continue;
         }
         out.push(Shadow {
-            e1: s.verts[lo.1],
-            e2: s.verts[hi.1],
+            a0,
+            lo: lo + SHADOW_MARGIN,
+            hi: hi - SHADOW_MARGIN,
             far2: far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
         });
     }
     // Widest first: the likeliest to hide a far node.
-    out.sort_by(|a, b| {
-        let w = |s: &Shadow| -((s.e1 - u).normalize().dot(&(s.e2 - u).normalize()));
-        w(b).total_cmp(&w(a))
-    });
+    out.sort_by(|a, b| (b.hi - b.lo).total_cmp(&(a.hi - a.lo)));
     out
 }
 
-/// Whether `v` is certainly hidden from `u` by one of `u`'s shadows: the
-/// direction to `v` strictly between the rays to `e1` and `e2` (exact
-/// orientations) crosses the open convex obstacle, and `v` lies beyond it.
+/// Whether a node at squared distance `d2` in direction `angle` from `u` is
+/// certainly hidden by one of `u`'s `shadows`: a direction strictly inside
+/// the cone of an open convex obstacle crosses its interior, and the node
+/// lies beyond it.
 #[inline]
-fn in_shadow(u: &Point, shadows: &[Shadow], v: &Point) -> bool {
-    let d2 = (v - u).norm_squared();
+fn in_shadow(shadows: &[Shadow], angle: f64, d2: f64) -> bool {
     shadows.iter().any(|s| {
-        d2 > s.far2
-            && orient(u, &s.e1, v) == Ordering::Greater
-            && orient(u, v, &s.e2) == Ordering::Greater
+        let rel = wrap(angle - s.a0);
+        d2 > s.far2 && s.lo < rel && rel < s.hi
     })
 }
 
@@ -287,6 +289,54 @@ impl VisibilityGraph {
         } else {
             vec![Vec::new(); n]
         };
+        // Pairs on one horizontal or vertical line (many, where corners line
+        // up): a pair sees itself iff every hop between consecutive nodes of
+        // the line between them is free (the nodes between are free points).
+        let mut lines: HashMap<(bool, u64), Vec<usize>> = HashMap::new();
+        for (k, p) in points.iter().enumerate() {
+            lines
+                .entry((false, (p.y + 0.0).to_bits()))
+                .or_default()
+                .push(k);
+            lines
+                .entry((true, (p.x + 0.0).to_bits()))
+                .or_default()
+                .push(k);
+        }
+        let mut lines: Vec<(bool, Vec<usize>)> = lines
+            .into_iter()
+            .filter(|(_, v)| v.len() > 1)
+            .map(|((vertical, _), v)| (vertical, v))
+            .collect();
+        lines.sort_by_key(|(vertical, v)| (*vertical, v[0]));
+        let axis: Vec<Vec<(u32, u32)>> = lines
+            .into_par_iter()
+            .map(|(vertical, mut v)| {
+                let along = |k: &usize| if vertical { points[*k].y } else { points[*k].x };
+                v.sort_by(|a, b| along(a).total_cmp(&along(b)));
+                // run[m]: the last node reached from node m by free hops.
+                let mut run = vec![0usize; v.len()];
+                let mut last = v.len() - 1;
+                run[last] = last;
+                for m in (0..v.len() - 1).rev() {
+                    if !geometry.segment_clear(&points[v[m]], &points[v[m + 1]]) {
+                        last = m;
+                    }
+                    run[m] = last;
+                }
+                let mut out = Vec::new();
+                for m in 0..v.len() {
+                    for q in m + 1..=run[m] {
+                        let (i, j) = (v[m].min(v[q]), v[m].max(v[q]));
+                        let (a, b) = (&points[i], &points[j]);
+                        if tangent(a, &corners[i], b) && tangent(b, &corners[j], a) {
+                            out.push((i as u32, j as u32));
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
         let partners: Vec<Vec<(u32, f64)>> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -294,10 +344,20 @@ impl VisibilityGraph {
                 (i + 1..n)
                     .filter(|&j| {
                         let b = &points[j];
-                        tangent(a, ca, b)
+                        a.x != b.x
+                            && a.y != b.y
+                            && tangent(a, ca, b)
                             && tangent(b, &corners[j], a)
-                            && !in_shadow(a, &shadows[i], b)
-                            && !in_shadow(b, &shadows[j], a)
+                            && {
+                                let d = b - a;
+                                let (angle, d2) = (d.y.atan2(d.x), d.norm_squared());
+                                !in_shadow(&shadows[i], angle, d2)
+                                    && !in_shadow(
+                                        &shadows[j],
+                                        wrap(angle + std::f64::consts::PI),
+                                        d2,
+                                    )
+                            }
                             && geometry.segment_clear(a, b)
                     })
                     .map(|j| (j as u32, (points[j] - points[i]).norm()))
@@ -308,9 +368,15 @@ impl VisibilityGraph {
         for p in &points {
             graph.add_node(*p);
         }
+        let mut partners = partners;
+        for (i, j) in axis.into_iter().flatten() {
+            let w = (points[j as usize] - points[i as usize]).norm();
+            partners[i as usize].push((j, w));
+        }
         let mut lists: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
-        for (i, ps) in partners.iter().enumerate() {
-            for &(j, w) in ps {
+        for (i, ps) in partners.iter_mut().enumerate() {
+            ps.sort_by_key(|p| p.0);
+            for &(j, w) in ps.iter() {
                 graph.add_edge(NodeIndex::new(i), NodeIndex::new(j as usize), w);
                 lists[i].push((j, w));
                 lists[j as usize].push((i as u32, w));

@@ -31,10 +31,11 @@
 //! hop. [`VisibilityGraph::next_waypoint`] to such a target then finds the
 //! node `v` seen from `from` minimising `|from - v| + dist(v)` (ties to the
 //! lower node index): over all nodes in index order when there are few, else
-//! over a grid of the nodes, cells in increasing order of a lower bound of
-//! that sum (`|from - cell| + |cell - target|`, the distance to the target
-//! being at least the straight line), stopping when the bound passes the
-//! best found; visibility is tested only for a node that would improve it.
+//! over a grid of the nodes: cells are visited in increasing order of a
+//! lower bound of that sum (`|from - cell| + |cell - target|`, the distance
+//! to the target being at least the straight line), their nodes queued by
+//! the sum, and the best queued node is tested for visibility once no
+//! unvisited cell can hold a better one; the first visible one is the answer.
 //! Other targets (e.g. a suffix tree's root) work too: their trees are
 //! computed on first use and kept in a small cache (the 8 most recent), or
 //! can be added up front with [`VisibilityGraph::add_target`].
@@ -85,6 +86,8 @@ pub struct VisibilityGraph {
     start: Vec<usize>,
     adj: Vec<(u32, f64)>,
     cells: NodeGrid,
+    /// See [`shadow_radius`].
+    shadow_r: f64,
     trees: Vec<Tree>,
     /// Trees towards other targets, most recent last.
     cache: Mutex<Vec<Arc<Tree>>>,
@@ -99,6 +102,7 @@ impl Clone for VisibilityGraph {
             start: self.start.clone(),
             adj: self.adj.clone(),
             cells: self.cells.clone(),
+            shadow_r: self.shadow_r,
             trees: self.trees.clone(),
             cache: Mutex::new(self.cached().clone()),
         }
@@ -122,9 +126,10 @@ fn tangent(u: &Point, corners: &[Corner], v: &Point) -> bool {
 }
 
 /// A convex obstacle near a node `u`, as seen from `u`: the directions
-/// strictly inside the cone it spans, as angles `(lo, hi)` relative to the
-/// direction `a0` (narrowed by far more than the rounding of `atan2`), and
-/// the squared distance from `u` beyond which nothing of it lies (rounded up).
+/// strictly inside the cone it spans, as pseudo-angles ([`pseudo_angle`])
+/// `(lo, hi)` relative to the pseudo-angle `a0` (narrowed by far more than
+/// their rounding), and the squared distance from `u` beyond which nothing
+/// of it lies (rounded up).
 #[derive(Clone, Copy, Debug)]
 struct Shadow {
     a0: f64,
@@ -133,31 +138,58 @@ struct Shadow {
     far2: f64,
 }
 
-/// Margin of a shadow's angles, in radians.
+/// Margin of a shadow's pseudo-angles.
 const SHADOW_MARGIN: f64 = 1e-9;
 
-/// `a` wrapped into `(-pi, pi]` (for `a` in `(-3 pi, 3 pi)`).
+/// A pseudo-angle of the direction `(dx, dy)` in `[0, 4)`: increasing with
+/// the angle from the x axis, a half-turn adding 2 (the "diamond angle",
+/// one division instead of `atan2`).
+#[inline]
+fn pseudo_angle(dx: f64, dy: f64) -> f64 {
+    let p = dy / (dx.abs() + dy.abs());
+    if dx < 0.0 {
+        2.0 - p
+    } else if dy < 0.0 {
+        4.0 + p
+    } else {
+        p
+    }
+}
+
+/// A pseudo-angle difference wrapped into `(-2, 2]` (for `a` in `(-6, 6)`).
 #[inline]
 fn wrap(a: f64) -> f64 {
-    if a > std::f64::consts::PI {
-        a - std::f64::consts::TAU
-    } else if a <= -std::f64::consts::PI {
-        a + std::f64::consts::TAU
+    if a > 2.0 {
+        a - 4.0
+    } else if a <= -2.0 {
+        a + 4.0
     } else {
         a
     }
 }
 
-/// The shadows of the convex obstacles near `u` that do not touch it.
-fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
-    let shapes = geometry.obstacle_shapes();
+/// How far from a point its shadows are looked for: twice the mean spacing
+/// of the obstacles.
+fn shadow_radius(ws: &Workspace) -> f64 {
     let area = (ws.max.x - ws.min.x) * (ws.max.y - ws.min.y);
-    let r = 2.0 * (area / shapes.len().max(1) as f64).sqrt();
+    2.0 * (area / ws.obstacles.len().max(1) as f64).sqrt()
+}
+
+/// The shadows of the convex obstacles within `r` of `u` that do not touch it.
+fn shadows_of(geometry: &Geometry, r: f64, u: &Point) -> Vec<Shadow> {
+    let mut out = Vec::new();
+    shadows_into(geometry, r, u, &mut out);
+    out
+}
+
+/// [`shadows_of`] into `out` (cleared first).
+fn shadows_into(geometry: &Geometry, r: f64, u: &Point, out: &mut Vec<Shadow>) {
+    out.clear();
+    let shapes = geometry.obstacle_shapes();
     let near = geometry.obstacles_near(&Aabb {
         min: Point::new(u.x - r, u.y - r),
         max: Point::new(u.x + r, u.y + r),
     });
-    let mut out = Vec::new();
     for k in near {
         let s = &shapes[k];
         if !s.convex || s.locate(u) != super::Location::Outside {
@@ -165,16 +197,16 @@ fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
         }
         // From outside a convex obstacle, it spans less than a half-turn.
         let base = s.verts[0] - u;
-        let a0 = base.y.atan2(base.x);
+        let a0 = pseudo_angle(base.x, base.y);
         let (mut lo, mut hi, mut far2) = (0.0f64, 0.0f64, 0.0f64);
         for w in &s.verts {
             let d = w - u;
-            let rel = wrap(d.y.atan2(d.x) - a0);
+            let rel = wrap(pseudo_angle(d.x, d.y) - a0);
             lo = lo.min(rel);
             hi = hi.max(rel);
             far2 = far2.max(d.norm_squared());
         }
-        if hi - lo >= 3.0 || hi - lo <= 4.0 * SHADOW_MARGIN {
+        if hi - lo >= 1.9 || hi - lo <= 4.0 * SHADOW_MARGIN {
             continue;
         }
         out.push(Shadow {
@@ -186,10 +218,9 @@ fn shadows_of(geometry: &Geometry, ws: &Workspace, u: &Point) -> Vec<Shadow> {
     }
     // Widest first: the likeliest to hide a far node.
     out.sort_by(|a, b| (b.hi - b.lo).total_cmp(&(a.hi - a.lo)));
-    out
 }
 
-/// Whether a node at squared distance `d2` in direction `angle` from `u` is
+/// Whether a node at squared distance `d2` in pseudo-angle `angle` from `u` is
 /// certainly hidden by one of `u`'s `shadows`: a direction strictly inside
 /// the cone of an open convex obstacle crosses its interior, and the node
 /// lies beyond it.
@@ -201,12 +232,34 @@ fn in_shadow(shadows: &[Shadow], angle: f64, d2: f64) -> bool {
     })
 }
 
+/// [`tangent`] for a node with one convex corner, whose edges are `e =
+/// [p - u, q - u]`, towards direction `(dx, dy)` (the other node minus
+/// `u`): the signs of the two cross products when they are far from zero
+/// (beyond any rounding of them and of the differences), `None` otherwise.
+#[inline(always)]
+fn fast_tangent(e: &[f64; 4], dx: f64, dy: f64) -> Option<bool> {
+    let (t1, t2) = (dx * e[1], dy * e[0]);
+    let (t3, t4) = (dx * e[3], dy * e[2]);
+    let (s1, s2) = (t1 - t2, t3 - t4);
+    let b1 = 1e-14 * (t1.abs() + t2.abs());
+    let b2 = 1e-14 * (t3.abs() + t4.abs());
+    if s1.abs() <= b1 || s2.abs() <= b2 {
+        return None;
+    }
+    Some((s1 > 0.0) == (s2 > 0.0))
+}
+
 /// A thread's scratch for the grid search of [`VisibilityGraph::next_waypoint`].
 #[derive(Default)]
 struct Scratch {
     stamp: Vec<u32>,
     round: u32,
+    /// Cells to visit, by lower bound.
     heap: BinaryHeap<Reverse<(Key, usize)>>,
+    /// Nodes found, by `(|from - v| + dist(v), v)`, visibility not yet tested.
+    candidates: BinaryHeap<Reverse<(Key, usize)>>,
+    /// The shadows around `from`.
+    shadows: Vec<Shadow>,
 }
 
 /// An `f64` heap key (finite, non-negative).
@@ -284,7 +337,7 @@ impl VisibilityGraph {
         let shadows: Vec<Vec<Shadow>> = if n > SCAN {
             (0..n)
                 .into_par_iter()
-                .map(|i| shadows_of(&geometry, ws, &points[i]))
+                .map(|i| shadows_of(&geometry, shadow_radius(ws), &points[i]))
                 .collect()
         } else {
             vec![Vec::new(); n]
@@ -337,31 +390,60 @@ impl VisibilityGraph {
                 out
             })
             .collect();
+        // The two edges of a node's one convex corner, for the fast tangency
+        // test (nodes at several corners take the exact one).
+        let fast: Vec<Option<[f64; 4]>> = (0..n)
+            .map(|k| match corners[k].as_slice() {
+                [(p, q)] => Some([
+                    p.x - points[k].x,
+                    p.y - points[k].y,
+                    q.x - points[k].x,
+                    q.y - points[k].y,
+                ]),
+                _ => None,
+            })
+            .collect();
+        #[inline(always)]
+        fn tangent_at(
+            fast: &Option<[f64; 4]>,
+            u: &Point,
+            corners: &[Corner],
+            dx: f64,
+            dy: f64,
+            other: &Point,
+        ) -> bool {
+            match fast.as_ref().and_then(|e| fast_tangent(e, dx, dy)) {
+                Some(t) => t,
+                None => tangent(u, corners, other),
+            }
+        }
         let partners: Vec<Vec<(u32, f64)>> = (0..n)
             .into_par_iter()
             .map(|i| {
-                let (a, ca) = (&points[i], &corners[i]);
-                (i + 1..n)
-                    .filter(|&j| {
-                        let b = &points[j];
-                        a.x != b.x
-                            && a.y != b.y
-                            && tangent(a, ca, b)
-                            && tangent(b, &corners[j], a)
-                            && {
-                                let d = b - a;
-                                let (angle, d2) = (d.y.atan2(d.x), d.norm_squared());
-                                !in_shadow(&shadows[i], angle, d2)
-                                    && !in_shadow(
-                                        &shadows[j],
-                                        wrap(angle + std::f64::consts::PI),
-                                        d2,
-                                    )
-                            }
-                            && geometry.segment_clear(a, b)
-                    })
-                    .map(|j| (j as u32, (points[j] - points[i]).norm()))
-                    .collect()
+                let a = &points[i];
+                let mut out = Vec::new();
+                for j in i + 1..n {
+                    let b = &points[j];
+                    let (dx, dy) = (b.x - a.x, b.y - a.y);
+                    if dx == 0.0 || dy == 0.0 {
+                        continue; // on one horizontal or vertical line: above
+                    }
+                    if !tangent_at(&fast[i], a, &corners[i], dx, dy, b)
+                        || !tangent_at(&fast[j], b, &corners[j], -dx, -dy, a)
+                    {
+                        continue;
+                    }
+                    let d2 = dx * dx + dy * dy;
+                    if in_shadow(&shadows[i], pseudo_angle(dx, dy), d2)
+                        || in_shadow(&shadows[j], pseudo_angle(-dx, -dy), d2)
+                    {
+                        continue;
+                    }
+                    if geometry.segment_clear(a, b) {
+                        out.push((j as u32, (b - a).norm()));
+                    }
+                }
+                out
             })
             .collect();
         let mut graph = UnGraph::<Point, f64>::with_capacity(n, 0);
@@ -413,6 +495,7 @@ impl VisibilityGraph {
             start,
             adj,
             cells,
+            shadow_r: shadow_radius(ws),
             trees: Vec::new(),
             cache: Mutex::new(Vec::new()),
         };
@@ -567,51 +650,72 @@ impl VisibilityGraph {
                 s.round = 1;
             }
             s.heap.clear();
+            s.candidates.clear();
+            shadows_into(&self.geometry, self.shadow_r, from, &mut s.shadows);
             let first = g.cell(from);
             s.stamp[first] = s.round;
             s.heap.push(Reverse((Key(bound(first)), first)));
-            let mut best: Option<(f64, usize)> = None;
-            while let Some(Reverse((Key(lb), cell))) = s.heap.pop() {
-                if best.is_some_and(|(bc, _)| lb > bc) {
-                    break;
-                }
-                for &k in self.cells.nodes.get(cell) {
-                    let i = k as usize;
-                    let d = tree.dist[i];
-                    if !d.is_finite() {
-                        continue;
-                    }
-                    let p = &self.points[i];
-                    if p == from {
-                        continue;
-                    }
-                    let c = (p - from).norm() + d;
-                    let better = best.is_none_or(|(bc, bi)| c < bc || (c == bc && i < bi));
-                    if better && self.geometry.segment_free(from, p) {
-                        best = Some((c, i));
-                    }
-                }
-                let (col, row) = (cell % g.nx, cell / g.nx);
-                let mut push = |c: usize| {
-                    if s.stamp[c] != s.round {
-                        s.stamp[c] = s.round;
-                        s.heap.push(Reverse((Key(bound(c)), c)));
+            loop {
+                // Visit cells while one may hold a better node than the best
+                // candidate; then test candidates in order: the first seen wins.
+                let next_cell = s.heap.peek().map(|Reverse((Key(lb), _))| *lb);
+                let best = s.candidates.peek().map(|Reverse((Key(c), _))| *c);
+                let visit = match (next_cell, best) {
+                    (Some(lb), b) => b.is_none_or(|c| lb <= c),
+                    (None, b) => {
+                        if b.is_none() {
+                            break None;
+                        }
+                        false
                     }
                 };
-                if col > 0 {
-                    push(cell - 1);
-                }
-                if col + 1 < g.nx {
-                    push(cell + 1);
-                }
-                if row > 0 {
-                    push(cell - g.nx);
-                }
-                if row + 1 < g.ny {
-                    push(cell + g.nx);
+                match visit {
+                    true => {
+                        let Some(Reverse((_, cell))) = s.heap.pop() else {
+                            break None;
+                        };
+                        for &k in self.cells.nodes.get(cell) {
+                            let i = k as usize;
+                            let d = tree.dist[i];
+                            let p = &self.points[i];
+                            if d.is_finite() && p != from {
+                                let c = (p - from).norm() + d;
+                                s.candidates.push(Reverse((Key(c), i)));
+                            }
+                        }
+                        let (col, row) = (cell % g.nx, cell / g.nx);
+                        let mut push = |c: usize| {
+                            if s.stamp[c] != s.round {
+                                s.stamp[c] = s.round;
+                                s.heap.push(Reverse((Key(bound(c)), c)));
+                            }
+                        };
+                        if col > 0 {
+                            push(cell - 1);
+                        }
+                        if col + 1 < g.nx {
+                            push(cell + 1);
+                        }
+                        if row > 0 {
+                            push(cell - g.nx);
+                        }
+                        if row + 1 < g.ny {
+                            push(cell + g.nx);
+                        }
+                    }
+                    false => {
+                        let Some(Reverse((_, i))) = s.candidates.pop() else {
+                            break None;
+                        };
+                        let d = self.points[i] - from;
+                        let hidden =
+                            in_shadow(&s.shadows, pseudo_angle(d.x, d.y), d.norm_squared());
+                        if !hidden && self.geometry.segment_free(from, &self.points[i]) {
+                            break Some(i);
+                        }
+                    }
                 }
             }
-            best.map(|(_, i)| i)
         })
     }
 

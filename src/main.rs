@@ -1224,9 +1224,10 @@ fn import_map_cmd(a: ImportMapArgs) -> Result<ExitCode, String> {
         a.unknown
     );
     out!(
-        "traced {} components ({} holes, {} specks, {} corner contacts joined) into {} polygons ({} cuts through the holes)",
+        "traced {} components ({} holes, {} thin ones filled; {} specks; {} corner contacts joined) into {} polygons ({} cuts through the holes)",
         t.components,
         t.holes,
+        t.filled_holes,
         t.specks,
         t.corner_contacts,
         t.polygons.len(),

@@ -662,3 +662,341 @@ fn the_cli_writes_a_scenario_that_plans_and_checks() {
     let (code, err) = nngtl(&["check", out.to_str().unwrap(), plan.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
 }
+
+// ------------------------------------------------------------ the shipped office map
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The map's obstacle cells (occupied and unknown) as a workspace of squares.
+fn cell_squares(map: &OccupancyMap) -> Workspace {
+    let (min, max) = map.bounds();
+    let mut obstacles = Vec::new();
+    for row in 0..map.height {
+        for col in 0..map.width {
+            if obstacle_cell(map, row, col) {
+                obstacles.push(map.cell_square(row, col));
+            }
+        }
+    }
+    Workspace {
+        min,
+        max,
+        start: min,
+        obstacles,
+        regions: Vec::new(),
+    }
+}
+
+/// Every segment of `plan` meets no obstacle cell's open square (exactly,
+/// cell by cell) and runs through no point inside their union (sampled: a
+/// point all of whose cells are obstacle cells).
+fn clear_of_cells(map: &OccupancyMap, plan: &serde_json::Value) {
+    let squares = cell_squares(map);
+    let geo = Geometry::new(&squares, Vec::new());
+    let pts = |key: &str| -> Vec<Point> {
+        plan[key]
+            .as_array()
+            .expect("points")
+            .iter()
+            .map(|p| Point::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let (prefix, suffix) = (pts("prefix"), pts("suffix"));
+    let mut segments = 0;
+    for path in [&prefix, &suffix] {
+        for w in path.windows(2) {
+            segments += 1;
+            assert!(
+                geo.segment_free(&w[0], &w[1]),
+                "{} -> {} meets an obstacle cell",
+                w[0],
+                w[1]
+            );
+            for k in 0..=2000 {
+                let p = w[0] + (w[1] - w[0]) * (k as f64 / 2000.0);
+                let cells = map.cells_at(&p);
+                let inside =
+                    !cells.is_empty() && cells.iter().all(|&(r, c)| obstacle_cell(map, r, c));
+                assert!(
+                    !inside,
+                    "{p} on {} -> {} lies inside the obstacle cells",
+                    w[0], w[1]
+                );
+            }
+        }
+    }
+    assert!(segments > 2);
+}
+
+#[test]
+fn the_shipped_office_map_imports_to_the_shipped_scenario_and_its_plan_is_clear() {
+    // Integration tests run in the crate root.
+    assert!(root().join("maps/office.yaml").exists());
+    let im = import(
+        Path::new("maps/office.yaml"),
+        Path::new("maps/office_regions.toml"),
+        1.0,
+    )
+    .expect("the shipped map imports");
+    let shipped = std::fs::read_to_string("scenarios/office.toml").expect("shipped scenario");
+    assert_eq!(
+        im.text, shipped,
+        "scenarios/office.toml is not what the importer writes now"
+    );
+    let sc = reload(&shipped);
+    check_against_cells(&im.map, &sc.workspace, 1.0);
+    // The shipped plan passes `check`, and crosses no obstacle cell.
+    let (code, err) = nngtl(&["check", "scenarios/office.toml", "maps/office_plan.json"]);
+    assert_eq!(code, 0, "{err}");
+    let plan: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("maps/office_plan.json").unwrap()).unwrap();
+    clear_of_cells(&im.map, &plan);
+    // So does a fresh plan of each strategy.
+    let d = dir("office");
+    for strategy in ["uniform", "biased"] {
+        let out = d.join(format!("{strategy}.json"));
+        let (code, err) = nngtl(&[
+            "plan",
+            "scenarios/office.toml",
+            "--strategy",
+            strategy,
+            "--seed",
+            "2",
+            "--plan-out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let plan: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        clear_of_cells(&im.map, &plan);
+    }
+}
+
+// ------------------------------------------------------------ public maps (not shipped)
+
+/// Free cells of the largest 4-connected free area, with their clearance
+/// (cells to the nearest obstacle cell, 8-connected steps).
+fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
+    let (w, h) = (map.width, map.height);
+    let mut dist = vec![u32::MAX; w * h];
+    let mut queue = std::collections::VecDeque::new();
+    for k in 0..w * h {
+        if obstacle_cell(map, k / w, k % w) {
+            dist[k] = 0;
+            queue.push_back(k);
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        let (r, c) = ((k / w) as i64, (k % w) as i64);
+        for (dr, dc) in [
+            (-1i64, -1i64),
+            (-1, 0),
+            (-1, 1),
+            (0, -1),
+            (0, 1),
+            (1, -1),
+            (1, 0),
+            (1, 1),
+        ] {
+            let (nr, nc) = (r + dr, c + dc);
+            if nr >= 0 && nc >= 0 && (nr as usize) < h && (nc as usize) < w {
+                let n = nr as usize * w + nc as usize;
+                if dist[n] == u32::MAX {
+                    dist[n] = dist[k] + 1;
+                    queue.push_back(n);
+                }
+            }
+        }
+    }
+    // The largest free area.
+    let mut label = vec![usize::MAX; w * h];
+    let mut best = (0, 0);
+    for start in 0..w * h {
+        if dist[start] == 0 || label[start] != usize::MAX {
+            continue;
+        }
+        let mut size = 0;
+        label[start] = start;
+        queue.push_back(start);
+        while let Some(k) = queue.pop_front() {
+            size += 1;
+            let (r, c) = (k / w, k % w);
+            let mut visit = |n: usize| {
+                if dist[n] > 0 && label[n] == usize::MAX {
+                    label[n] = start;
+                    queue.push_back(n);
+                }
+            };
+            if r > 0 {
+                visit(k - w);
+            }
+            if r + 1 < h {
+                visit(k + w);
+            }
+            if c > 0 {
+                visit(k - 1);
+            }
+            if c + 1 < w {
+                visit(k + 1);
+            }
+        }
+        if size > best.0 {
+            best = (size, start);
+        }
+    }
+    (0..w * h)
+        .map(|k| (label[k] == best.1 && dist[k] > 0).then_some(dist[k]))
+        .collect()
+}
+
+/// A start and three regions in the largest free area of `map`, far from
+/// its walls and from each other (farthest-point picks among well-cleared
+/// cells), written as a regions file.
+fn regions_for(map: &OccupancyMap, d: &Path) -> PathBuf {
+    let clear = clearance(map);
+    let w = map.width;
+    let res = map.meta.resolution;
+    let good: Vec<usize> = (0..clear.len())
+        .filter(|&k| clear[k].is_some_and(|c| f64::from(c) * res >= 0.6))
+        .collect();
+    assert!(good.len() > 4, "no well-cleared free cells");
+    let centre = |k: usize| at(map, k / w, k % w, 0.5, 0.5);
+    let mut picks = vec![good[good.len() / 2]];
+    while picks.len() < 4 {
+        let next = *good
+            .iter()
+            .max_by(|&&a, &&b| {
+                let da = picks
+                    .iter()
+                    .map(|&p| (centre(a) - centre(p)).norm())
+                    .fold(f64::INFINITY, f64::min);
+                let db = picks
+                    .iter()
+                    .map(|&p| (centre(b) - centre(p)).norm())
+                    .fold(f64::INFINITY, f64::min);
+                da.total_cmp(&db)
+            })
+            .unwrap();
+        picks.push(next);
+    }
+    let half = 0.2;
+    let start = centre(picks[0]);
+    let mut regions = Vec::new();
+    for (i, &k) in picks[1..].iter().enumerate() {
+        let c = centre(k);
+        regions.push((
+            format!("r{i}"),
+            [c.x - half, c.y - half, c.x + half, c.y + half],
+        ));
+    }
+    let refs: Vec<(&str, [f64; 4])> = regions.iter().map(|(l, r)| (l.as_str(), *r)).collect();
+    write_regions(d, "<> r0 && []<> r1 && []<> r2", (start.x, start.y), &refs)
+}
+
+/// ROS maps drawn by others: every `*.yaml` of the folder named by
+/// `NNGTL_PUBLIC_MAPS` (e.g. a checkout's `nav2_bringup/maps`: depot,
+/// tb3_sandbox, warehouse) imports, plans with biased sampling and passes
+/// `check`, each within seconds. Skipped, with a message, without the folder.
+#[test]
+fn public_maps_import_plan_and_check() {
+    let Some(dir_path) = std::env::var_os("NNGTL_PUBLIC_MAPS") else {
+        eprintln!(
+            "skipped: set NNGTL_PUBLIC_MAPS to a folder of map_server maps (e.g. navigation2's nav2_bringup/maps)"
+        );
+        return;
+    };
+    let folder = PathBuf::from(dir_path);
+    let mut yamls: Vec<PathBuf> = std::fs::read_dir(&folder)
+        .expect("NNGTL_PUBLIC_MAPS is a folder")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    yamls.sort();
+    assert!(!yamls.is_empty(), "no *.yaml in {}", folder.display());
+    for yaml in yamls {
+        let name = yaml.file_stem().unwrap().to_string_lossy().into_owned();
+        let map = OccupancyMap::load(&yaml).unwrap_or_else(|e| panic!("{e}"));
+        let d = dir(&format!("public-{name}"));
+        let regions = regions_for(&map, &d);
+        let out = d.join("scenario.toml");
+        let t = std::time::Instant::now();
+        let (code, err) = nngtl(&[
+            "import-map",
+            yaml.to_str().unwrap(),
+            "--regions",
+            regions.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let import_s = t.elapsed().as_secs_f64();
+        let plan = d.join("plan.json");
+        let t = std::time::Instant::now();
+        let (code, err) = nngtl(&[
+            "plan",
+            out.to_str().unwrap(),
+            "--strategy",
+            "biased",
+            "--seed",
+            "1",
+            "--plan-out",
+            plan.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let plan_s = t.elapsed().as_secs_f64();
+        let (code, err) = nngtl(&["check", out.to_str().unwrap(), plan.to_str().unwrap()]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let plan_json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&plan).unwrap()).unwrap();
+        clear_of_cells(&map, &plan_json);
+        eprintln!(
+            "{name}: {} x {} cells, import {import_s:.2} s, plan {plan_s:.2} s",
+            map.width, map.height
+        );
+        assert!(import_s < 30.0 && plan_s < 60.0, "{name}: too slow");
+    }
+}
+
+#[test]
+fn a_thin_hole_is_filled_within_the_tolerance_and_kept_without() {
+    let d = dir("thin");
+    let rows = [
+        "..........",
+        ".########.",
+        ".#.######.",
+        ".########.",
+        "..........",
+    ];
+    let yaml = write_map(&d, &rows);
+    let regions = write_regions(&d, "<> a", (0.05, 0.05), &[("a", [0.85, 0.35, 0.95, 0.45])]);
+    let filled = import(&yaml, &regions, 1.0).unwrap();
+    assert_eq!(
+        (
+            filled.traced.holes,
+            filled.traced.filled_holes,
+            filled.traced.cuts
+        ),
+        (0, 1, 0)
+    );
+    check_against_cells(&filled.map, &reload(&filled.text).workspace, 1.0);
+    let kept = import(&yaml, &regions, 0.0).unwrap();
+    assert_eq!(
+        (
+            kept.traced.holes,
+            kept.traced.filled_holes,
+            kept.traced.cuts
+        ),
+        (1, 0, 1)
+    );
+    let sc = reload(&kept.text);
+    check_against_cells(&kept.map, &sc.workspace, 0.0);
+    // The one-cell hole stays free, enclosed.
+    let geo = Geometry::new(&sc.workspace, Vec::new());
+    let c = at(&kept.map, 2, 2, 0.5, 0.5);
+    assert!(geo.is_free(&c));
+    assert!(!geo.segment_free(&c, &at(&kept.map, 0, 2, 0.5, 0.5)));
+}

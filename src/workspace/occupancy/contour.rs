@@ -13,7 +13,10 @@
 //!    simple (no vertex visited twice).
 //! 2. **Holes.** A free area enclosed by obstacle cells (a 4-connected set of
 //!    free cells not touching the map's border) would make its component a
-//!    polygon with a hole. Every hole is crossed by a vertical **cut** line
+//!    polygon with a hole. When the tolerance allows a growth of one cell,
+//!    a hole every cell of which touches an obstacle cell (a slit, a cell or
+//!    two inside a shelf) is filled instead: every point of it lies within a
+//!    cell of an obstacle cell. Every hole is crossed by a vertical **cut** line
 //!    `x = 8c + 4` through the middle of one of its columns `c` (fewest cuts:
 //!    interval stabbing over the holes' column ranges).
 //! 3. **Slabs.** Between consecutive cuts, the obstacle is traced within the
@@ -79,8 +82,11 @@ pub struct Rings {
     pub pieces: Vec<Vec<(i64, i64)>>,
     /// Components of obstacle cells (8-connected).
     pub components: usize,
-    /// Enclosed free areas.
+    /// Enclosed free areas (not filled).
     pub holes: usize,
+    /// Enclosed free areas filled because every cell of them touches an
+    /// obstacle cell (see [`trace_rings`]).
+    pub filled_holes: usize,
     /// Components of one cell.
     pub specks: usize,
     /// Cut lines.
@@ -97,24 +103,36 @@ enum Dir {
     Left,
 }
 
-/// The 4-connected free areas that do not touch the border, as column ranges.
-fn hole_columns(g: &Grid) -> Vec<(usize, usize)> {
+/// The 4-connected free areas that do not touch the border, as column
+/// ranges; with `fill_thin`, those whose every cell has an obstacle cell
+/// beside it (so every point of them lies within one cell of an obstacle
+/// cell) become obstacle cells instead, and are counted apart.
+fn holes(g: &mut Grid, fill_thin: bool) -> (Vec<(usize, usize)>, usize) {
     let (w, h) = (g.w, g.h);
     let mut seen = vec![false; w * h];
     let mut out = Vec::new();
+    let mut filled = 0;
     let mut queue = VecDeque::new();
+    let mut cells = Vec::new();
     for start in 0..w * h {
         if g.cells[start] || seen[start] {
             continue;
         }
         seen[start] = true;
         queue.push_back(start);
-        let (mut lo, mut hi, mut border) = (usize::MAX, 0, false);
+        cells.clear();
+        let (mut lo, mut hi, mut border, mut thin) = (usize::MAX, 0, false, true);
         while let Some(k) = queue.pop_front() {
+            cells.push(k);
             let (i, j) = (k % w, k / w);
             lo = lo.min(i);
             hi = hi.max(i);
             border |= i == 0 || j == 0 || i == w - 1 || j == h - 1;
+            let blocked = |n: usize| g.cells[n];
+            thin &= (i > 0 && blocked(k - 1))
+                || (i + 1 < w && blocked(k + 1))
+                || (j > 0 && blocked(k - w))
+                || (j + 1 < h && blocked(k + w));
             let mut visit = |n: usize| {
                 if !g.cells[n] && !seen[n] {
                     seen[n] = true;
@@ -134,11 +152,19 @@ fn hole_columns(g: &Grid) -> Vec<(usize, usize)> {
                 visit(k + w);
             }
         }
-        if !border {
+        if border {
+            continue;
+        }
+        if fill_thin && thin {
+            for &k in &cells {
+                g.cells[k] = true;
+            }
+            filled += 1;
+        } else {
             out.push((lo, hi));
         }
     }
-    out
+    (out, filled)
 }
 
 /// Components of obstacle cells (8-connected) and how many are one cell.
@@ -219,8 +245,10 @@ impl Slab {
 }
 
 /// Traces every obstacle piece of `g` (see the module docs).
-pub fn trace_rings(g: &Grid) -> Result<Rings, String> {
-    let holes = hole_columns(g);
+pub fn trace_rings(g: &Grid, fill_thin_holes: bool) -> Result<Rings, String> {
+    let mut g = g.clone();
+    let (holes, filled_holes) = holes(&mut g, fill_thin_holes);
+    let g = &g;
     let (components, specks) = components(g);
     let mut corner_contacts = 0;
     for j in 1..g.h as i64 {
@@ -257,6 +285,7 @@ pub fn trace_rings(g: &Grid) -> Result<Rings, String> {
         pieces,
         components,
         holes: holes.len(),
+        filled_holes,
         specks,
         cuts: cuts.len(),
         corner_contacts,
@@ -398,6 +427,10 @@ fn follow(
 mod tests {
     use super::*;
 
+    fn trace_rings_test(g: &Grid) -> Result<Rings, String> {
+        trace_rings(g, false)
+    }
+
     fn grid(rows: &[&str]) -> Grid {
         let h = rows.len();
         let w = rows[0].len();
@@ -410,14 +443,14 @@ mod tests {
 
     #[test]
     fn a_square_is_one_ring() {
-        let r = trace_rings(&grid(&["....", ".##.", ".##.", "...."])).unwrap();
+        let r = trace_rings_test(&grid(&["....", ".##.", ".##.", "...."])).unwrap();
         assert_eq!(r.pieces, vec![vec![(24, 8), (24, 24), (8, 24), (8, 8)]]);
         assert_eq!((r.components, r.holes, r.specks, r.cuts), (1, 0, 0, 0));
     }
 
     #[test]
     fn a_ring_wall_is_cut_into_overlapping_pieces() {
-        let r = trace_rings(&grid(&["#####", "#...#", "#...#", "#####"])).unwrap();
+        let r = trace_rings_test(&grid(&["#####", "#...#", "#...#", "#####"])).unwrap();
         assert_eq!((r.components, r.holes, r.cuts), (1, 1, 1));
         // The hole spans columns 1..=3: cut through column 3 (x = 28); two
         // C-shaped pieces overlapping on x in [27, 29].
@@ -437,7 +470,7 @@ mod tests {
 
     #[test]
     fn corner_contacts_are_joined() {
-        let r = trace_rings(&grid(&["#.", ".#"])).unwrap();
+        let r = trace_rings_test(&grid(&["#.", ".#"])).unwrap();
         assert_eq!(r.corner_contacts, 1);
         assert_eq!(r.pieces.len(), 1);
         let ring = &r.pieces[0];

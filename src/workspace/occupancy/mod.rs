@@ -586,8 +586,11 @@ pub struct Traced {
     /// Connected components of obstacle cells (cells touching at a corner
     /// are one component).
     pub components: usize,
-    /// Holes of those components (enclosed free areas).
+    /// Holes of those components (enclosed free areas), not filled.
     pub holes: usize,
+    /// Holes filled: every cell of them touches an obstacle cell, and the
+    /// tolerance is at least one cell.
+    pub filled_holes: usize,
     /// Components of a single cell.
     pub specks: usize,
     /// Cuts made through the holes (vertical lines; see [`contour`]).
@@ -645,7 +648,7 @@ pub fn trace(map: &OccupancyMap, opts: &TraceOptions) -> Result<Traced, TraceErr
         });
     }
     let grid = contour::Grid::from_rows(map.width, map.height, &blocked);
-    let rings = contour::trace_rings(&grid).map_err(TraceError::Internal)?;
+    let rings = contour::trace_rings(&grid, opts.tolerance >= 1.0).map_err(TraceError::Internal)?;
     let tol8 = opts.tolerance * 8.0;
     let mut polygons = Vec::with_capacity(rings.pieces.len());
     let mut vertices_traced = 0;
@@ -669,6 +672,7 @@ pub fn trace(map: &OccupancyMap, opts: &TraceOptions) -> Result<Traced, TraceErr
         polygons,
         components: rings.components,
         holes: rings.holes,
+        filled_holes: rings.filled_holes,
         specks: rings.specks,
         cuts: rings.cuts,
         corner_contacts: rings.corner_contacts,

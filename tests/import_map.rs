@@ -972,7 +972,7 @@ fn a_thin_hole_is_filled_within_the_tolerance_and_kept_without() {
         "..........",
     ];
     let yaml = write_map(&d, &rows);
-    let regions = write_regions(&d, "<> a", (0.05, 0.05), &[("a", [0.85, 0.35, 0.95, 0.45])]);
+    let regions = write_regions(&d, "<> a", (0.05, 0.05), &[("a", [0.92, 0.02, 0.98, 0.08])]);
     let filled = import(&yaml, &regions, 1.0).unwrap();
     assert_eq!(
         (

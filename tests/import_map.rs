@@ -783,9 +783,9 @@ fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
     let (w, h) = (map.width, map.height);
     let mut dist = vec![u32::MAX; w * h];
     let mut queue = std::collections::VecDeque::new();
-    for k in 0..w * h {
+    for (k, d) in dist.iter_mut().enumerate() {
         if obstacle_cell(map, k / w, k % w) {
-            dist[k] = 0;
+            *d = 0;
             queue.push_back(k);
         }
     }

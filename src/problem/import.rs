@@ -206,7 +206,7 @@ pub fn import_map(
         _ => "an occupied cell",
     };
     let start = Point::new(raw.workspace.start[0], raw.workspace.start[1]);
-    if !(start.x.is_finite() && start.y.is_finite()) || !inside(&start) {
+    if !(start.x.is_finite() && start.y.is_finite() && inside(&start)) {
         return Err(placement(
             "start".into(),
             format!("{} lies outside the map {bounds_text}", fmt_point(&start)),

@@ -210,7 +210,7 @@ pub fn locate(poly: &[Point], p: &Point) -> Location {
             && p.x <= a.x.max(b.x)
             && a.y.min(b.y) <= p.y
             && p.y <= a.y.max(b.y);
-        if !in_box && !(straddles && a.x.max(b.x) >= p.x) {
+        if !(in_box || (straddles && a.x.max(b.x) >= p.x)) {
             continue;
         }
         let o = orient(a, b, p);

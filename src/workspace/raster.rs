@@ -156,10 +156,10 @@ fn paint(poly: &Polygon, closed: bool, class: Cell, frame: &Frame<'_>, cells: &m
     let bb = poly.aabb();
     if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) || m < 3 {
         // Degenerate grid or polygon: every centre in the box, exactly.
-        for row in 0..n {
-            for col in 0..n {
+        for (row, &y) in ys.iter().enumerate() {
+            for (col, &x) in xs.iter().enumerate() {
                 let k = row * n + col;
-                let c = Point::new(xs[col], ys[row]);
+                let c = Point::new(x, y);
                 if cells[k] == Cell::Free
                     && bb.min.x - tol <= c.x
                     && c.x <= bb.max.x + tol

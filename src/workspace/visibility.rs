@@ -468,7 +468,7 @@ impl VisibilityGraph {
         let mut adj = Vec::new();
         start.push(0);
         for mut l in lists {
-            l.sort_by(|x, y| y.0.cmp(&x.0));
+            l.sort_by_key(|y| Reverse(y.0));
             adj.extend(l);
             start.push(adj.len());
         }

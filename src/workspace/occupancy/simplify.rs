@@ -189,9 +189,7 @@ pub fn simplify_ring(ring: &[P], tol: f64) -> Vec<P> {
         }
         if chosen > t + 1 {
             let j = chosen % n;
-            for m in t + 1..chosen {
-                kept[m] = false;
-            }
+            kept[t + 1..chosen].iter_mut().for_each(|k| *k = false);
             remaining -= chosen - t - 1;
             next[t] = j;
             prev[j] = t;

@@ -9,6 +9,7 @@
 //! README's code map; `tests/structure.rs` checks it).
 
 pub mod config;
+pub mod import;
 pub mod load;
 pub mod scenario;
 
@@ -27,6 +28,12 @@ pub enum ProblemError {
     /// The automaton has more propositions than the planner supports.
     #[error("the automaton has {0} propositions; the planner supports at most 63")]
     TooManyPropositions(usize),
+    /// The formula has more propositions than the planner supports (refused
+    /// before translating it).
+    #[error(
+        "the formula has {0} atomic propositions; the planner supports at most 63 (a letter is a 64-bit set: one bit per proposition and the empty letter)"
+    )]
+    FormulaTooManyPropositions(usize),
     /// No accepting state is reachable from the initial state and on a cycle
     /// (one the workspace can close: see [`Problem::is_goal_letter`]).
     #[error(
@@ -145,7 +152,7 @@ impl Problem {
                 }
             }
         }
-        let length_scale = free_length_scale(&workspace);
+        let length_scale = free_length_scale(&workspace, &rule);
         let region_labels = workspace.regions.iter().map(|r| r.label.clone()).collect();
         Ok(Problem {
             name: name.into(),
@@ -451,8 +458,9 @@ impl ProductGraph {
     }
 }
 
-/// The length scale of `ws` ([`Problem::length_scale`]).
-fn free_length_scale(ws: &Workspace) -> f64 {
+/// The length scale of `ws` ([`Problem::length_scale`]), its free points
+/// counted through `rule` (the same answers as [`Workspace::is_free`]).
+fn free_length_scale(ws: &Workspace, rule: &Geometry) -> f64 {
     let (w, h) = (ws.width(), ws.height());
     let mut free = 0usize;
     for i in 0..AREA_GRID {
@@ -461,7 +469,7 @@ fn free_length_scale(ws: &Workspace) -> f64 {
                 ws.min.x + (i as f64 + 0.5) / AREA_GRID as f64 * w,
                 ws.min.y + (j as f64 + 0.5) / AREA_GRID as f64 * h,
             );
-            free += usize::from(ws.is_free(&p));
+            free += usize::from(rule.is_free(&p));
         }
     }
     (w * h * free.max(1) as f64 / (AREA_GRID * AREA_GRID) as f64).sqrt()

@@ -2,31 +2,59 @@
 //!
 //! Nodes are the obstacles' **exact** convex corners (reflex and straight
 //! vertices never lie inside a shortest path), minus those in another
-//! obstacle's interior; two nodes are joined when the segment between them
-//! meets no obstacle's interior. Obstacles are open, so paths may touch
-//! corners and run along edges, exactly as the transition rule
+//! obstacle's interior, numbered in obstacle and vertex order (a point that
+//! is a corner of several obstacles is one node, found by hashing). Two
+//! nodes are joined when the segment between them meets no obstacle's
+//! interior and is **tangent** at both ends: at some convex corner of an
+//! obstacle there, the corner's two edges lie on one side of the segment's
+//! line (or on it). Obstacles are open, so paths may touch corners and run
+//! along edges, exactly as the transition rule
 //! ([`super::Geometry::segment_ok`]) allows; no outward offset is applied.
 //! The bounds are convex, so a segment between points in them stays in them.
+//!
+//! Why tangency loses no shortest path: where a shortest path turns at a
+//! point, something blocks the shortcut arbitrarily close to it, inside the
+//! turn; only a convex corner of an obstacle can (an edge or a reflex corner
+//! leaves a convex free wedge there), and that corner's wedge then lies
+//! between the path's two segments, on one side of each segment's line.
+//! So every segment of a shortest path between two of its turns is an edge,
+//! and the distances to a target are those of the full graph of visible
+//! pairs (which the graph was before: same nodes, same weights, the same
+//! shortest paths; only sums of equal real length may round differently).
+//! Candidate pairs are tested in that order, cheapest first: tangency by
+//! orientation signs, then visibility through the geometry's broad phase.
 //!
 //! Queries connect `from` and `to` to the nodes they see on the fly. Since
 //! the sampler's targets are region centroids ([`super::Polygon::centroid`]),
 //! [`VisibilityGraph::new`] precomputes a shortest-path tree towards each
 //! region's centroid: for each node, its distance to the target and its next
-//! hop. [`VisibilityGraph::next_waypoint`] to such a target then only tests
-//! visibility from `from` to the nodes, in order, skipping nodes that cannot
-//! beat the best found so far; it allocates nothing. Other targets (e.g. a
-//! suffix tree's root) work too: their trees are computed on first use and
-//! kept in a small cache (the 8 most recent), or can be added up front with
-//! [`VisibilityGraph::add_target`].
+//! hop. [`VisibilityGraph::next_waypoint`] to such a target then finds the
+//! node `v` seen from `from` minimising `|from - v| + dist(v)` (ties to the
+//! lower node index): over all nodes in index order when there are few, else
+//! over a grid of the nodes: cells are visited in increasing order of a
+//! lower bound of that sum (`|from - cell| + |cell - target|`, the distance
+//! to the target being at least the straight line), their nodes queued by
+//! the sum, and the best queued node is tested for visibility once no
+//! unvisited cell can hold a better one; the first visible one is the answer.
+//! Other targets (e.g. a suffix tree's root) work too: their trees are
+//! computed on first use and kept in a small cache (the 8 most recent), or
+//! can be added up front with [`VisibilityGraph::add_target`].
 
-use super::geometry::Shape;
-use super::{Geometry, Point, Workspace};
+use super::broad::{Buckets, CellGrid};
+use super::predicates::orient;
+use super::{Aabb, Geometry, Point, Workspace};
 use petgraph::graph::{NodeIndex, UnGraph};
-use std::cmp::Ordering;
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::cmp::{Ordering, Reverse};
+use std::collections::{BinaryHeap, HashMap};
 use std::sync::{Arc, Mutex};
 
 /// How many trees towards non-precomputed targets are kept.
 const CACHE: usize = 8;
+
+/// Up to this many nodes, [`VisibilityGraph::next_waypoint`] scans every node.
+const SCAN: usize = 256;
 
 /// Shortest-path tree towards one target point.
 #[derive(Clone, Debug)]
@@ -38,11 +66,28 @@ struct Tree {
     next: Vec<Option<usize>>,
 }
 
+/// The nodes in a grid, for [`VisibilityGraph::next_waypoint`].
+#[derive(Clone, Debug)]
+struct NodeGrid {
+    grid: CellGrid,
+    nodes: Buckets<u32>,
+    /// Each cell's box, widened to hold every point of the cell.
+    boxes: Vec<Aabb>,
+}
+
 /// Visibility graph of a workspace's obstacles, built once per scenario.
 #[derive(Debug)]
 pub struct VisibilityGraph {
     geometry: Geometry,
     graph: UnGraph<Point, f64>,
+    points: Vec<Point>,
+    /// Adjacency: node `i`'s `(neighbour, length)` in `adj[start[i]..start[i + 1]]`,
+    /// neighbours in decreasing index order (petgraph's order for this graph).
+    start: Vec<usize>,
+    adj: Vec<(u32, f64)>,
+    cells: NodeGrid,
+    /// See [`shadow_radius`].
+    shadow_r: f64,
     trees: Vec<Tree>,
     /// Trees towards other targets, most recent last.
     cache: Mutex<Vec<Arc<Tree>>>,
@@ -53,10 +98,198 @@ impl Clone for VisibilityGraph {
         VisibilityGraph {
             geometry: self.geometry.clone(),
             graph: self.graph.clone(),
+            points: self.points.clone(),
+            start: self.start.clone(),
+            adj: self.adj.clone(),
+            cells: self.cells.clone(),
+            shadow_r: self.shadow_r,
             trees: self.trees.clone(),
             cache: Mutex::new(self.cached().clone()),
         }
     }
+}
+
+/// The two edge ends beside a convex corner, for the tangency test.
+type Corner = (Point, Point);
+
+/// Whether the line through `u` and `v` is tangent at `u` to one of the
+/// convex corners there: that corner's edges on one side of it (or on it).
+#[inline]
+fn tangent(u: &Point, corners: &[Corner], v: &Point) -> bool {
+    corners.iter().any(|(p, q)| {
+        let (o1, o2) = (orient(u, v, p), orient(u, v, q));
+        !matches!(
+            (o1, o2),
+            (Ordering::Greater, Ordering::Less) | (Ordering::Less, Ordering::Greater)
+        )
+    })
+}
+
+/// A convex obstacle near a node `u`, as seen from `u`: the directions
+/// strictly inside the cone it spans, as pseudo-angles ([`pseudo_angle`])
+/// `(lo, hi)` relative to the pseudo-angle `a0` (narrowed by far more than
+/// their rounding), and the squared distance from `u` beyond which nothing
+/// of it lies (rounded up).
+#[derive(Clone, Copy, Debug)]
+struct Shadow {
+    a0: f64,
+    lo: f64,
+    hi: f64,
+    far2: f64,
+}
+
+/// Margin of a shadow's pseudo-angles.
+const SHADOW_MARGIN: f64 = 1e-9;
+
+/// A pseudo-angle of the direction `(dx, dy)` in `[0, 4)`: increasing with
+/// the angle from the x axis, a half-turn adding 2 (the "diamond angle",
+/// one division instead of `atan2`).
+#[inline]
+fn pseudo_angle(dx: f64, dy: f64) -> f64 {
+    let p = dy / (dx.abs() + dy.abs());
+    if dx < 0.0 {
+        2.0 - p
+    } else if dy < 0.0 {
+        4.0 + p
+    } else {
+        p
+    }
+}
+
+/// A pseudo-angle difference wrapped into `(-2, 2]` (for `a` in `(-6, 6)`).
+#[inline]
+fn wrap(a: f64) -> f64 {
+    if a > 2.0 {
+        a - 4.0
+    } else if a <= -2.0 {
+        a + 4.0
+    } else {
+        a
+    }
+}
+
+/// How far from a point its shadows are looked for: twice the mean spacing
+/// of the obstacles.
+fn shadow_radius(ws: &Workspace) -> f64 {
+    let area = (ws.max.x - ws.min.x) * (ws.max.y - ws.min.y);
+    2.0 * (area / ws.obstacles.len().max(1) as f64).sqrt()
+}
+
+/// The shadows of the convex obstacles within `r` of `u` that do not touch it.
+fn shadows_of(geometry: &Geometry, r: f64, u: &Point) -> Vec<Shadow> {
+    let mut out = Vec::new();
+    shadows_into(geometry, r, u, &mut out);
+    out
+}
+
+/// [`shadows_of`] into `out` (cleared first).
+fn shadows_into(geometry: &Geometry, r: f64, u: &Point, out: &mut Vec<Shadow>) {
+    out.clear();
+    let shapes = geometry.obstacle_shapes();
+    let near = geometry.obstacles_near(&Aabb {
+        min: Point::new(u.x - r, u.y - r),
+        max: Point::new(u.x + r, u.y + r),
+    });
+    for k in near {
+        let s = &shapes[k];
+        if !s.convex || s.locate(u) != super::Location::Outside {
+            continue;
+        }
+        // From outside a convex obstacle, it spans less than a half-turn.
+        let base = s.verts[0] - u;
+        let a0 = pseudo_angle(base.x, base.y);
+        let (mut lo, mut hi, mut far2) = (0.0f64, 0.0f64, 0.0f64);
+        for w in &s.verts {
+            let d = w - u;
+            let rel = wrap(pseudo_angle(d.x, d.y) - a0);
+            lo = lo.min(rel);
+            hi = hi.max(rel);
+            far2 = far2.max(d.norm_squared());
+        }
+        if hi - lo >= 1.9 || hi - lo <= 4.0 * SHADOW_MARGIN {
+            continue;
+        }
+        out.push(Shadow {
+            a0,
+            lo: lo + SHADOW_MARGIN,
+            hi: hi - SHADOW_MARGIN,
+            far2: far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+        });
+    }
+    // Widest first: the likeliest to hide a far node.
+    out.sort_by(|a, b| (b.hi - b.lo).total_cmp(&(a.hi - a.lo)));
+}
+
+/// Whether a node at squared distance `d2` in pseudo-angle `angle` from `u` is
+/// certainly hidden by one of `u`'s `shadows`: a direction strictly inside
+/// the cone of an open convex obstacle crosses its interior, and the node
+/// lies beyond it.
+#[inline]
+fn in_shadow(shadows: &[Shadow], angle: f64, d2: f64) -> bool {
+    shadows.iter().any(|s| {
+        let rel = wrap(angle - s.a0);
+        d2 > s.far2 && s.lo < rel && rel < s.hi
+    })
+}
+
+/// [`tangent`] for a node with one convex corner, whose edges are `e =
+/// [p - u, q - u]`, towards direction `(dx, dy)` (the other node minus
+/// `u`): the signs of the two cross products when they are far from zero
+/// (beyond any rounding of them and of the differences), `None` otherwise.
+#[inline(always)]
+fn fast_tangent(e: &[f64; 4], dx: f64, dy: f64) -> Option<bool> {
+    let (t1, t2) = (dx * e[1], dy * e[0]);
+    let (t3, t4) = (dx * e[3], dy * e[2]);
+    let (s1, s2) = (t1 - t2, t3 - t4);
+    let b1 = 1e-14 * (t1.abs() + t2.abs());
+    let b2 = 1e-14 * (t3.abs() + t4.abs());
+    if s1.abs() <= b1 || s2.abs() <= b2 {
+        return None;
+    }
+    Some((s1 > 0.0) == (s2 > 0.0))
+}
+
+/// A thread's scratch for the grid search of [`VisibilityGraph::next_waypoint`].
+#[derive(Default)]
+struct Scratch {
+    stamp: Vec<u32>,
+    round: u32,
+    /// Cells to visit, by lower bound.
+    heap: BinaryHeap<Reverse<(Key, usize)>>,
+    /// Nodes found, by `(|from - v| + dist(v), v)`, visibility not yet tested.
+    candidates: BinaryHeap<Reverse<(Key, usize)>>,
+    /// The shadows around `from`.
+    shadows: Vec<Shadow>,
+}
+
+/// An `f64` heap key (finite, non-negative).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Key(f64);
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Scratch> = RefCell::new(Scratch::default());
+}
+
+/// Distance from `p` to the closed box `b`.
+#[inline]
+fn box_distance(p: &Point, b: &Aabb) -> f64 {
+    let dx = (b.min.x - p.x).max(p.x - b.max.x).max(0.0);
+    let dy = (b.min.y - p.y).max(p.y - b.max.y).max(0.0);
+    (dx * dx + dy * dy).sqrt()
 }
 
 impl VisibilityGraph {
@@ -70,37 +303,199 @@ impl VisibilityGraph {
     /// Builds the graph of `ws` and precomputes trees towards `targets`.
     pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
         let geometry = Geometry::new(ws, Vec::new());
-        let mut graph = UnGraph::<Point, f64>::default();
-        for poly in &ws.obstacles {
-            let s = Shape::new(poly);
+        // Nodes: free strictly convex corners, deduplicated by position.
+        let mut points: Vec<Point> = Vec::new();
+        let mut corners: Vec<Vec<Corner>> = Vec::new();
+        let mut by_point: HashMap<(u64, u64), usize> = HashMap::new();
+        for s in geometry.obstacle_shapes() {
             let n = s.verts.len();
+            if n < 3 {
+                continue;
+            }
             for i in 0..n {
                 let (u, v, w) = (
                     &s.verts[(i + n - 1) % n],
                     &s.verts[i],
                     &s.verts[(i + 1) % n],
                 );
-                if n >= 3
-                    && super::predicates::orient(u, v, w) == Ordering::Greater
-                    && geometry.is_free(v)
-                    && !graph.node_weights().any(|p| p == v)
-                {
-                    graph.add_node(*v);
+                if orient(u, v, w) != Ordering::Greater || !geometry.is_free(v) {
+                    continue;
                 }
+                // +0.0 makes -0.0 and 0.0 (equal points) one key.
+                let key = ((v.x + 0.0).to_bits(), (v.y + 0.0).to_bits());
+                let k = *by_point.entry(key).or_insert_with(|| {
+                    points.push(*v);
+                    corners.push(Vec::new());
+                    points.len() - 1
+                });
+                corners[k].push((*u, *w));
             }
         }
-        let nodes: Vec<NodeIndex> = graph.node_indices().collect();
-        for (k, &i) in nodes.iter().enumerate() {
-            for &j in &nodes[k + 1..] {
-                let (a, b) = (graph[i], graph[j]);
-                if geometry.segment_free(&a, &b) {
-                    graph.add_edge(i, j, (b - a).norm());
+        let n = points.len();
+        // Edges: tangent at both ends, not in a near obstacle's shadow, then
+        // visible; each node's partners in parallel.
+        let shadows: Vec<Vec<Shadow>> = if n > SCAN {
+            (0..n)
+                .into_par_iter()
+                .map(|i| shadows_of(&geometry, shadow_radius(ws), &points[i]))
+                .collect()
+        } else {
+            vec![Vec::new(); n]
+        };
+        // Pairs on one horizontal or vertical line (many, where corners line
+        // up): a pair sees itself iff every hop between consecutive nodes of
+        // the line between them is free (the nodes between are free points).
+        let mut lines: HashMap<(bool, u64), Vec<usize>> = HashMap::new();
+        for (k, p) in points.iter().enumerate() {
+            lines
+                .entry((false, (p.y + 0.0).to_bits()))
+                .or_default()
+                .push(k);
+            lines
+                .entry((true, (p.x + 0.0).to_bits()))
+                .or_default()
+                .push(k);
+        }
+        let mut lines: Vec<(bool, Vec<usize>)> = lines
+            .into_iter()
+            .filter(|(_, v)| v.len() > 1)
+            .map(|((vertical, _), v)| (vertical, v))
+            .collect();
+        lines.sort_by_key(|(vertical, v)| (*vertical, v[0]));
+        let axis: Vec<Vec<(u32, u32)>> = lines
+            .into_par_iter()
+            .map(|(vertical, mut v)| {
+                let along = |k: &usize| if vertical { points[*k].y } else { points[*k].x };
+                v.sort_by(|a, b| along(a).total_cmp(&along(b)));
+                // run[m]: the last node reached from node m by free hops.
+                let mut run = vec![0usize; v.len()];
+                let mut last = v.len() - 1;
+                run[last] = last;
+                for m in (0..v.len() - 1).rev() {
+                    if !geometry.segment_clear(&points[v[m]], &points[v[m + 1]]) {
+                        last = m;
+                    }
+                    run[m] = last;
                 }
+                let mut out = Vec::new();
+                for m in 0..v.len() {
+                    for q in m + 1..=run[m] {
+                        let (i, j) = (v[m].min(v[q]), v[m].max(v[q]));
+                        let (a, b) = (&points[i], &points[j]);
+                        if tangent(a, &corners[i], b) && tangent(b, &corners[j], a) {
+                            out.push((i as u32, j as u32));
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        // The two edges of a node's one convex corner, for the fast tangency
+        // test (nodes at several corners take the exact one).
+        let fast: Vec<Option<[f64; 4]>> = (0..n)
+            .map(|k| match corners[k].as_slice() {
+                [(p, q)] => Some([
+                    p.x - points[k].x,
+                    p.y - points[k].y,
+                    q.x - points[k].x,
+                    q.y - points[k].y,
+                ]),
+                _ => None,
+            })
+            .collect();
+        #[inline(always)]
+        fn tangent_at(
+            fast: &Option<[f64; 4]>,
+            u: &Point,
+            corners: &[Corner],
+            dx: f64,
+            dy: f64,
+            other: &Point,
+        ) -> bool {
+            match fast.as_ref().and_then(|e| fast_tangent(e, dx, dy)) {
+                Some(t) => t,
+                None => tangent(u, corners, other),
             }
         }
+        let partners: Vec<Vec<(u32, f64)>> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let a = &points[i];
+                let mut out = Vec::new();
+                for j in i + 1..n {
+                    let b = &points[j];
+                    let (dx, dy) = (b.x - a.x, b.y - a.y);
+                    if dx == 0.0 || dy == 0.0 {
+                        continue; // on one horizontal or vertical line: above
+                    }
+                    if !tangent_at(&fast[i], a, &corners[i], dx, dy, b)
+                        || !tangent_at(&fast[j], b, &corners[j], -dx, -dy, a)
+                    {
+                        continue;
+                    }
+                    let d2 = dx * dx + dy * dy;
+                    if in_shadow(&shadows[i], pseudo_angle(dx, dy), d2)
+                        || in_shadow(&shadows[j], pseudo_angle(-dx, -dy), d2)
+                    {
+                        continue;
+                    }
+                    if geometry.segment_clear(a, b) {
+                        out.push((j as u32, (b - a).norm()));
+                    }
+                }
+                out
+            })
+            .collect();
+        let mut graph = UnGraph::<Point, f64>::with_capacity(n, 0);
+        for p in &points {
+            graph.add_node(*p);
+        }
+        let mut partners = partners;
+        for (i, j) in axis.into_iter().flatten() {
+            let w = (points[j as usize] - points[i as usize]).norm();
+            partners[i as usize].push((j, w));
+        }
+        let mut lists: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+        for (i, ps) in partners.iter_mut().enumerate() {
+            ps.sort_by_key(|p| p.0);
+            for &(j, w) in ps.iter() {
+                graph.add_edge(NodeIndex::new(i), NodeIndex::new(j as usize), w);
+                lists[i].push((j, w));
+                lists[j as usize].push((i as u32, w));
+            }
+        }
+        let mut start = Vec::with_capacity(n + 1);
+        let mut adj = Vec::new();
+        start.push(0);
+        for mut l in lists {
+            l.sort_by_key(|y| Reverse(y.0));
+            adj.extend(l);
+            start.push(adj.len());
+        }
+        // About 16 nodes a cell: few cells for the search to order.
+        let grid = CellGrid::new(ws.min, ws.max, (n / 16).max(1));
+        let cells = NodeGrid {
+            boxes: (0..grid.len())
+                .map(|c| grid.cell_box(c % grid.nx, c / grid.nx))
+                .collect(),
+            nodes: Buckets::new(
+                grid.len(),
+                points
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| (grid.cell(p) as u32, k as u32))
+                    .collect(),
+            ),
+            grid,
+        };
         let mut vg = VisibilityGraph {
             geometry,
             graph,
+            points,
+            start,
+            adj,
+            cells,
+            shadow_r: shadow_radius(ws),
             trees: Vec::new(),
             cache: Mutex::new(Vec::new()),
         };
@@ -150,52 +545,63 @@ impl VisibilityGraph {
         self.geometry.segment_free(a, b)
     }
 
-    /// Shortest-path tree towards `target`: Dijkstra (petgraph) from the
-    /// target, added as a node joined to the nodes it sees.
+    /// Shortest-path tree towards `target`: Dijkstra from the target, joined
+    /// to the nodes it sees. Each distance is the least, over the paths, of
+    /// the lengths summed from the target on (in `f64`): it does not depend
+    /// on the order the search takes.
     fn tree(&self, target: &Point) -> Tree {
-        let n = self.graph.node_count();
-        let mut g = self.graph.clone();
-        let t = g.add_node(*target);
+        let n = self.points.len();
+        let mut dist = vec![f64::INFINITY; n];
+        // Lengths of the target's own edges (infinite where not seen).
+        let mut direct = vec![f64::INFINITY; n];
         if self.geometry.is_free(target) {
-            for i in self.graph.node_indices() {
-                let p = self.graph[i];
-                if self.geometry.segment_free(&p, target) {
-                    g.add_edge(i, t, (target - p).norm());
+            let d: Vec<f64> = self
+                .points
+                .par_iter()
+                .map(|p| {
+                    if p == target || self.geometry.segment_clear(target, p) {
+                        (target - p).norm()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .collect();
+            direct = d;
+        }
+        let mut heap: BinaryHeap<Reverse<(Key, usize)>> = BinaryHeap::new();
+        for (i, &d) in direct.iter().enumerate() {
+            if d.is_finite() {
+                dist[i] = d;
+                heap.push(Reverse((Key(d), i)));
+            }
+        }
+        let mut done = vec![false; n];
+        while let Some(Reverse((Key(d), u))) = heap.pop() {
+            if done[u] || d > dist[u] {
+                continue;
+            }
+            done[u] = true;
+            for &(v, w) in &self.adj[self.start[u]..self.start[u + 1]] {
+                let v = v as usize;
+                let c = d + w;
+                if c < dist[v] {
+                    dist[v] = c;
+                    heap.push(Reverse((Key(c), v)));
                 }
             }
         }
-        let scores = petgraph::algo::dijkstra(&g, t, None, |e| *e.weight());
-        let dist: Vec<f64> = (0..n)
-            .map(|i| {
-                scores
-                    .get(&NodeIndex::new(i))
-                    .copied()
-                    .unwrap_or(f64::INFINITY)
-            })
-            .collect();
         let next = (0..n)
-            .map(|i| {
-                let v = NodeIndex::new(i);
+            .map(|v| {
+                // The target's edge first, then the nodes (decreasing index):
+                // ties keep the direct hop, then the first node met.
                 let mut best: Option<(f64, Option<usize>)> = None;
-                for e in g.edges(v) {
-                    let u = if petgraph::visit::EdgeRef::source(&e) == v {
-                        petgraph::visit::EdgeRef::target(&e)
-                    } else {
-                        petgraph::visit::EdgeRef::source(&e)
-                    };
-                    let (du, hop) = if u == t {
-                        (0.0, None)
-                    } else {
-                        (dist[u.index()], Some(u.index()))
-                    };
-                    let c = e.weight() + du;
-                    // Prefer the direct hop to the target on ties.
-                    let better = match best {
-                        None => true,
-                        Some((bc, bh)) => c < bc || (c == bc && hop.is_none() && bh.is_some()),
-                    };
-                    if c.is_finite() && better {
-                        best = Some((c, hop));
+                if direct[v].is_finite() {
+                    best = Some((direct[v], None));
+                }
+                for &(u, w) in &self.adj[self.start[v]..self.start[v + 1]] {
+                    let c = w + dist[u as usize];
+                    if c.is_finite() && best.is_none_or(|(bc, _)| c < bc) {
+                        best = Some((c, Some(u as usize)));
                     }
                 }
                 best.and_then(|(_, h)| h)
@@ -216,14 +622,111 @@ impl VisibilityGraph {
     }
 
     /// The first node of a shortest path from `from` to `to` via the graph:
-    /// the node `v` seen from `from` minimising `|from - v| + dist(v)`.
+    /// the node `v` seen from `from` minimising `|from - v| + dist(v)`, the
+    /// lower index on ties.
     fn first_node(&self, tree: &Tree, from: &Point) -> Option<usize> {
+        if self.points.len() <= SCAN {
+            return self.first_node_scan(tree, from);
+        }
+        let g = &self.cells.grid;
+        let t = &tree.target;
+        // A lower bound of `|from - v| + dist(v)` over a cell's nodes, below
+        // the sum's rounding (dist(v) >= |v - t| up to it).
+        let bound = |cell: usize| {
+            let b = &self.cells.boxes[cell];
+            let lb = box_distance(from, b) + box_distance(t, b);
+            lb * (1.0 - 1e-9) - 1e-12
+        };
+        SCRATCH.with(|s| {
+            let mut s = s.borrow_mut();
+            let s = &mut *s;
+            if s.stamp.len() < g.len() {
+                s.stamp = vec![0; g.len()];
+                s.round = 0;
+            }
+            s.round = s.round.wrapping_add(1);
+            if s.round == 0 {
+                s.stamp.iter_mut().for_each(|x| *x = 0);
+                s.round = 1;
+            }
+            s.heap.clear();
+            s.candidates.clear();
+            shadows_into(&self.geometry, self.shadow_r, from, &mut s.shadows);
+            let first = g.cell(from);
+            s.stamp[first] = s.round;
+            s.heap.push(Reverse((Key(bound(first)), first)));
+            loop {
+                // Visit cells while one may hold a better node than the best
+                // candidate; then test candidates in order: the first seen wins.
+                let next_cell = s.heap.peek().map(|Reverse((Key(lb), _))| *lb);
+                let best = s.candidates.peek().map(|Reverse((Key(c), _))| *c);
+                let visit = match (next_cell, best) {
+                    (Some(lb), b) => b.is_none_or(|c| lb <= c),
+                    (None, b) => {
+                        if b.is_none() {
+                            break None;
+                        }
+                        false
+                    }
+                };
+                match visit {
+                    true => {
+                        let Some(Reverse((_, cell))) = s.heap.pop() else {
+                            break None;
+                        };
+                        for &k in self.cells.nodes.get(cell) {
+                            let i = k as usize;
+                            let d = tree.dist[i];
+                            let p = &self.points[i];
+                            if d.is_finite() && p != from {
+                                let c = (p - from).norm() + d;
+                                s.candidates.push(Reverse((Key(c), i)));
+                            }
+                        }
+                        let (col, row) = (cell % g.nx, cell / g.nx);
+                        let mut push = |c: usize| {
+                            if s.stamp[c] != s.round {
+                                s.stamp[c] = s.round;
+                                s.heap.push(Reverse((Key(bound(c)), c)));
+                            }
+                        };
+                        if col > 0 {
+                            push(cell - 1);
+                        }
+                        if col + 1 < g.nx {
+                            push(cell + 1);
+                        }
+                        if row > 0 {
+                            push(cell - g.nx);
+                        }
+                        if row + 1 < g.ny {
+                            push(cell + g.nx);
+                        }
+                    }
+                    false => {
+                        let Some(Reverse((_, i))) = s.candidates.pop() else {
+                            break None;
+                        };
+                        let d = self.points[i] - from;
+                        let hidden =
+                            in_shadow(&s.shadows, pseudo_angle(d.x, d.y), d.norm_squared());
+                        if !hidden && self.geometry.segment_free(from, &self.points[i]) {
+                            break Some(i);
+                        }
+                    }
+                }
+            }
+        })
+    }
+
+    /// [`VisibilityGraph::first_node`] over every node in index order.
+    fn first_node_scan(&self, tree: &Tree, from: &Point) -> Option<usize> {
         let mut best: Option<(f64, usize)> = None;
         for (i, &d) in tree.dist.iter().enumerate() {
             if !d.is_finite() {
                 continue;
             }
-            let p = &self.graph[NodeIndex::new(i)];
+            let p = &self.points[i];
             if p == from {
                 continue;
             }
@@ -259,7 +762,7 @@ impl VisibilityGraph {
         let mut path = vec![*from];
         // The tree is acyclic; the bound only guards against a broken one.
         for _ in 0..=tree.next.len() {
-            let p = self.graph[NodeIndex::new(i)];
+            let p = self.points[i];
             if path.last() != Some(&p) {
                 path.push(p);
             }
@@ -290,7 +793,7 @@ impl VisibilityGraph {
             Some(t) => self.first_node(t, from)?,
             None => self.first_node(&self.tree_for(to), from)?,
         };
-        Some(self.graph[NodeIndex::new(i)])
+        Some(self.points[i])
     }
 
     /// Length of a polyline.

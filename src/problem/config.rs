@@ -27,7 +27,8 @@ pub struct PlannerConfig {
     /// Probability that a draw with a target region (S-4) samples inside
     /// that region's free part instead of S-6 or C-2 (biased and NN-guided
     /// alike). 0, the paper's algorithm, by default; draws no random number
-    /// when 0.
+    /// when 0. Written to scenario files only when set.
+    #[serde(skip_serializing_if = "is_zero")]
     pub p_region: f64,
     /// Standard deviation of the biased sample's distance, as a fraction of the
     /// workspace's length scale (the square root of its free area).
@@ -41,6 +42,11 @@ pub struct PlannerConfig {
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
     pub allow_unbacked: bool,
+}
+
+/// Whether `v` is 0 (a key left out of written files at its default).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl PlannerConfig {

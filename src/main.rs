@@ -152,6 +152,12 @@ struct RecordArgs {
     /// Start a Rerun viewer (`pip install rerun-sdk==0.36.3`) and stream to it.
     #[arg(long, conflicts_with = "connect")]
     spawn: bool,
+    /// Record only every K-th iteration of each tree's refinement (after its
+    /// first goal), plus every iteration that finds a goal or improves the
+    /// tree's best goal cost; the tree is whole at every iteration recorded.
+    #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
+    record_every: u64,
 }
 
 #[derive(Subcommand, Debug)]

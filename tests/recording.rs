@@ -339,7 +339,8 @@ fn assert_tree(recorded: &[RecordedNode], planner: &[Node], exact_costs: bool, w
     }
 }
 
-/// Runs a planner with a recorder and a probe, writing `path`.
+/// Runs a planner with a recorder and a probe (a snapshot every `every`
+/// iterations), writing `path`.
 fn record_run(
     path: &Path,
     buchi: Buchi,
@@ -349,9 +350,27 @@ fn record_run(
     layout: TreeLayout,
     every: u64,
 ) -> (Result<Outcome, nngtl::planner::PlanError>, Probe) {
+    record_run_every(path, buchi, strategy, seed, budget, layout, every, 1)
+}
+
+/// [`record_run`], the recorder recording every `record_every`-th iteration
+/// of a refinement.
+#[allow(clippy::too_many_arguments)]
+fn record_run_every(
+    path: &Path,
+    buchi: Buchi,
+    strategy: &str,
+    seed: u64,
+    budget: Budget,
+    layout: TreeLayout,
+    every: u64,
+    record_every: u64,
+) -> (Result<Outcome, nngtl::planner::PlanError>, Probe) {
     let p = problem(buchi);
     let rec = Recording::save(path, header(&[strategy])).expect("recording");
-    let recorder = rec.recorder_with_layout(spec(strategy, seed, budget), layout);
+    let recorder = rec
+        .recorder_with_layout(spec(strategy, seed, budget), layout)
+        .recording_every(record_every);
     let mut planner = Planner::new(
         &p,
         sampler(strategy, &p),
@@ -433,13 +452,14 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         &b.plan_best,
         &b.plan_final,
         &b.goal_bucket(0),
-        &b.tree_bucket(0),
-        &b.finished_tree,
+        &b.tree_cell(0),
+        &b.finished_tree_of(0),
+        &b.finished_tree_of(1),
         &b.finished_goals,
         &b.why,
     ];
     // The paths as the entity table of the module documentation spells them.
-    assert_eq!(b.tree_bucket(0), "biased/world/tree/0");
+    assert_eq!(b.tree_cell(0), "biased/world/tree/0");
     assert_eq!(b.stat(Stat::PlanCost), "biased/stats/plan_cost");
     for e in expected {
         assert!(
@@ -457,10 +477,14 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     assert!(arch(&b.phase).contains("StateChange"));
     assert!(arch(&b.stat(Stat::TreeSize)).contains("Scalars"));
     assert!(arch(&b.stat(Stat::TreeSize)).contains("SeriesLines"));
-    for bucket in [b.tree_bucket(0).as_str(), b.finished_tree.as_str()] {
-        // Edges only (a node is where its edge ends): one visualizer per entity.
+    let first_finished = b.finished_tree_of(0);
+    for bucket in [b.tree_cell(0).as_str(), first_finished.as_str()] {
+        // Edges only (a node is where its edge ends): one visualizer per
+        // entity (a cell that split is cleared, which draws nothing).
+        let mut drawn = arch(bucket);
+        drawn.remove("Clear");
         assert_eq!(
-            arch(bucket),
+            drawn,
             BTreeSet::from(["LineStrips3D".to_string()]),
             "{bucket}"
         );
@@ -624,25 +648,22 @@ fn scrubbing_shows_the_tree_as_it_was_small_buckets_and_per_node() {
     // Small buckets and sub-buckets: many buckets close, tails get cleared.
     for layout in [
         TreeLayout {
-            bucket_size: 8,
-            tail_size: 2,
+            cell_size: 8,
             exact_costs: true,
         },
         TreeLayout {
-            bucket_size: 1,
-            tail_size: 1,
+            cell_size: 1,
             exact_costs: true,
         },
         TreeLayout::default(),
         TreeLayout {
-            bucket_size: 8,
-            tail_size: 2,
+            cell_size: 8,
             exact_costs: false,
         },
     ] {
         let path = tmp(&format!(
-            "scrub-{}-{}-{}.rrd",
-            layout.bucket_size, layout.tail_size, layout.exact_costs
+            "scrub-{}-{}.rrd",
+            layout.cell_size, layout.exact_costs
         ));
         let budget = Budget {
             max_iterations: 300,
@@ -680,6 +701,81 @@ fn scrubbing_shows_the_tree_as_it_was_small_buckets_and_per_node() {
                 "the run exercises costs lagging behind a rewiring"
             );
         }
+    }
+}
+
+#[test]
+fn recording_every_kth_iteration_keeps_the_tree_whole_where_recorded() {
+    let path = tmp("every.rrd");
+    let budget = Budget {
+        max_iterations: 600,
+        refine: 400,
+        max_suffix_trees: 1,
+    };
+    let k = 25;
+    let (_, probe) = record_run_every(
+        &path,
+        patrol_buchi(),
+        "biased",
+        7,
+        budget,
+        TreeLayout::default(),
+        1,
+        k,
+    );
+    let r = RecordingReader::open(&path).expect("decodes");
+    let lines = r.log_lines("biased");
+    let recorded: Vec<i64> = lines
+        .iter()
+        .filter(|(_, l)| l.starts_with('['))
+        .map(|(t, _)| *t)
+        .collect();
+    let first_goals: Vec<i64> = lines
+        .iter()
+        .filter(|(_, l)| l.starts_with("first goal"))
+        .map(|(t, _)| *t)
+        .collect();
+    assert_eq!(first_goals.len(), 2, "prefix and suffix: {first_goals:?}");
+    // Up to its first goal every iteration of the prefix tree is recorded
+    // (iterations 1 to the goal's), then one in `k` of the refinement and
+    // every iteration that found a goal or a cheaper one.
+    let prefix_goal = first_goals[0];
+    assert!(
+        (1..=prefix_goal).all(|t| recorded.contains(&t)),
+        "before the first goal"
+    );
+    for t in &first_goals {
+        assert!(recorded.contains(t), "the first goal's iteration {t}");
+    }
+    let n = probe.iterations as usize;
+    assert!(
+        recorded.len() < n / 2 && recorded.len() > (n - 2 * prefix_goal as usize) / k as usize,
+        "{} of {n} iterations recorded",
+        recorded.len()
+    );
+    let docs = r.documents("biased");
+    assert_eq!(
+        docs.len(),
+        recorded.len(),
+        "a document per iteration recorded"
+    );
+    // At every iteration recorded, the tree is the planner's, whole.
+    let mut checked = 0;
+    for ((phase, it), nodes) in &probe.snapshots {
+        if !recorded.contains(&(*it as i64)) {
+            continue;
+        }
+        let rec = r.tree_at("biased", phase, *it as i64).expect("tree");
+        assert_tree(&rec, nodes, false, &format!("{phase} at {it}"));
+        checked += 1;
+    }
+    assert!(checked > 20, "{checked} recorded iterations checked");
+    // The finished trees hold every tree whole.
+    for (phase, tree) in &probe.trees {
+        let end = r
+            .tree_at("biased", &paths::phase_name(*phase), i64::MAX)
+            .expect("tree");
+        assert_same_tree(&end, tree.nodes(), &format!("{phase} at the end"));
     }
 }
 
@@ -900,8 +996,7 @@ fn synthetic_events_without_a_problem() {
     let rec = Recording::save(&path, header(&["uniform"])).unwrap();
     rec.log_scene(&scene);
     let layout = TreeLayout {
-        bucket_size: 4,
-        tail_size: 2,
+        cell_size: 4,
         exact_costs: true,
     };
     let budget = first_feasible();
@@ -1127,10 +1222,22 @@ fn a_killed_run_leaves_a_loadable_partial_recording() {
         );
         std::thread::sleep(Duration::from_millis(50));
     }
-    // A few flush periods more, so that checkpoints reach the file; then kill.
-    std::thread::sleep(Duration::from_secs_f64(
-        4.0 * nngtl::recording::FLUSH_SECONDS,
-    ));
+    // Until a checkpoint past iteration 10 is in the file (the growing
+    // tree's rows go out in windows); then kill.
+    let t1 = Instant::now();
+    loop {
+        std::thread::sleep(Duration::from_secs_f64(nngtl::recording::FLUSH_SECONDS));
+        let at = RecordingReader::open(&partial)
+            .ok()
+            .and_then(|r| r.checkpoint("uniform"));
+        if at.is_some_and(|c| c > 10) {
+            break;
+        }
+        assert!(
+            t1.elapsed() < Duration::from_secs_f64(20.0 * nngtl::recording::FLUSH_SECONDS + 30.0),
+            "no checkpoint"
+        );
+    }
     assert!(
         child.try_wait().unwrap().is_none(),
         "the child ended on its own"
@@ -1302,9 +1409,8 @@ fn bench_run(iterations: u64, what: &Bench, name: &str) -> (f64, u64, u64, u64) 
 #[test]
 #[ignore = "benchmark: cargo test --test recording -- --ignored --nocapture bench"]
 fn bench_bytes_per_iteration_and_overhead() {
-    let layout = |bucket_size, tail_size, exact_costs| TreeLayout {
-        bucket_size,
-        tail_size,
+    let layout = |cell_size, exact_costs| TreeLayout {
+        cell_size,
         exact_costs,
     };
     let runs = [
@@ -1313,37 +1419,17 @@ fn bench_bytes_per_iteration_and_overhead() {
             "recorder, disabled stream (default)",
             Bench::Disabled(TreeLayout::default()),
         ),
+        ("file: one node per cell", Bench::File(layout(1, false))),
+        ("file: cells of 16", Bench::File(layout(16, false))),
+        ("file: cells of 32", Bench::File(layout(32, false))),
         (
-            "file: one entity per node",
-            Bench::File(layout(1, 1, false)),
-        ),
-        (
-            "file: buckets 16, tails 4",
-            Bench::File(layout(16, 4, false)),
-        ),
-        (
-            "file: buckets 32, tails 8",
-            Bench::File(layout(32, 8, false)),
-        ),
-        (
-            "file: buckets 64, tails 8",
-            Bench::File(layout(64, 8, false)),
-        ),
-        (
-            "file: buckets 64, tails 32 (default)",
+            "file: cells of 64 (default)",
             Bench::File(TreeLayout::default()),
         ),
+        ("file: cells of 128", Bench::File(layout(128, false))),
         (
-            "file: buckets 64, tails 64",
-            Bench::File(layout(64, 64, false)),
-        ),
-        (
-            "file: buckets 256, tails 16",
-            Bench::File(layout(256, 16, false)),
-        ),
-        (
-            "file: buckets 64, tails 32, exact costs",
-            Bench::File(layout(64, 32, true)),
+            "file: cells of 64, exact costs",
+            Bench::File(layout(64, true)),
         ),
     ];
     let sizes: Vec<u64> = std::env::var("NNGTL_BENCH_SIZES")
@@ -1357,7 +1443,7 @@ fn bench_bytes_per_iteration_and_overhead() {
     for n in sizes {
         for (name, what) in &runs {
             if let Bench::File(l) = what
-                && l.bucket_size == 1
+                && l.cell_size == 1
                 && n > 1_000
             {
                 continue; // far too big: see the 1k row
@@ -1395,9 +1481,8 @@ fn bench_bytes_by_entity() {
             .unwrap_or(d)
     };
     let layout = TreeLayout {
-        bucket_size: env("K", 64),
-        tail_size: env("T", 8),
-        exact_costs: env("EXACT", 1) == 1,
+        cell_size: env("K", 64),
+        exact_costs: env("EXACT", 0) == 1,
     };
     let recorder = rec.recorder_with_layout(spec("uniform", 1, budget), layout);
     let mut planner = Planner::new(&p, UniformSampler, recorder, 1, budget);
@@ -1648,7 +1733,7 @@ fn a_tree_node_hovers_with_its_data() {
             .into_iter()
             .filter(|e| {
                 let s = Entities::of(e.split('/').next().unwrap_or(""));
-                s.is_tree_node_entity(e) || *e == s.finished_tree
+                s.is_tree_node_entity(e) || s.is_finished_tree_entity(e)
             })
             .filter(|e| r.components(e).contains("node"))
             .collect();
@@ -2007,6 +2092,9 @@ fn bench_bytes_of_a_file() {
                         None => e,
                     },
                 };
+                if std::env::var_os("NNGTL_ENTITIES").is_some() && e.contains("/tree/") {
+                    println!("chunk {} rows {} bytes {b}", c.entity_path(), c.num_rows());
+                }
                 if e.contains("/tree/<b>") && std::env::var_os("NNGTL_ROWS").is_some() {
                     let n = c.num_rows();
                     let slot = rows_hist.entry(n.min(20)).or_insert((0u64, 0u64));

@@ -25,6 +25,8 @@ use crate::{
 pub struct Outputs {
     rec: Option<Recording>,
     png: Option<PathBuf>,
+    /// `--record-every`.
+    every: u64,
 }
 
 /// The observers that feed [`Outputs`].
@@ -86,12 +88,19 @@ impl Outputs {
         Ok(Outputs {
             rec,
             png: png.map(Path::to_path_buf),
+            every: args.record_every,
         })
     }
 
     /// The observers for one run.
     pub fn watch(&self, strategy: Strategy, run: &RunArgs, budget: Budget) -> Watch {
-        let recorder = recorder_for(self.rec.as_ref(), strategy.name(), run.seed, budget);
+        let recorder = recorder_for(
+            self.rec.as_ref(),
+            strategy.name(),
+            run.seed,
+            budget,
+            self.every,
+        );
         (recorder, self.png.as_ref().map(|_| TreeCollector::new()))
     }
 
@@ -133,12 +142,14 @@ fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
     Ok(())
 }
 
-/// A recorder for one run, when there is a recording.
+/// A recorder for one run, when there is a recording, recording every
+/// `every`-th iteration of a refinement (`--record-every`).
 fn recorder_for(
     rec: Option<&Recording>,
     strategy: &str,
     seed: u64,
     budget: Budget,
+    every: u64,
 ) -> Option<RerunRecorder> {
     rec.map(|r| {
         r.recorder(RunSpec {
@@ -147,6 +158,7 @@ fn recorder_for(
             budget,
             command_line: Some(std::env::args().collect::<Vec<_>>().join(" ")),
         })
+        .recording_every(every)
     })
 }
 
@@ -174,7 +186,13 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         models.as_ref(),
     )?)?;
     for (&strategy, sampler) in strategies.iter().zip(samplers) {
-        let recorder = recorder_for(rec.as_ref(), strategy.name(), a.run.seed, budget);
+        let recorder = recorder_for(
+            rec.as_ref(),
+            strategy.name(),
+            a.run.seed,
+            budget,
+            a.record.record_every,
+        );
         let mut planner = Planner::new(
             &problem,
             sampler,

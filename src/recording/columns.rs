@@ -45,15 +45,18 @@ impl MNode {
     }
 }
 
-/// Nodes `lo..hi` of a node list (by id: the growing tree's or a finished
-/// tree's copy) and the list's phase name when the entity holds several
-/// trees (the finished trees).
-pub(crate) type Part<'a> = (
-    &'a dyn Fn(usize) -> Option<MNode>,
-    usize,
-    usize,
-    Option<&'a str>,
-);
+/// One node of a tree entity's row, as [`Columns::nodes`] logs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct NodeRow {
+    /// Its id in its tree.
+    pub id: u32,
+    /// Its parent's point (its own for the root): where its edge starts.
+    pub from: [f64; 2],
+    /// The node's data.
+    pub node: MNode,
+    /// The index of its tree's phase name (finished trees), else 0.
+    pub part: u16,
+}
 
 /// Cached Arrow pieces of the tree's columns.
 #[derive(Debug)]
@@ -116,93 +119,70 @@ impl Columns {
         })
     }
 
-    /// The columns of nodes `lo..hi` of each part, in one row: the edges to
-    /// their parents at height `z` (a root's edge is the point itself), the
+    /// The columns of `rows`, in one row of an entity: the edges to the
+    /// nodes' parents at height `z` (a root's edge is the point itself), the
     /// automaton states as class ids (the annotation context gives the
     /// colour, and the state's name on hover), and `node`: id, parent, cost,
-    /// the region label (`props[letter - 1]`, `none` for letter 0), and the
-    /// part's phase when a part has one (finished trees). Fails (with why)
-    /// when a node of a part is missing or a column cannot be built.
+    /// the region label (`props[letter - 1]`, `none` for letter 0), and,
+    /// with `phases` (the finished trees), the phase name of each node's
+    /// tree (`phases[part]`). Fails (with why) when a column cannot be built.
     pub fn nodes(
         &self,
         z: f32,
-        parts: &[Part<'_>],
+        rows: &[NodeRow],
+        phases: Option<&[&str]>,
         props: &[String],
     ) -> Result<[SerializedComponentBatch; 3], String> {
-        // Every node of a part is there (parts come from the tree or its
-        // copy, `lo..hi` within it): a missing one would shift the columns.
-        if parts
-            .iter()
-            .any(|&(get, lo, hi, _)| (lo..hi).any(|i| get(i).is_none()))
-        {
-            return Err("a node to log is missing".to_string());
-        }
-        let count: usize = parts.iter().map(|p| p.2 - p.1).sum();
-        let nodes = || {
-            parts.iter().flat_map(|&(get, lo, hi, _)| {
-                (lo..hi).filter_map(move |i| get(i).map(|n| (get, n)))
-            })
-        };
         let strip_values = FixedSizeListArray::new(
             self.strip_point_field.clone(),
             3,
-            Arc::new(Float32Array::from_iter_values(nodes().flat_map(
-                |(get, n)| {
-                    let from = get(n.parent as usize).map_or(n.point, |p| p.point);
-                    [
-                        from[0] as f32,
-                        from[1] as f32,
-                        z,
-                        n.point[0] as f32,
-                        n.point[1] as f32,
-                        z,
-                    ]
-                },
-            ))),
+            Arc::new(Float32Array::from_iter_values(rows.iter().flat_map(|r| {
+                let (a, b) = (r.from, r.node.point);
+                [a[0] as f32, a[1] as f32, z, b[0] as f32, b[1] as f32, z]
+            }))),
             None,
         );
         let strips = ListArray::new(
             self.strip_item_field.clone(),
-            OffsetBuffer::from_lengths(std::iter::repeat_n(2, count)),
+            OffsetBuffer::from_lengths(std::iter::repeat_n(2, rows.len())),
             Arc::new(strip_values),
             None,
         );
         let classes: ArrayRef = Arc::new(UInt16Array::from_iter_values(
-            nodes().map(|(_, n)| n.state.min(u16::MAX as u32) as u16),
+            rows.iter()
+                .map(|r| r.node.state.min(u16::MAX as u32) as u16),
         ));
-        let ids = parts
-            .iter()
-            .flat_map(|&(_, lo, hi, _)| lo as u32..hi as u32);
         // The region label as the log names it ("none" outside every region
         // of the formula): one region numbering everywhere. Dictionary-coded:
         // the key is the letter (one byte a node), the values the names.
         let mut names = vec!["none"];
         names.extend(props.iter().map(String::as_str));
         let labels = DictionaryArray::<UInt8Type>::try_new(
-            UInt8Array::from_iter_values(nodes().map(|(_, n)| n.letter.min(255) as u8)),
+            UInt8Array::from_iter_values(rows.iter().map(|r| r.node.letter.min(255) as u8)),
             Arc::new(StringArray::from(names)),
         )
         .map_err(|e| format!("tree node labels: {e}"))?;
         let mut fields = self.node_fields[..4].to_vec();
         let mut columns: Vec<ArrayRef> = vec![
-            Arc::new(UInt32Array::from_iter_values(ids)),
+            Arc::new(UInt32Array::from_iter_values(rows.iter().map(|r| r.id))),
             Arc::new(UInt32Array::from_iter(
-                nodes().map(|(_, n)| (n.parent != NONE).then_some(n.parent)),
+                rows.iter()
+                    .map(|r| (r.node.parent != NONE).then_some(r.node.parent)),
             )),
-            Arc::new(Float64Array::from_iter_values(nodes().map(|(_, n)| n.cost))),
+            Arc::new(Float64Array::from_iter_values(
+                rows.iter().map(|r| r.node.cost),
+            )),
             Arc::new(labels),
         ];
-        if parts.iter().any(|p| p.3.is_some()) {
-            // The finished trees' phases, dictionary-coded by part.
+        if let Some(phases) = phases {
+            // The finished trees' phases, dictionary-coded by tree.
             fields.push(self.node_fields[4].clone());
-            let keys = parts
-                .iter()
-                .enumerate()
-                .flat_map(|(k, &(_, lo, hi, _))| std::iter::repeat_n(k as u16, hi - lo));
-            let values: Vec<&str> = parts.iter().map(|p| p.3.unwrap_or("")).collect();
+            if rows.iter().any(|r| r.part as usize >= phases.len()) {
+                return Err("a node of an unnamed tree".to_string());
+            }
             let phases = DictionaryArray::<UInt16Type>::try_new(
-                UInt16Array::from_iter_values(keys),
-                Arc::new(StringArray::from(values)),
+                UInt16Array::from_iter_values(rows.iter().map(|r| r.part)),
+                Arc::new(StringArray::from(phases.to_vec())),
             )
             .map_err(|e| format!("tree node phases: {e}"))?;
             columns.push(Arc::new(phases));
@@ -222,31 +202,31 @@ mod tests {
     use super::*;
     use rerun::external::arrow::array::Array as _;
 
-    fn node(x: f64, parent: u32, cost: f64) -> MNode {
-        MNode {
-            point: [x, 0.5],
-            state: 1,
-            letter: 1,
-            parent,
-            cost,
+    fn row(id: u32, from: f64, x: f64, parent: u32, cost: f64) -> NodeRow {
+        NodeRow {
+            id,
+            from: [from, 0.5],
+            node: MNode {
+                point: [x, 0.5],
+                state: 1,
+                letter: 1,
+                parent,
+                cost,
+            },
+            part: 0,
         }
     }
 
     #[test]
-    fn one_row_per_part_with_edges_from_the_parents() {
+    fn one_row_with_edges_from_the_parents() {
         let c = Columns::new().expect("rerun's datatypes");
-        let list = [node(0.0, NONE, 0.0), node(0.5, 0, 0.5), node(1.0, 1, 1.0)];
-        let get = |i: usize| list.get(i).copied();
+        let rows = [row(1, 0.0, 0.5, 0, 0.5), row(2, 0.5, 1.0, 1, 1.0)];
         let props = vec!["l1".to_string()];
-        let [strips, classes, data] = c.nodes(0.0, &[(&get, 1, 3, None)], &props).unwrap();
+        let [strips, classes, data] = c.nodes(0.0, &rows, None, &props).unwrap();
         assert_eq!(strips.array.len(), 2);
         assert_eq!(classes.array.len(), 2);
         let data = data.array.as_any().downcast_ref::<StructArray>().unwrap();
-        assert_eq!(
-            data.num_columns(),
-            4,
-            "no phase without parts that have one"
-        );
+        assert_eq!(data.num_columns(), 4, "no phase without phase names");
         let ids = data
             .column(0)
             .as_any()
@@ -261,14 +241,14 @@ mod tests {
             .as_any()
             .downcast_ref::<Float32Array>()
             .unwrap();
-        assert_eq!(xs.values()[0], 0.0, "edge of #1 starts at its parent #0");
+        assert_eq!(xs.values()[0], 0.0, "edge of #1 starts at its parent");
         assert_eq!(xs.values()[3], 0.5, "and ends at #1");
-        // Finished trees name their phase; a missing node is an error.
-        let [_, _, data] = c
-            .nodes(0.0, &[(&get, 0, 3, Some("prefix"))], &props)
-            .unwrap();
+        // Finished trees name their phase; a node of an unnamed tree is an error.
+        let [_, _, data] = c.nodes(0.0, &rows, Some(&["prefix"]), &props).unwrap();
         let data = data.array.as_any().downcast_ref::<StructArray>().unwrap();
         assert_eq!(data.num_columns(), 5);
-        assert!(c.nodes(0.0, &[(&get, 0, 4, None)], &props).is_err());
+        let mut other = rows;
+        other[1].part = 1;
+        assert!(c.nodes(0.0, &other, Some(&["prefix"]), &props).is_err());
     }
 }

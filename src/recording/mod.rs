@@ -124,8 +124,10 @@ pub const APPLICATION_ID: &str = "nngtl";
 /// (`pip install rerun-sdk==0.36.3`).
 pub const RERUN_VERSION: &str = "0.36.3";
 
-/// How often, at most, buffered data reaches the file (the batcher's flush tick).
-pub const FLUSH_SECONDS: f64 = 0.5;
+/// How often, at most, buffered data reaches the file (the batcher's flush
+/// tick), and how often a file recording logs a checkpoint (the growing
+/// tree's rows go out in chunks of a cell's rows, see [`TreeLayout`]).
+pub const FLUSH_SECONDS: f64 = 2.0;
 
 /// How long [`Recording::finish`] waits for the data to reach its sinks (a live
 /// viewer that went away must not hang the end of a run).
@@ -284,6 +286,9 @@ pub(crate) struct Shared {
     pub first_error: Mutex<Option<String>>,
     /// Whether `first_error` is set (read on every event).
     pub failed: std::sync::atomic::AtomicBool,
+    /// Whether a live viewer is among the sinks: the growing tree's rows
+    /// then go out on the wall clock, not in windows of iterations.
+    pub live: bool,
 }
 
 impl Shared {
@@ -373,23 +378,27 @@ pub fn partial_path(path: &Path) -> PathBuf {
     PathBuf::from(name)
 }
 
-/// The chunk batcher's configuration: flush on a timer only. Rerun's default
-/// also flushes an entity whose pending rows reach 2 MiB, and every such flush
-/// skips the next timer tick for *all* entities: with a few busy entities (the
-/// tree's open bucket, the per-iteration overlay) the timer never fires and the
-/// other entities reach the file only at the end, which an interrupted run
-/// never sees. Timer-only flushing bounds what a killed run loses to
-/// [`FLUSH_SECONDS`] plus what is in flight (at most `max_bytes_in_flight`,
-/// beyond which logging waits for the writer).
+/// The chunk batcher's configuration: an entity's pending rows are flushed
+/// on the timer, or when they reach [`BATCH_BYTES`] (so that what the batcher
+/// holds does not grow with the iteration rate). Rerun then skips the next
+/// timer tick for every entity, which could keep the quiet entities out of
+/// the file for a long time; the recorders' checkpoints flush everything
+/// every [`FLUSH_SECONDS`] whatever the batcher does, so what a killed run
+/// loses is bounded by that plus what is in flight (at most
+/// `max_bytes_in_flight`, beyond which logging waits for the writer).
 fn batcher_config(tick_seconds: f64) -> rerun::log::ChunkBatcherConfig {
     rerun::log::ChunkBatcherConfig {
         flush_tick: std::time::Duration::from_secs_f64(tick_seconds),
-        flush_num_bytes: u64::MAX,
+        flush_num_bytes: BATCH_BYTES,
         flush_num_rows: u64::MAX,
         max_bytes_in_flight: 16 * 1024 * 1024,
         ..rerun::log::ChunkBatcherConfig::DEFAULT
     }
 }
+
+/// The most bytes of one entity's rows the batcher holds before it makes
+/// them a chunk.
+const BATCH_BYTES: u64 = 1024 * 1024;
 
 fn builder(header: &RecordingHeader, tick_seconds: f64) -> rerun::RecordingStreamBuilder {
     rerun::RecordingStreamBuilder::new(APPLICATION_ID)
@@ -417,6 +426,7 @@ impl Recording {
             stream,
             Target::File { partial, path },
             header,
+            false,
         ))
     }
 
@@ -428,13 +438,13 @@ impl Recording {
         let url = url.unwrap_or(rerun::DEFAULT_CONNECT_URL).to_string();
         probe_viewer(&url).map_err(RecordingError::Viewer)?;
         let stream = builder(&header, LIVE_FLUSH_SECONDS).connect_grpc_opts(url)?;
-        Ok(Recording::with_target(stream, Target::Stream, header))
+        Ok(Recording::with_target(stream, Target::Stream, header, true))
     }
 
     /// Spawns a viewer (the `rerun` binary on `PATH`, `pip install rerun-sdk==0.36.3`) and streams to it.
     pub fn spawn(header: RecordingHeader) -> Result<Recording, RecordingError> {
         let stream = builder(&header, LIVE_FLUSH_SECONDS).spawn()?;
-        Ok(Recording::with_target(stream, Target::Stream, header))
+        Ok(Recording::with_target(stream, Target::Stream, header, true))
     }
 
     /// Records to a file, a live viewer, or both at once (`--record FILE.rrd
@@ -489,20 +499,21 @@ impl Recording {
             FLUSH_SECONDS
         };
         let stream = builder(&header, tick).set_sinks(sinks)?;
-        let mut rec = Recording::with_target(stream, target, header);
+        let mut rec = Recording::with_target(stream, target, header, live.is_some());
         rec.live_unreachable = live_unreachable;
         Ok(rec)
     }
 
     /// Records into a stream the caller set up (memory sink, several sinks...).
     pub fn from_stream(stream: rerun::RecordingStream, header: RecordingHeader) -> Recording {
-        Recording::with_target(stream, Target::Stream, header)
+        Recording::with_target(stream, Target::Stream, header, false)
     }
 
     fn with_target(
         stream: rerun::RecordingStream,
         target: Target,
         header: RecordingHeader,
+        live: bool,
     ) -> Recording {
         // Only the `iteration` timeline: no wall-clock column on every row
         // (bytes, and run-to-run differences in the logical content).
@@ -517,6 +528,7 @@ impl Recording {
                 blueprint_sent: Default::default(),
                 first_error: Default::default(),
                 failed: Default::default(),
+                live,
             }),
             live_unreachable: None,
         };

@@ -87,13 +87,15 @@ pub struct Entities {
     pub world: String,
     /// `<S>/world/tree`: the growing tree's entities (and its `phase`).
     pub tree: String,
-    /// `<S>/world/tree/open`: the sub-buckets of the open bucket.
+    /// `<S>/world/tree/open`: the sub-buckets of the open bucket (recordings
+    /// made before the cells).
     pub tree_open: String,
     /// `<S>/world/goals`: the growing tree's goal buckets.
     pub goals: String,
     /// `<S>/world/finished`: the finished trees.
     pub finished: String,
-    /// `<S>/world/finished/tree`: every finished tree's edges and nodes.
+    /// `<S>/world/finished/tree`: the finished trees' edges and nodes (below
+    /// it, one entity per tree).
     pub finished_tree: String,
     /// `<S>/world/finished/goals`: every finished tree's goals.
     pub finished_goals: String,
@@ -154,12 +156,14 @@ impl Entities {
         }
     }
 
-    /// `<S>/world/tree/<b>`: closed bucket `b` of the growing tree.
-    pub fn tree_bucket(&self, b: usize) -> String {
-        format!("{}/{b}", self.tree)
+    /// `<S>/world/tree/<k>`: the growing tree's `k`-th cell entity (in
+    /// recordings made before the cells, its `k`-th bucket of 64 ids).
+    pub fn tree_cell(&self, k: usize) -> String {
+        format!("{}/{k}", self.tree)
     }
 
-    /// `<S>/world/tree/open/<j>`: sub-bucket `j` of the open bucket.
+    /// `<S>/world/tree/open/<j>`: sub-bucket `j` of the open bucket (the
+    /// layout of recordings made before the cells).
     pub fn tree_tail(&self, j: usize) -> String {
         format!("{}/{j}", self.tree_open)
     }
@@ -167,6 +171,20 @@ impl Entities {
     /// `<S>/world/goals/<b>`: goal bucket `b` of the growing tree.
     pub fn goal_bucket(&self, b: usize) -> String {
         format!("{}/{b}", self.goals)
+    }
+
+    /// `<S>/world/finished/tree/<k>`: the `k`-th tree the run finished (in
+    /// recordings made before, every finished tree was in `finished_tree`).
+    pub fn finished_tree_of(&self, k: usize) -> String {
+        format!("{}/{k}", self.finished_tree)
+    }
+
+    /// Whether `entity` holds finished trees: `finished_tree` (older
+    /// recordings) or one of its `finished_tree_of` children.
+    pub fn is_finished_tree_entity(&self, entity: &str) -> bool {
+        entity
+            .strip_prefix(self.finished_tree.as_str())
+            .is_some_and(|rest| rest.is_empty() || rest.starts_with('/'))
     }
 
     /// `<S>/stats/<name>`: a time series.
@@ -184,8 +202,8 @@ impl Entities {
         format!("{}/{entity}", self.strategy)
     }
 
-    /// Whether `entity` is one of the growing tree's node entities (a bucket
-    /// or a sub-bucket), not `tree` itself.
+    /// Whether `entity` is one of the growing tree's node entities (a cell;
+    /// in older recordings a bucket or a sub-bucket), not `tree` itself.
     pub fn is_tree_node_entity(&self, entity: &str) -> bool {
         entity
             .strip_prefix(self.tree.as_str())
@@ -211,7 +229,7 @@ mod tests {
     #[test]
     fn paths_of_a_strategy() {
         let e = Entities::of("nn");
-        assert_eq!(e.tree_bucket(3), "nn/world/tree/3");
+        assert_eq!(e.tree_cell(3), "nn/world/tree/3");
         assert_eq!(e.tree_tail(1), "nn/world/tree/open/1");
         assert_eq!(e.goal_bucket(0), "nn/world/goals/0");
         assert_eq!(e.checkpoint, "meta/runs/nn/checkpoint");
@@ -221,5 +239,9 @@ mod tests {
         assert!(!e.is_tree_node_entity("nn/world/tree"));
         assert!(!e.is_tree_node_entity("nn/world/tree/open"));
         assert!(!e.is_tree_node_entity("nn/world/treetop"));
+        assert_eq!(e.finished_tree_of(2), "nn/world/finished/tree/2");
+        assert!(e.is_finished_tree_entity("nn/world/finished/tree"));
+        assert!(e.is_finished_tree_entity(&e.finished_tree_of(0)));
+        assert!(!e.is_finished_tree_entity("nn/world/finished/goals"));
     }
 }

@@ -282,7 +282,7 @@ impl RecordingReader {
     /// `at`: while it grows, the union of the latest-at contents of the
     /// growing tree's bucket entities (`<S>/world/tree/...`, whose `phase`
     /// says which tree they show); once it finished, its nodes in the
-    /// finished trees' entity (`<S>/world/finished/tree`). By id. Fails if two
+    /// finished trees' entities (`<S>/world/finished/tree` and below it). By id. Fails if two
     /// entities show the same node or a column is malformed.
     pub fn tree_at(
         &self,
@@ -298,7 +298,7 @@ impl RecordingReader {
         let mut nodes: BTreeMap<u32, RecordedNode> = BTreeMap::new();
         for e in self.entity_paths() {
             let bucket = growing && paths.is_tree_node_entity(&e);
-            if !bucket && e != paths.finished_tree {
+            if !bucket && !paths.is_finished_tree_entity(&e) {
                 continue;
             }
             let get = |c: &str| self.latest(&e, c, Some(at));

@@ -19,7 +19,7 @@ use super::palette::{NEAREST, REWIRED_NEW, REWIRED_OLD, STEER, X_NEW, X_RAND, st
 use super::paths::{Entities, phase_name};
 use super::scene::{self, SceneRef, xy};
 use super::series::Series;
-use super::tree_log::{FinishedTrees, TreeLayout, TreeLog};
+use super::tree_log::{FinishedTrees, Out, TreeLayout, TreeLog};
 use super::writer::Writer;
 use super::{RunSpec, Shared, TIMELINE};
 use crate::plan::Plan;
@@ -81,6 +81,15 @@ impl Paths {
     }
 }
 
+/// How far the growing tree is, for [`RerunRecorder::recording_every`].
+#[derive(Debug, Default)]
+struct TreeProgress {
+    had_goal: bool,
+    goal_now: bool,
+    best: Option<f64>,
+    tree_iteration: u64,
+}
+
 /// What the recorder needs of the scene after the planner handed it over.
 #[derive(Debug, Default)]
 struct SceneInfo {
@@ -132,6 +141,16 @@ pub struct RerunRecorder {
     finished: FinishedTrees,
     /// The iteration the growing tree's entities were last logged at.
     tree_flushed_at: Option<u64>,
+    /// When the last checkpoint was logged.
+    checkpoint_at: std::time::Instant,
+    /// Record every `every`-th iteration of a tree's refinement (1: all).
+    every: u64,
+    /// The growing tree's progress, for `every`: whether it had a goal before
+    /// this iteration, its best goal cost, this iteration's number in the
+    /// tree, and whether a goal was found in this iteration.
+    progress: TreeProgress,
+    /// The decision's numbers of this iteration (logged if it is recorded).
+    data: Option<(&'static str, Vec<(&'static str, Datum)>)>,
     overlay: Overlay,
     narration: Narration,
     graph: GraphStyle,
@@ -141,6 +160,15 @@ pub struct RerunRecorder {
     begun: bool,
     /// Whether this recorder stopped the run for a logging error already.
     stopped: bool,
+}
+
+impl Drop for RerunRecorder {
+    /// Sends what the growing tree's window holds: a recorder dropped in the
+    /// middle of a tree (a run that stopped, replayed events) loses nothing
+    /// it logged.
+    fn drop(&mut self) {
+        self.send_tree();
+    }
 }
 
 impl std::fmt::Debug for RerunRecorder {
@@ -176,6 +204,10 @@ impl RerunRecorder {
             columns,
             tree: None,
             tree_flushed_at: None,
+            checkpoint_at: std::time::Instant::now(),
+            every: 1,
+            progress: TreeProgress::default(),
+            data: None,
             overlay: Overlay::default(),
             narration: Narration::default(),
             graph: GraphStyle::default(),
@@ -184,6 +216,26 @@ impl RerunRecorder {
             begun: false,
             stopped: false,
         }
+    }
+
+    /// Records only every `k`-th iteration of each tree's refinement (the
+    /// iterations after its first goal), and every iteration in which the
+    /// tree finds a goal or its best goal cost improves; every iteration up
+    /// to a tree's first goal is recorded all the same. At an iteration
+    /// recorded, the tree is as the planner has it (the changes of the
+    /// iterations left out included); the overlay, the headline, the
+    /// document and the plots are that iteration's; a finished tree is
+    /// whole in the finished trees' entity. `k = 1` (the default) records
+    /// every iteration.
+    pub fn recording_every(mut self, k: u64) -> RerunRecorder {
+        self.every = k.max(1);
+        self
+    }
+
+    /// The iterations recorded: every `k`-th of a refinement (see
+    /// [`RerunRecorder::recording_every`]).
+    pub fn every(&self) -> u64 {
+        self.every
     }
 
     /// The run this recorder logs.
@@ -234,9 +286,7 @@ impl RerunRecorder {
     }
 
     fn log_finished(&mut self) {
-        let cols = self.columns.as_ref();
-        self.finished
-            .log(&self.w, cols, &self.scene.props, &mut self.stats);
+        self.finished.log_goals(&self.w);
     }
 
     /// Logs the static scene (shared once per recording, then this strategy's
@@ -305,20 +355,72 @@ impl RerunRecorder {
         narration::log_text(&self.w, &self.paths.log, level, text);
     }
 
-    /// Logs the changed part of the growing tree (see `TreeLog::flush`).
-    fn flush_tree(&mut self, tree: &Tree) {
+    /// Logs the changed part of the growing tree at `iteration` (see
+    /// `TreeLog::log`: its rows go out in chunks of a cell's rows).
+    fn log_tree(&mut self, tree: &Tree, iteration: u64) {
         let Some(t) = self.tree.as_mut() else {
             return;
         };
         self.tree_flushed_at = self.time;
-        t.flush(
-            &self.w,
-            self.columns.as_ref(),
-            &self.scene.props,
-            self.layout,
-            tree,
-            &mut self.stats,
-        );
+        let mut out = Out {
+            w: &self.w,
+            cols: self.columns.as_ref(),
+            props: &self.scene.props,
+            stats: &mut self.stats,
+        };
+        t.log(&mut out, tree, iteration);
+    }
+
+    /// Every [`FLUSH_SECONDS`](super::FLUSH_SECONDS) (a file) or
+    /// [`LIVE_FLUSH_SECONDS`](super::LIVE_FLUSH_SECONDS) (a live viewer,
+    /// which also gets every row of the growing tree then): waits until
+    /// everything logged so far is in the sinks, then logs a checkpoint:
+    /// the iteration up to which the file holds everything, the growing
+    /// tree's rows not sent yet aside (see `Series::checkpoint`). The wait
+    /// keeps what is in flight to what one period logs.
+    fn checkpoint(&mut self, iteration: u64) {
+        let live = self.w.shared.live;
+        let period = if live {
+            4.0 * super::LIVE_FLUSH_SECONDS
+        } else {
+            super::FLUSH_SECONDS
+        };
+        if self.checkpoint_at.elapsed().as_secs_f64() < period {
+            return;
+        }
+        self.checkpoint_at = std::time::Instant::now();
+        if live {
+            self.send_tree();
+        }
+        let whole = match self.tree.as_mut().and_then(TreeLog::oldest_pending) {
+            Some(t) => (t - 1).max(0) as u64,
+            None => iteration,
+        };
+        self.series.checkpoint(&self.w, whole.min(iteration));
+    }
+
+    /// Sends every row of the growing tree not sent yet (see `TreeLog::flush`).
+    fn send_tree(&mut self) {
+        if let Some(t) = self.tree.as_mut() {
+            let mut out = Out {
+                w: &self.w,
+                cols: self.columns.as_ref(),
+                props: &self.scene.props,
+                stats: &mut self.stats,
+            };
+            t.flush(&mut out);
+        }
+    }
+
+    /// The workspace as the tree's cells cover it: `[x0, y0, x1, y1]` (a
+    /// unit square around the origin before the scene is known).
+    fn bounds(&self) -> [f64; 4] {
+        let (min, max) = (self.scene.min, self.scene.max);
+        if max[0] > min[0] && max[1] > min[1] {
+            [min[0], min[1], max[0], max[1]]
+        } else {
+            [0.0, 0.0, 1.0, 1.0]
+        }
     }
 
     /// Clears the per-iteration overlay (markers, labels, wedge, the chosen
@@ -345,9 +447,18 @@ impl RerunRecorder {
             heading_sd: s.heading_sd,
         };
         decision.sketch(&frame, &mut OverlaySketch(&mut self.overlay));
-        if let Some((entity, data)) = decision.data() {
-            self.log_data(entity, &data);
-        }
+        self.data = decision.data();
+    }
+
+    /// Whether the iteration ending now is recorded (see
+    /// [`RerunRecorder::recording_every`]).
+    fn recorded(&self, ev: &IterationDone<'_>) -> bool {
+        let p = &self.progress;
+        self.every <= 1
+            || !p.had_goal
+            || p.goal_now
+            || ev.best_cost.is_some_and(|c| p.best.is_none_or(|b| c < b))
+            || p.tree_iteration.is_multiple_of(self.every)
     }
 
     /// A draw's numbers as data (e.g. C-1, C-2's), beside the "why" text,
@@ -393,15 +504,15 @@ impl Observer for RerunRecorder {
 
     fn tree_started(&mut self, ev: &TreeStarted<'_>) -> Flow {
         self.at(ev.iteration);
+        self.progress = TreeProgress::default();
         self.series.tree_size(&self.w, ev.tree.len());
-        let mut t = TreeLog::new(&self.paths.entities, ev.phase, self.layout);
+        let mut t = TreeLog::new(&self.paths.entities, ev.phase, self.layout, self.bounds());
         // The root, or a resumed tree whole: every node it has is logged.
-        t.grow(ev.tree.len());
-        for id in 0..ev.tree.len() {
-            t.mark(id as u32);
+        for (id, node) in ev.tree.nodes().iter().enumerate() {
+            t.add(id, node);
         }
         if ev.resumed {
-            self.finished.uncollapse(ev.phase);
+            self.finished.uncollapse(&self.w, ev.phase);
         }
         // Which tree the growing tree's entities show (for readers).
         self.w.log_batches(
@@ -416,7 +527,7 @@ impl Observer for RerunRecorder {
         // iteration (a suffix tree starts at the prefix's last iteration):
         // then with the first iteration's nodes, one row per iteration.
         if self.tree_flushed_at != Some(ev.iteration) {
-            self.flush_tree(ev.tree);
+            self.log_tree(ev.tree, ev.iteration);
         }
         let name = phase_name(ev.phase);
         self.w.log(
@@ -437,6 +548,8 @@ impl Observer for RerunRecorder {
         self.at(ev.iteration);
         self.overlay.clear();
         self.narration.clear();
+        self.data = None;
+        self.progress.tree_iteration = ev.tree_iteration;
         let x_rand = xy(&ev.x_rand);
         // x_new is usually x_rand itself (the step rarely cuts): one marker
         // saying so, not two labels on top of each other.
@@ -469,8 +582,7 @@ impl Observer for RerunRecorder {
             return self.flow();
         };
         let id = ev.id;
-        t.grow(id + 1);
-        t.mark(id as u32);
+        t.add(id, ev.node);
         self.narration.node_added(id as u32, ev.node.state as u32);
         let color = state_color(ev.node.state);
         let from = [ev.parent_point.x as f32, ev.parent_point.y as f32];
@@ -486,7 +598,7 @@ impl Observer for RerunRecorder {
             return self.flow();
         };
         let (id, old, new) = (ev.node, ev.old_parent, ev.new_parent);
-        if id >= t.len || new >= t.len {
+        if id >= t.len() || new >= t.len() {
             return self.flow();
         }
         // Its subtree's costs dropped too: marked at the iteration's end,
@@ -514,6 +626,7 @@ impl Observer for RerunRecorder {
             return self.flow();
         };
         t.goals.push((ev.node as u32, ev.cost));
+        self.progress.goal_now = true;
         self.narration.goal(ev.node as u32, ev.cost);
         let line = narration::goal_found(ev);
         self.log_text(rerun::TextLogLevel::INFO, &line);
@@ -523,11 +636,21 @@ impl Observer for RerunRecorder {
     fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
         self.at(ev.iteration);
         self.stats.iterations += 1;
-        let exact = self.layout.exact_costs;
-        if let Some(t) = self.tree.as_mut() {
-            t.mark_rewired_subtrees(ev.tree, exact);
+        let recorded = self.recorded(ev);
+        self.progress.had_goal |= self.progress.goal_now;
+        self.progress.goal_now = false;
+        if let Some(c) = ev.best_cost {
+            self.progress.best = Some(self.progress.best.map_or(c, |b| b.min(c)));
         }
-        self.flush_tree(ev.tree);
+        if !recorded {
+            self.series.skipped(ev);
+            self.checkpoint(ev.iteration);
+            return self.flow();
+        }
+        self.log_tree(ev.tree, ev.iteration);
+        if let Some((entity, data)) = self.data.take() {
+            self.log_data(entity, &data);
+        }
         let suffix = self.tree.as_ref().is_some_and(|t| t.phase != Phase::Prefix);
         self.narration
             .explain_outcome(&ev.outcome, suffix, &self.scene.names());
@@ -540,7 +663,7 @@ impl Observer for RerunRecorder {
         self.log_graph_style(false);
         self.series.iteration(&self.w, ev);
         // Last: a checkpoint for this iteration means all of it is in the file.
-        self.series.checkpoint(&self.w, ev.iteration);
+        self.checkpoint(ev.iteration);
         self.flow()
     }
 
@@ -549,12 +672,20 @@ impl Observer for RerunRecorder {
         // The time series reaches the tree's last iteration (the tree size
         // is logged every iteration already).
         self.series.log_ms(&self.w);
+        self.progress = TreeProgress::default();
         // No flush of the growing tree's entities: they are cleared now, and
         // the finished trees' entity gets the tree (exact costs, from the
         // tree the planner lends) when the time moves on.
         self.clear_overlay();
+        self.send_tree();
         if let Some(t) = self.tree.take() {
-            self.finished.collapse(&self.w, &t, ev.tree);
+            let mut out = Out {
+                w: &self.w,
+                cols: self.columns.as_ref(),
+                props: &self.scene.props,
+                stats: &mut self.stats,
+            };
+            self.finished.collapse(&mut out, &t, ev.tree);
         }
         let line = narration::tree_finished(ev);
         self.log_text(rerun::TextLogLevel::INFO, &line);

@@ -4,7 +4,7 @@
 //! (`meta/runs/<S>/checkpoint`: up to where the file is whole).
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use rerun::{ComponentDescriptor, EntityPath, SerializedComponentBatch};
 
@@ -34,7 +34,6 @@ pub(crate) struct Series {
     /// The best plan's cost so far, and the iteration it was last logged at:
     /// re-logged every iteration, a step line from the first plan on.
     plan_cost: Option<(f64, u64)>,
-    last_checkpoint: Instant,
     checkpoints_off: bool,
 }
 
@@ -52,7 +51,6 @@ impl Series {
             best_cost: None,
             ms: (0.0, 0),
             plan_cost: None,
-            last_checkpoint: Instant::now(),
             checkpoints_off: false,
         }
     }
@@ -102,6 +100,13 @@ impl Series {
         self.log_plan_cost(w, ev.iteration);
     }
 
+    /// An iteration that is not recorded: its time still counts in the
+    /// mean milliseconds per iteration.
+    pub fn skipped(&mut self, ev: &IterationDone<'_>) {
+        self.ms.0 += ev.seconds * 1e3;
+        self.ms.1 += 1;
+    }
+
     /// Logs the mean milliseconds per iteration since the last time, if any
     /// (at a tree's end, so that the series reaches its last iteration).
     pub fn log_ms(&mut self, w: &Writer) {
@@ -130,20 +135,19 @@ impl Series {
         w.scalar(&self.plan_cost_path, cost);
     }
 
-    /// Every [`FLUSH_SECONDS`](super::FLUSH_SECONDS): waits until everything
-    /// logged so far is in the sink, then logs a checkpoint. A checkpoint for
-    /// iteration `k` in a file therefore means that the file holds everything up
-    /// to iteration `k`: the place to look in an interrupted run's recording,
-    /// whose last flush may be cut short (see [`super::RecordedRun::checkpoint`]).
+    /// Waits until everything logged so far is in the sink, then logs a
+    /// checkpoint for `iteration`: the recorder calls this every
+    /// [`FLUSH_SECONDS`](super::FLUSH_SECONDS) with the iteration up to which
+    /// the growing tree's rows are sent, so a checkpoint for iteration `k` in
+    /// a file means that the file holds everything up to iteration `k`: the
+    /// place to look in an interrupted run's recording, whose last flush may
+    /// be cut short (see [`super::RecordedRun::checkpoint`]).
     pub fn checkpoint(&mut self, w: &Writer, iteration: u64) {
-        if self.checkpoints_off
-            || self.last_checkpoint.elapsed() < Duration::from_secs_f64(super::FLUSH_SECONDS)
-        {
+        if self.checkpoints_off {
             return;
         }
         // Bounded wait: a live viewer that does not keep up (or is not there)
         // delays one checkpoint, then checkpoints stop; the data still flows.
-        self.last_checkpoint = Instant::now();
         if w.rec.flush_with_timeout(Duration::from_secs(2)).is_err() {
             self.checkpoints_off = true;
             return;

@@ -1,12 +1,42 @@
-//! The tree log: how the growing tree is split into entities (buckets of
-//! consecutive ids, the open bucket in sub-buckets), which of them an
-//! iteration re-logs ([`slots_to_log`], a pure function of the changed ids),
-//! the growing tree's goals, and the finished trees (one entity for all of
-//! them, which a tree joins when it finishes and leaves when it resumes).
+//! The tree log: how the growing tree is split into entities, which of them
+//! an iteration re-logs, how their rows reach the file, the growing tree's
+//! goals, and the finished trees (one entity for all of them, which a tree
+//! joins when it finishes and leaves when it resumes).
+//!
+//! # Cells
+//!
+//! The growing tree's nodes are grouped by place: a quadtree over the
+//! workspace ([`Cells`]) whose leaves hold at most
+//! [`TreeLayout::cell_size`] nodes each; a leaf that outgrows it splits into
+//! four. Each leaf that holds nodes is one entity (`<S>/world/tree/<level>_<x>_<y>`)
+//! whose row holds all its nodes, as an edge to each node's parent plus the
+//! node's data; a node belongs to the leaf of its own point. An iteration's
+//! changes are all near its sample (the new nodes at `x_new`, the rewired
+//! ones within the near radius), so an iteration re-logs one or two leaves
+//! whatever the number of rewirings ([`cells_to_log`]); a split clears the
+//! old leaf and logs its four quarters, in the same iteration. Rerun's
+//! latest-at then shows, at any iteration, the tree as it was after it.
+//!
+//! # Windows
+//!
+//! A leaf's rows are not sent one by one: the recorder keeps, per leaf, the
+//! nodes as last sent and the changes of each row since (a few records per
+//! iteration, read from the tree at the iteration's end), and sends each
+//! leaf's rows as one Rerun chunk at the end of a window ([`TreeLog::flush`]):
+//! every [`window`] iterations (at least 1024, and 32 per live leaf, so that
+//! a chunk's fixed cost, about 3 KB, is shared by many rows), at the end of
+//! each tree, or on the wall clock for a live viewer. The rows of one leaf in
+//! a chunk differ in a few nodes, which the file's compression finds, and the
+//! number of chunks grows with the iterations, not with the tree: the bytes
+//! per iteration stay flat as trees grow, and the recorder's memory is
+//! O(tree) plus O(changes in the window).
 
 use rerun::EntityPath;
+use rerun::log::{Chunk, RowId};
+use rerun::time::{TimePoint, Timeline};
 
-use super::columns::{Columns, MNode, Part};
+use super::TIMELINE;
+use super::columns::{Columns, MNode, NONE, NodeRow};
 use super::palette;
 use super::paths::{Entities, phase_name};
 use super::recorder::RecorderStats;
@@ -14,21 +44,18 @@ use super::scene::{Layer, lift};
 use super::writer::Writer;
 use crate::tree::{Phase, Tree};
 
-/// How the tree is split into entities (see the module documentation).
+/// How the growing tree is split into entities (see the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TreeLayout {
-    /// Nodes per bucket entity (consecutive ids). `1` is one entity per node.
-    pub bucket_size: usize,
-    /// Nodes per sub-bucket of the open (newest) bucket; a divisor of
-    /// `bucket_size`, which is rounded down to a multiple of it.
-    pub tail_size: usize,
-    /// Whether a rewiring re-logs the buckets of the whole subtree below the
+    /// Most nodes in one cell entity before it splits into four (at least 1).
+    pub cell_size: usize,
+    /// Whether a rewiring re-logs the cells of the whole subtree below the
     /// rewired node, so that every node's recorded cost is exact at every
     /// iteration: O(new + rewired + their subtrees) data per iteration, which
-    /// grows with the tree (about 3x the bytes at 10k iterations).
+    /// grows with the tree.
     ///
     /// Without it (the default), an iteration logs O(new + rewired) data: a
-    /// rewired node's descendants in buckets that did not change keep the cost
+    /// rewired node's descendants in cells that did not change keep the cost
     /// they had when last logged (an upper bound of the true cost) until the end
     /// of their tree, when the finished trees' entity takes the tree with its
     /// exact costs. Ids, states, parents and edges are always exact.
@@ -38,144 +65,382 @@ pub struct TreeLayout {
 impl Default for TreeLayout {
     fn default() -> Self {
         TreeLayout {
-            bucket_size: 64,
-            tail_size: 32,
+            cell_size: 64,
             exact_costs: false,
         }
     }
 }
 
 impl TreeLayout {
-    /// The layout as used: a bucket of at least one node, at most 64
-    /// sub-buckets, and the bucket a multiple of the sub-bucket.
+    /// The layout as used: a cell of at least one node.
     pub(crate) fn normalized(self) -> TreeLayout {
-        let bucket = self.bucket_size.max(1);
-        let tail = self.tail_size.clamp(1, bucket).max(bucket.div_ceil(64));
-        let bucket = (bucket / tail).max(1) * tail;
         TreeLayout {
-            bucket_size: bucket,
-            tail_size: tail,
+            cell_size: self.cell_size.max(1),
             exact_costs: self.exact_costs,
         }
     }
+}
 
-    /// Sub-buckets of the open bucket.
-    pub(crate) fn tails(self) -> usize {
-        self.bucket_size / self.tail_size
+/// A cell's quadtree level is at most this: points closer than 1/65536 of
+/// the workspace share a leaf whatever its size.
+const MAX_LEVEL: u8 = 16;
+
+/// The most rows a cell entity's chunk holds: a busy cell's rows go out
+/// when it has this many.
+pub(crate) const MAX_ROWS: usize = 256;
+
+/// The fewest iterations a cell entity's rows wait.
+pub(crate) const MIN_WAIT: u64 = 1024;
+
+/// Iterations a cell entity's rows wait per cell entity of the tree: a
+/// chunk costs about 1 KB of file whatever its rows (and about 6 KB of
+/// memory in Rerun's footer index until the file is finished), and the
+/// quiet cells then send at most one chunk per 64 iterations between them.
+pub(crate) const WAIT_PER_CELL: u64 = 64;
+
+/// The iterations a cell entity's first pending row waits, at most, in a
+/// tree of `cells` cell entities.
+pub(crate) fn wait(cells: usize) -> u64 {
+    MIN_WAIT.max(WAIT_PER_CELL * cells as u64)
+}
+
+/// One cell of the quadtree.
+#[derive(Debug)]
+struct Cell {
+    /// `[x0, y0, x1, y1]`.
+    bounds: [f64; 4],
+    level: u8,
+    /// The first of its four children, once it split.
+    children: Option<u32>,
+    /// Its nodes (a leaf's), in increasing id order.
+    members: Vec<u32>,
+}
+
+impl Cell {
+    /// Which child quadrant `p` falls in.
+    fn quadrant(&self, p: [f64; 2]) -> u32 {
+        let [x0, y0, x1, y1] = self.bounds;
+        let (mx, my) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        u32::from(p[0] >= mx) + 2 * u32::from(p[1] >= my)
     }
 }
 
-/// An entity of the growing tree.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub(crate) enum Slot {
-    /// Closed bucket `b`: ids `b * bucket_size ..`, all of them.
-    Bucket(usize),
-    /// Sub-bucket `j` of the open bucket.
-    Tail(usize),
+/// The quadtree of the growing tree's cells: every node is in the leaf of its
+/// point; a leaf holds at most `capacity` nodes (unless it is at
+/// [`MAX_LEVEL`]). Deterministic: the same insertions give the same cells.
+#[derive(Debug)]
+pub(crate) struct Cells {
+    cells: Vec<Cell>,
+    /// The leaf of each node, by id.
+    cell_of: Vec<u32>,
+    capacity: usize,
 }
 
-/// Which entities of the growing tree to (re)log at the end of an
-/// iteration, into `out` in order, and how many buckets are closed after
-/// it (returned): every bucket that closed since the `closed` buckets logged
-/// so far (its nodes leave the sub-buckets), the closed bucket of every
-/// changed node, and the sub-bucket of every changed node of the open
-/// bucket; each once. `n` is the tree's size, `changed` the ids added or
-/// changed in the iteration (each below `n`; any order, repeats allowed).
-/// A pure function of its arguments (`out` is a reused buffer).
-pub(crate) fn slots_to_log(
-    changed: &[u32],
-    layout: TreeLayout,
-    closed: usize,
-    n: usize,
-    out: &mut Vec<Slot>,
-) -> usize {
-    let k = layout.bucket_size.max(1);
-    let tail = layout.tail_size.max(1);
-    let closed_now = n / k;
-    out.clear();
-    out.extend((closed..closed_now).map(Slot::Bucket));
-    out.extend(changed.iter().map(|&id| {
-        let i = id as usize;
-        let b = i / k;
-        if b < closed_now {
-            Slot::Bucket(b)
-        } else {
-            Slot::Tail((i % k) / tail)
+impl Cells {
+    /// One empty cell over `bounds` (`[x0, y0, x1, y1]`).
+    pub fn new(bounds: [f64; 4], capacity: usize) -> Cells {
+        Cells {
+            cells: vec![Cell {
+                bounds,
+                level: 0,
+                children: None,
+                members: Vec::new(),
+            }],
+            cell_of: Vec::new(),
+            capacity: capacity.max(1),
         }
-    }));
+    }
+
+    /// The leaf holding node `id`.
+    pub fn cell_of(&self, id: u32) -> Option<u32> {
+        self.cell_of.get(id as usize).copied()
+    }
+
+    /// The leaf that a point falls in.
+    fn leaf_at(&self, p: [f64; 2]) -> u32 {
+        let mut c = 0u32;
+        while let Some(first) = self.cells[c as usize].children {
+            c = first + self.cells[c as usize].quadrant(p);
+        }
+        c
+    }
+
+    /// The nodes of cell `c`, in increasing id order.
+    pub fn members(&self, c: u32) -> &[u32] {
+        &self.cells[c as usize].members
+    }
+
+    /// The nodes in cell `c` and every cell below it.
+    pub fn nodes_below(&self, c: u32) -> usize {
+        let mut n = 0;
+        let mut todo = vec![c];
+        while let Some(c) = todo.pop() {
+            n += self.cells[c as usize].members.len();
+            todo.extend(self.children_of(c));
+        }
+        n
+    }
+
+    /// The four quarters of cell `c` once it split (none for a leaf).
+    pub fn children_of(&self, c: u32) -> std::ops::Range<u32> {
+        match self.cells[c as usize].children {
+            Some(first) => first..first + 4,
+            None => 0..0,
+        }
+    }
+
+    /// Whether cell `c` is a leaf (it holds nodes; it has not split).
+    pub fn is_leaf(&self, c: u32) -> bool {
+        self.cells[c as usize].children.is_none()
+    }
+
+    /// Adds node `id` (the next id, in increasing order) at `points[id]`;
+    /// every cell that splits for it is pushed to `split` (its nodes moved
+    /// to its children). `points` holds the points of every node so far.
+    pub fn insert(&mut self, id: u32, points: &[[f64; 2]], split: &mut Vec<u32>) {
+        let Some(&p) = points.get(id as usize) else {
+            return;
+        };
+        let leaf = self.leaf_at(p);
+        if self.cell_of.len() <= id as usize {
+            self.cell_of.resize(id as usize + 1, 0);
+        }
+        self.cell_of[id as usize] = leaf;
+        self.cells[leaf as usize].members.push(id);
+        let mut todo = vec![leaf];
+        while let Some(c) = todo.pop() {
+            let cell = &self.cells[c as usize];
+            if cell.members.len() <= self.capacity || cell.level >= MAX_LEVEL {
+                continue;
+            }
+            let first = self.split(c, points);
+            split.push(c);
+            todo.extend(first..first + 4);
+        }
+    }
+
+    /// Splits leaf `c` into four, moving its nodes; returns the first child.
+    fn split(&mut self, c: u32, points: &[[f64; 2]]) -> u32 {
+        let first = self.cells.len() as u32;
+        let (bounds, level) = {
+            let cell = &self.cells[c as usize];
+            (cell.bounds, cell.level)
+        };
+        let [x0, y0, x1, y1] = bounds;
+        let (mx, my) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        for q in 0..4u32 {
+            let (qx, qy) = (q % 2, q / 2);
+            self.cells.push(Cell {
+                bounds: [
+                    if qx == 0 { x0 } else { mx },
+                    if qy == 0 { y0 } else { my },
+                    if qx == 0 { mx } else { x1 },
+                    if qy == 0 { my } else { y1 },
+                ],
+                level: level + 1,
+                children: None,
+                members: Vec::new(),
+            });
+        }
+        let members = std::mem::take(&mut self.cells[c as usize].members);
+        self.cells[c as usize].children = Some(first);
+        for id in members {
+            let p = points.get(id as usize).copied().unwrap_or([x0, y0]);
+            let child = first + self.cells[c as usize].quadrant(p);
+            self.cells[child as usize].members.push(id);
+            self.cell_of[id as usize] = child;
+        }
+        first
+    }
+}
+
+/// The cells to re-log for the nodes `changed` in an iteration (added or
+/// changed; any order, repeats allowed), given the leaf of each node
+/// (`cell_of`), into `out`: each once, in increasing order. Nodes without a
+/// cell are left out. A pure function of its arguments (`out` is a reused
+/// buffer).
+pub(crate) fn cells_to_log(
+    changed: &[u32],
+    cell_of: impl Fn(u32) -> Option<u32>,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    out.extend(changed.iter().filter_map(|&id| cell_of(id)));
     out.sort_unstable();
     out.dedup();
-    closed_now
+}
+
+/// What a cell entity's row records of a node that changes: (id, parent, cost).
+type Rec = (u32, u32, f64);
+
+/// A row of a cell entity waiting for its window: its row id (taken when
+/// it was logged, so that it sorts as logged among the rows of the same
+/// iteration), its iteration, and the records that changed since the row
+/// before (`full`: all of the entity's records, replacing the ones before).
+#[derive(Debug)]
+struct PendingRow {
+    row: RowId,
+    time: i64,
+    full: bool,
+    changes: Vec<Rec>,
+}
+
+/// What the log keeps of a cell entity (`<S>/world/tree/<k>`).
+#[derive(Debug)]
+struct EntityLog {
+    /// The entity's nodes as of its last sent row (by id).
+    base: Vec<Rec>,
+    /// Rows not sent yet.
+    pending: Vec<PendingRow>,
+    path: EntityPath,
+}
+
+/// A node's data that never changes: where it is, its state and letter.
+#[derive(Clone, Copy, Debug)]
+struct Fixed {
+    point: [f64; 2],
+    state: u32,
+    letter: u32,
 }
 
 /// Nodes per goal-marker entity of the growing tree.
 const GOAL_BUCKET: usize = 64;
 
 /// What the recorder keeps of the growing tree besides the tree itself
-/// (which the planner lends with its events): which nodes changed during
-/// the current iteration, which recorded costs lag, and where the nodes are
-/// logged.
+/// (which the planner lends with its events): every node's fixed data and
+/// cell, which nodes changed since the tree was last logged, which recorded
+/// costs lag, and the rows of the current window.
 #[derive(Debug)]
 pub(crate) struct TreeLog {
     /// Which tree.
     pub phase: Phase,
-    /// Nodes the recorder knows of (ids `0..len`).
-    pub len: usize,
-    /// Nodes rewired in this iteration: their subtrees' costs dropped.
+    layout: TreeLayout,
+    fixed: Vec<Fixed>,
+    points: Vec<[f64; 2]>,
+    cells: Cells,
+    /// The entity of each cell (by cell), while it is a leaf with nodes.
+    entity_of: Vec<Option<u32>>,
+    /// Whether a cell's next row holds all its nodes (a new entity, or an
+    /// entity that a split handed to it).
+    fresh: Vec<bool>,
+    /// The tree's cell entities, by their index `k`.
+    entities: Vec<EntityLog>,
+    /// Nodes rewired since the last log: their subtrees' costs dropped.
     rewired: Vec<u32>,
-    /// Goals whose bucket is logged (later ones are logged with the tree, at
-    /// the iteration's end).
+    /// Goals whose bucket is logged (later ones are logged with the tree).
     goals_logged: usize,
-    /// Nodes changed in this iteration, each once (`dirty_flag`).
+    /// Nodes changed since the last log, each once (`dirty_flag`).
     dirty: Vec<u32>,
     dirty_flag: Vec<bool>,
-    /// Buckets logged as closed so far.
-    closed: usize,
-    /// Whether the open bucket's sub-buckets hold data (need a clear when it closes).
-    tails_live: bool,
+    /// Cells split by the node added last.
+    split: Vec<u32>,
+    /// Entities with pending rows, by the iteration of their first one
+    /// (oldest first; an entry whose entity sent its rows since is stale).
+    waiting: std::collections::VecDeque<(i64, u32)>,
     /// `<S>/world/tree`.
     pub base: EntityPath,
-    bucket_paths: Vec<EntityPath>,
-    tail_paths: Vec<EntityPath>,
-    open_path: EntityPath,
     /// `<S>/world/goals`.
     pub goals_base: EntityPath,
     paths: Entities,
     /// The tree's goals so far: (node, cost).
     pub goals: Vec<(u32, f64)>,
     stack: Vec<u32>,
-    slots: Vec<Slot>,
+    scratch: Vec<u32>,
 }
 
 impl TreeLog {
     /// The log of tree `phase`, in the growing tree's entities of `paths`
     /// (the same for every tree of a run, so that a view's entities do not
-    /// grow with the number of trees).
-    pub fn new(paths: &Entities, phase: Phase, layout: TreeLayout) -> TreeLog {
+    /// grow with the number of trees), over the workspace `bounds`
+    /// (`[x0, y0, x1, y1]`).
+    pub fn new(paths: &Entities, phase: Phase, layout: TreeLayout, bounds: [f64; 4]) -> TreeLog {
         TreeLog {
             phase,
-            len: 0,
+            layout,
+            fixed: Vec::new(),
+            points: Vec::new(),
+            cells: Cells::new(bounds, layout.cell_size),
+            entity_of: Vec::new(),
+            fresh: Vec::new(),
+            entities: Vec::new(),
             rewired: Vec::new(),
             goals_logged: 0,
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
-            closed: 0,
-            tails_live: false,
+            split: Vec::new(),
+            waiting: std::collections::VecDeque::new(),
             base: EntityPath::from(paths.tree.as_str()),
-            bucket_paths: Vec::new(),
-            tail_paths: (0..layout.tails())
-                .map(|j| EntityPath::from(paths.tree_tail(j)))
-                .collect(),
-            open_path: EntityPath::from(paths.tree_open.as_str()),
             goals_base: EntityPath::from(paths.goals.as_str()),
             paths: paths.clone(),
             goals: Vec::new(),
             stack: Vec::new(),
-            slots: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 
-    /// Marks node `id` as changed in this iteration.
+    /// Nodes the log knows of (ids `0..len`).
+    pub fn len(&self) -> usize {
+        self.fixed.len()
+    }
+
+    /// The iteration of the oldest row not sent yet.
+    pub fn oldest_pending(&mut self) -> Option<i64> {
+        while let Some(&(t, k)) = self.waiting.front() {
+            let live = self.entities[k as usize]
+                .pending
+                .first()
+                .is_some_and(|p| p.time == t);
+            if live {
+                return Some(t);
+            }
+            self.waiting.pop_front();
+        }
+        None
+    }
+
+    /// Node `id` joined the tree (ids come in increasing order, from 0).
+    pub fn add(&mut self, id: usize, node: &crate::tree::Node) {
+        if id != self.fixed.len() {
+            return;
+        }
+        let point = [node.point.x, node.point.y];
+        self.fixed.push(Fixed {
+            point,
+            state: node.state as u32,
+            letter: node.letter as u32,
+        });
+        self.points.push(point);
+        self.dirty_flag.push(false);
+        let mut split = std::mem::take(&mut self.split);
+        split.clear();
+        self.cells.insert(id as u32, &self.points, &mut split);
+        self.mark(id as u32);
+        // The nodes of a split cell move to its quarters: the fullest
+        // quarter takes over the cell's entity, the others get entities of
+        // their own as they are logged; each logs all its nodes.
+        for &c in &split {
+            let quarters = self.cells.children_of(c);
+            self.grow_cells(quarters.end as usize);
+            // By the nodes below each quarter: a quarter that split too
+            // hands the entity on (splits come parent first).
+            let heir = quarters
+                .clone()
+                .max_by_key(|&q| (self.cells.nodes_below(q), std::cmp::Reverse(q)));
+            if let Some(heir) = heir {
+                self.entity_of[heir as usize] = self.entity_of[c as usize].take();
+            }
+            for q in quarters {
+                self.fresh[q as usize] = true;
+                for i in 0..self.cells.members(q).len() {
+                    let m = self.cells.members(q)[i];
+                    self.mark(m);
+                }
+            }
+        }
+        self.split = split;
+    }
+
+    /// Marks node `id` as changed.
     pub fn mark(&mut self, id: u32) {
         let i = id as usize;
         if i < self.dirty_flag.len() && !self.dirty_flag[i] {
@@ -190,20 +455,12 @@ impl TreeLog {
         self.rewired.push(id);
     }
 
-    /// Makes room for nodes `0..len`.
-    pub fn grow(&mut self, len: usize) {
-        if len > self.len {
-            self.len = len;
-            self.dirty_flag.resize(len, false);
-        }
-    }
-
-    /// After the iteration's rewires: every node below a rewired one has a
-    /// lower cost now. With exact costs they are all marked now; else each
-    /// keeps its recorded cost until its bucket is logged again (the rewired
-    /// node itself is marked either way).
-    pub fn mark_rewired_subtrees(&mut self, tree: &Tree, exact: bool) {
-        if !exact {
+    /// After the rewires: every node below a rewired one has a lower cost
+    /// now. With exact costs they are all marked now; else each keeps its
+    /// recorded cost until its cell is logged again (the rewired node itself
+    /// is marked either way).
+    fn mark_rewired_subtrees(&mut self, tree: &Tree) {
+        if !self.layout.exact_costs {
             self.rewired.clear();
             return;
         }
@@ -220,78 +477,91 @@ impl TreeLog {
         self.stack = stack;
     }
 
-    /// Logs the changed part of the tree ([`slots_to_log`]): every bucket
-    /// holding a changed node, the buckets that just closed, the clear of the
-    /// open sub-buckets when their bucket closed; and the goal buckets that
-    /// got a goal. Forgets the changes.
-    pub fn flush(
-        &mut self,
-        w: &Writer,
-        cols: Option<&Columns>,
-        props: &[String],
-        layout: TreeLayout,
-        tree: &Tree,
-        stats: &mut RecorderStats,
-    ) {
-        let k = layout.bucket_size;
-        let tail = layout.tail_size;
-        let n = self.len.min(tree.len());
-        let get = |i: usize| tree.nodes().get(i).map(MNode::of);
-        let mut slots = std::mem::take(&mut self.slots);
-        let closed_now = slots_to_log(&self.dirty, layout, self.closed, n, &mut slots);
+    /// Makes room for cells `0..n` in the per-cell vectors.
+    fn grow_cells(&mut self, n: usize) {
+        if self.entity_of.len() < n {
+            self.entity_of.resize(n, None);
+            self.fresh.resize(n, true);
+        }
+    }
+
+    /// Logs the changes since the last log at the current time, `iteration`:
+    /// queues a row for every leaf holding a changed node (its records read
+    /// from `tree`, as it is now; a new entity's row, or the row of a leaf
+    /// that took over a split cell's entity, holds all its nodes), and logs
+    /// the goal buckets that got a goal.
+    pub fn log(&mut self, out: &mut Out<'_>, tree: &Tree, iteration: u64) {
+        let w = out.w;
+        self.mark_rewired_subtrees(tree);
+        let mut cells = std::mem::take(&mut self.scratch);
+        cells_to_log(&self.dirty, |id| self.cells.cell_of(id), &mut cells);
+        let rec = |id: u32| -> Rec {
+            let n = tree.nodes().get(id as usize);
+            (
+                id,
+                n.and_then(|n| n.parent).map_or(NONE, |p| p as u32),
+                n.map_or(0.0, |n| n.cost),
+            )
+        };
+        for &c in &cells {
+            if !self.cells.is_leaf(c) {
+                continue;
+            }
+            self.grow_cells(c as usize + 1);
+            let full = self.fresh[c as usize];
+            self.fresh[c as usize] = false;
+            let changes: Vec<Rec> = self
+                .cells
+                .members(c)
+                .iter()
+                .filter(|&&id| full || self.dirty_flag[id as usize])
+                .map(|&id| rec(id))
+                .collect();
+            let k = match self.entity_of[c as usize] {
+                Some(k) => k,
+                None => {
+                    let k = self.entities.len() as u32;
+                    self.entities.push(EntityLog {
+                        base: Vec::new(),
+                        pending: Vec::new(),
+                        path: EntityPath::from(self.paths.tree_cell(k as usize)),
+                    });
+                    self.entity_of[c as usize] = Some(k);
+                    k
+                }
+            };
+            let e = &mut self.entities[k as usize];
+            if e.pending.is_empty() {
+                self.waiting.push_back((iteration as i64, k));
+            }
+            e.pending.push(PendingRow {
+                row: RowId::new(),
+                time: iteration as i64,
+                full,
+                changes,
+            });
+            if e.pending.len() >= MAX_ROWS {
+                self.send(out, k);
+            }
+        }
+        // The rows that waited long enough.
+        let wait = wait(self.entities.len()) as i64;
+        while let Some(t) = self.oldest_pending() {
+            if iteration as i64 - t < wait {
+                break;
+            }
+            if let Some((_, k)) = self.waiting.pop_front() {
+                self.send(out, k);
+            }
+        }
+        self.scratch = cells;
         for &id in &self.dirty {
             self.dirty_flag[id as usize] = false;
         }
         self.dirty.clear();
-        while self.bucket_paths.len() < closed_now {
-            let b = self.bucket_paths.len();
-            self.bucket_paths
-                .push(EntityPath::from(self.paths.tree_bucket(b)));
-        }
-        for &slot in &slots {
-            let Slot::Bucket(b) = slot else { continue };
-            let (lo, hi) = (b * k, ((b + 1) * k).min(n));
-            let parts: [Part<'_>; 1] = [(&get, lo, hi, None)];
-            log_nodes(
-                w,
-                cols,
-                &self.bucket_paths[b],
-                Layer::Tree.z(),
-                &parts,
-                props,
-                stats,
-            );
-        }
-        if closed_now > self.closed {
-            self.closed = closed_now;
-            if self.tails_live && k > 1 {
-                w.log(&self.open_path, &rerun::Clear::recursive());
-                self.tails_live = false;
-            }
-        }
-        for &slot in &slots {
-            let Slot::Tail(j) = slot else { continue };
-            let lo = closed_now * k + j * tail;
-            let hi = (lo + tail).min(n);
-            if lo >= hi {
-                continue;
-            }
-            let parts: [Part<'_>; 1] = [(&get, lo, hi, None)];
-            log_nodes(
-                w,
-                cols,
-                &self.tail_paths[j],
-                Layer::Tree.z(),
-                &parts,
-                props,
-                stats,
-            );
-            self.tails_live = true;
-        }
-        self.slots = slots;
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         if self.goals_logged < self.goals.len() {
-            let point = |i: usize| tree.nodes().get(i).map(|n| [n.point.x, n.point.y]);
+            let point = |i: usize| self.fixed.get(i).map(|n| n.point);
             for b in self.goals_logged / GOAL_BUCKET..self.goals.len().div_ceil(GOAL_BUCKET) {
                 let goals =
                     &self.goals[b * GOAL_BUCKET..((b + 1) * GOAL_BUCKET).min(self.goals.len())];
@@ -303,31 +573,118 @@ impl TreeLog {
             self.goals_logged = self.goals.len();
         }
     }
+
+    /// Sends every row not sent yet (the end of a tree, of a run, or a
+    /// live viewer's tick).
+    pub fn flush(&mut self, out: &mut Out<'_>) {
+        while let Some((_, k)) = self.waiting.pop_front() {
+            self.send(out, k);
+        }
+    }
+
+    /// Sends entity `k`'s pending rows as one chunk (its nodes as of each
+    /// row, rebuilt from the records).
+    fn send(&mut self, out: &mut Out<'_>, k: u32) {
+        let Some(e) = self.entities.get_mut(k as usize) else {
+            return;
+        };
+        if e.pending.is_empty() {
+            return;
+        }
+        let w = out.w;
+        let path = e.path.clone();
+        let pending = std::mem::take(&mut e.pending);
+        let mut base = std::mem::take(&mut e.base);
+        let timeline = Timeline::new_sequence(TIMELINE);
+        let mut chunk = Chunk::builder(path.clone());
+        let mut n_rows = 0;
+        let mut rows: Vec<NodeRow> = Vec::new();
+        for p in pending {
+            if p.full {
+                base.clear();
+            }
+            for rec in p.changes {
+                match base.binary_search_by_key(&rec.0, |r| r.0) {
+                    Ok(i) => base[i] = rec,
+                    Err(i) => base.insert(i, rec),
+                }
+            }
+            let Some(cols) = out.cols else { continue };
+            rows.clear();
+            rows.extend(base.iter().map(|&(id, parent, cost)| {
+                let f = self.fixed.get(id as usize);
+                let point = f.map_or([0.0; 2], |f| f.point);
+                let from = if parent == NONE {
+                    point
+                } else {
+                    self.fixed.get(parent as usize).map_or(point, |f| f.point)
+                };
+                NodeRow {
+                    id,
+                    from,
+                    node: MNode {
+                        point,
+                        state: f.map_or(0, |f| f.state),
+                        letter: f.map_or(0, |f| f.letter),
+                        parent,
+                        cost,
+                    },
+                    part: 0,
+                }
+            }));
+            match cols.nodes(Layer::Tree.z(), &rows, None, out.props) {
+                Ok(batches) => {
+                    chunk = chunk.with_serialized_batches(
+                        p.row,
+                        TimePoint::default().with(timeline, p.time),
+                        batches,
+                    );
+                    n_rows += 1;
+                    out.stats.node_records += rows.len() as u64;
+                    out.stats.tree_rows += 1;
+                }
+                Err(err) => w.report(format!("{path}: {err}")),
+            }
+        }
+        self.entities[k as usize].base = base;
+        if n_rows > 0 {
+            match chunk.build() {
+                Ok(chunk) => w.rec.send_chunk(chunk),
+                Err(err) => w.report(format!("{path}: {err}")),
+            }
+        }
+    }
 }
 
-/// A finished tree as the recorder keeps it (for the finished-trees entity).
-#[derive(Debug)]
-struct FinishedTree {
-    phase: Phase,
-    nodes: Vec<MNode>,
-    goals: Vec<(u32, f64)>,
+/// Where the tree log's rows go: the writer, the columns (none when Rerun's
+/// datatypes are not the expected ones), the region names, the counters.
+pub(crate) struct Out<'a> {
+    /// The writer.
+    pub w: &'a Writer,
+    /// The columns.
+    pub cols: Option<&'a Columns>,
+    /// The formula's region names (the `label` dictionary).
+    pub props: &'a [String],
+    /// The counters.
+    pub stats: &'a mut RecorderStats,
 }
 
-/// The run's finished trees, drawn together in one entity
-/// (`<S>/world/finished/tree`, their goals `.../finished/goals`), faded and
-/// below the growing tree: a view holds few entities whatever the number of
-/// trees.
+/// The run's finished trees, each in an entity of its own
+/// (`<S>/world/finished/tree/<k>`, logged once, when the tree finishes), and
+/// their goals together (`<S>/world/finished/goals`), faded and below the
+/// growing tree. A view holds one entity per tree the run finished (at most
+/// `max_suffix_trees + 1`), whatever its length.
 #[derive(Debug)]
 pub(crate) struct FinishedTrees {
-    trees: Vec<FinishedTree>,
-    /// Whether `trees` changed since it was last logged (it is logged once
-    /// per iteration, when the time moves on or the run ends).
+    /// The tree of each entity `k`.
+    trees: Vec<Phase>,
+    /// Each finished tree's goal markers: (tree, point, label).
+    goals: Vec<(Phase, [f32; 2], String)>,
+    /// Whether the goals changed since they were last logged (they are
+    /// logged once per iteration, when the time moves on or the run ends).
     pub pending: bool,
-    /// Whether the finished trees' colour is logged.
-    styled: bool,
-    finished: EntityPath,
-    tree: EntityPath,
-    goals: EntityPath,
+    paths: Entities,
+    goals_path: EntityPath,
 }
 
 impl FinishedTrees {
@@ -335,112 +692,101 @@ impl FinishedTrees {
     pub fn new(paths: &Entities) -> FinishedTrees {
         FinishedTrees {
             trees: Vec::new(),
+            goals: Vec::new(),
             pending: false,
-            styled: false,
-            finished: EntityPath::from(paths.finished.as_str()),
-            tree: EntityPath::from(paths.finished_tree.as_str()),
-            goals: EntityPath::from(paths.finished_goals.as_str()),
+            paths: paths.clone(),
+            goals_path: EntityPath::from(paths.finished_goals.as_str()),
         }
     }
 
     /// A finished tree leaves the growing tree's entities and joins the
     /// finished trees: clears the growing tree's entities (for the next
-    /// tree) now, and queues the tree (a copy of `tree`, with exact costs);
-    /// the finished trees' entity is logged by [`FinishedTrees::log`] once,
-    /// when the time moves on.
-    pub fn collapse(&mut self, w: &Writer, t: &TreeLog, tree: &Tree) {
+    /// tree) and logs the tree (`tree` as the planner lends it: exact
+    /// costs) into its own entity, now; its goals join the finished goals,
+    /// logged by [`FinishedTrees::log_goals`] when the time moves on. Send
+    /// the tree log's rows first.
+    pub fn collapse(&mut self, out: &mut Out<'_>, t: &TreeLog, tree: &Tree) {
+        let w = out.w;
         for base in [&t.base, &t.goals_base] {
             w.log(base, &rerun::Clear::recursive());
         }
-        self.trees.push(FinishedTree {
-            phase: t.phase,
-            nodes: tree.nodes().iter().map(MNode::of).collect(),
-            goals: t.goals.clone(),
-        });
-        self.pending = true;
-    }
-
-    /// A resumed tree grows again: it leaves the finished trees (logged when
-    /// the time moves on), and its nodes go back to the growing tree's entities.
-    pub fn uncollapse(&mut self, phase: Phase) {
-        self.trees.retain(|f| f.phase != phase);
-        self.pending = true;
-    }
-
-    /// Logs every finished tree into the finished entities (or clears them),
-    /// at the current time.
-    pub fn log(
-        &mut self,
-        w: &Writer,
-        cols: Option<&Columns>,
-        props: &[String],
-        stats: &mut RecorderStats,
-    ) {
-        self.pending = false;
-        if self.trees.is_empty() {
-            w.log(&self.finished, &rerun::Clear::recursive());
-            return;
-        }
-        let names: Vec<String> = self.trees.iter().map(|f| phase_name(f.phase)).collect();
-        let getters: Vec<_> = self
-            .trees
+        let k = match self.trees.iter().position(|&p| p == t.phase) {
+            Some(k) => k,
+            None => {
+                self.trees.push(t.phase);
+                self.trees.len() - 1
+            }
+        };
+        let path = EntityPath::from(self.paths.finished_tree_of(k));
+        let name = phase_name(t.phase);
+        let rows: Vec<NodeRow> = tree
+            .nodes()
             .iter()
-            .map(|f| move |i: usize| f.nodes.get(i).copied())
-            .collect();
-        let parts: Vec<Part<'_>> = self
-            .trees
-            .iter()
-            .zip(&getters)
-            .zip(&names)
-            .map(|((f, get), name)| {
-                let get: &dyn Fn(usize) -> Option<MNode> = get;
-                (get, 0, f.nodes.len(), Some(name.as_str()))
+            .enumerate()
+            .map(|(i, n)| {
+                let node = MNode::of(n);
+                NodeRow {
+                    id: i as u32,
+                    from: tree
+                        .nodes()
+                        .get(node.parent as usize)
+                        .map_or(node.point, |p| [p.point.x, p.point.y]),
+                    node,
+                    part: 0,
+                }
             })
             .collect();
-        if !self.styled {
-            // Static: the rows of the finished trees hold their data only.
-            self.styled = true;
-            w.log_static(
-                &self.tree,
-                &rerun::LineStrips3D::update_fields().with_colors([palette::FINISHED_TREE]),
-            );
-        }
-        log_nodes(
-            w,
-            cols,
-            &self.tree,
-            Layer::Finished.z(),
-            &parts,
-            props,
-            stats,
+        // Static: the rows of the finished trees hold their data only.
+        w.log_static(
+            &path,
+            &rerun::LineStrips3D::update_fields().with_colors([palette::FINISHED_TREE]),
         );
+        if let Some(c) = out.cols {
+            match c.nodes(
+                Layer::Finished.z(),
+                &rows,
+                Some(&[name.as_str()]),
+                out.props,
+            ) {
+                Ok(batches) => {
+                    w.log_batches(&path, batches);
+                    out.stats.node_records += rows.len() as u64;
+                    out.stats.tree_rows += 1;
+                }
+                Err(e) => w.report(format!("{path}: {e}")),
+            }
+        }
+        let point = |i: usize| tree.nodes().get(i).map(|n| [n.point.x, n.point.y]);
         let (mut pts, mut labels) = (Vec::new(), Vec::new());
-        for (f, name) in self.trees.iter().zip(&names) {
-            let point = |i: usize| f.nodes.get(i).map(|n| n.point);
-            push_goals(&point, &f.goals, Some(name), &mut pts, &mut labels);
-        }
-        w.log(&self.goals, &goal_points(pts, labels, Layer::Finished));
+        push_goals(&point, &t.goals, Some(&name), &mut pts, &mut labels);
+        self.goals.retain(|g| g.0 != t.phase);
+        self.goals
+            .extend(pts.into_iter().zip(labels).map(|(p, l)| (t.phase, p, l)));
+        self.pending = true;
     }
-}
 
-/// Logs the nodes of `parts` to `path` in one row (see [`Columns::nodes`]).
-fn log_nodes(
-    w: &Writer,
-    cols: Option<&Columns>,
-    path: &EntityPath,
-    z: f32,
-    parts: &[Part<'_>],
-    props: &[String],
-    stats: &mut RecorderStats,
-) {
-    let Some(c) = cols else { return };
-    match c.nodes(z, parts, props) {
-        Ok(batches) => {
-            w.log_batches(path, batches);
-            stats.node_records += parts.iter().map(|p| (p.2 - p.1) as u64).sum::<u64>();
-            stats.tree_rows += 1;
+    /// A resumed tree grows again: it leaves the finished trees (its entity
+    /// is cleared now, its goals leave when the time moves on), and its
+    /// nodes go back to the growing tree's entities.
+    pub fn uncollapse(&mut self, w: &Writer, phase: Phase) {
+        if let Some(k) = self.trees.iter().position(|&p| p == phase) {
+            let path = EntityPath::from(self.paths.finished_tree_of(k));
+            w.log(&path, &rerun::Clear::flat());
         }
-        Err(e) => w.report(format!("{path}: {e}")),
+        self.goals.retain(|g| g.0 != phase);
+        self.pending = true;
+    }
+
+    /// Logs the finished trees' goals (or clears them), at the current time.
+    pub fn log_goals(&mut self, w: &Writer) {
+        self.pending = false;
+        if self.goals.is_empty() {
+            w.log(&self.goals_path, &rerun::Clear::flat());
+            return;
+        }
+        let pts: Vec<[f32; 2]> = self.goals.iter().map(|g| g.1).collect();
+        let labels: Vec<String> = self.goals.iter().map(|g| g.2.clone()).collect();
+        w.log(&self.goals_path, &goal_points(pts, labels, Layer::Finished));
     }
 }
 
@@ -473,92 +819,5 @@ fn push_goals(
             Some(p) => format!("{p} goal #{g} (cost {c:.4})"),
             None => format!("goal #{g} (cost {c:.4})"),
         });
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// [`slots_to_log`] into a new vector.
-    fn slots(changed: &[u32], layout: TreeLayout, closed: usize, n: usize) -> (Vec<Slot>, usize) {
-        let mut out = vec![Slot::Tail(99)];
-        let closed = slots_to_log(changed, layout, closed, n, &mut out);
-        (out, closed)
-    }
-
-    fn layout(bucket_size: usize, tail_size: usize) -> TreeLayout {
-        TreeLayout {
-            bucket_size,
-            tail_size,
-            exact_costs: false,
-        }
-        .normalized()
-    }
-
-    #[test]
-    fn layout_is_normalized() {
-        let l = TreeLayout {
-            bucket_size: 100,
-            tail_size: 8,
-            exact_costs: true,
-        }
-        .normalized();
-        assert_eq!(l.bucket_size % l.tail_size, 0);
-        assert_eq!(l.bucket_size, 96);
-        let one = layout(1, 8);
-        assert_eq!((one.bucket_size, one.tail_size), (1, 1));
-        let big = layout(4096, 1);
-        assert!(big.bucket_size / big.tail_size <= 64);
-    }
-
-    #[test]
-    fn a_new_node_logs_its_sub_bucket_only() {
-        let l = layout(8, 2);
-        // Nodes 0..11: bucket 0 closed and logged; #10 is in the open
-        // bucket's second sub-bucket (ids 10, 11).
-        assert_eq!(slots(&[10], l, 1, 11), (vec![Slot::Tail(1)], 1));
-        assert_eq!(slots(&[8], l, 1, 9), (vec![Slot::Tail(0)], 1));
-    }
-
-    #[test]
-    fn a_closing_bucket_is_logged_whole_once() {
-        let l = layout(8, 2);
-        // #15 completes bucket 1: logged as a bucket, no sub-bucket.
-        assert_eq!(slots(&[15], l, 1, 16), (vec![Slot::Bucket(1)], 2));
-        // Several buckets closing at once (a resumed tree) are all logged.
-        let (got, closed) = slots(&[], l, 0, 20);
-        assert_eq!(got, vec![Slot::Bucket(0), Slot::Bucket(1)]);
-        assert_eq!(closed, 2);
-    }
-
-    #[test]
-    fn rewired_nodes_log_their_buckets_each_once() {
-        let l = layout(8, 2);
-        // A new node #20 and rewires of #3, #5 (bucket 0), #9 (bucket 1)
-        // and #17 (open bucket, sub-bucket 0), repeats and any order.
-        let (got, closed) = slots(&[20, 5, 3, 9, 17, 5, 20], l, 2, 21);
-        assert_eq!(
-            got,
-            vec![
-                Slot::Bucket(0),
-                Slot::Bucket(1),
-                Slot::Tail(0),
-                Slot::Tail(2)
-            ]
-        );
-        assert_eq!(closed, 2);
-        // Nothing changed, nothing closed: nothing to log.
-        assert_eq!(slots(&[], l, 2, 21), (vec![], 2));
-    }
-
-    #[test]
-    fn one_entity_per_node() {
-        let l = layout(1, 1);
-        // Every node is a closed bucket of its own as soon as it exists.
-        let (got, closed) = slots(&[4, 2], l, 5, 5);
-        assert_eq!(got, vec![Slot::Bucket(2), Slot::Bucket(4)]);
-        assert_eq!(closed, 5);
-        assert_eq!(slots(&[5], l, 5, 6), (vec![Slot::Bucket(5)], 6));
     }
 }

@@ -468,7 +468,7 @@ impl ObstacleIndex {
             }
         }
         let edges: usize = obstacles.iter().map(|o| o.verts.len()).sum();
-        let grid = CellGrid::new(bb.min, bb.max, 2 * edges);
+        let grid = CellGrid::new(bb.min, bb.max, edges / 8);
         let mut edge_pairs = Vec::with_capacity(3 * edges);
         let mut shape_pairs = Vec::new();
         for (s, o) in obstacles.iter().enumerate() {

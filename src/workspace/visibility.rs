@@ -499,7 +499,7 @@ impl VisibilityGraph {
             trees: Vec::new(),
             cache: Mutex::new(Vec::new()),
         };
-        vg.trees = targets.iter().map(|t| vg.tree(t)).collect();
+        vg.trees = targets.par_iter().map(|t| vg.tree(t)).collect();
         vg
     }
 

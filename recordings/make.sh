@@ -14,3 +14,4 @@ run compare scenarios/patrol.toml --strategies uniform,biased --seed 2 \
 run render recordings/patrol_compare.rrd --strategy biased --png recordings/patrol_biased.png
 run compare scenarios/corridor.toml --strategies uniform,biased --seed 3 \
     --record recordings/corridor_compare.rrd
+run compare scenarios/office.toml --seed 1 --record recordings/office_compare.rrd

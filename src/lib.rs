@@ -6,7 +6,7 @@
 //! - [`util`]: atomic writes and hashes;
 //! - [`ltl`]: formulas, parsing, normal forms, a direct lasso evaluator;
 //! - [`buchi`]: LTL to Büchi translation, pruning, distances, HOA/DOT/JSON;
-//! - [`workspace`]: polygons, labeling, the transition rule, the generator of workspaces;
+//! - [`workspace`]: polygons, the broad phase, labeling, the transition rule, the generator of workspaces, ROS occupancy maps;
 //! - [`problem`]: scenario files, planner parameters, the planning problem and its product distances;
 //! - [`plan`], [`tree`]: plans and plan files; the TL-RRT* tree and its index;
 //! - [`check`], [`optimum`], [`generate`]: the plan checker, the exact optimum, the scenario generator;

@@ -45,6 +45,10 @@ use std::cmp::Ordering;
 /// ([`ShapeIndex`]) for point location and segment contacts.
 const INDEXED: usize = 48;
 
+/// Up to this many obstacle edges in all, queries scan every obstacle (each
+/// box first): as fast as a grid there, and the same answers.
+const SCAN_EDGES: usize = 256;
+
 /// Local state of the segment just before or just after a contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Side {
@@ -440,8 +444,8 @@ pub struct Geometry {
     relevant: Vec<bool>,
     /// Indices of the relevant regions.
     relevant_idx: Vec<usize>,
-    /// The broad phase over the obstacles.
-    index: ObstacleIndex,
+    /// The broad phase over the obstacles (`None`: few enough to scan).
+    index: Option<ObstacleIndex>,
 }
 
 /// A grid over the workspace listing, per cell, the obstacle edges that may
@@ -501,7 +505,8 @@ impl Geometry {
         relevant.resize(ws.regions.len(), false);
         let relevant_idx = (0..ws.regions.len()).filter(|&i| relevant[i]).collect();
         let obstacles: Vec<Shape> = ws.obstacles.iter().map(Shape::new).collect();
-        let index = ObstacleIndex::new(ws, &obstacles);
+        let edges: usize = obstacles.iter().map(|o| o.verts.len()).sum();
+        let index = (edges > SCAN_EDGES).then(|| ObstacleIndex::new(ws, &obstacles));
         Geometry {
             min: ws.min,
             max: ws.max,
@@ -521,9 +526,14 @@ impl Geometry {
     /// Indices of the obstacles whose box may contain a point of the box
     /// `bb` (ascending, without repeats): a superset of those it meets.
     pub(crate) fn obstacles_near(&self, bb: &Aabb) -> Vec<usize> {
+        let Some(index) = &self.index else {
+            return (0..self.obstacles.len())
+                .filter(|&s| self.obstacles[s].aabb.intersects(bb))
+                .collect();
+        };
         let mut out = Vec::new();
-        self.index.grid.box_cells(bb, |c| {
-            out.extend(self.index.shapes.get(c).iter().map(|&s| s as usize));
+        index.grid.box_cells(bb, |c| {
+            out.extend(index.shapes.get(c).iter().map(|&s| s as usize));
         });
         out.sort_unstable();
         out.dedup();
@@ -534,8 +544,14 @@ impl Geometry {
     /// Whether `p` lies in some obstacle's open interior.
     #[inline]
     fn in_obstacle(&self, p: &Point) -> bool {
-        let c = self.index.grid.cell(p);
-        self.index
+        let Some(index) = &self.index else {
+            return self
+                .obstacles
+                .iter()
+                .any(|o| o.locate(p) == Location::Inside);
+        };
+        let c = index.grid.cell(p);
+        index
             .shapes
             .get(c)
             .iter()
@@ -548,8 +564,14 @@ impl Geometry {
     #[inline]
     pub(crate) fn segment_clear(&self, a: &Point, b: &Point) -> bool {
         let seg = Aabb::of_segment(a, b);
-        self.index.grid.segment_cells(a, b, |cell| {
-            for &(s, e) in self.index.edges.get(cell) {
+        let Some(index) = &self.index else {
+            return !self
+                .obstacles
+                .iter()
+                .any(|o| o.segment_hits_interior(a, b, &seg));
+        };
+        index.grid.segment_cells(a, b, |cell| {
+            for &(s, e) in index.edges.get(cell) {
                 let o = &self.obstacles[s as usize];
                 if o.aabb.overlaps_open(&seg) && o.edge_enters(e as usize, a, b, &seg) {
                     return false;
@@ -602,10 +624,18 @@ impl Geometry {
         // An obstacle meets the segment iff `a` is in its interior or one of
         // its edges has a contact with an interior side (see the module docs):
         // the broad phase finds every edge that has a contact at all.
-        if !self.in_bounds(a) || !self.in_bounds(b) || self.in_obstacle(a) {
+        if !self.in_bounds(a) || !self.in_bounds(b) {
             return false;
         }
-        a == b || self.segment_clear(a, b)
+        if self.index.is_none() {
+            // Few obstacles: each one's box, then its contacts.
+            let seg = Aabb::of_segment(a, b);
+            return !self
+                .obstacles
+                .iter()
+                .any(|o| o.segment_hits_interior(a, b, &seg));
+        }
+        !self.in_obstacle(a) && (a == b || self.segment_clear(a, b))
     }
 
     /// Why the move `a -> b` breaks the transition rule of [`segment_ok`](Self::segment_ok),

@@ -1,6 +1,7 @@
-//! The workspace: plain polygon data and pure queries on it, the labeling,
-//! the transition rule, scenario files, the random generator, rasterisation
-//! and the visibility graph.
+//! The workspace: plain polygon data and pure queries on it, the broad phase
+//! that keeps those queries local, the labeling, the transition rule, the
+//! random generator, rasterisation, the visibility graph, and ROS occupancy
+//! maps traced into polygons ([`occupancy`]).
 //!
 //! # Conventions
 //!

@@ -768,4 +768,85 @@ mod tests {
         // Entirely inside.
         assert!(hit((0.4, 0.4), (0.5, 0.5)));
     }
+
+    /// The scan of every obstacle the broad phase replaces (the code before it).
+    fn scan_free(g: &Geometry, a: &Point, b: &Point) -> bool {
+        let seg = Aabb::of_segment(a, b);
+        g.in_bounds(a)
+            && g.in_bounds(b)
+            && !g
+                .obstacles
+                .iter()
+                .any(|o| o.segment_hits_interior(a, b, &seg))
+    }
+
+    /// Many rectangles on a 1/64 lattice (corners, shared edges and
+    /// collinear runs everywhere), a round polygon of many vertices and a
+    /// long comb: the broad phase gives exactly the scan's answers for
+    /// segments and points on and off the lattice.
+    #[test]
+    fn broad_phase_answers_as_the_scan_does() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let q = |k: i32| f64::from(k) / 64.0;
+        for round in 0..6 {
+            let mut obstacles = Vec::new();
+            for _ in 0..120 {
+                let (x, y) = (rng.random_range(0..60), rng.random_range(0..60));
+                let (w, h) = (rng.random_range(1..5), rng.random_range(1..5));
+                obstacles.push(sq(q(x), q(y), q(x + w), q(y + h)));
+            }
+            // A round obstacle of 300 vertices (its own edge grid) and a comb.
+            obstacles.push(Polygon {
+                vertices: (0..300)
+                    .map(|k| {
+                        let t = std::f64::consts::TAU * f64::from(k) / 300.0;
+                        Point::new(0.5 + 0.2 * t.cos(), 0.5 + 0.2 * t.sin())
+                    })
+                    .collect(),
+            });
+            let mut comb = vec![Point::new(q(2), q(2)), Point::new(q(62), q(2))];
+            for k in (0..30).rev() {
+                comb.push(Point::new(q(2 * k + 2), q(6)));
+                comb.push(Point::new(q(2 * k + 1), q(6)));
+                comb.push(Point::new(q(2 * k + 1), q(3)));
+                comb.push(Point::new(q(2 * k), q(3)));
+            }
+            comb.pop();
+            comb.pop();
+            comb.push(Point::new(q(2), q(6)));
+            obstacles.push(Polygon { vertices: comb });
+            let ws = Workspace {
+                min: Point::new(0.0, 0.0),
+                max: Point::new(1.0, 1.0),
+                start: Point::new(0.0, 0.0),
+                obstacles,
+                regions: Vec::new(),
+            };
+            let g = Geometry::new(&ws, Vec::new());
+            assert!(g.index.is_some(), "round {round}: indexed");
+            for _ in 0..4000 {
+                let mut pt = || {
+                    if rng.random_bool(0.7) {
+                        Point::new(q(rng.random_range(0..=64)), q(rng.random_range(0..=64)))
+                    } else {
+                        Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0))
+                    }
+                };
+                let (a, b) = (pt(), pt());
+                let b = match rng.random_range(0..4) {
+                    0 => Point::new(b.x, a.y),
+                    1 => Point::new(a.x, b.y),
+                    _ => b,
+                };
+                assert_eq!(g.segment_free(&a, &b), scan_free(&g, &a, &b), "{a} -> {b}");
+                let free = g.in_bounds(&a)
+                    && g.obstacles
+                        .iter()
+                        .all(|o| locate(&o.verts, &a) != Location::Inside);
+                assert_eq!(g.is_free(&a), free, "{a}");
+                assert_eq!(ws.is_free(&a), free, "{a}");
+            }
+        }
+    }
 }

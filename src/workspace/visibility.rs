@@ -18,9 +18,13 @@
 //! leaves a convex free wedge there), and that corner's wedge then lies
 //! between the path's two segments, on one side of each segment's line.
 //! So every segment of a shortest path between two of its turns is an edge,
-//! and the distances to a target are those of the full graph of visible
-//! pairs (which the graph was before: same nodes, same weights, the same
-//! shortest paths; only sums of equal real length may round differently).
+//! and a node a shortest path turns at has the distance to the target it has
+//! in the full graph of visible pairs (which the graph was before: same
+//! nodes, same weights; only sums of equal real length may round
+//! differently). A node's distance as a path's *start* can be longer (its
+//! first edge need not be tangent there), but the first node of a shortest
+//! path from a point is a turn of that path, so the same node is chosen
+//! (checked against the full graph in this module's tests).
 //! Candidate pairs are tested in that order, cheapest first: tangency by
 //! orientation signs, then visibility through the geometry's broad phase.
 //!
@@ -799,5 +803,107 @@ impl VisibilityGraph {
     /// Length of a polyline.
     pub fn path_length(path: &[Point]) -> f64 {
         path.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workspace::Polygon;
+    use rand::{Rng, SeedableRng};
+
+    /// Random rectangles on a lattice (collinear corners everywhere), more
+    /// than [`SCAN`] nodes: the tangent graph's distances are those of the
+    /// full graph of visible pairs (Dijkstra by brute force), and the grid
+    /// search of `next_waypoint` picks the node the scan of every node picks.
+    #[test]
+    fn tangent_graph_and_grid_search_agree_with_brute_force() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let q = |k: i32| f64::from(k) / 40.0;
+        for _ in 0..3 {
+            let mut obstacles = Vec::new();
+            for _ in 0..90 {
+                let (x, y) = (rng.random_range(1..38), rng.random_range(1..38));
+                let (w, h) = (rng.random_range(1..3), rng.random_range(1..3));
+                obstacles.push(Polygon::rectangle(
+                    Point::new(q(x), q(y)),
+                    Point::new(q(x + w), q(y + h)),
+                ));
+            }
+            let ws = Workspace {
+                min: Point::new(0.0, 0.0),
+                max: Point::new(1.0, 1.0),
+                start: Point::new(0.0, 0.0),
+                obstacles,
+                regions: Vec::new(),
+            };
+            let target = loop {
+                let t = Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+                if ws.is_free(&t) {
+                    break t;
+                }
+            };
+            let vg = VisibilityGraph::with_targets(&ws, &[target]);
+            let n = vg.points.len();
+            assert!(n > SCAN, "{n} nodes");
+            // Brute force: every visible pair, Dijkstra by scanning.
+            let g = &vg.geometry;
+            let mut dist: Vec<f64> = (0..n)
+                .map(|i| {
+                    if g.segment_free(&vg.points[i], &target) {
+                        (target - vg.points[i]).norm()
+                    } else {
+                        f64::INFINITY
+                    }
+                })
+                .collect();
+            let mut done = vec![false; n];
+            loop {
+                let Some(u) = (0..n)
+                    .filter(|&i| !done[i] && dist[i].is_finite())
+                    .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+                else {
+                    break;
+                };
+                done[u] = true;
+                for v in 0..n {
+                    if !done[v] && g.segment_free(&vg.points[u], &vg.points[v]) {
+                        let c = dist[u] + (vg.points[v] - vg.points[u]).norm();
+                        if c < dist[v] {
+                            dist[v] = c;
+                        }
+                    }
+                }
+            }
+            // A node's distance in the tangent graph is never shorter (the
+            // first edge from it must be tangent there too, which only the
+            // nodes a shortest path turns at need).
+            let tree = &vg.trees[0];
+            for i in 0..n {
+                assert!(tree.dist[i] >= dist[i] * (1.0 - 1e-12), "node {i}");
+            }
+            let full = Tree {
+                target,
+                dist,
+                next: vec![None; n],
+            };
+            let mut checked = 0;
+            while checked < 300 {
+                let from = Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+                if !ws.is_free(&from) || g.segment_free(&from, &target) {
+                    continue;
+                }
+                checked += 1;
+                let (a, b) = (vg.first_node(tree, &from), vg.first_node_scan(&full, &from));
+                assert_eq!(
+                    a,
+                    vg.first_node_scan(tree, &from),
+                    "grid search vs scan, {from}"
+                );
+                // The first node of a shortest path is where it turns: its
+                // distance is exact, so the tangent graph picks it too.
+                assert_eq!(a, b, "tangent graph vs all pairs, {from}");
+            }
+        }
     }
 }

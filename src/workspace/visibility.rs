@@ -858,13 +858,10 @@ mod tests {
                 })
                 .collect();
             let mut done = vec![false; n];
-            loop {
-                let Some(u) = (0..n)
-                    .filter(|&i| !done[i] && dist[i].is_finite())
-                    .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
-                else {
-                    break;
-                };
+            while let Some(u) = (0..n)
+                .filter(|&i| !done[i] && dist[i].is_finite())
+                .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))
+            {
                 done[u] = true;
                 for v in 0..n {
                     if !done[v] && g.segment_free(&vg.points[u], &vg.points[v]) {
@@ -879,8 +876,8 @@ mod tests {
             // first edge from it must be tangent there too, which only the
             // nodes a shortest path turns at need).
             let tree = &vg.trees[0];
-            for i in 0..n {
-                assert!(tree.dist[i] >= dist[i] * (1.0 - 1e-12), "node {i}");
+            for (i, (a, b)) in tree.dist.iter().zip(&dist).enumerate() {
+                assert!(*a >= b * (1.0 - 1e-12), "node {i}");
             }
             let full = Tree {
                 target,

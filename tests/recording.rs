@@ -1705,14 +1705,14 @@ fn shipped(path: &str) -> std::path::PathBuf {
 
 /// The documented bound on what one strategy's workspace view holds
 /// (`recordings/README.md`, "Entities per view"), in (entity, visualizer)
-/// pairs, as the viewer counts them: at most 13 for the workspace, the
-/// iteration's markers, the plans, the heatmap and the finished trees (one
-/// entity for all of them, one for their goals), plus the growing tree's
-/// entities, shared by every tree of the run: ceil(n / 64) closed buckets
-/// and 2 sub-buckets of the open one for the largest tree's n nodes, and
-/// ceil(g / 64) goal buckets for its g goals.
-fn entity_bound(nodes: usize, goals: usize) -> usize {
-    13 + nodes.div_ceil(64) + 2 + goals.div_ceil(64)
+/// pairs, as the viewer counts them: at most 12 for the workspace, the
+/// iteration's markers, the plans, the heatmap and the finished trees' goals;
+/// one entity per finished tree (each logged once, when it finishes); and the
+/// growing tree's entities, shared by every tree of the run: at most
+/// 4 ceil(n / 64) quadtree cells for the largest tree's n nodes (a cell of 64
+/// nodes splits in four), and ceil(g / 64) goal buckets for its g goals.
+fn entity_bound(trees: usize, nodes: usize, goals: usize) -> usize {
+    12 + trees + 4 * nodes.div_ceil(64) + goals.div_ceil(64)
 }
 
 /// What the hover card needs to show a tree node's data without a click: at
@@ -1788,10 +1788,10 @@ fn a_view_draws_in_3d_and_holds_few_entities_whatever_the_number_of_trees() {
                 eprintln!(
                     "{file} {s}: {} pairs, bound {}",
                     held.len(),
-                    entity_bound(nodes, goals)
+                    entity_bound(phases.len(), nodes, goals)
                 );
             }
-            let bound = entity_bound(nodes, goals);
+            let bound = entity_bound(phases.len(), nodes, goals);
             assert!(
                 held.len() <= bound,
                 "{file} {s}: {} pairs > {bound} ({} trees, largest {nodes} nodes): {held:#?}",
@@ -1920,7 +1920,13 @@ fn the_palette_is_used_consistently() {
                 [pal::PLAN_PREFIX, pal::PLAN_SUFFIX],
                 "{file} {s} plan"
             );
-            let finished = colored_labels(&r, &e.finished_tree, "LineStrips3D", at);
+            // Each finished tree is an entity of its own, in one colour.
+            let finished: Vec<([u8; 4], String)> = r
+                .entity_paths()
+                .into_iter()
+                .filter(|p| e.is_finished_tree_entity(p))
+                .flat_map(|p| colored_labels(&r, &p, "LineStrips3D", at))
+                .collect();
             assert!(
                 !finished.is_empty() && finished.iter().all(|(c, _)| *c == pal::FINISHED_TREE),
                 "{file} {s}: finished trees {finished:?}"

@@ -1,7 +1,8 @@
 //! The tree log: how the growing tree is split into entities, which of them
 //! an iteration re-logs, how their rows reach the file, the growing tree's
-//! goals, and the finished trees (one entity for all of them, which a tree
-//! joins when it finishes and leaves when it resumes).
+//! goals, and the finished trees (each logged once, when it finishes, in an
+//! entity of its own, `<S>/world/finished/tree/<k>`, cleared if it
+//! resumes).
 //!
 //! # Cells
 //!

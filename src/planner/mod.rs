@@ -106,11 +106,26 @@ pub struct Outcome {
     pub stats: PlanStats,
 }
 
+/// Whether a near node's segment to the new point is free: checked lazily,
+/// when the node could be a cheaper parent or be rewired more cheaply
+/// (the answer cannot change anything otherwise).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Validity {
+    Unknown,
+    Free,
+    Blocked,
+}
+
 /// Scratch buffers reused across iterations (no allocation in the hot loop).
 #[derive(Default)]
 struct Scratch {
+    /// The near nodes and their distances, in the spatial index's order.
     near: Vec<(NodeId, f64)>,
-    valid: Vec<bool>,
+    /// Per near node: whether its segment to the new point is free, checked
+    /// only when the answer can matter ([`Validity`]).
+    valid: Vec<Validity>,
+    /// Rewiring candidates (indexes into `near`), in id order.
+    rewire: Vec<usize>,
     /// Per state: the cheapest cost and parent found for a node at the new point.
     best: Vec<Option<(f64, NodeId)>>,
     /// Per state: reached by re-reading the new point's label from this
@@ -823,36 +838,58 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let radius = problem.near_radius(run.tree.len());
         let mut s = std::mem::take(&mut self.scratch);
         run.tree.near(&x_new, radius, &mut s.near);
-        if s.near.binary_search_by_key(&nearest, |n| n.0).is_err() {
+        if !s.near.iter().any(|n| n.0 == nearest) {
             let d = (run.tree.node(nearest).point - x_new).norm();
-            let pos = s.near.partition_point(|n| n.0 < nearest);
-            s.near.insert(pos, (nearest, d));
+            s.near.push((nearest, d));
         }
-        // Candidate parents: valid segments, cheapest per reachable state.
         s.valid.clear();
-        s.best.clear();
-        s.best.resize(aut.num_states(), None);
+        s.valid.resize(s.near.len(), Validity::Unknown);
         // The automaton copies of one point are consecutive ids (one
-        // extension adds them), so one remembered segment check serves them all.
+        // extension adds them) and neighbours in the index, so one
+        // remembered segment check serves them all.
         let mut last: Option<(Point, bool)> = None;
-        for &(id, d) in &s.near {
-            let n = run.tree.node(id);
+        let mut free = |k: usize, s: &mut Scratch, tree: &Tree| -> bool {
+            match s.valid[k] {
+                Validity::Free => return true,
+                Validity::Blocked => return false,
+                Validity::Unknown => {}
+            }
+            let (id, d) = s.near[k];
+            let p = tree.node(id).point;
             let ok = d > 0.0
                 && match last {
-                    Some((p, ok)) if p == n.point => ok,
+                    Some((q, ok)) if q.x == p.x && q.y == p.y => ok,
                     _ => {
-                        let ok = problem.segment_ok(&n.point, &x_new);
-                        last = Some((n.point, ok));
+                        let ok = problem.segment_ok(&p, &x_new);
+                        last = Some((p, ok));
                         ok
                     }
                 };
-            s.valid.push(ok);
-            if !ok {
+            s.valid[k] = if ok {
+                Validity::Free
+            } else {
+                Validity::Blocked
+            };
+            ok
+        };
+        // Candidate parents: valid segments, the cheapest per reachable
+        // state (ties: the lower id, whatever the order of the near nodes).
+        // A segment is checked only for a node that would improve some state.
+        s.best.clear();
+        s.best.resize(aut.num_states(), None);
+        for k in 0..s.near.len() {
+            let (id, d) = s.near[k];
+            let n = run.tree.node(id);
+            let c = n.cost + d;
+            let better = |b: Option<(f64, NodeId)>| {
+                b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
+            };
+            let succ = aut.successors(n.state, n.letter);
+            if d <= 0.0 || !succ.iter().any(|&q| better(s.best[q])) || !free(k, &mut s, &run.tree) {
                 continue;
             }
-            for &q in aut.successors(n.state, n.letter) {
-                let c = n.cost + d;
-                if s.best[q].is_none_or(|(bc, _)| c < bc) {
+            for &q in succ {
+                if better(s.best[q]) {
                     s.best[q] = Some((c, id));
                 }
             }
@@ -860,7 +897,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         self.add_closed(run, x_new, letter, &mut s, None);
         if s.added.is_empty() {
             let near = s.near.len();
-            let valid = s.valid.iter().filter(|&&v| v).count();
+            let valid = (0..near).filter(|&k| free(k, &mut s, &run.tree)).count();
             let x_near = run.tree.node(nearest).point;
             let outcome = if valid > 0 {
                 Extension::NoTransition { valid }
@@ -876,39 +913,58 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             return outcome;
         }
         let mut rewired = 0;
-        // Rewire the near nodes through the new ones where that is cheaper.
-        for &new_id in &s.added {
-            let q_new = run.tree.node(new_id).state;
+        // Rewire the near nodes through the new ones where that is cheaper,
+        // in id order. Costs only drop while rewiring, so a node that is not
+        // cheaper through a new node before the loop is not during it: the
+        // candidates are found first (no segment check), then settled.
+        for a in 0..s.added.len() {
+            let new_id = s.added[a];
+            let (q_new, new_cost) = {
+                let n = run.tree.node(new_id);
+                (n.state, n.cost)
+            };
+            let cheaper = |n: &crate::tree::Node, d: f64| {
+                let c = new_cost + d;
+                n.parent.is_some()
+                    // A relative margin: rounding drift must never make a
+                    // node its own ancestor's parent.
+                    && c < n.cost - 1e-9 * (1.0 + n.cost.abs())
+                    && aut.has_transition(q_new, letter, n.state)
+            };
+            s.rewire.clear();
             for (k, &(id, d)) in s.near.iter().enumerate() {
-                if !s.valid[k] {
-                    continue;
+                if s.valid[k] != Validity::Blocked && cheaper(run.tree.node(id), d) {
+                    s.rewire.push(k);
                 }
+            }
+            let near = &s.near;
+            s.rewire.sort_unstable_by_key(|&k| near[k].0);
+            for r in 0..s.rewire.len() {
+                let k = s.rewire[r];
+                let (id, d) = s.near[k];
                 let n = run.tree.node(id);
                 let (old_cost, old_parent) = (n.cost, n.parent);
                 let Some(old_parent) = old_parent else {
                     continue;
                 };
-                let c = run.tree.node(new_id).cost + d;
-                // A relative margin: rounding drift must never make a node
-                // its own ancestor's parent.
-                if c < old_cost - 1e-9 * (1.0 + old_cost.abs())
-                    && aut.has_transition(q_new, letter, n.state)
-                {
-                    run.rewire(id, new_id, c);
-                    rewired += 1;
-                    let point = |n: NodeId| run.tree.node(n).point;
-                    let flow = self.observer.rewired(&Rewired {
-                        phase: run.phase,
-                        iteration: self.iteration,
-                        node: id,
-                        old_parent,
-                        new_parent: new_id,
-                        new_cost: c,
-                        old_cost,
-                        points: [point(id), point(old_parent), point(new_id)],
-                    });
-                    note(&mut self.halt, flow);
+                if !cheaper(n, d) || !free(k, &mut s, &run.tree) {
+                    continue;
                 }
+                let c = new_cost + d;
+                run.rewire(id, new_id, c);
+                rewired += 1;
+                let point = |n: NodeId| run.tree.node(n).point;
+                let flow = self.observer.rewired(&Rewired {
+                    phase: run.phase,
+                    iteration: self.iteration,
+                    node: id,
+                    old_parent,
+                    new_parent: new_id,
+                    new_cost: c,
+                    old_cost,
+                    points: [point(id), point(old_parent), point(new_id)],
+                });
+                note(&mut self.halt, flow);
             }
         }
         self.goals_among(run, &s.added, started);

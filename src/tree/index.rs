@@ -113,7 +113,9 @@ impl GridIndex {
         best.map(|(_, id)| id)
     }
 
-    /// Calls `f(id, distance)` for every point within `radius` of `q` (inclusive), in id order.
+    /// Every point within `radius` of `q` (inclusive) with its distance, into
+    /// `out`, in the index's order (cell by cell, by id within a cell): a
+    /// caller that needs id order sorts what it keeps.
     pub fn within(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64)>) {
         out.clear();
         let r2 = radius * radius;
@@ -130,7 +132,6 @@ impl GridIndex {
                 }
             }
         }
-        out.sort_unstable_by_key(|&(id, _)| id);
     }
 }
 
@@ -170,7 +171,8 @@ mod tests {
             if i % 50 == 0 {
                 let r = rng.random_range(0.0..0.4);
                 g.within(&q, r, &mut out);
-                let ids: Vec<usize> = out.iter().map(|x| x.0).collect();
+                let mut ids: Vec<usize> = out.iter().map(|x| x.0).collect();
+                ids.sort_unstable();
                 let want: Vec<usize> = (0..pts.len())
                     .filter(|&k| (pts[k] - q).norm() <= r)
                     .collect();

@@ -109,7 +109,8 @@ impl Tree {
         self.index.nearest(p).unwrap_or(0)
     }
 
-    /// Nodes within `radius` of `p`, with their distances, by id.
+    /// Nodes within `radius` of `p`, with their distances, in the spatial
+    /// index's order (not by id; see [`GridIndex::within`]).
     pub fn near(&self, p: &Point, radius: f64, out: &mut Vec<(NodeId, f64)>) {
         self.index.within(p, radius, out)
     }

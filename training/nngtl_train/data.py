@@ -89,6 +89,10 @@ class DatasetArrays:
     seed: np.ndarray  # uint64 [N]
     expert_cost: np.ndarray  # float32 [N]
     shard_files: list = field(default_factory=list)
+    # PathNet's training target (uint8, value * 255) and its kind
+    # (`labels.LABELS`); None: the path mask itself.
+    label: np.ndarray | None = None
+    label_kind: str = "path"
 
     def __len__(self) -> int:
         return int(self.map.shape[0])
@@ -256,9 +260,11 @@ class NngtlDataset(torch.utils.data.Dataset):
         k = self.transform_of(i)
         m = dihedral(d.map[j], k).astype(np.float32)
         p = dihedral(d.path[j], k).astype(np.float32)
+        y = p if d.label is None else dihedral(d.label[j], k).astype(np.float32) / 255.0
         return {
             "map": torch.from_numpy(m),
             "path": torch.from_numpy(p),
+            "label": torch.from_numpy(y),
             "node_feat": torch.from_numpy(np.ascontiguousarray(d.node_feat[j], dtype=np.float32)),
             "adj": torch.from_numpy(d.adj[j].astype(np.float32)),
             "node_mask": torch.from_numpy(d.node_mask[j].astype(np.float32)),
@@ -269,17 +275,32 @@ class NngtlDataset(torch.utils.data.Dataset):
         }
 
 
+def attach_label(data: DatasetArrays, kind: str) -> DatasetArrays:
+    """Computes PathNet's training target `kind` (`labels.LABELS`) for every
+    instance and keeps it in `data` (served as the samples' `label`)."""
+    from . import labels as L
+
+    data.label = L.label_u8(kind, data.map, data.path)
+    data.label_kind = kind
+    return data
+
+
 def state_node_mask(node_feat: torch.Tensor, states: int) -> torch.Tensor:
     """[B, S] mask of the real automaton-state nodes among the first S nodes."""
     return node_feat[:, :states, 10]
 
 
 def positive_fraction(data: DatasetArrays, indices) -> float:
-    """Share of label-1 cells among all cells of the given instances' path masks."""
+    """Share of label-1 cells among all cells of the given instances' path
+    masks (with a soft label: its mean value)."""
     idx = np.asarray(indices, dtype=np.int64)
     if len(idx) == 0:
         return 0.0
     total = 0
     for start in range(0, len(idx), 256):
-        total += int(np.count_nonzero(data.path[idx[start:start + 256]]))
+        chunk = idx[start:start + 256]
+        if data.label is None:
+            total += int(np.count_nonzero(data.path[chunk]))
+        else:
+            total += float(data.label[chunk].astype(np.float64).sum()) / 255.0
     return total / float(len(idx) * data.path.shape[1] * data.path.shape[2])

@@ -20,6 +20,7 @@ import numpy as np
 import torch
 
 from . import data as D
+from . import labels as L
 from . import metrics as M
 from . import models as NN
 from .export import INPUT_NAMES
@@ -35,7 +36,7 @@ def evaluate(data: D.DatasetArrays, indices, state_fn, path_fn, batch: int = 16)
     """state_fn / path_fn map (map, node_feat, adj, node_mask) float32 numpy batches
     to numpy outputs ([B, NMAX] probabilities, [B, G, G] probabilities)."""
     S = data.maxima.states
-    probs, labels, nstates, parts = [], [], [], []
+    probs, labels, nstates, trivial, parts, mass = [], [], [], [], [], []
     t0 = time.perf_counter()
     for b in batches(data, indices, batch):
         x = tuple(b[k].numpy() for k in INPUT_NAMES)
@@ -43,17 +44,24 @@ def evaluate(data: D.DatasetArrays, indices, state_fn, path_fn, batch: int = 16)
             probs.append(np.asarray(state_fn(*x))[:, :S])
             labels.append(b["state_label"].numpy())
             nstates.append(b["num_states"].numpy())
+            # Initial (column 0) and feasible accepting (column 1) states.
+            nf = b["node_feat"].numpy()[:, :S]
+            trivial.append((nf[:, :, 0] > 0) | (nf[:, :, 1] > 0))
         if path_fn is not None:
             heat = np.asarray(path_fn(*x))
-            parts.append(M.path_metrics(heat, b["path"].numpy(), x[0][:, 0]))
+            path = b["path"].numpy()
+            parts.append(M.path_metrics(heat, path, x[0][:, 0]))
+            heats = {"pathnet": heat, "hand_prior": L.hand_prior(x[0]), "target_label": L.target_label(x[0], path)}
+            mass.append(M.mass_metrics(heats, path, L.visited_regions(x[0], path), x[0][:, 0]))
     out = {"held_out_instances": int(len(indices)), "seconds": time.perf_counter() - t0}
     if state_fn is not None:
         out["statenet"] = (
-            M.state_metrics(np.concatenate(probs), np.concatenate(labels), np.concatenate(nstates))
+            M.state_metrics(np.concatenate(probs), np.concatenate(labels), np.concatenate(nstates),
+                            np.concatenate(trivial))
             if probs else {}
         )
     if path_fn is not None:
-        out["pathnet"] = M.summarise_path(parts) if parts else {}
+        out["pathnet"] = {**M.summarise_path(parts), **M.summarise_mass(mass)} if parts else {}
     return out
 
 

@@ -24,6 +24,7 @@ import torch.nn.functional as F
 from . import data as D
 from . import evaluate as E
 from . import export as X
+from . import labels as L
 from . import models as NN
 
 # Defaults sized for ~5,000 instances on two free CPU cores (README "Timing"):
@@ -98,7 +99,7 @@ def make_path_loss(kind: str, pos_weight: float, gamma: float = 2.0):
     def loss(model, b: dict, states: int) -> torch.Tensor:
         nonlocal pw
         logits = model.logits(*inputs(b))
-        y = b["path"]
+        y = b["label"]
         if kind == "focal":
             bce = F.binary_cross_entropy_with_logits(logits, y, reduction="none")
             p = torch.sigmoid(logits)
@@ -113,9 +114,13 @@ def make_path_loss(kind: str, pos_weight: float, gamma: float = 2.0):
     return loss
 
 
-def choose_path_loss(requested: str, pos_frac: float) -> tuple[str, float, str]:
-    """(kind, pos_weight, reason). 'auto' decides from the measured positive share."""
+def choose_path_loss(requested: str, pos_frac: float, label: str = "path") -> tuple[str, float, str]:
+    """(kind, pos_weight, reason). 'auto' decides from the label and the measured positive share."""
     odds = (1 - pos_frac) / pos_frac if pos_frac > 0 else 1.0
+    if requested == "auto" and label != "path":
+        return "bce", 1.0, (
+            f"soft {label} label (mean value {pos_frac:.4f}, floor included): plain BCE, whose minimiser is "
+            "the target itself, so the heatmap estimates the label rather than a reweighted version of it")
     if requested == "auto":
         if pos_frac >= POS_FRACTION_FOR_PLAIN_BCE:
             return "bce", 1.0, (
@@ -239,6 +244,13 @@ def parse_args(argv=None):
     ap.add_argument("--lr-path", type=float, default=1e-3, help="PathNet Adam learning rate (default %(default)s)")
     ap.add_argument("--path-loss", choices=["auto", "bce", "weighted", "focal"], default="auto",
                     help="auto: weighted BCE (pos_weight sqrt(neg/pos)) when under 10%% of the mask cells are positive")
+    ap.add_argument("--label", choices=list(L.LABELS), default="target",
+                    help="PathNet's training target: target = blobs on the regions the optimal prefix visits "
+                         "plus a faint corridor along it (labels.py), path = the rasterised optimal prefix "
+                         "(default %(default)s)")
+    ap.add_argument("--statenet", metavar="CKPT",
+                    help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
+                         "instead of training one")
     ap.add_argument("--no-init-from-statenet", action="store_true",
                     help="do not copy StateNet attention layers into PathNet's graph encoder")
     ap.add_argument("--log-every", type=int, default=50, help="progress line every N batches (0 = off)")
@@ -262,28 +274,45 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     data = D.load_dataset(args.data)
     train_idx, held_idx = D.split_indices(len(data))
+    t1 = time.perf_counter()
+    D.attach_label(data, args.label)
+    log(f"pathnet label: {args.label} ({time.perf_counter() - t1:.1f}s)")
     log(f"data: {len(data)} instances from {args.data} ({len(data.shard_files)} shards, "
         f"maxima {data.maxima.as_dict()}), train {len(train_idx)} / held-out {len(held_idx)} "
         f"(last {len(held_idx)} by index), loaded in {time.perf_counter() - t0:.1f}s; device {device}")
 
     # ---- StateNet
     torch.manual_seed(args.seed)
-    state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
-    log(f"statenet: {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, batch {args.batch}")
-    t0 = time.perf_counter()
-    hist_state = run_epochs("statenet", state, state_loss, data, train_idx, held_idx, args.epochs_state,
-                            args.batch, args.lr_state, args.seed, device, args.log_every)
-    wall_state = time.perf_counter() - t0
-    torch.save(checkpoint(state, "statenet", data, args, {"epochs": args.epochs_state}),
-               os.path.join(args.out, "statenet.pt"))
-    export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
+    reused = None
+    if args.statenet:
+        state, ck = E.load_checkpoint(args.statenet)
+        state = state.to(device)
+        reused = {"from": os.path.abspath(args.statenet), "data_manifest_sha256": ck.get("data_manifest_sha256"),
+                  "data_count": ck.get("data_count"), "epochs": ck.get("epochs")}
+        log(f"statenet: reused from {args.statenet} ({NN.count_parameters(state)} parameters, "
+            f"trained on {ck.get('data_count')} instances)")
+        hist_state, wall_state = [], 0.0
+        out_pt = os.path.join(args.out, "statenet.pt")
+        if os.path.abspath(args.statenet) != os.path.abspath(out_pt):
+            torch.save(ck, out_pt)
+        export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
+    else:
+        state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
+        log(f"statenet: {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, batch {args.batch}")
+        t0 = time.perf_counter()
+        hist_state = run_epochs("statenet", state, state_loss, data, train_idx, held_idx, args.epochs_state,
+                                args.batch, args.lr_state, args.seed, device, args.log_every)
+        wall_state = time.perf_counter() - t0
+        torch.save(checkpoint(state, "statenet", data, args, {"epochs": args.epochs_state}),
+                   os.path.join(args.out, "statenet.pt"))
+        export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
 
     # ---- PathNet
     torch.manual_seed(args.seed + 1)
     path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
     copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
     pos_frac = D.positive_fraction(data, train_idx)
-    loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac)
+    loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac, args.label)
     log(f"pathnet: {NN.count_parameters(path)} parameters, {args.epochs_path} epochs, batch {args.batch}; "
         f"graph layers initialised from StateNet: {copied or 'none'}; loss {loss_kind} "
         f"(pos_weight {pos_weight:.2f}): {reason}")
@@ -292,7 +321,8 @@ def main(argv=None) -> int:
                            args.epochs_path, args.batch, args.lr_path, args.seed, device, args.log_every)
     wall_path = time.perf_counter() - t0
     torch.save(checkpoint(path, "pathnet", data, args,
-                          {"epochs": args.epochs_path, "loss": loss_kind, "pos_weight": pos_weight}),
+                          {"epochs": args.epochs_path, "loss": loss_kind, "pos_weight": pos_weight,
+                           "label": args.label}),
                os.path.join(args.out, "pathnet.pt"))
     export_cpu(path, "pathnet", os.path.join(args.out, "pathnet.onnx"), data)
 
@@ -311,12 +341,17 @@ def main(argv=None) -> int:
             "statenet": {"parameters": NN.count_parameters(state), "onnx_bytes": file_size(files["statenet.onnx"]),
                          "pt_bytes": file_size(files["statenet.pt"]), "config": state.config,
                          "epochs": args.epochs_state, "lr": args.lr_state, "wall_seconds": wall_state,
-                         "history": hist_state, "loss": "cross entropy over real state nodes"},
+                         "history": hist_state, "loss": "cross entropy over real state nodes",
+                         "reused": reused},
             "pathnet": {"parameters": NN.count_parameters(path), "onnx_bytes": file_size(files["pathnet.onnx"]),
                         "pt_bytes": file_size(files["pathnet.pt"]), "config": path.config,
                         "epochs": args.epochs_path, "lr": args.lr_path, "wall_seconds": wall_path,
                         "history": hist_path, "loss": loss_kind, "pos_weight": pos_weight,
                         "loss_reason": reason, "train_positive_fraction": pos_frac,
+                        "label": args.label,
+                        "label_parameters": {"region_sd_cells": L.REGION_SD, "path_sd_cells": L.PATH_SD,
+                                             "path_weight": L.PATH_WEIGHT, "floor": L.FLOOR}
+                        if args.label == "target" else None,
                         "initialised_from_statenet": copied},
         },
         "batch": args.batch,

@@ -406,3 +406,39 @@ def test_rust_models_check(tmp_path):
     r = subprocess.run([os.environ["NNGTL_BIN"], "models", "check", out], capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_truncated_distance_is_exact_within_its_radius():
+    from nngtl_train import labels as L
+
+    rng = np.random.default_rng(3)
+    mask = rng.random((2, 40, 40)) < 0.01
+    mask[0, 5, 7] = True
+    d = L.truncated_sq_distance(mask, 9)
+    yy, xx = np.mgrid[:40, :40]
+    for b in range(2):
+        pts = np.argwhere(mask[b])
+        brute = np.min((yy[None] - pts[:, 0, None, None]) ** 2 + (xx[None] - pts[:, 1, None, None]) ** 2, axis=0)
+        inside = brute <= 81
+        assert np.array_equal(d[b][inside], brute[inside].astype(np.float32))
+        assert np.all(d[b][~inside] > 81)
+
+
+def test_target_label_is_hot_on_the_visited_region_only():
+    from nngtl_train import labels as L
+
+    g = 50
+    m = np.zeros((1, 8, g, g), dtype=np.int8)
+    m[0, 1, 10:13, 10:13] = 1  # l1: the path passes through it
+    m[0, 2, 40:43, 40:43] = 1  # l2: the path never comes near
+    path = np.zeros((1, g, g), dtype=np.uint8)
+    path[0, 11, 0:12] = 1
+    y = L.target_label(m, path)
+    assert y[0, 11, 11] == 1.0, "inside the visited region"
+    assert y[0, 41, 41] == L.FLOOR, "an unvisited region stays at the floor"
+    assert abs(y[0, 11, 2] - L.PATH_WEIGHT) < 1e-6, "on the path, away from the region"
+    assert y.min() == np.float32(L.FLOOR) and y.max() <= 1.0
+    prior = L.hand_prior(m)
+    assert prior[0, 41, 41] == 1.0 and prior[0, 11, 11] == 1.0, "the hand prior has every region"
+    u8 = L.label_u8("target", m, path)
+    assert u8.dtype == np.uint8 and u8[0, 11, 11] == 255

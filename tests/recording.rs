@@ -1968,10 +1968,10 @@ fn the_palette_is_used_consistently() {
 
 /// Writes `lone-node.rrd` into `$NNGTL_QA_OUT` (default: the system's
 /// temporary folder) for the hover check of `recordings/README.md`: a
-/// synthetic run whose last node, #64 (parent: the root), sits alone in the
-/// first tail sub-bucket (`tree/open/0`) the iteration its bucket closes;
-/// one more iteration adds nothing, so that the iteration's "new edge" line
-/// is gone. Its edge runs from (0.1, 0.1) to (0.5, 0.8).
+/// synthetic run whose last node, #64 (parent: the root), splits the first
+/// cell (65 nodes) and sits alone in its quarter's entity; one more
+/// iteration adds nothing, so that the iteration's "new edge" line is gone.
+/// Its edge runs from (0.1, 0.1) to (0.75, 0.8).
 #[test]
 #[ignore = "QA: NNGTL_QA_OUT=DIR cargo test --test recording lone_node -- --ignored"]
 fn make_lone_node_recording() {
@@ -2005,10 +2005,11 @@ fn make_lone_node_recording() {
     for it in 1..=last + 1 {
         let id = it as usize;
         let (p, parent) = match it {
-            64 => (Point::new(0.5, 0.8), 0),
+            64 => (Point::new(0.75, 0.8), 0),
             65 => (Point::new(0.9, 0.9), 0),
+            // The chain in the upper left quarter, the root in the lower left.
             _ => (
-                Point::new(0.05 + 0.013 * id as f64, 0.95 - 0.003 * id as f64),
+                Point::new(0.05 + 0.006 * id as f64, 0.95 - 0.003 * id as f64),
                 id - 1,
             ),
         };
@@ -2053,16 +2054,32 @@ fn make_lone_node_recording() {
     drop(recorder);
     rec.finish().unwrap();
     let r = RecordingReader::open(&path).unwrap();
-    assert_eq!(
-        r.latest_len(
-            &Entities::of("uniform").tree_tail(0),
-            "node",
-            Some(last as i64 + 1)
-        ),
-        1,
-        "node #64 alone in the first tail sub-bucket"
-    );
-    println!("{}", path.display());
+    let u = Entities::of("uniform");
+    let at = Some(last as i64 + 1);
+    let alone: Vec<String> = r
+        .entity_paths()
+        .into_iter()
+        .filter(|e| u.is_tree_node_entity(e))
+        .filter(|e| {
+            r.latest(e, "node", at).is_some_and(|a| {
+                let node = a
+                    .as_any()
+                    .downcast_ref::<rerun::external::arrow::array::StructArray>()
+                    .expect("node is a struct");
+                let ids = node
+                    .column_by_name("id")
+                    .and_then(|c| {
+                        c.as_any()
+                            .downcast_ref::<rerun::external::arrow::array::UInt32Array>()
+                            .map(|c| c.values().to_vec())
+                    })
+                    .unwrap_or_default();
+                ids == [64]
+            })
+        })
+        .collect();
+    assert_eq!(alone.len(), 1, "node #64 alone in a cell entity");
+    println!("{} ({})", path.display(), alone[0]);
 }
 
 /// Where the bytes of any recording go (`NNGTL_RRD=FILE.rrd`): encoded bytes,

@@ -21,13 +21,14 @@
 //! | `world/workspace/{bounds,obstacles,regions,region_labels,start,start/label}` | `LineStrips3D` (obstacles hatched), `Points3D` (labels) | static |
 //! | `task/{description,formula,scenario}` | `TextDocument` (Markdown; the description links to entities with `recording://`) | static |
 //! | `meta/recording`, `meta/runs/<S>`, `meta/runs/<S>/result` | `AnyValues`: scenario text, JSON, planner TOML, exact plan | static |
-//! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here | every [`FLUSH_SECONDS`] |
+//! | `meta/runs/<S>/checkpoint` | `AnyValues` (`iteration`): the file holds everything up to here (the growing tree's rows not sent yet are later) | every [`FLUSH_SECONDS`] |
 //! | `<S>/automaton` | `GraphNodes`, `GraphEdges` (each transition `q -> [guard] -> q'`) | static; the chosen states' sizes and colours, the guidance's state weights as colours, over time |
 //! | `<S>/world/tree` | `AnyValues` (`phase`): which tree the growing tree's entities show | at each tree start |
-//! | `<S>/world/tree/<b>`, `.../tree/open/<j>` | `LineStrips3D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, shared by every tree of the run | when one of their nodes is added or changes; `Clear` when the tree finishes |
+//! | `<S>/world/tree/<k>` | `LineStrips3D`, one edge per node ending at it (`class_ids` = automaton state), `node`: one struct per node (`id`, `parent`, `cost`, `label`, dictionary-coded; the hover card shows it): the growing tree, one entity per cell of its quadtree, shared by every tree of the run (recordings made before the cells: `<b>` a bucket of 64 ids, and `tree/open/<j>`) | at the iterations that add or change one of their nodes, sent in chunks of a cell's rows; `Clear` when the tree finishes |
 //! | `<S>/world/goals/<k>` | `Points3D` (the growing tree's goal nodes, with their costs) | on each goal; `Clear` when the tree finishes |
-//! | `<S>/world/finished/{tree,goals}` | the same, for every finished tree of the run (plus `phase` in `node`), light grey (static colour), below the growing tree | once per iteration in which a tree finishes (or resumes) |
-//! | `<S>/world/iteration/points` | `Points3D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint, and the labels moved off a crowded place (each on a tiny point of its own, `labels`) | every iteration; `Clear` at the end of each tree and of the run |
+//! | `<S>/world/finished/tree/<k>` | the same for the `k`-th tree the run finished (plus `phase` in `node`), light grey (static colour), below the growing tree (recordings made before: every finished tree in `finished/tree`) | when the tree finishes; `Clear` when it resumes |
+//! | `<S>/world/finished/goals` | `Points3D`: every finished tree's goals | once per iteration in which a tree finishes (or resumes) |
+//! | `<S>/world/iteration/points` | `Points3D`: x_rand, x_nearest, x_new, q_closest, x^L, waypoint, and the labels moved off a crowded place (each on a tiny point of its own, `labels`) | every iteration (every iteration recorded, see [`RerunRecorder::recording_every`]; so below); `Clear` at the end of each tree and of the run |
 //! | `<S>/world/iteration/lines` | `LineStrips3D`: sampling region (S-6 wedge, drawn within the workspace), steering, new edges, rewired edges (old dark red, new dark green, thick) | every iteration; `Clear` at the end of each tree and of the run |
 //! | `<S>/world/plan/{best,final}` | `LineStrips3D` (prefix navy, suffix crimson; above the trees) | when the plan improves / at the end (`best` is then cleared: `final`, thicker, replaces it) |
 //! | `<S>/world/guidance/heatmap` | `Mesh3D`: a rectangle on the workspace, the strategy's guidance heatmap as its texture (blended onto the background: meshes are drawn opaque) | when a strategy's guidance for a tree has a heatmap |
@@ -54,20 +55,25 @@
 //! sequence timeline [`TIMELINE`] (`iteration`, the planner's global counter);
 //! no wall-clock timeline is logged.
 //!
-//! # The tree, at any iteration, in O(new + rewired) data
+//! # The tree, at any iteration, in data that does not grow with the run
 //!
-//! Nodes are grouped by id into buckets of [`TreeLayout::bucket_size`]
-//! consecutive ids; one entity per bucket holds the bucket's nodes: the edge
-//! to each node's parent (the node is where it ends), automaton state as class
-//! id, node id, parent, cost, letter. At the end of each iteration, every bucket in which a node
-//! was added or rewired is re-logged, whole, once. Rerun's latest-at semantics
-//! then show, at any point of the timeline, the tree as it was after that
-//! iteration; the recording grows with what changed, never with the tree's
-//! size. The open (newest) bucket is split into sub-buckets of
-//! [`TreeLayout::tail_size`] (cleared when the bucket closes) so that appending
-//! a node re-logs a handful of nodes. One entity per node would be simpler but
-//! costs a Rerun chunk (about 3 KB of schema) per node per flush: about ten
-//! times the bytes, and thousands of entities for the viewer. See
+//! The growing tree's nodes are grouped by place, in the leaves of a
+//! quadtree over the workspace (at most [`TreeLayout::cell_size`] nodes a
+//! leaf; a full leaf splits in four and hands its entity to its fullest
+//! quarter); one entity per leaf holds its nodes: the edge to each node's
+//! parent (the node is where it ends), automaton state as class id, node id,
+//! parent, cost, label. At the end of each iteration, every leaf in which a
+//! node was added or rewired gets a row, whole: the iteration's changes are
+//! all near its sample, so that is one or two leaves whatever the number of
+//! rewirings. Rerun's latest-at semantics then show, at any point of the
+//! timeline, the tree as it was after that iteration. The recorder keeps each
+//! leaf's rows as the records that changed and sends them as one chunk (up
+//! to 256 rows, or once its oldest row is max(1024, 64 per leaf entity)
+//! iterations old, or at the tree's end): a chunk's fixed cost (about 1 KB)
+//! is shared by many rows, rows of one leaf differ in a few nodes (which the
+//! file's compression finds), and the bytes per iteration stay about the
+//! same from short runs to long ones. The recorder's own memory is O(tree)
+//! plus the changed records of the rows not sent yet. See
 //! [`TreeLayout::exact_costs`] for the costs of a rewired node's descendants.
 //!
 //! # Files
@@ -76,8 +82,10 @@
 //! [`Recording::finish`]. A run that is killed leaves `FILE.rrd.partial`: it
 //! loads in the viewer and in [`read_metadata`] / [`reader::RecordingReader`],
 //! without Rerun's footer; everything up to the last checkpoint
-//! ([`RecordedRun::checkpoint`], at most about [`FLUSH_SECONDS`] old) is there,
-//! and the last flush after it may be cut short. A recording dropped without
+//! ([`RecordedRun::checkpoint`], logged every [`FLUSH_SECONDS`] for the
+//! iteration up to which the growing tree's rows are sent: up to
+//! max(1024, 64 per leaf entity) iterations before it) is there, and the
+//! last flush after it may be cut short. A recording dropped without
 //! [`Recording::finish`] (an error path) is finalized by Rerun but keeps its
 //! `.partial` name.
 //!

@@ -21,7 +21,7 @@ use super::scene::{self, SceneRef, xy};
 use super::series::Series;
 use super::tree_log::{FinishedTrees, Out, TreeLayout, TreeLog};
 use super::writer::Writer;
-use super::{RunSpec, Shared, TIMELINE};
+use super::{RunSpec, Shared};
 use crate::plan::Plan;
 use crate::planner::Stop;
 use crate::planner::observer::{
@@ -168,6 +168,7 @@ impl Drop for RerunRecorder {
     /// it logged.
     fn drop(&mut self) {
         self.send_tree();
+        self.w.flush();
     }
 }
 
@@ -194,7 +195,7 @@ impl RerunRecorder {
             shared.report("unexpected Arrow datatypes of Rerun's line strip components");
         }
         RerunRecorder {
-            w: Writer { rec, shared },
+            w: Writer::new(rec, shared),
             layout: layout.normalized(),
             finished: FinishedTrees::new(&paths.entities),
             series: Series::new(&paths.entities),
@@ -280,7 +281,7 @@ impl RerunRecorder {
             if self.finished.pending {
                 self.log_finished();
             }
-            self.w.rec.set_time_sequence(TIMELINE, iteration as i64);
+            self.w.set_time(iteration);
             self.time = Some(iteration);
         }
     }
@@ -727,6 +728,8 @@ impl Observer for RerunRecorder {
             .log(&self.paths.phase, &rerun::StateChange::single("finished"));
         let r = metadata::log_run_result(&self.w.rec, &self.spec.strategy, iteration, &outcome);
         self.w.ok(r);
+        self.send_tree();
+        self.w.flush();
         if let Err(e) = self.w.rec.flush_async() {
             self.w.report(e);
         }

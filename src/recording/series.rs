@@ -143,6 +143,8 @@ impl Series {
     /// place to look in an interrupted run's recording, whose last flush may
     /// be cut short (see [`super::RecordedRun::checkpoint`]).
     pub fn checkpoint(&mut self, w: &Writer, iteration: u64) {
+        // What the writer holds goes out in any case.
+        w.flush();
         if self.checkpoints_off {
             return;
         }
@@ -161,5 +163,6 @@ impl Series {
                 ComponentDescriptor::partial("iteration"),
             )],
         );
+        w.flush();
     }
 }

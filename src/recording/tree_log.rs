@@ -33,10 +33,8 @@
 //! O(tree) plus O(changes in the window).
 
 use rerun::EntityPath;
-use rerun::log::{Chunk, RowId};
-use rerun::time::{TimePoint, Timeline};
+use rerun::log::RowId;
 
-use super::TIMELINE;
 use super::columns::{Columns, MNode, NONE, NodeRow};
 use super::palette;
 use super::paths::{Entities, phase_name};
@@ -596,9 +594,7 @@ impl TreeLog {
         let path = e.path.clone();
         let pending = std::mem::take(&mut e.pending);
         let mut base = std::mem::take(&mut e.base);
-        let timeline = Timeline::new_sequence(TIMELINE);
-        let mut chunk = Chunk::builder(path.clone());
-        let mut n_rows = 0;
+        let mut chunk_rows = Vec::with_capacity(pending.len());
         let mut rows: Vec<NodeRow> = Vec::new();
         for p in pending {
             if p.full {
@@ -635,12 +631,7 @@ impl TreeLog {
             }));
             match cols.nodes(Layer::Tree.z(), &rows, None, out.props) {
                 Ok(batches) => {
-                    chunk = chunk.with_serialized_batches(
-                        p.row,
-                        TimePoint::default().with(timeline, p.time),
-                        batches,
-                    );
-                    n_rows += 1;
+                    chunk_rows.push((p.row, p.time, batches.into()));
                     out.stats.node_records += rows.len() as u64;
                     out.stats.tree_rows += 1;
                 }
@@ -648,12 +639,7 @@ impl TreeLog {
             }
         }
         self.entities[k as usize].base = base;
-        if n_rows > 0 {
-            match chunk.build() {
-                Ok(chunk) => w.rec.send_chunk(chunk),
-                Err(err) => w.report(format!("{path}: {err}")),
-            }
-        }
+        w.send_rows(&path, chunk_rows);
     }
 }
 

@@ -77,6 +77,27 @@ fn inference(c: &mut Criterion) {
     c.bench_function("nn/case_study/pathnet+statenet", |b| {
         b.iter(|| models.predict(&problem, &start).expect("inference"))
     });
+    // Each network alone, at the full padded size (161 nodes, as before the
+    // buckets) and in the bucket `run` picks for the case study's graph.
+    let map: Vec<f32> = nngtl::nn::encode::encode_map(&problem, &start)
+        .expect("map")
+        .into_iter()
+        .map(f32::from)
+        .collect();
+    let g = nngtl::nn::encode::encode_automaton(&problem).expect("graph");
+    let adj: Vec<f32> = g.adj.iter().map(|&v| f32::from(v)).collect();
+    let mask: Vec<f32> = g.node_mask.iter().map(|&v| f32::from(v)).collect();
+    let bucket = nngtl::nn::model::bucket_for(&mask);
+    for (name, net) in [("pathnet", &models.pathnet), ("statenet", &models.statenet)] {
+        for nodes in [nngtl::nn::encode::MAX_NODES, bucket] {
+            c.bench_function(&format!("nn/case_study/{name}/{nodes}_nodes"), |b| {
+                b.iter(|| {
+                    net.run_in(nodes, &map, &g.node_feat, &adj, &mask)
+                        .expect("inference")
+                })
+            });
+        }
+    }
 }
 
 /// Without the `nn` feature there is nothing to time.

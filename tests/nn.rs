@@ -70,6 +70,59 @@ fn golden_outputs_match_pytorch() {
     assert!(worst < 1e-4, "StateNet differs from PyTorch by {worst}");
 }
 
+/// The node buckets: each network is optimised for 32, 64 and 161 nodes,
+/// and the golden input (its real nodes fit in 32) gives the same outputs
+/// in every bucket, and PyTorch's in the one `run` picks.
+#[test]
+fn every_node_bucket_gives_the_full_size_outputs() {
+    let m = models();
+    let (map, feat, adj, mask) = (
+        npy("map.npy"),
+        npy("node_feat.npy"),
+        npy("adj.npy"),
+        npy("node_mask.npy"),
+    );
+    let real = mask.iter().filter(|&&v| v > 0.5).count();
+    assert!(real <= 32, "the golden graph has {real} nodes");
+    assert_eq!(nngtl::nn::model::bucket_for(&mask), 32);
+    for net in [&m.pathnet, &m.statenet] {
+        assert_eq!(
+            net.buckets(),
+            nngtl::nn::model::NODE_BUCKETS,
+            "{}",
+            net.path.display()
+        );
+        let full = net
+            .run_in(MAX_NODES, &map, &feat, &adj, &mask)
+            .expect("full size");
+        for b in nngtl::nn::model::NODE_BUCKETS {
+            let out = net.run_in(b, &map, &feat, &adj, &mask).expect("bucket");
+            assert_eq!(out.len(), full.len());
+            let n = if out.len() == MAX_NODES {
+                real
+            } else {
+                out.len()
+            };
+            let worst = out[..n]
+                .iter()
+                .zip(&full[..n])
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f32, f32::max);
+            assert!(
+                worst < 1e-5,
+                "{} at {b} nodes differs by {worst}",
+                net.path.display()
+            );
+        }
+    }
+    // Too few nodes for the graph: the smallest bucket that holds it.
+    let mut big = mask.clone();
+    big[40] = 1.0;
+    assert_eq!(nngtl::nn::model::bucket_for(&big), 64);
+    big[100] = 1.0;
+    assert_eq!(nngtl::nn::model::bucket_for(&big), MAX_NODES);
+}
+
 fn copy_models(to: &Path) {
     std::fs::create_dir_all(to).expect("dir");
     for f in [PATHNET_FILE, STATENET_FILE] {

@@ -9,6 +9,16 @@
 //! on the optimal path), StateNet's `state_prob` `[1, MAX_NODES]`
 //! (probability that a node's automaton state is on the optimal run; only the
 //! state nodes `0..num_states` are read).
+//!
+//! # Node buckets
+//!
+//! The real automaton nodes are a prefix of the padded `MAX_NODES` (states,
+//! guard cubes, the pooling node) and both networks ignore the padding (the
+//! training code checks it), so each network is also optimised for fewer
+//! nodes, [`NODE_BUCKETS`]: a graph of `n` real nodes runs in the smallest
+//! bucket that holds it, its inputs cut to that size. The graph attention
+//! costs O(nodes^2), and the benchmark's graphs have 24 nodes on average.
+//! `tests/nn.rs` checks that every bucket gives the full size's outputs.
 
 use std::path::{Path, PathBuf};
 
@@ -39,10 +49,18 @@ const SHIPPED_STATENET: &[u8] = include_bytes!("../../models/statenet.onnx");
 /// ONNX opsets (default domain) the models may use.
 pub const OPSETS: std::ops::RangeInclusive<i64> = 11..=18;
 
+/// The padded node counts a network is optimised for, smallest first (the
+/// last one is [`MAX_NODES`]).
+pub const NODE_BUCKETS: [usize; 3] = [32, 64, MAX_NODES];
+
 /// One loaded network.
 #[derive(Clone)]
 pub struct Net {
-    plan: Arc<TypedRunnableModel>,
+    /// `(nodes, plan)` per node bucket, smallest first; the last one has
+    /// [`MAX_NODES`] nodes.
+    plans: Vec<(usize, Arc<TypedRunnableModel>)>,
+    /// Whether the output has one value per node (StateNet).
+    per_node: bool,
     /// The file it came from.
     pub path: PathBuf,
     /// SHA-256 of the file, hex.
@@ -60,12 +78,31 @@ impl std::fmt::Debug for Net {
 }
 
 fn input_shapes() -> [(&'static str, Vec<usize>); 4] {
+    input_shapes_for(MAX_NODES)
+}
+
+/// The four inputs' shapes with `n` padded nodes.
+fn input_shapes_for(n: usize) -> [(&'static str, Vec<usize>); 4] {
     [
         ("map", vec![1, MAP_CHANNELS, GRID, GRID]),
-        ("node_feat", vec![1, MAX_NODES, NODE_FEATURES]),
-        ("adj", vec![1, MAX_NODES, MAX_NODES]),
-        ("node_mask", vec![1, MAX_NODES]),
+        ("node_feat", vec![1, n, NODE_FEATURES]),
+        ("adj", vec![1, n, n]),
+        ("node_mask", vec![1, n]),
     ]
+}
+
+/// The smallest bucket of [`NODE_BUCKETS`] holding the real nodes of
+/// `node_mask` (a `MAX_NODES` mask whose real nodes are a prefix).
+pub fn bucket_for(node_mask: &[f32]) -> usize {
+    let real = node_mask
+        .iter()
+        .rposition(|&v| v != 0.0)
+        .map_or(0, |i| i + 1);
+    NODE_BUCKETS
+        .iter()
+        .copied()
+        .find(|&b| b >= real)
+        .unwrap_or(MAX_NODES)
 }
 
 impl Net {
@@ -181,21 +218,58 @@ impl Net {
                 out_fact.shape
             )));
         }
-        let plan = typed
+        let per_node = output == [1, MAX_NODES];
+        let full = typed
             .into_optimized()
             .and_then(|m| m.into_runnable())
             .map_err(|e| corrupt(&e))?;
+        // The smaller buckets: the same graph typed for fewer nodes. A model
+        // that cannot be (a shape fixed inside it) runs at the full size.
+        let mut plans: Vec<(usize, Arc<TypedRunnableModel>)> = NODE_BUCKETS
+            .iter()
+            .filter(|&&b| b < MAX_NODES)
+            .filter_map(|&b| {
+                let out = if per_node {
+                    vec![1, b]
+                } else {
+                    output.to_vec()
+                };
+                bucket_plan(&onnx, &proto, b, &out).map(|p| (b, p))
+            })
+            .collect();
+        plans.push((MAX_NODES, full));
         Ok(Net {
-            plan,
+            plans,
+            per_node,
             path: path.to_path_buf(),
             sha256,
             output_len: output.iter().product(),
         })
     }
 
-    /// Runs the network on encoded inputs; returns its output, flattened.
+    /// The node buckets this network runs in, smallest first.
+    pub fn buckets(&self) -> Vec<usize> {
+        self.plans.iter().map(|p| p.0).collect()
+    }
+
+    /// Runs the network on encoded inputs (at `MAX_NODES` nodes), in the
+    /// smallest bucket that holds the real nodes; returns its output,
+    /// flattened, at the full size (a per-node output padded with 0).
     pub fn run(
         &self,
+        map: &[f32],
+        node_feat: &[f32],
+        adj: &[f32],
+        node_mask: &[f32],
+    ) -> Result<Vec<f32>, ModelError> {
+        self.run_in(bucket_for(node_mask), map, node_feat, adj, node_mask)
+    }
+
+    /// [`Net::run`] in the bucket of `nodes` nodes (at least the real ones;
+    /// the next bucket this network has if it has none of that size).
+    pub fn run_in(
+        &self,
+        nodes: usize,
         map: &[f32],
         node_feat: &[f32],
         adj: &[f32],
@@ -205,15 +279,38 @@ impl Net {
             path: self.path.clone(),
             message: e.to_string(),
         };
-        let shapes = input_shapes();
+        let full = input_shapes();
+        for ((name, shape), data) in full.iter().zip([map, node_feat, adj, node_mask]) {
+            if data.len() != shape.iter().product::<usize>() {
+                return Err(fail(&format!(
+                    "{name} has {} values, expected {shape:?}",
+                    data.len()
+                )));
+            }
+        }
+        let Some((n, plan)) = self.plans.iter().find(|p| p.0 >= nodes) else {
+            return Err(fail(&format!("no bucket of {nodes} nodes")));
+        };
+        let n = *n;
+        let f = NODE_FEATURES;
+        let feat: Vec<f32> = node_feat[..n * f].to_vec();
+        let mut a = Vec::with_capacity(n * n);
+        for row in adj.chunks_exact(MAX_NODES).take(n) {
+            a.extend_from_slice(&row[..n]);
+        }
+        let mask = &node_mask[..n];
+        let shapes = input_shapes_for(n);
         let mut inputs: TVec<TValue> = tvec!();
-        for ((_, shape), data) in shapes.iter().zip([map, node_feat, adj, node_mask]) {
+        for ((_, shape), data) in shapes.iter().zip([map, &feat[..], &a[..], mask]) {
             let t = Tensor::from_shape(shape, data).map_err(|e| fail(&e))?;
             inputs.push(t.into_tvalue());
         }
-        let out = self.plan.run(inputs).map_err(|e| fail(&e))?;
+        let out = plan.run(inputs).map_err(|e| fail(&e))?;
         let view = out[0].to_plain_array_view::<f32>().map_err(|e| fail(&e))?;
-        let values: Vec<f32> = view.iter().copied().collect();
+        let mut values: Vec<f32> = view.iter().copied().collect();
+        if self.per_node && values.len() == n {
+            values.resize(MAX_NODES, 0.0);
+        }
         if values.len() != self.output_len {
             return Err(fail(&format!(
                 "{} output values, expected {}",
@@ -223,6 +320,27 @@ impl Net {
         }
         Ok(values)
     }
+}
+
+/// `proto` typed and optimised for `nodes` padded nodes, if its output is
+/// then `output`; `None` if it cannot be.
+fn bucket_plan(
+    onnx: &tract_onnx::Onnx,
+    proto: &tract_onnx::pb::ModelProto,
+    nodes: usize,
+    output: &[usize],
+) -> Option<Arc<TypedRunnableModel>> {
+    let mut model = onnx.model_for_proto_model(proto).ok()?;
+    for (i, (_, shape)) in input_shapes_for(nodes).iter().enumerate() {
+        model = model
+            .with_input_fact(i, f32::fact(shape.as_slice()).into())
+            .ok()?;
+    }
+    let typed = model.into_typed().ok()?;
+    if typed.output_fact(0).ok()?.shape.as_concrete() != Some(output) {
+        return None;
+    }
+    typed.into_optimized().and_then(|m| m.into_runnable()).ok()
 }
 
 /// Both networks of a models directory.

@@ -95,6 +95,45 @@ pub struct VisibilityGraph {
     trees: Vec<Tree>,
     /// Trees towards other targets, most recent last.
     cache: Mutex<Vec<Arc<Tree>>>,
+    /// The last answers of [`VisibilityGraph::next_waypoint`]: a biased
+    /// sampler asks again and again from the same closest node towards the
+    /// same target until its tree gets closer.
+    waypoints: Mutex<Waypoints>,
+}
+
+/// A few answers of [`VisibilityGraph::next_waypoint`], by the bits of
+/// `(from, to)`; the oldest is replaced first.
+#[derive(Debug, Default, Clone)]
+struct Waypoints {
+    entries: Vec<([u64; 4], Option<Point>)>,
+    next: usize,
+}
+
+impl Waypoints {
+    /// Entries kept.
+    const SIZE: usize = 16;
+
+    fn key(from: &Point, to: &Point) -> [u64; 4] {
+        [
+            from.x.to_bits(),
+            from.y.to_bits(),
+            to.x.to_bits(),
+            to.y.to_bits(),
+        ]
+    }
+
+    fn get(&self, key: &[u64; 4]) -> Option<Option<Point>> {
+        self.entries.iter().find(|e| &e.0 == key).map(|e| e.1)
+    }
+
+    fn put(&mut self, key: [u64; 4], answer: Option<Point>) {
+        if self.entries.len() < Self::SIZE {
+            self.entries.push((key, answer));
+        } else {
+            self.entries[self.next] = (key, answer);
+            self.next = (self.next + 1) % Self::SIZE;
+        }
+    }
 }
 
 impl Clone for VisibilityGraph {
@@ -109,6 +148,7 @@ impl Clone for VisibilityGraph {
             shadow_r: self.shadow_r,
             trees: self.trees.clone(),
             cache: Mutex::new(self.cached().clone()),
+            waypoints: Mutex::new(Waypoints::default()),
         }
     }
 }
@@ -502,6 +542,7 @@ impl VisibilityGraph {
             shadow_r: shadow_radius(ws),
             trees: Vec::new(),
             cache: Mutex::new(Vec::new()),
+            waypoints: Mutex::new(Waypoints::default()),
         };
         vg.trees = targets.par_iter().map(|t| vg.tree(t)).collect();
         vg
@@ -787,6 +828,19 @@ impl VisibilityGraph {
     /// `to` cannot be reached. Fast for the precomputed targets (see the
     /// module docs).
     pub fn next_waypoint(&self, from: &Point, to: &Point) -> Option<Point> {
+        // A pure function of (from, to): the last answers are kept.
+        let key = Waypoints::key(from, to);
+        let memo = || self.waypoints.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(answer) = memo().get(&key) {
+            return answer;
+        }
+        let answer = self.next_waypoint_uncached(from, to);
+        memo().put(key, answer);
+        answer
+    }
+
+    /// [`VisibilityGraph::next_waypoint`] computed.
+    fn next_waypoint_uncached(&self, from: &Point, to: &Point) -> Option<Point> {
         if !self.geometry.is_free(from) || !self.geometry.is_free(to) {
             return None;
         }

@@ -71,8 +71,8 @@ fn golden_outputs_match_pytorch() {
 }
 
 /// The node buckets: each network is optimised for 32, 64 and 161 nodes,
-/// and the golden input (its real nodes fit in 32) gives the same outputs
-/// in every bucket, and PyTorch's in the one `run` picks.
+/// and the golden input gives the same outputs in every bucket that holds
+/// its real nodes (PyTorch's, checked above, at the full size).
 #[test]
 fn every_node_bucket_gives_the_full_size_outputs() {
     let m = models();
@@ -83,19 +83,15 @@ fn every_node_bucket_gives_the_full_size_outputs() {
         npy("node_mask.npy"),
     );
     let real = mask.iter().filter(|&&v| v > 0.5).count();
-    assert!(real <= 32, "the golden graph has {real} nodes");
-    assert_eq!(nngtl::nn::model::bucket_for(&mask), 32);
+    let buckets = nngtl::nn::model::NODE_BUCKETS;
+    let smallest = buckets.iter().copied().find(|&b| b >= real).expect("fits");
+    assert_eq!(nngtl::nn::model::bucket_for(&mask), smallest);
     for net in [&m.pathnet, &m.statenet] {
-        assert_eq!(
-            net.buckets(),
-            nngtl::nn::model::NODE_BUCKETS,
-            "{}",
-            net.path.display()
-        );
+        assert_eq!(net.buckets(), buckets, "{}", net.path.display());
         let full = net
             .run_in(MAX_NODES, &map, &feat, &adj, &mask)
             .expect("full size");
-        for b in nngtl::nn::model::NODE_BUCKETS {
+        for b in buckets.into_iter().filter(|&b| b >= real) {
             let out = net.run_in(b, &map, &feat, &adj, &mask).expect("bucket");
             assert_eq!(out.len(), full.len());
             let n = if out.len() == MAX_NODES {
@@ -115,8 +111,10 @@ fn every_node_bucket_gives_the_full_size_outputs() {
             );
         }
     }
-    // Too few nodes for the graph: the smallest bucket that holds it.
-    let mut big = mask.clone();
+    // The smallest bucket that holds the real nodes.
+    let mut big = vec![0.0f32; MAX_NODES];
+    big[..20].fill(1.0);
+    assert_eq!(nngtl::nn::model::bucket_for(&big), 32);
     big[40] = 1.0;
     assert_eq!(nngtl::nn::model::bucket_for(&big), 64);
     big[100] = 1.0;

@@ -411,7 +411,7 @@ fn training_instances_are_refused() {
         nngtl::bench::training_seeds(&nngtl::nn::ModelSource::Dir(root().join("models")))
             .expect("readable")
             .expect("models/ lists its training seeds");
-    assert_eq!(seeds.len(), 6000);
+    assert_eq!(seeds.len(), 12_091);
     // The embedded list is the same file.
     let (embedded, _) = nngtl::bench::training_seeds(&nngtl::nn::ModelSource::Shipped)
         .expect("readable")
@@ -422,6 +422,11 @@ fn training_instances_are_refused() {
         .collect();
     nngtl::bench::check_unseen(&inst, 4242, &seeds, Path::new("models/training-seeds.txt"))
         .expect("seed 4242 is unseen");
+    let other: Vec<nngtl::bench::Instance> = (0..240)
+        .map(|k| nngtl::bench::instance(777, k, 0.5).expect("instance"))
+        .collect();
+    nngtl::bench::check_unseen(&other, 777, &seeds, Path::new("models/training-seeds.txt"))
+        .expect("seed 777 (the ablation's second instance set) is unseen");
     // And the data set's own seed would not be.
     let train: Vec<nngtl::bench::Instance> = (0..3)
         .map(|k| nngtl::bench::Instance {

@@ -75,6 +75,19 @@ struct RunArgs {
     /// (biased and nn; overrides `[planner] p_region`, default 0).
     #[arg(long, value_parser = unit_interval)]
     p_region: Option<f64>,
+    /// C-2 draws from the heatmap raised to this power (nn and its ablation
+    /// arms; overrides `[planner] heat_power`, default 1).
+    #[arg(long, value_parser = heat_power)]
+    heat_power: Option<f64>,
+}
+
+/// A heatmap power on the command line.
+fn heat_power(s: &str) -> Result<f64, String> {
+    let max = nngtl::problem::config::MAX_HEAT_POWER;
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= max => Ok(v),
+        _ => Err(format!("'{s}' is not a number in (0, {max}]")),
+    }
 }
 
 /// A probability on the command line.
@@ -103,6 +116,9 @@ impl RunArgs {
     fn configure(&self, problem: &mut Problem) {
         if let Some(p) = self.p_region {
             problem.config.p_region = p;
+        }
+        if let Some(p) = self.heat_power {
+            problem.config.heat_power = p;
         }
     }
 
@@ -362,6 +378,10 @@ struct BenchArgs {
     /// at a region samples inside it (default 0, the paper's algorithm).
     #[arg(long, value_parser = unit_interval)]
     p_region: Option<f64>,
+    /// `[planner] heat_power` for every run: C-2 draws from the heatmap
+    /// raised to this power (default 1, the paper's algorithm).
+    #[arg(long, value_parser = heat_power)]
+    heat_power: Option<f64>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
@@ -962,6 +982,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         anytime_iterations: a.anytime_iterations,
         models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
         p_region: a.p_region.unwrap_or(0.0),
+        heat_power: a.heat_power.unwrap_or(1.0),
     };
     let rows = pool(a.threads)?.install(|| -> Result<_, String> {
         let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;

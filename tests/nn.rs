@@ -406,4 +406,33 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         g.in_region,
         g.draws
     );
+    // heat_power: 1 by default (PathNet's heatmap as it is); at 2, C-2 draws
+    // from its square, for PathNet's heatmap and a stand-in's alike, and
+    // the draws change.
+    let mut p2 = problem_of(&sc, None).expect("problem");
+    p2.config.heat_power = 2.0;
+    let (sharp, g2) = run(Strategy::Nn, &p2);
+    let squared: Vec<f32> = g_full.heatmaps[0].iter().map(|v| v * v).collect();
+    assert_eq!(g2.heatmaps[0].len(), squared.len());
+    assert!(
+        g2.heatmaps[0]
+            .iter()
+            .zip(&squared)
+            .all(|(a, b)| (a - b).abs() <= 1e-6 * b.max(1e-6)),
+        "the heatmap drawn from is PathNet's squared"
+    );
+    assert_ne!(
+        (sharp.stats.prefix.iterations, sharp.plan.prefix_cost),
+        (full.stats.prefix.iterations, full.plan.prefix_cost),
+        "the sharper heatmap changes the draws"
+    );
+    let (_, g3) = run(Strategy::NnRegions, &p2);
+    let prior = nngtl::sampling::ablation::region_prior(&p2);
+    assert!(
+        g3.heatmaps[0]
+            .iter()
+            .zip(&prior)
+            .all(|(a, b)| (a - b * b).abs() <= 1e-6),
+        "the stand-in's heatmap is squared too"
+    );
 }

@@ -529,6 +529,8 @@ fn planner_parameters_out_of_range_are_refused() {
         ("step_size = 0.0", "planner.step_size"),
         ("y_rand = nan", "planner.y_rand"),
         ("distance_sd = inf", "planner.distance_sd"),
+        ("heat_power = 0.0", "planner.heat_power"),
+        ("heat_power = 17.0", "planner.heat_power"),
     ] {
         let text = format!("{base}\n[planner]\n{line}\n");
         let err = Scenario::from_toml_str(&text, "bad.toml").expect_err(line);

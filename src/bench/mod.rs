@@ -140,6 +140,14 @@ pub struct BenchParams {
     /// `[planner] p_region` for every run (0: the paper's algorithm).
     #[serde(default)]
     pub p_region: f64,
+    /// `[planner] heat_power` for every run (1: the paper's algorithm).
+    #[serde(default = "one")]
+    pub heat_power: f64,
+}
+
+/// `heat_power`'s default in files written before it existed.
+fn one() -> f64 {
+    1.0
 }
 
 /// How a run ended.
@@ -575,6 +583,7 @@ pub fn run(
             let seed = params.seed.wrapping_add(r as u64);
             let mut scenario = inst.scenario.clone();
             scenario.planner.p_region = params.p_region;
+            scenario.planner.heat_power = params.heat_power;
             let mut rec = run_one(
                 &scenario,
                 s,

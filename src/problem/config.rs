@@ -30,6 +30,12 @@ pub struct PlannerConfig {
     /// when 0. Written to scenario files only when set.
     #[serde(skip_serializing_if = "is_zero")]
     pub p_region: f64,
+    /// The power C-2 raises its heatmap to before drawing from it (NN-guided
+    /// and its ablation arms): above 1 it sharpens the heatmap, drawing more
+    /// often from its hot cells. 1, the paper's algorithm (the heatmap as a
+    /// distribution), by default. Written to scenario files only when set.
+    #[serde(skip_serializing_if = "is_one")]
+    pub heat_power: f64,
     /// Standard deviation of the biased sample's distance, as a fraction of the
     /// workspace's length scale (the square root of its free area).
     pub distance_sd: f64,
@@ -48,6 +54,15 @@ pub struct PlannerConfig {
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
 }
+
+/// Whether `v` is 1 (a key left out of written files at its default).
+fn is_one(v: &f64) -> bool {
+    *v == 1.0
+}
+
+/// The largest `heat_power` accepted: a power of a heatmap in (0, 1] past
+/// this leaves only its hottest cell.
+pub const MAX_HEAT_POWER: f64 = 16.0;
 
 impl PlannerConfig {
     /// Checks every parameter's range; on failure, the key and what is wrong.
@@ -80,6 +95,18 @@ impl PlannerConfig {
                 format!("{} is not a finite number >= 0", self.heading_sd),
             ));
         }
+        if !(self.heat_power.is_finite()
+            && self.heat_power > 0.0
+            && self.heat_power <= MAX_HEAT_POWER)
+        {
+            return Err((
+                "heat_power",
+                format!(
+                    "{} is not a number in (0, {MAX_HEAT_POWER}]",
+                    self.heat_power
+                ),
+            ));
+        }
         if self.max_iterations == 0 {
             return Err(("max_iterations", "must be at least 1".to_string()));
         }
@@ -99,6 +126,7 @@ impl Default for PlannerConfig {
             y_rand: 0.8,
             alpha: 0.8,
             p_region: 0.0,
+            heat_power: 1.0,
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,

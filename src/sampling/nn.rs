@@ -278,6 +278,14 @@ impl Sampler for NnSampler {
                 None => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
                 Some(h) => (self.stand_source(), h.to_vec()),
             };
+            // `[planner] heat_power`: C-2 draws from the heatmap to that power
+            // (the recording shows what it draws from).
+            let power = ctx.problem.config.heat_power;
+            let heat: Vec<f32> = if power == 1.0 {
+                heat
+            } else {
+                heat.iter().map(|&v| v.powf(power as f32)).collect()
+            };
             self.cum = steps::row_prefix_sums(&heat, &self.free);
             let guidance = Guidance {
                 source,

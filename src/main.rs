@@ -1070,6 +1070,11 @@ fn bench_timing(
             bench::GOALS_SCENARIO,
             true,
         ),
+        (
+            "a refining tree, several automaton states per point",
+            bench::STATES_SCENARIO,
+            true,
+        ),
     ] {
         let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
         out!("time per iteration (median of 200 iterations), {what}:");

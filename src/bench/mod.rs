@@ -27,7 +27,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub use report::{Center, Report, Summary, TaskClass, summarize};
-pub use timing::{GOALS_SCENARIO, IterationTimer, WALLED_SCENARIO, time_per_iteration};
+pub use timing::{
+    GOALS_SCENARIO, IterationTimer, STATES_SCENARIO, WALLED_SCENARIO, time_per_iteration,
+};
 
 use crate::generate::{self, instance_seed};
 use crate::nn::{ModelSource, Models};

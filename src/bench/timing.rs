@@ -141,3 +141,64 @@ polygon = [[0.2, 0.2], [0.4, 0.2], [0.4, 0.3], [0.2, 0.3]]
 label = "l1"
 polygon = [[0.5, 0.0], [1.0, 0.0], [1.0, 1.0], [0.5, 1.0]]
 "#;
+
+/// A refining tree with several automaton states per point: three regions
+/// covering most of the workspace and a task that must visit all three, so
+/// an extension adds a node for each of the several states its neighbours
+/// reach, and goals pile up once all three are visited: the workload for
+/// [`time_per_iteration`] with `refine` that showed the growth of long
+/// refinements (issue 22).
+pub const STATES_SCENARIO: &str = r#"name = "many-states"
+formula = "<> l1 && <> l2 && <> l3"
+
+[workspace]
+bounds = [[0.0, 0.0], [1.0, 1.0]]
+start = [0.05, 0.05]
+
+[[workspace.obstacles]]
+polygon = [[0.45, 0.45], [0.55, 0.45], [0.55, 0.55], [0.45, 0.55]]
+
+[[workspace.regions]]
+label = "l1"
+polygon = [[0.0, 0.5], [0.4, 0.5], [0.4, 1.0], [0.0, 1.0]]
+
+[[workspace.regions]]
+label = "l2"
+polygon = [[0.6, 0.5], [1.0, 0.5], [1.0, 1.0], [0.6, 1.0]]
+
+[[workspace.regions]]
+label = "l3"
+polygon = [[0.6, 0.0], [1.0, 0.0], [1.0, 0.4], [0.6, 0.4]]
+"#;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The states workload does what it is for: its extensions add several
+    /// nodes (automaton states) per point, and its refining tree is timed at
+    /// each size asked.
+    #[test]
+    fn the_states_workload_adds_several_states_per_point() {
+        let sc = Scenario::from_toml_str(STATES_SCENARIO, "<built-in>").expect("scenario");
+        let problem = problem_of(&sc, None).expect("problem");
+        let budget = Budget {
+            max_iterations: 4000,
+            refine: 300,
+            max_suffix_trees: 1,
+        };
+        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let mut planner = Planner::new(&problem, sampler, crate::planner::NoopObserver, 1, budget);
+        let outcome = planner.run().expect("a plan");
+        // The prefix tree at its first goal: nodes over iterations.
+        let (it, nodes) = (outcome.stats.prefix.iterations, outcome.stats.prefix.nodes);
+        assert!(
+            nodes as f64 > 1.5 * it as f64,
+            "{nodes} nodes in {it} iterations"
+        );
+        let t = time_per_iteration(&sc, Strategy::Uniform, &[100, 400], 20, 1, None, true)
+            .expect("timing");
+        assert_eq!(t.iter().map(|x| x.0).collect::<Vec<_>>(), [100, 400]);
+        assert!(t.iter().all(|x| x.1 > 0.0 && x.1.is_finite()), "{t:?}");
+    }
+}

@@ -126,8 +126,17 @@ fn transition_cubes(problem: &Problem) -> usize {
 /// tree's start, or a suffix tree's root), `MAP_CHANNELS x GRID x GRID`
 /// channel-major, values in {-1, 0, 1}.
 pub fn encode_map(problem: &Problem, start: &Point) -> Result<Vec<i8>, EncodeError> {
+    encode_map_from(problem, &rasterize(&problem.workspace, GRID), start)
+}
+
+/// [`encode_map`] from the workspace's raster at [`GRID`] cells (made once
+/// per problem: every tree root of a run shares it).
+pub fn encode_map_from(
+    problem: &Problem,
+    raster: &crate::workspace::raster::Raster,
+    start: &Point,
+) -> Result<Vec<i8>, EncodeError> {
     check_fits(problem)?;
-    let raster = rasterize(&problem.workspace, GRID);
     let plane = GRID * GRID;
     let mut map = vec![0i8; MAP_CHANNELS * plane];
     for (k, cell) in raster.cells.iter().enumerate() {

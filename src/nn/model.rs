@@ -430,12 +430,26 @@ impl Models {
 
     /// Runs both networks for a tree rooted at `root` of `problem`.
     pub fn predict(&self, problem: &Problem, root: &Point) -> Result<Predictions, ModelError> {
+        let raster = crate::workspace::raster::rasterize(&problem.workspace, GRID);
+        let graph = encode::encode_automaton(problem)?;
+        self.predict_from(problem, &raster, &graph, root)
+    }
+
+    /// [`Models::predict`] from the problem's raster at [`GRID`] cells and
+    /// its automaton's encoding, made once per problem (the NN sampler
+    /// keeps them for every tree root of a run).
+    pub fn predict_from(
+        &self,
+        problem: &Problem,
+        raster: &crate::workspace::raster::Raster,
+        g: &encode::GraphEncoding,
+        root: &Point,
+    ) -> Result<Predictions, ModelError> {
         let t0 = Instant::now();
-        let map: Vec<f32> = encode::encode_map(problem, root)?
+        let map: Vec<f32> = encode::encode_map_from(problem, raster, root)?
             .into_iter()
             .map(f32::from)
             .collect();
-        let g = encode::encode_automaton(problem)?;
         let adj: Vec<f32> = g.adj.iter().map(|&v| f32::from(v)).collect();
         let mask: Vec<f32> = g.node_mask.iter().map(|&v| f32::from(v)).collect();
         let heatmap = self.pathnet.run(&map, &g.node_feat, &adj, &mask)?;

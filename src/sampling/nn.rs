@@ -170,6 +170,10 @@ pub struct NnSampler {
     alpha: f64,
     /// Free (non-obstacle) cells of the `GRID x GRID` raster.
     free: Vec<bool>,
+    /// The workspace at the networks' grid and the automaton's encoding,
+    /// made once: every tree root's prediction reuses them.
+    raster: crate::workspace::raster::Raster,
+    graph: encode::GraphEncoding,
     /// The tree the guidance is for, and the guidance.
     current: Option<((Phase, Point), Guidance)>,
     /// Row prefix sums of the current heatmap (see [`steps::row_prefix_sums`]).
@@ -200,6 +204,7 @@ impl NnSampler {
         encode::check_fits(problem)?;
         let raster = rasterize(&problem.workspace, GRID);
         let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
+        let graph = encode::encode_automaton(problem)?;
         let alpha = match arm {
             Arm::NoState => 0.0,
             _ => problem.config.alpha,
@@ -211,6 +216,8 @@ impl NnSampler {
             stand,
             alpha,
             free,
+            raster,
+            graph,
             current: None,
             cum: Vec::new(),
             last: NnDecision::default(),
@@ -272,7 +279,7 @@ impl Sampler for NnSampler {
         if self.current.as_ref().is_none_or(|c| c.0 != key) {
             let p = self
                 .models
-                .predict(ctx.problem, &root)
+                .predict_from(ctx.problem, &self.raster, &self.graph, &root)
                 .map_err(|e| SamplerError(e.to_string()))?;
             let (source, heat) = match self.stand.for_phase(ctx.phase) {
                 None => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),

@@ -32,16 +32,21 @@ fn npy(name: &str) -> Vec<f32> {
         .to_f32()
 }
 
-/// Fixed inputs give PyTorch's outputs (written by `training/nngtl_train/golden.py`).
-#[test]
-fn golden_outputs_match_pytorch() {
-    let m = models();
-    let (map, feat, adj, mask) = (
+/// The golden inputs: map, node features, adjacency, node mask.
+fn golden_inputs() -> (Vec<f32>, Vec<f32>, Vec<f32>, Vec<f32>) {
+    (
         npy("map.npy"),
         npy("node_feat.npy"),
         npy("adj.npy"),
         npy("node_mask.npy"),
-    );
+    )
+}
+
+/// Fixed inputs give PyTorch's outputs (written by `training/nngtl_train/golden.py`).
+#[test]
+fn golden_outputs_match_pytorch() {
+    let m = models();
+    let (map, feat, adj, mask) = golden_inputs();
     let heat = m
         .pathnet
         .run(&map, &feat, &adj, &mask)
@@ -76,12 +81,7 @@ fn golden_outputs_match_pytorch() {
 #[test]
 fn every_node_bucket_gives_the_full_size_outputs() {
     let m = models();
-    let (map, feat, adj, mask) = (
-        npy("map.npy"),
-        npy("node_feat.npy"),
-        npy("adj.npy"),
-        npy("node_mask.npy"),
-    );
+    let (map, feat, adj, mask) = golden_inputs();
     let real = mask.iter().filter(|&&v| v > 0.5).count();
     let buckets = nngtl::nn::model::NODE_BUCKETS;
     let smallest = buckets.iter().copied().find(|&b| b >= real).expect("fits");

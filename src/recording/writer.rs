@@ -56,24 +56,31 @@ fn chunk_thread(rec: RecordingStream, shared: Arc<Shared>, jobs: std::sync::mpsc
     let timeline = Timeline::new_sequence(TIMELINE);
     for job in jobs {
         match job {
-            Job::Rows(path, rows) => {
-                let mut chunk = Chunk::builder(path.clone());
-                for (row, time, batches) in rows {
-                    chunk = chunk.with_serialized_batches(
-                        row,
-                        TimePoint::default().with(timeline, time),
-                        batches,
-                    );
-                }
-                match chunk.build() {
-                    Ok(chunk) => rec.send_chunk(chunk),
-                    Err(e) => shared.report(format!("{path}: {e}")),
-                }
-            }
+            Job::Rows(path, rows) => send_chunk(&rec, &shared, timeline, &path, rows),
             Job::Done(done) => {
                 let _ = done.send(());
             }
         }
+    }
+}
+
+/// Builds one chunk of `path` from `rows` and sends it to `rec`; a chunk that
+/// cannot be built is reported into `shared`.
+fn send_chunk(
+    rec: &RecordingStream,
+    shared: &Shared,
+    timeline: Timeline,
+    path: &EntityPath,
+    rows: Vec<Row>,
+) {
+    let mut chunk = Chunk::builder(path.clone());
+    for (row, time, batches) in rows {
+        chunk =
+            chunk.with_serialized_batches(row, TimePoint::default().with(timeline, time), batches);
+    }
+    match chunk.build() {
+        Ok(chunk) => rec.send_chunk(chunk),
+        Err(e) => shared.report(format!("{path}: {e}")),
     }
 }
 
@@ -148,18 +155,7 @@ impl Writer {
         // No thread: build it here.
         if let Job::Rows(path, rows) = job {
             let timeline = Timeline::new_sequence(TIMELINE);
-            let mut chunk = Chunk::builder(path.clone());
-            for (row, time, batches) in rows {
-                chunk = chunk.with_serialized_batches(
-                    row,
-                    TimePoint::default().with(timeline, time),
-                    batches,
-                );
-            }
-            match chunk.build() {
-                Ok(chunk) => self.rec.send_chunk(chunk),
-                Err(e) => self.report(format!("{path}: {e}")),
-            }
+            send_chunk(&self.rec, &self.shared, timeline, &path, rows);
         }
     }
 

@@ -1022,3 +1022,36 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
         e => panic!("unexpected: {e}"),
     }
 }
+
+/// The samplers draw uniform points through the problem's indexed geometry:
+/// the same points, from the same generator states, as the workspace's scan
+/// of every obstacle (a grid dense enough for the broad phase).
+#[test]
+fn problem_sample_free_draws_as_the_workspace_does() {
+    let mut toml = String::from(
+        "name = \"grid\"\nformula = \"<> l1\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.001, 0.001]\n",
+    );
+    for i in 0..20 {
+        for j in 1..20 {
+            let (x, y) = (i as f64 * 0.05 + 0.01, j as f64 * 0.05 + 0.01);
+            toml += &format!(
+                "[[workspace.obstacles]]\npolygon = [[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]\n",
+                x + 0.03,
+                x + 0.03,
+                y + 0.03,
+                y + 0.03
+            );
+        }
+    }
+    toml += "[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[0.9, 0.001], [0.99, 0.001], [0.99, 0.009], [0.9, 0.009]]\n";
+    let sc = Scenario::from_toml_str(&toml, "grid.toml").expect("grid scenario");
+    let problem = problem_of(&sc, None).expect("problem");
+    let mut a = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut b = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    for _ in 0..2000 {
+        let p = problem.sample_free(&mut a);
+        assert_eq!(p, sc.workspace.sample_free(&mut b));
+        assert!(sc.workspace.is_free(&p));
+    }
+    assert_eq!(a.random::<u64>(), b.random::<u64>(), "same draws consumed");
+}

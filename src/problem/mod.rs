@@ -269,6 +269,15 @@ impl Problem {
         self.rule.is_free(p)
     }
 
+    /// A point drawn uniformly from the free space: the draws of
+    /// [`Workspace::sample_free`], each tested through the prepared geometry
+    /// (its broad phase) instead of every obstacle, so the same point.
+    pub fn sample_free<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> Point {
+        self.workspace
+            .try_sample_free_by(rng, 1_000_000, |p| self.rule.is_free(p))
+            .unwrap_or(self.workspace.start)
+    }
+
     /// The region containing `p` (boundary included), if any.
     #[inline]
     pub fn region_at(&self, p: &Point) -> Option<usize> {

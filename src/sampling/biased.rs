@@ -370,7 +370,7 @@ impl Sampler for BiasedSampler {
                 fallback: Some("there is no accepting state to aim at"),
                 ..BiasedDecision::default()
             };
-            return problem.workspace.sample_free(rng);
+            return problem.sample_free(rng);
         }
         let d = &mut self.last;
         let aimed = self.biasing.aim(ctx, None, rng, d);
@@ -390,6 +390,6 @@ impl Sampler for BiasedSampler {
                 }
             }
         }
-        problem.workspace.sample_free(rng)
+        problem.sample_free(rng)
     }
 }

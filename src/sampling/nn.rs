@@ -319,7 +319,7 @@ impl Sampler for NnSampler {
                 },
                 nn: None,
             };
-            return problem.workspace.sample_free(rng);
+            return problem.sample_free(rng);
         }
         let guidance = self.current.as_ref().map(|c| &c.1);
         let probs = guidance.and_then(|g| g.state_weights.as_deref());
@@ -345,11 +345,11 @@ impl Sampler for NnSampler {
             return x;
         }
         let Some(t) = &d.target else {
-            return problem.workspace.sample_free(rng);
+            return problem.sample_free(rng);
         };
         d.toward_target = rng.random_bool(problem.config.y_rand);
         if !d.toward_target {
-            return problem.workspace.sample_free(rng);
+            return problem.sample_free(rng);
         }
         let x_c = aimed.x_closest;
         match heatmap {
@@ -378,7 +378,7 @@ impl Sampler for NnSampler {
                 None => d.fallback = Some("16 draws toward the target left the free space"),
             },
         }
-        problem.workspace.sample_free(rng)
+        problem.sample_free(rng)
     }
 }
 

@@ -29,7 +29,7 @@ impl Sampler for UniformSampler {
     }
 
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
-        ctx.problem.workspace.sample_free(rng)
+        ctx.problem.sample_free(rng)
     }
 
     fn decision(&self) -> &dyn Decision {

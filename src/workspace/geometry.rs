@@ -581,6 +581,32 @@ impl Geometry {
         })
     }
 
+    /// An obstacle whose interior the segment `[a, b]` (`a != b`) enters,
+    /// `None` when there is none: with `a` outside every interior, `None`
+    /// exactly when [`Geometry::segment_clear`] holds. The one found first
+    /// along the broad phase's cells from `a` (not necessarily the nearest).
+    pub(crate) fn blocker(&self, a: &Point, b: &Point) -> Option<usize> {
+        let seg = Aabb::of_segment(a, b);
+        let Some(index) = &self.index else {
+            return self
+                .obstacles
+                .iter()
+                .position(|o| o.segment_hits_interior(a, b, &seg));
+        };
+        let mut found = None;
+        index.grid.segment_cells(a, b, |cell| {
+            for &(s, e) in index.edges.get(cell) {
+                let o = &self.obstacles[s as usize];
+                if o.aabb.overlaps_open(&seg) && o.edge_enters(e as usize, a, b, &seg) {
+                    found = Some(s as usize);
+                    return false;
+                }
+            }
+            true
+        });
+        found
+    }
+
     /// `relevant[i]`: whether region `i` matters to the transition rule.
     pub fn relevant(&self) -> &[bool] {
         &self.relevant

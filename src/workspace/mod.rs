@@ -285,13 +285,26 @@ impl Workspace {
 
     /// Like [`Workspace::sample_free`], with at most `tries` draws.
     pub fn try_sample_free<R: Rng + ?Sized>(&self, rng: &mut R, tries: usize) -> Option<Point> {
+        self.try_sample_free_by(rng, tries, |p| self.is_free(p))
+    }
+
+    /// Like [`Workspace::try_sample_free`], with `is_free` deciding which
+    /// draws are free (e.g. a prepared [`Geometry`]'s indexed test, which
+    /// answers as [`Workspace::is_free`] does): the same draws, in the same
+    /// order.
+    pub fn try_sample_free_by<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        tries: usize,
+        is_free: impl Fn(&Point) -> bool,
+    ) -> Option<Point> {
         let w = self.max - self.min;
         for _ in 0..tries {
             let p = Point::new(
                 self.min.x + rng.random::<f64>() * w.x,
                 self.min.y + rng.random::<f64>() * w.y,
             );
-            if self.is_free(&p) {
+            if is_free(&p) {
                 return Some(p);
             }
         }

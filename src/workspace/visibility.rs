@@ -85,6 +85,9 @@ pub struct VisibilityGraph {
     geometry: Geometry,
     graph: UnGraph<Point, f64>,
     points: Vec<Point>,
+    /// Node `i`'s convex corners in `corner_list[corner_start[i]..corner_start[i + 1]]`.
+    corner_start: Vec<u32>,
+    corner_list: Vec<Corner>,
     /// Adjacency: node `i`'s `(neighbour, length)` in `adj[start[i]..start[i + 1]]`,
     /// neighbours in decreasing index order (petgraph's order for this graph).
     start: Vec<usize>,
@@ -95,23 +98,34 @@ pub struct VisibilityGraph {
     trees: Vec<Tree>,
     /// Trees towards other targets, most recent last.
     cache: Mutex<Vec<Arc<Tree>>>,
-    /// The last answers of [`VisibilityGraph::next_waypoint`]: a biased
-    /// sampler asks again and again from the same closest node towards the
-    /// same target until its tree gets closer.
+    /// Answers of [`VisibilityGraph::next_waypoint`] already given: a biased
+    /// sampler asks from the same tree nodes towards the same targets again
+    /// and again.
     waypoints: Mutex<Waypoints>,
 }
 
-/// A few answers of [`VisibilityGraph::next_waypoint`], by the bits of
-/// `(from, to)`; the oldest is replaced first.
-#[derive(Debug, Default, Clone)]
+/// Answers of [`VisibilityGraph::next_waypoint`] by the bits of `(from,
+/// to)`, direct-mapped: a key's slot is fixed by its hash, and a new answer
+/// replaces whatever held its slot. A biased sampler asks from its tree's
+/// nodes towards a few targets, again and again (half of the 5,196 questions
+/// of the 1,600-obstacle grid, seed 1, repeat an earlier one), so the answers
+/// of a whole tree fit; the memory stays bounded whatever the run's length.
+#[derive(Debug, Clone)]
 struct Waypoints {
-    entries: Vec<([u64; 4], Option<Point>)>,
-    next: usize,
+    slots: Vec<Option<([u64; 4], Option<Point>)>>,
+}
+
+impl Default for Waypoints {
+    fn default() -> Self {
+        Waypoints {
+            slots: vec![None; Self::SIZE],
+        }
+    }
 }
 
 impl Waypoints {
-    /// Entries kept.
-    const SIZE: usize = 16;
+    /// Slots kept (a power of two): 8,192 x 56 bytes.
+    const SIZE: usize = 1 << 13;
 
     fn key(from: &Point, to: &Point) -> [u64; 4] {
         [
@@ -122,17 +136,24 @@ impl Waypoints {
         ]
     }
 
+    /// The key's slot: a multiplicative mix of its words.
+    fn slot(key: &[u64; 4]) -> usize {
+        let h = key.iter().fold(0u64, |h, &w| {
+            (h ^ w).wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(29)
+        });
+        (h >> 32) as usize & (Self::SIZE - 1)
+    }
+
     fn get(&self, key: &[u64; 4]) -> Option<Option<Point>> {
-        self.entries.iter().find(|e| &e.0 == key).map(|e| e.1)
+        match &self.slots[Self::slot(key)] {
+            Some((k, answer)) if k == key => Some(*answer),
+            _ => None,
+        }
     }
 
     fn put(&mut self, key: [u64; 4], answer: Option<Point>) {
-        if self.entries.len() < Self::SIZE {
-            self.entries.push((key, answer));
-        } else {
-            self.entries[self.next] = (key, answer);
-            self.next = (self.next + 1) % Self::SIZE;
-        }
+        let i = Self::slot(&key);
+        self.slots[i] = Some((key, answer));
     }
 }
 
@@ -142,6 +163,8 @@ impl Clone for VisibilityGraph {
             geometry: self.geometry.clone(),
             graph: self.graph.clone(),
             points: self.points.clone(),
+            corner_start: self.corner_start.clone(),
+            corner_list: self.corner_list.clone(),
             start: self.start.clone(),
             adj: self.adj.clone(),
             cells: self.cells.clone(),
@@ -222,46 +245,88 @@ fn shadow_radius(ws: &Workspace) -> f64 {
 /// The shadows of the convex obstacles within `r` of `u` that do not touch it.
 fn shadows_of(geometry: &Geometry, r: f64, u: &Point) -> Vec<Shadow> {
     let mut out = Vec::new();
-    shadows_into(geometry, r, u, &mut out);
+    shadows_into(geometry, r, u, None, &mut out);
     out
 }
 
-/// [`shadows_of`] into `out` (cleared first).
-fn shadows_into(geometry: &Geometry, r: f64, u: &Point, out: &mut Vec<Shadow>) {
+/// [`shadows_of`] into `out` (cleared first), plus the shadow of obstacle
+/// `extra` when it is given and not among those within `r`.
+fn shadows_into(
+    geometry: &Geometry,
+    r: f64,
+    u: &Point,
+    extra: Option<usize>,
+    out: &mut Vec<Shadow>,
+) {
     out.clear();
     let shapes = geometry.obstacle_shapes();
     let near = geometry.obstacles_near(&Aabb {
         min: Point::new(u.x - r, u.y - r),
         max: Point::new(u.x + r, u.y + r),
     });
-    for k in near {
-        let s = &shapes[k];
-        if !s.convex || s.locate(u) != super::Location::Outside {
-            continue;
-        }
-        // From outside a convex obstacle, it spans less than a half-turn.
-        let base = s.verts[0] - u;
-        let a0 = pseudo_angle(base.x, base.y);
-        let (mut lo, mut hi, mut far2) = (0.0f64, 0.0f64, 0.0f64);
-        for w in &s.verts {
-            let d = w - u;
-            let rel = wrap(pseudo_angle(d.x, d.y) - a0);
-            lo = lo.min(rel);
-            hi = hi.max(rel);
-            far2 = far2.max(d.norm_squared());
-        }
-        if hi - lo >= 1.9 || hi - lo <= 4.0 * SHADOW_MARGIN {
-            continue;
-        }
-        out.push(Shadow {
-            a0,
-            lo: lo + SHADOW_MARGIN,
-            hi: hi - SHADOW_MARGIN,
-            far2: far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
-        });
+    out.extend(near.iter().filter_map(|&k| shadow(&shapes[k], u)));
+    if let Some(k) = extra.filter(|k| near.binary_search(k).is_err()) {
+        out.extend(shadow(&shapes[k], u));
     }
     // Widest first: the likeliest to hide a far node.
     out.sort_by(|a, b| (b.hi - b.lo).total_cmp(&(a.hi - a.lo)));
+}
+
+/// The shadow of obstacle `s` seen from `u`: `None` unless it is convex, `u`
+/// lies outside it and its cone is neither degenerate nor too wide.
+fn shadow(s: &super::geometry::Shape, u: &Point) -> Option<Shadow> {
+    if !s.convex || s.locate(u) != super::Location::Outside {
+        return None;
+    }
+    // From outside a convex obstacle, it spans less than a half-turn.
+    let base = s.verts[0] - u;
+    let a0 = pseudo_angle(base.x, base.y);
+    let (mut lo, mut hi, mut far2) = (0.0f64, 0.0f64, 0.0f64);
+    for w in &s.verts {
+        let d = w - u;
+        let rel = wrap(pseudo_angle(d.x, d.y) - a0);
+        lo = lo.min(rel);
+        hi = hi.max(rel);
+        far2 = far2.max(d.norm_squared());
+    }
+    if hi - lo >= 1.9 || hi - lo <= 4.0 * SHADOW_MARGIN {
+        return None;
+    }
+    Some(Shadow {
+        a0,
+        lo: lo + SHADOW_MARGIN,
+        hi: hi - SHADOW_MARGIN,
+        far2: far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+    })
+}
+
+/// Whether every point of box `b` is certainly hidden from `u` by one of its
+/// `shadows`: the box lies beyond the shadow's obstacle and its four corners
+/// strictly inside the cone (which is convex, less than a half-turn), so
+/// none of its nodes can be seen.
+fn box_in_shadow(shadows: &[Shadow], u: &Point, b: &Aabb) -> bool {
+    let dx = (b.min.x - u.x).max(u.x - b.max.x).max(0.0);
+    let dy = (b.min.y - u.y).max(u.y - b.max.y).max(0.0);
+    let d2 = dx * dx + dy * dy;
+    let mut corners: Option<[f64; 4]> = None;
+    shadows.iter().any(|s| {
+        if d2 <= s.far2 {
+            return false;
+        }
+        let a = corners.get_or_insert_with(|| {
+            [
+                (b.min.x, b.min.y),
+                (b.max.x, b.min.y),
+                (b.max.x, b.max.y),
+                (b.min.x, b.max.y),
+            ]
+            .map(|(x, y)| pseudo_angle(x - u.x, y - u.y))
+        });
+        a.iter().all(|&c| {
+            let rel = wrap(c - s.a0);
+            s.lo < rel && rel < s.hi
+        })
+    })
 }
 
 /// Whether a node at squared distance `d2` in pseudo-angle `angle` from `u` is
@@ -532,10 +597,21 @@ impl VisibilityGraph {
             ),
             grid,
         };
+        let mut corner_start = Vec::with_capacity(n + 1);
+        corner_start.push(0u32);
+        let corner_list: Vec<Corner> = corners
+            .into_iter()
+            .flat_map(|c| {
+                corner_start.push(corner_start[corner_start.len() - 1] + c.len() as u32);
+                c
+            })
+            .collect();
         let mut vg = VisibilityGraph {
             geometry,
             graph,
             points,
+            corner_start,
+            corner_list,
             start,
             adj,
             cells,
@@ -659,6 +735,11 @@ impl VisibilityGraph {
         }
     }
 
+    /// Node `i`'s convex corners.
+    fn corners(&self, i: usize) -> &[Corner] {
+        &self.corner_list[self.corner_start[i] as usize..self.corner_start[i + 1] as usize]
+    }
+
     /// The precomputed tree for `to` (bitwise-equal target), if any.
     fn find_tree(&self, to: &Point) -> Option<&Tree> {
         self.trees.iter().find(|t| {
@@ -668,8 +749,15 @@ impl VisibilityGraph {
 
     /// The first node of a shortest path from `from` to `to` via the graph:
     /// the node `v` seen from `from` minimising `|from - v| + dist(v)`, the
-    /// lower index on ties.
-    fn first_node(&self, tree: &Tree, from: &Point) -> Option<usize> {
+    /// lower index on ties. Only nodes the line from `from` is tangent at
+    /// are queued: a node with the least sum lies on a shortest free path
+    /// (the first node of a true shortest path, a turn, has its true distance
+    /// and is seen, so the least sum is the true length), and a free path
+    /// through a corner whose edges lie on both sides of its line would
+    /// enter the corner's wedge. `blocker`, an obstacle the segment from `from` to
+    /// the target enters, only speeds the search: its shadow hides the nodes
+    /// behind it, which lie near that segment and so have the least sums.
+    fn first_node(&self, tree: &Tree, from: &Point, blocker: Option<usize>) -> Option<usize> {
         if self.points.len() <= SCAN {
             return self.first_node_scan(tree, from);
         }
@@ -696,7 +784,7 @@ impl VisibilityGraph {
             }
             s.heap.clear();
             s.candidates.clear();
-            shadows_into(&self.geometry, self.shadow_r, from, &mut s.shadows);
+            shadows_into(&self.geometry, self.shadow_r, from, blocker, &mut s.shadows);
             let first = g.cell(from);
             s.stamp[first] = s.round;
             s.heap.push(Reverse((Key(bound(first)), first)));
@@ -719,11 +807,15 @@ impl VisibilityGraph {
                         let Some(Reverse((_, cell))) = s.heap.pop() else {
                             break None;
                         };
-                        for &k in self.cells.nodes.get(cell) {
+                        // A cell in a shadow holds no node to test.
+                        let hidden = box_in_shadow(&s.shadows, from, &self.cells.boxes[cell]);
+                        for &k in self.cells.nodes.get(cell).iter().filter(|_| !hidden) {
                             let i = k as usize;
                             let d = tree.dist[i];
                             let p = &self.points[i];
-                            if d.is_finite() && p != from {
+                            // Only a node the line from `from` is tangent
+                            // at can start a shortest path (see `first_node`).
+                            if d.is_finite() && p != from && tangent(p, self.corners(i), from) {
                                 let c = (p - from).norm() + d;
                                 s.candidates.push(Reverse((Key(c), i)));
                             }
@@ -792,9 +884,9 @@ impl VisibilityGraph {
         if from == to {
             return Some(vec![*from]);
         }
-        if self.geometry.segment_free(from, to) {
+        let Some(blocker) = self.geometry.blocker(from, to) else {
             return Some(vec![*from, *to]);
-        }
+        };
         let owned;
         let tree = match self.find_tree(to) {
             Some(t) => t,
@@ -803,7 +895,7 @@ impl VisibilityGraph {
                 &*owned
             }
         };
-        let mut i = self.first_node(tree, from)?;
+        let mut i = self.first_node(tree, from, Some(blocker))?;
         let mut path = vec![*from];
         // The tree is acyclic; the bound only guards against a broken one.
         for _ in 0..=tree.next.len() {
@@ -844,12 +936,16 @@ impl VisibilityGraph {
         if !self.geometry.is_free(from) || !self.geometry.is_free(to) {
             return None;
         }
-        if from == to || self.geometry.segment_free(from, to) {
+        if from == to {
             return Some(*to);
         }
+        // `from` is free: the segment is free exactly when nothing blocks it.
+        let Some(blocker) = self.geometry.blocker(from, to) else {
+            return Some(*to);
+        };
         let i = match self.find_tree(to) {
-            Some(t) => self.first_node(t, from)?,
-            None => self.first_node(&self.tree_for(to), from)?,
+            Some(t) => self.first_node(t, from, Some(blocker))?,
+            None => self.first_node(&self.tree_for(to), from, Some(blocker))?,
         };
         Some(self.points[i])
     }
@@ -865,6 +961,71 @@ mod tests {
     use super::*;
     use crate::workspace::Polygon;
     use rand::{Rng, SeedableRng};
+
+    /// A box said to lie in a shadow is hidden: no point of it (a 5x5
+    /// lattice and the corners) is seen from the apex, for boxes of several
+    /// sizes around random apexes among random squares.
+    #[test]
+    fn boxes_in_a_shadow_are_hidden() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut obstacles = Vec::new();
+        for i in 0..12 {
+            for j in 0..12 {
+                if rng.random_bool(0.6) {
+                    let (x, y) = (i as f64 / 12.0 + 0.02, j as f64 / 12.0 + 0.02);
+                    let s = rng.random_range(0.01..0.05);
+                    obstacles.push(Polygon::rectangle(
+                        Point::new(x, y),
+                        Point::new(x + s, y + s),
+                    ));
+                }
+            }
+        }
+        let ws = Workspace {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(1.0, 1.0),
+            start: Point::new(0.0, 0.0),
+            obstacles,
+            regions: Vec::new(),
+        };
+        let g = Geometry::new(&ws, Vec::new());
+        let (mut hidden, mut tested) = (0, 0);
+        while tested < 400 {
+            let u = Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+            if !ws.is_free(&u) {
+                continue;
+            }
+            tested += 1;
+            // Every obstacle as a shadow (as the blocker's is added).
+            let shadows: Vec<Shadow> = g
+                .obstacle_shapes()
+                .iter()
+                .filter_map(|s| shadow(s, &u))
+                .collect();
+            for _ in 0..20 {
+                let (x, y) = (rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+                let w = rng.random_range(0.001..0.1);
+                let b = Aabb {
+                    min: Point::new(x, y),
+                    max: Point::new((x + w).min(1.0), (y + w).min(1.0)),
+                };
+                if !box_in_shadow(&shadows, &u, &b) {
+                    continue;
+                }
+                hidden += 1;
+                for k in 0..=4 {
+                    for l in 0..=4 {
+                        let q = Point::new(
+                            b.min.x + (b.max.x - b.min.x) * k as f64 / 4.0,
+                            b.min.y + (b.max.y - b.min.y) * l as f64 / 4.0,
+                        );
+                        assert!(!g.segment_free(&u, &q), "{q} seen from {u}");
+                    }
+                }
+            }
+        }
+        assert!(hidden > 200, "only {hidden} boxes in a shadow");
+    }
 
     /// Random rectangles on a lattice (collinear corners everywhere), more
     /// than [`SCAN`] nodes: the tangent graph's distances are those of the
@@ -945,11 +1106,22 @@ mod tests {
                     continue;
                 }
                 checked += 1;
-                let (a, b) = (vg.first_node(tree, &from), vg.first_node_scan(&full, &from));
+                let (a, b) = (
+                    vg.first_node(tree, &from, None),
+                    vg.first_node_scan(&full, &from),
+                );
                 assert_eq!(
                     a,
                     vg.first_node_scan(tree, &from),
                     "grid search vs scan, {from}"
+                );
+                // The blocker's shadow only prunes hidden nodes.
+                let blocker = g.blocker(&from, &target);
+                assert!(blocker.is_some(), "a blocked segment has a blocker, {from}");
+                assert_eq!(
+                    vg.first_node(tree, &from, blocker),
+                    a,
+                    "with the blocker's shadow, {from}"
                 );
                 // The first node of a shortest path is where it turns: its
                 // distance is exact, so the tangent graph picks it too.

@@ -145,10 +145,12 @@ fn most_iterations(budget: Budget, problem: &Problem) -> u64 {
 }
 
 /// Before a long run: how many iterations it may take (`runs` of them).
-fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) {
+/// Returns the most iterations of all the runs together.
+fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) -> u64 {
     let most = most_iterations(budget, problem);
     let most = run.max_total_iterations.map_or(most, |n| n.min(most));
-    if most.saturating_mul(runs as u64) > ANNOUNCE_ITERATIONS {
+    let all = most.saturating_mul(runs as u64);
+    if all > ANNOUNCE_ITERATIONS {
         eprintln!(
             "note: up to {most} iterations per run ({} per tree, {} suffix tree(s) at most{}); \
              cap the whole run with --max-total-iterations N",
@@ -164,6 +166,7 @@ fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) {
             }
         );
     }
+    all
 }
 
 /// Where the networks come from.
@@ -193,7 +196,32 @@ struct RecordArgs {
     #[arg(long, value_name = "K", default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
     record_every: u64,
+    /// Whether the file ends with its chunk index (Rerun's RRD footer, which
+    /// lets viewers seek; the recorder holds about 6.8 KB per chunk of it
+    /// until the file is finished). `auto`: for runs of at most 200,000
+    /// iterations in all (the announced cap, all strategies); without it the
+    /// recorder's memory stays bounded and `rerun rrd merge FILE -o OUT` writes a copy with it.
+    #[arg(long, value_enum, default_value_t = RecordIndex::Auto)]
+    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
+    record_index: RecordIndex,
 }
+
+/// `--record-index`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
+enum RecordIndex {
+    /// Write it when the run is at most [`INDEX_ITERATIONS`] iterations.
+    Auto,
+    /// Always write it.
+    Always,
+    /// Never write it.
+    Never,
+}
+
+/// Above this many iterations in all, `--record-index auto` leaves the
+/// chunk index out (about 11,000 chunks, 75 MB of it, at this size on patrol).
+#[cfg_attr(not(feature = "rerun"), allow(dead_code))]
+const INDEX_ITERATIONS: u64 = 200_000;
 
 #[derive(Subcommand, Debug)]
 enum Command {
@@ -676,8 +704,8 @@ fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
         .sampler(&problem, models.as_ref())
         .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = a.run.budget(&problem);
-    announce(&a.run, budget, &problem, 1);
-    let outputs = record::Outputs::open(&a.record, a.png.as_deref(), || {
+    let most = announce(&a.run, budget, &problem, 1);
+    let outputs = record::Outputs::open(&a.record, a.png.as_deref(), most, || {
         record::header(
             &sc,
             &a.scenario,

@@ -450,6 +450,57 @@ fn cli_compare_record_reproduce_render() {
     fails_with(&out, &["junk.rrd"]);
 }
 
+/// Whether a recording file ends with Rerun's footer: its stream footer's
+/// magic (`RRF2FOOT`) followed by the entry count, at the very end.
+fn has_rrd_footer(path: &Path) -> bool {
+    let bytes = std::fs::read(path).expect("read recording");
+    let tail = &bytes[bytes.len().saturating_sub(16)..];
+    tail.windows(8).any(|w| w == b"RRF2FOOT")
+}
+
+/// `--record-index`: `always` ends the file with the chunk index, `never`
+/// leaves it out, `auto` keeps it for a short run and drops it, saying so,
+/// when the announced cap is above 200,000 iterations; every file
+/// reproduces its plan.
+#[test]
+fn cli_record_index_writes_or_skips_the_footer() {
+    let cases: [(&str, &[&str], bool); 4] = [
+        ("always", &["--record-index", "always"], true),
+        ("never", &["--record-index", "never"], false),
+        ("auto-short", &[], true),
+        ("auto-long", &["--max-iterations", "300000"], false),
+    ];
+    for (name, extra, footer) in cases {
+        let rrd = tmp(&format!("index-{name}.rrd"));
+        let out = nngtl()
+            .args([
+                "plan",
+                "scenarios/case_study.toml",
+                "--strategy",
+                "biased",
+                "--seed",
+                "3",
+            ])
+            .args(extra)
+            .arg("--record")
+            .arg(&rrd)
+            .current_dir(root())
+            .output()
+            .expect("run");
+        succeeded(&out);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(has_rrd_footer(&rrd), footer, "{name}: {stderr}");
+        assert_eq!(
+            stderr.contains("without its chunk index"),
+            name == "auto-long",
+            "{name}: {stderr}"
+        );
+        let out = nngtl().arg("reproduce").arg(&rrd).output().expect("run");
+        let text = succeeded(&out);
+        assert!(text.contains("same plan"), "{name}: {text}");
+    }
+}
+
 #[test]
 fn cli_generate_is_deterministic_and_valid() {
     let a = tmp("gen-a");

@@ -45,6 +45,7 @@ impl Outputs {
     pub fn open(
         args: &RecordArgs,
         png: Option<&Path>,
+        _most_iterations: u64,
         _header: impl FnOnce() -> Result<NoHeader, String>,
     ) -> Result<Outputs, String> {
         if args.record.is_some() || args.connect.is_some() || args.spawn {

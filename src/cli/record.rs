@@ -10,15 +10,15 @@ use nngtl::planner::{Budget, NoopObserver, Planner};
 use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
 use nngtl::recording::png::{self, RenderOptions, TreeCollector};
 use nngtl::recording::{
-    LiveViewer, RecordedRun, Recording, RecordingHeader, RerunRecorder, RunOutcome, RunSpec,
-    read_metadata,
+    FileIndex, LiveViewer, RecordedRun, Recording, RecordingHeader, RerunRecorder, RunOutcome,
+    RunSpec, read_metadata,
 };
 use nngtl::sampling::{Strategy, models_for};
 use nngtl::workspace::Workspace;
 
 use crate::{
-    CompareArgs, RecordArgs, RenderArgs, ReproduceArgs, RunArgs, models_error, plan_error,
-    strategy_error,
+    CompareArgs, INDEX_ITERATIONS, RecordArgs, RecordIndex, RenderArgs, ReproduceArgs, RunArgs,
+    models_error, plan_error, strategy_error,
 };
 
 /// What `plan` writes besides the plan: a recording, a picture.
@@ -58,16 +58,37 @@ impl RecordArgs {
         self.record.is_some() || self.connect.is_some() || self.spawn
     }
 
-    fn open(&self, header: RecordingHeader) -> Result<Option<Recording>, String> {
+    /// Opens the recording for runs of at most `most_iterations` in all.
+    fn open(
+        &self,
+        header: RecordingHeader,
+        most_iterations: u64,
+    ) -> Result<Option<Recording>, String> {
         if !self.wanted() {
             return Ok(None);
         }
+        let index = match self.record_index {
+            RecordIndex::Always => FileIndex::Write,
+            RecordIndex::Never => FileIndex::Skip,
+            RecordIndex::Auto if most_iterations <= INDEX_ITERATIONS => FileIndex::Write,
+            RecordIndex::Auto => {
+                if let Some(path) = &self.record {
+                    eprintln!(
+                        "note: {} is written without its chunk index (up to {most_iterations} \
+                         iterations: the index would grow the recorder's memory with every chunk); \
+                         `rerun rrd merge FILE -o OUT` writes a copy with it, --record-index always keeps it",
+                        path.display()
+                    );
+                }
+                FileIndex::Skip
+            }
+        };
         let live = match (&self.connect, self.spawn) {
             (Some(url), _) => Some(LiveViewer::Connect((!url.is_empty()).then(|| url.clone()))),
             (None, true) => Some(LiveViewer::Spawn),
             (None, false) => None,
         };
-        Recording::create(self.record.as_deref(), live.as_ref(), header)
+        Recording::create_with(self.record.as_deref(), live.as_ref(), header, index)
             .map(Some)
             .map_err(|e| e.to_string())
     }
@@ -78,10 +99,11 @@ impl Outputs {
     pub fn open(
         args: &RecordArgs,
         png: Option<&Path>,
+        most_iterations: u64,
         header: impl FnOnce() -> Result<RecordingHeader, String>,
     ) -> Result<Outputs, String> {
         let rec = if args.wanted() {
-            args.open(header()?)?
+            args.open(header()?, most_iterations)?
         } else {
             None
         };
@@ -178,14 +200,11 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = a.run.budget(&problem);
-    crate::announce(&a.run, budget, &problem, strategies.len());
-    let rec = a.record.open(header(
-        &sc,
-        &a.scenario,
-        &strategies,
-        None,
-        models.as_ref(),
-    )?)?;
+    let most = crate::announce(&a.run, budget, &problem, strategies.len());
+    let rec = a.record.open(
+        header(&sc, &a.scenario, &strategies, None, models.as_ref())?,
+        most,
+    )?;
     for (&strategy, sampler) in strategies.iter().zip(samplers) {
         let recorder = recorder_for(
             rec.as_ref(),

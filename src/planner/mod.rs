@@ -135,6 +135,10 @@ struct Scratch {
     id_of: Vec<Option<NodeId>>,
     /// States with a candidate, not yet settled.
     open: Vec<StateId>,
+    /// Per state: whether the new node being rewired from moves to it.
+    to: Vec<bool>,
+    /// Near nodes (indexes into `near`) that some new node may rewire.
+    dear: Vec<usize>,
     added: Vec<NodeId>,
 }
 
@@ -917,22 +921,51 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // in id order. Costs only drop while rewiring, so a node that is not
         // cheaper through a new node before the loop is not during it: the
         // candidates are found first (no segment check), then settled.
+        // Only a near node dearer than the cheapest new node plus its
+        // distance can be rewired by any new node: found in one pass, before
+        // any rewiring (which only lowers costs, so no other node qualifies
+        // later; `x - 1e-9 (1 + |x|)` grows with `x`).
+        let min_new = s
+            .added
+            .iter()
+            .map(|&id| run.tree.node(id).cost)
+            .fold(f64::INFINITY, f64::min);
+        s.dear.clear();
+        for (k, &(id, d)) in s.near.iter().enumerate() {
+            let n = run.tree.node(id);
+            if s.valid[k] != Validity::Blocked
+                && n.parent.is_some()
+                && min_new + d < n.cost - 1e-9 * (1.0 + n.cost.abs())
+            {
+                s.dear.push(k);
+            }
+        }
+        let mut to = std::mem::take(&mut s.to);
         for a in 0..s.added.len() {
             let new_id = s.added[a];
             let (q_new, new_cost) = {
                 let n = run.tree.node(new_id);
                 (n.state, n.cost)
             };
+            // The states a node at the new point moves to (on its letter):
+            // looked up once per new node, not per near node.
+            to.clear();
+            to.resize(aut.num_states(), false);
+            for &q in aut.successors(q_new, letter) {
+                to[q] = true;
+            }
+            let to = &to;
             let cheaper = |n: &crate::tree::Node, d: f64| {
                 let c = new_cost + d;
                 n.parent.is_some()
                     // A relative margin: rounding drift must never make a
                     // node its own ancestor's parent.
                     && c < n.cost - 1e-9 * (1.0 + n.cost.abs())
-                    && aut.has_transition(q_new, letter, n.state)
+                    && to[n.state]
             };
             s.rewire.clear();
-            for (k, &(id, d)) in s.near.iter().enumerate() {
+            for &k in &s.dear {
+                let (id, d) = s.near[k];
                 if s.valid[k] != Validity::Blocked && cheaper(run.tree.node(id), d) {
                     s.rewire.push(k);
                 }
@@ -967,6 +1000,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 note(&mut self.halt, flow);
             }
         }
+        s.to = to;
         self.goals_among(run, &s.added, started);
         let nodes = s.added.len();
         self.scratch = s;

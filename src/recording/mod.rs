@@ -408,6 +408,22 @@ fn batcher_config(tick_seconds: f64) -> rerun::log::ChunkBatcherConfig {
 /// them a chunk.
 const BATCH_BYTES: u64 = 1024 * 1024;
 
+/// Whether a recording file ends with its chunk index (Rerun's RRD footer:
+/// a manifest of every chunk, which lets tools and viewers seek in the file).
+/// The file sink keeps an entry per chunk in memory until the file is
+/// finished, about 6.8 KB each (9,630 chunks for the 90,580 iterations of
+/// `patrol.toml --refine 10000`), so for long runs the index is what grows;
+/// without it the recorder's memory is bounded, and the file is still a
+/// complete recording (`rerun rrd merge FILE -o OUT` writes a copy with it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FileIndex {
+    /// End the file with its chunk index (the default).
+    #[default]
+    Write,
+    /// Leave it out.
+    Skip,
+}
+
 fn builder(header: &RecordingHeader, tick_seconds: f64) -> rerun::RecordingStreamBuilder {
     rerun::RecordingStreamBuilder::new(APPLICATION_ID)
         .recording_name(format!(
@@ -463,12 +479,26 @@ impl Recording {
         live: Option<&LiveViewer>,
         header: RecordingHeader,
     ) -> Result<Recording, RecordingError> {
+        Recording::create_with(file, live, header, FileIndex::Write)
+    }
+
+    /// [`Recording::create`], choosing whether the file gets its chunk index
+    /// (see [`FileIndex`]).
+    pub fn create_with(
+        file: Option<&Path>,
+        live: Option<&LiveViewer>,
+        header: RecordingHeader,
+        index: FileIndex,
+    ) -> Result<Recording, RecordingError> {
         let mut sinks: Vec<Box<dyn rerun::sink::LogSink>> = Vec::new();
         let mut live_unreachable = None;
         let target = match file {
             Some(path) => {
                 let partial = partial_path(path);
-                let sink = rerun::sink::FileSink::new(&partial)
+                let options = rerun::sink::FileSinkOptions {
+                    write_footer: index == FileIndex::Write,
+                };
+                let sink = rerun::sink::FileSink::with_options(&partial, options)
                     .map_err(rerun::RecordingStreamError::from)?;
                 sinks.push(Box::new(sink));
                 Target::File {

@@ -11,7 +11,9 @@ pub struct GridIndex {
     size: [f64; 2],
     cells_per_side: usize,
     cell: [f64; 2],
-    buckets: Vec<Vec<u32>>,
+    /// Each cell's points with their ids, in id order: a query reads a
+    /// cell's coordinates in one pass, not from `points` id by id.
+    buckets: Vec<Vec<(u32, Point)>>,
     points: Vec<Point>,
 }
 
@@ -46,7 +48,7 @@ impl GridIndex {
         self.buckets = vec![Vec::new(); cells_per_side * cells_per_side];
         for (id, p) in self.points.iter().enumerate() {
             let c = Self::cell_of_in(self.min, self.cell, cells_per_side, p);
-            self.buckets[c.1 * cells_per_side + c.0].push(id as u32);
+            self.buckets[c.1 * cells_per_side + c.0].push((id as u32, *p));
         }
     }
 
@@ -70,7 +72,7 @@ impl GridIndex {
             self.rebuild(n * 2);
         } else {
             let c = self.cell_of(&p);
-            self.buckets[c.1 * n + c.0].push(id as u32);
+            self.buckets[c.1 * n + c.0].push((id as u32, p));
         }
         id
     }
@@ -98,8 +100,8 @@ impl GridIndex {
                 let on_edge_row = y == y0 || y == y1;
                 let mut x = x0.max(0);
                 while x <= x1.min(n - 1) {
-                    for &id in &self.buckets[(y * n + x) as usize] {
-                        let d2 = (self.points[id as usize] - q).norm_squared();
+                    for &(id, p) in &self.buckets[(y * n + x) as usize] {
+                        let d2 = (p - q).norm_squared();
                         let id = id as usize;
                         if best.is_none_or(|(bd, bid)| d2 < bd || (d2 == bd && id < bid)) {
                             best = Some((d2, id));
@@ -124,8 +126,8 @@ impl GridIndex {
         let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
         for y in lo.1..=hi.1 {
             for x in lo.0..=hi.0 {
-                for &id in &self.buckets[y * n + x] {
-                    let d2 = (self.points[id as usize] - q).norm_squared();
+                for &(id, p) in &self.buckets[y * n + x] {
+                    let d2 = (p - q).norm_squared();
                     if d2 <= r2 {
                         out.push((id as usize, d2.sqrt()));
                     }

@@ -139,6 +139,8 @@ struct Scratch {
     to: Vec<bool>,
     /// Near nodes (indexes into `near`) that some new node may rewire.
     dear: Vec<usize>,
+    /// Per near node: its cost and whether it has a parent, read once.
+    info: Vec<(f64, bool)>,
     added: Vec<NodeId>,
 }
 
@@ -881,9 +883,11 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // A segment is checked only for a node that would improve some state.
         s.best.clear();
         s.best.resize(aut.num_states(), None);
+        s.info.clear();
         for k in 0..s.near.len() {
             let (id, d) = s.near[k];
             let n = run.tree.node(id);
+            s.info.push((n.cost, n.parent.is_some()));
             let c = n.cost + d;
             let better = |b: Option<(f64, NodeId)>| {
                 b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
@@ -931,11 +935,12 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             .map(|&id| run.tree.node(id).cost)
             .fold(f64::INFINITY, f64::min);
         s.dear.clear();
-        for (k, &(id, d)) in s.near.iter().enumerate() {
-            let n = run.tree.node(id);
+        for (k, &(_, d)) in s.near.iter().enumerate() {
+            // The costs as read above: the new nodes changed none of them.
+            let (cost, has_parent) = s.info[k];
             if s.valid[k] != Validity::Blocked
-                && n.parent.is_some()
-                && min_new + d < n.cost - 1e-9 * (1.0 + n.cost.abs())
+                && has_parent
+                && min_new + d < cost - 1e-9 * (1.0 + cost.abs())
             {
                 s.dear.push(k);
             }

@@ -33,7 +33,7 @@ use crate::buchi::{Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::plan::{Plan, PlanStats, TreeStats};
 use crate::problem::{Problem, ProblemError};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
-use crate::tree::{Node, NodeId, Phase, Tree};
+use crate::tree::{Near, Node, NodeId, Phase, Tree};
 use crate::workspace::Point;
 use observer::{
     Extension, GoalFound, IterationDone, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
@@ -119,8 +119,9 @@ enum Validity {
 /// Scratch buffers reused across iterations (no allocation in the hot loop).
 #[derive(Default)]
 struct Scratch {
-    /// The near nodes and their distances, in the spatial index's order.
-    near: Vec<(NodeId, f64)>,
+    /// The near nodes, their distances and the index's copy of their cost,
+    /// state and letter, in the spatial index's order.
+    near: Vec<Near>,
     /// Per near node: whether its segment to the new point is free, checked
     /// only when the answer can matter ([`Validity`]).
     valid: Vec<Validity>,
@@ -139,8 +140,6 @@ struct Scratch {
     to: Vec<bool>,
     /// Near nodes (indexes into `near`) that some new node may rewire.
     dear: Vec<usize>,
-    /// Per near node: its cost and whether it has a parent, read once.
-    info: Vec<(f64, bool)>,
     added: Vec<NodeId>,
 }
 
@@ -846,7 +845,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         run.tree.near(&x_new, radius, &mut s.near);
         if !s.near.iter().any(|n| n.0 == nearest) {
             let d = (run.tree.node(nearest).point - x_new).norm();
-            s.near.push((nearest, d));
+            s.near.push((nearest, d, run.tree.near_info(nearest)));
         }
         s.valid.clear();
         s.valid.resize(s.near.len(), Validity::Unknown);
@@ -860,7 +859,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 Validity::Blocked => return false,
                 Validity::Unknown => {}
             }
-            let (id, d) = s.near[k];
+            let (id, d, _) = s.near[k];
             let p = tree.node(id).point;
             let ok = d > 0.0
                 && match last {
@@ -883,16 +882,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // A segment is checked only for a node that would improve some state.
         s.best.clear();
         s.best.resize(aut.num_states(), None);
-        s.info.clear();
         for k in 0..s.near.len() {
-            let (id, d) = s.near[k];
-            let n = run.tree.node(id);
-            s.info.push((n.cost, n.parent.is_some()));
+            // The index's copy of the node's cost, state and letter: read
+            // with its point, not from the node.
+            let (id, d, n) = s.near[k];
             let c = n.cost + d;
             let better = |b: Option<(f64, NodeId)>| {
                 b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
             };
-            let succ = aut.successors(n.state, n.letter);
+            let succ = aut.successors(n.state as StateId, n.letter as Letter);
             if d <= 0.0 || !succ.iter().any(|&q| better(s.best[q])) || !free(k, &mut s, &run.tree) {
                 continue;
             }
@@ -935,11 +933,11 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             .map(|&id| run.tree.node(id).cost)
             .fold(f64::INFINITY, f64::min);
         s.dear.clear();
-        for (k, &(_, d)) in s.near.iter().enumerate() {
-            // The costs as read above: the new nodes changed none of them.
-            let (cost, has_parent) = s.info[k];
+        for (k, &(_, d, n)) in s.near.iter().enumerate() {
+            // The costs as read by the near query: the new nodes changed none.
+            let cost = n.cost;
             if s.valid[k] != Validity::Blocked
-                && has_parent
+                && n.has_parent
                 && min_new + d < cost - 1e-9 * (1.0 + cost.abs())
             {
                 s.dear.push(k);
@@ -970,7 +968,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             };
             s.rewire.clear();
             for &k in &s.dear {
-                let (id, d) = s.near[k];
+                let (id, d, _) = s.near[k];
                 if s.valid[k] != Validity::Blocked && cheaper(run.tree.node(id), d) {
                     s.rewire.push(k);
                 }
@@ -979,7 +977,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             s.rewire.sort_unstable_by_key(|&k| near[k].0);
             for r in 0..s.rewire.len() {
                 let k = s.rewire[r];
-                let (id, d) = s.near[k];
+                let (id, d, _) = s.near[k];
                 let n = run.tree.node(id);
                 let (old_cost, old_parent) = (n.cost, n.parent);
                 let Some(old_parent) = old_parent else {

@@ -1,28 +1,39 @@
 //! A spatial index over the tree's points: a uniform grid that refines itself as
 //! the tree grows, so that nearest and near queries touch a bounded number of
-//! cells besides the answer itself.
+//! cells besides the answer itself. Each point carries a small payload `T`
+//! (the tree keeps each node's cost, state and letter there), stored beside
+//! the point in its cell, so that a near query reads everything a caller
+//! needs in one pass over the cells, not node by node from elsewhere.
 
 use crate::workspace::Point;
 
-/// Grid buckets of node ids, at most [`GridIndex::LOAD`] points per cell on average.
+/// One point of a cell: its id, the point and its payload.
+#[derive(Clone, Copy, Debug)]
+struct Entry<T> {
+    id: u32,
+    p: Point,
+    value: T,
+}
+
+/// Grid buckets of points, at most [`GridIndex::LOAD`] points per cell on average.
 #[derive(Clone, Debug)]
-pub struct GridIndex {
+pub struct GridIndex<T: Copy = ()> {
     min: Point,
     size: [f64; 2],
     cells_per_side: usize,
     cell: [f64; 2],
-    /// Each cell's points with their ids, in id order: a query reads a
-    /// cell's coordinates in one pass, not from `points` id by id.
-    buckets: Vec<Vec<(u32, Point)>>,
-    points: Vec<Point>,
+    /// Each cell's points, in id order.
+    buckets: Vec<Vec<Entry<T>>>,
+    /// Each id's cell and position in it.
+    slots: Vec<(u32, u32)>,
 }
 
-impl GridIndex {
+impl<T: Copy> GridIndex<T> {
     /// Average points per cell before the grid is refined.
     pub const LOAD: usize = 4;
 
     /// An empty index over the box `[min, max]`.
-    pub fn new(min: Point, max: Point) -> GridIndex {
+    pub fn new(min: Point, max: Point) -> GridIndex<T> {
         let size = [
             (max.x - min.x).max(f64::EPSILON),
             (max.y - min.y).max(f64::EPSILON),
@@ -33,22 +44,36 @@ impl GridIndex {
             cells_per_side: 0,
             cell: [0.0; 2],
             buckets: Vec::new(),
-            points: Vec::new(),
+            slots: Vec::new(),
         };
         g.rebuild(4);
         g
     }
 
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Whether there is no point.
+    pub fn is_empty(&self) -> bool {
+        self.slots.is_empty()
+    }
+
     fn rebuild(&mut self, cells_per_side: usize) {
+        let mut all: Vec<Entry<T>> = self.buckets.drain(..).flatten().collect();
+        all.sort_unstable_by_key(|e| e.id);
         self.cells_per_side = cells_per_side;
         self.cell = [
             self.size[0] / cells_per_side as f64,
             self.size[1] / cells_per_side as f64,
         ];
         self.buckets = vec![Vec::new(); cells_per_side * cells_per_side];
-        for (id, p) in self.points.iter().enumerate() {
-            let c = Self::cell_of_in(self.min, self.cell, cells_per_side, p);
-            self.buckets[c.1 * cells_per_side + c.0].push((id as u32, *p));
+        for e in all {
+            let c = Self::cell_of_in(self.min, self.cell, cells_per_side, &e.p);
+            let cell = c.1 * cells_per_side + c.0;
+            self.slots[e.id as usize] = (cell as u32, self.buckets[cell].len() as u32);
+            self.buckets[cell].push(e);
         }
     }
 
@@ -63,23 +88,34 @@ impl GridIndex {
         Self::cell_of_in(self.min, self.cell, self.cells_per_side, p)
     }
 
-    /// Adds a point; its id is the number of points added before it.
-    pub fn insert(&mut self, p: Point) -> usize {
-        let id = self.points.len();
-        self.points.push(p);
+    /// Adds a point with its payload; its id is the number of points added before it.
+    pub fn insert_with(&mut self, p: Point, value: T) -> usize {
+        let id = self.slots.len();
         let n = self.cells_per_side;
-        if self.points.len() > Self::LOAD * n * n {
+        let c = self.cell_of(&p);
+        let cell = c.1 * n + c.0;
+        self.slots
+            .push((cell as u32, self.buckets[cell].len() as u32));
+        self.buckets[cell].push(Entry {
+            id: id as u32,
+            p,
+            value,
+        });
+        if self.slots.len() > Self::LOAD * n * n {
             self.rebuild(n * 2);
-        } else {
-            let c = self.cell_of(&p);
-            self.buckets[c.1 * n + c.0].push((id as u32, p));
         }
         id
     }
 
+    /// Point `id`'s payload, to change.
+    pub fn value_mut(&mut self, id: usize) -> &mut T {
+        let (cell, pos) = self.slots[id];
+        &mut self.buckets[cell as usize][pos as usize].value
+    }
+
     /// The id of the point nearest to `q` (ties: the smallest id), if any.
     pub fn nearest(&self, q: &Point) -> Option<usize> {
-        if self.points.is_empty() {
+        if self.slots.is_empty() {
             return None;
         }
         let n = self.cells_per_side as isize;
@@ -100,9 +136,9 @@ impl GridIndex {
                 let on_edge_row = y == y0 || y == y1;
                 let mut x = x0.max(0);
                 while x <= x1.min(n - 1) {
-                    for &(id, p) in &self.buckets[(y * n + x) as usize] {
-                        let d2 = (p - q).norm_squared();
-                        let id = id as usize;
+                    for e in &self.buckets[(y * n + x) as usize] {
+                        let d2 = (e.p - q).norm_squared();
+                        let id = e.id as usize;
                         if best.is_none_or(|(bd, bid)| d2 < bd || (d2 == bd && id < bid)) {
                             best = Some((d2, id));
                         }
@@ -115,9 +151,36 @@ impl GridIndex {
         best.map(|(_, id)| id)
     }
 
+    /// Every point within `radius` of `q` (inclusive) with its distance and
+    /// payload, into `out`, in the index's order (cell by cell, by id within
+    /// a cell): a caller that needs id order sorts what it keeps.
+    pub fn within_with(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64, T)>) {
+        out.clear();
+        let r2 = radius * radius;
+        let n = self.cells_per_side;
+        let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
+        let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
+        for y in lo.1..=hi.1 {
+            for x in lo.0..=hi.0 {
+                for e in &self.buckets[y * n + x] {
+                    let d2 = (e.p - q).norm_squared();
+                    if d2 <= r2 {
+                        out.push((e.id as usize, d2.sqrt(), e.value));
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl GridIndex<()> {
+    /// Adds a point; its id is the number of points added before it.
+    pub fn insert(&mut self, p: Point) -> usize {
+        self.insert_with(p, ())
+    }
+
     /// Every point within `radius` of `q` (inclusive) with its distance, into
-    /// `out`, in the index's order (cell by cell, by id within a cell): a
-    /// caller that needs id order sorts what it keeps.
+    /// `out`, in the index's order (see [`GridIndex::within_with`]).
     pub fn within(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64)>) {
         out.clear();
         let r2 = radius * radius;
@@ -126,10 +189,10 @@ impl GridIndex {
         let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
         for y in lo.1..=hi.1 {
             for x in lo.0..=hi.0 {
-                for &(id, p) in &self.buckets[y * n + x] {
-                    let d2 = (p - q).norm_squared();
+                for e in &self.buckets[y * n + x] {
+                    let d2 = (e.p - q).norm_squared();
                     if d2 <= r2 {
-                        out.push((id as usize, d2.sqrt()));
+                        out.push((e.id as usize, d2.sqrt()));
                     }
                 }
             }
@@ -145,7 +208,7 @@ mod tests {
     #[test]
     fn nearest_and_within_match_brute_force() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
-        let mut g = GridIndex::new(Point::new(0.0, 0.0), Point::new(2.0, 1.0));
+        let mut g: GridIndex = GridIndex::new(Point::new(0.0, 0.0), Point::new(2.0, 1.0));
         let mut pts = Vec::new();
         let mut out = Vec::new();
         for i in 0..3000 {

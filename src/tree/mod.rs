@@ -47,12 +47,30 @@ pub struct Node {
     pub cost: f64,
 }
 
+/// What the spatial index keeps of a node beside its point, for near
+/// queries: its cost (kept equal to the node's through rewiring), state,
+/// letter and whether it has a parent.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NearInfo {
+    /// The node's cost.
+    pub cost: f64,
+    /// The node's automaton state.
+    pub state: u32,
+    /// The node's letter.
+    pub letter: u32,
+    /// Whether the node has a parent (every node but the root).
+    pub has_parent: bool,
+}
+
+/// A near node: its id, its distance to the query point and [`NearInfo`].
+pub type Near = (NodeId, f64, NearInfo);
+
 /// A tree: nodes, children lists and a spatial index.
 #[derive(Clone, Debug)]
 pub struct Tree {
     nodes: Vec<Node>,
     children: Vec<Vec<NodeId>>,
-    index: GridIndex,
+    index: GridIndex<NearInfo>,
 }
 
 impl Tree {
@@ -69,7 +87,16 @@ impl Tree {
 
     fn push(&mut self, node: Node) -> NodeId {
         let id = self.nodes.len();
-        self.index.insert(node.point);
+        debug_assert!(node.state <= u32::MAX as usize && node.letter <= u32::MAX as usize);
+        self.index.insert_with(
+            node.point,
+            NearInfo {
+                cost: node.cost,
+                state: node.state as u32,
+                letter: node.letter as u32,
+                has_parent: node.parent.is_some(),
+            },
+        );
         if let Some(p) = node.parent {
             self.children[p].push(id);
         }
@@ -110,10 +137,22 @@ impl Tree {
         self.index.nearest(p).unwrap_or(0)
     }
 
-    /// Nodes within `radius` of `p`, with their distances, in the spatial
-    /// index's order (not by id; see [`GridIndex::within`]).
-    pub fn near(&self, p: &Point, radius: f64, out: &mut Vec<(NodeId, f64)>) {
-        self.index.within(p, radius, out)
+    /// Nodes within `radius` of `p`, with their distances and what the
+    /// index keeps of them, in the spatial index's order (not by id; see
+    /// [`GridIndex::within_with`]).
+    pub fn near(&self, p: &Point, radius: f64, out: &mut Vec<Near>) {
+        self.index.within_with(p, radius, out)
+    }
+
+    /// What a near query returns of node `id`.
+    pub fn near_info(&self, id: NodeId) -> NearInfo {
+        let n = &self.nodes[id];
+        NearInfo {
+            cost: n.cost,
+            state: n.state as u32,
+            letter: n.letter as u32,
+            has_parent: n.parent.is_some(),
+        }
     }
 
     /// Moves `id` under `new_parent` with cost `new_cost`, lowering the cost of its
@@ -141,10 +180,14 @@ impl Tree {
         self.nodes[id].parent = Some(new_parent);
         let delta = self.nodes[id].cost - new_cost;
         self.nodes[id].cost = new_cost;
+        let info = self.index.value_mut(id);
+        info.cost = new_cost;
+        info.has_parent = true;
         visit(id, new_cost);
         let mut stack: Vec<NodeId> = self.children[id].clone();
         while let Some(c) = stack.pop() {
             self.nodes[c].cost -= delta;
+            self.index.value_mut(c).cost = self.nodes[c].cost;
             visit(c, self.nodes[c].cost);
             stack.extend_from_slice(&self.children[c]);
         }
@@ -165,5 +208,81 @@ impl Tree {
         }
         path.reverse();
         path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The index's copy of each node (cost, state, letter, parent flag)
+    /// stays equal to the node through insertions (and the grid's rebuilds)
+    /// and rewirings of whole subtrees, and a near query finds exactly the
+    /// nodes within the radius.
+    #[test]
+    fn near_info_follows_the_nodes_through_rewiring() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let root = Node {
+            point: Point::new(0.5, 0.5),
+            state: 0,
+            letter: 0,
+            parent: None,
+            cost: 0.0,
+        };
+        let mut tree = Tree::new(root, Point::new(0.0, 0.0), Point::new(1.0, 1.0));
+        let mut out = Vec::new();
+        for i in 0..3000 {
+            let parent = rng.random_range(0..tree.len());
+            let point = Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
+            let cost = tree.node(parent).cost + (point - tree.node(parent).point).norm();
+            tree.add(Node {
+                point,
+                state: i % 5,
+                letter: i % 3,
+                parent: Some(parent),
+                cost,
+            });
+            // Now and then move a node under a node that is not below it.
+            if i % 7 == 0 {
+                let id = rng.random_range(1..tree.len());
+                let to = rng.random_range(0..tree.len());
+                let below = |mut n: NodeId| loop {
+                    if n == id {
+                        break true;
+                    }
+                    match tree.node(n).parent {
+                        Some(p) => n = p,
+                        None => break false,
+                    }
+                };
+                if !below(to) {
+                    let c = tree.node(to).cost
+                        + 0.5 * (tree.node(id).point - tree.node(to).point).norm();
+                    if c < tree.node(id).cost {
+                        tree.rewire(id, to, c);
+                    }
+                }
+            }
+        }
+        let q = Point::new(0.4, 0.6);
+        tree.near(&q, 0.2, &mut out);
+        let mut found: Vec<NodeId> = out.iter().map(|n| n.0).collect();
+        found.sort_unstable();
+        let brute: Vec<NodeId> = (0..tree.len())
+            .filter(|&i| (tree.node(i).point - q).norm() <= 0.2)
+            .collect();
+        assert_eq!(found, brute);
+        for &(id, d, info) in &out {
+            assert_eq!(info, tree.near_info(id), "node {id}");
+            assert_eq!(d, (tree.node(id).point - q).norm_squared().sqrt());
+        }
+        // Every node, through queries around each.
+        for id in (0..tree.len()).step_by(37) {
+            let p = tree.node(id).point;
+            tree.near(&p, 0.0, &mut out);
+            let hit = out.iter().find(|n| n.0 == id).expect("the node itself");
+            assert_eq!(hit.2, tree.near_info(id), "node {id}");
+        }
     }
 }

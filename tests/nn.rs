@@ -394,6 +394,41 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         (full.stats.prefix.iterations, full.plan.prefix_cost),
         "the alpha coin changes the draws"
     );
+    // nn-reuse: the networks run at the prefix tree's root only; every
+    // suffix tree draws from that prediction (full nn predicts anew there).
+    // (The patrol, whose plans grow suffix trees.)
+    let patrol = Scenario::load(&root().join("scenarios/patrol.toml")).expect("scenario");
+    let pp = problem_of(&patrol, None).expect("problem");
+    let probe = |s: Strategy| {
+        let sampler = s.sampler(&pp, Some(&m)).expect("sampler");
+        let mut planner = Planner::new(
+            &pp,
+            sampler,
+            GuidanceProbe::default(),
+            5,
+            Budget::from_config(&pp.config),
+        );
+        let out = planner.run().unwrap_or_else(|e| panic!("{s}: {e}"));
+        let file = PlanFile::new(
+            &patrol.name,
+            &patrol.formula,
+            s.name(),
+            5,
+            &out.plan,
+            &out.stats,
+        );
+        check_plan(&patrol.workspace, &patrol.formula, &file)
+            .unwrap_or_else(|e| panic!("{s}: {e}"));
+        planner.into_observer()
+    };
+    let (reuse, rerun) = (probe(Strategy::NnReuse), probe(Strategy::Nn));
+    assert!(reuse.heatmaps.len() >= 2, "a suffix tree");
+    assert!(reuse.heatmaps.iter().all(|h| h == &rerun.heatmaps[0]));
+    assert!(reuse.sources[1..].iter().all(|s| s.contains("not rerun")));
+    assert!(
+        rerun.heatmaps[1..].iter().any(|h| h != &rerun.heatmaps[0]),
+        "full nn predicts at the suffix roots"
+    );
     // p_region: 0 by default (no draw inside a region); at 0.5 about half
     // the draws that aim at a region land inside it.
     assert_eq!(g_full.in_region, 0);

@@ -1,6 +1,7 @@
 //! The NN-guided strategy with parts swapped out, to measure what each part
 //! adds (`nn-flat`, `nn-regions`, `nn-oracle`, `nn-nostate`): the heatmap C-2
-//! draws from, and whether StateNet weights S-1 to S-3 (C-1). Each arm is the
+//! draws from, and whether StateNet weights S-1 to S-3 (C-1); and whether
+//! suffix trees need predictions of their own (`nn-reuse`). Each arm is the
 //! [`super::NnSampler`] with another [`Arm`]; the heatmaps here are the
 //! simplest stand-ins for PathNet, and the best it could learn.
 
@@ -24,6 +25,9 @@ pub enum Arm {
     Oracle,
     /// PathNet's heatmap, StateNet never consulted (alpha = 0).
     NoState,
+    /// Both networks run once, at the prefix tree's root; every suffix tree
+    /// reuses that prediction instead of running them at its own root.
+    Reuse,
 }
 
 /// Standard deviation of a region blob, in cells.
@@ -54,7 +58,7 @@ impl Stand {
     /// the top); the oracle's fails when the problem has no optimum.
     pub fn of(arm: Arm, problem: &Problem) -> Result<Stand, String> {
         Ok(match arm {
-            Arm::Full | Arm::NoState => Stand::PathNet,
+            Arm::Full | Arm::NoState | Arm::Reuse => Stand::PathNet,
             Arm::Flat => Stand::Fixed(vec![1.0; GRID * GRID]),
             Arm::Regions => Stand::Fixed(region_prior(problem)),
             Arm::Oracle => {

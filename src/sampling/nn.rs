@@ -232,7 +232,7 @@ impl NnSampler {
                 "a hand prior on the task's regions (no PathNet) and StateNet's probabilities"
             }
             Arm::Oracle => "the optimal path's cells (no PathNet) and StateNet's probabilities",
-            Arm::Full | Arm::NoState => "PathNet's heatmap",
+            Arm::Full | Arm::NoState | Arm::Reuse => "PathNet's heatmap",
         }
     }
 
@@ -266,6 +266,7 @@ impl Sampler for NnSampler {
             Arm::Regions => "nn-regions",
             Arm::Oracle => "nn-oracle",
             Arm::NoState => "nn-nostate",
+            Arm::Reuse => "nn-reuse",
         }
     }
 
@@ -276,6 +277,18 @@ impl Sampler for NnSampler {
     fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
         let root = ctx.tree.node(0).point;
         let key = (ctx.phase, root);
+        // `nn-reuse`: a suffix tree keeps the prefix tree's prediction.
+        if self.arm == Arm::Reuse
+            && ctx.phase != Phase::Prefix
+            && let Some((k, g)) = &mut self.current
+        {
+            if k.0 == Phase::Prefix {
+                g.source = "the prefix tree's PathNet heatmap and StateNet probabilities (not rerun at this root)";
+                g.seconds = 0.0;
+            }
+            *k = key;
+            return Ok(self.guidance());
+        }
         if self.current.as_ref().is_none_or(|c| c.0 != key) {
             let p = self
                 .models

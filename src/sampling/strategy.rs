@@ -130,6 +130,9 @@ strategies! {
     /// Ablation: NN-guided without StateNet (alpha = 0).
     NnNostate = "nn-nostate", [23, 190, 207], models: true, main: false,
         |p, r| nn_sampler(p, r, "nn-nostate");
+    /// Ablation: NN-guided, the suffix trees reusing the prefix tree's predictions.
+    NnReuse = "nn-reuse", [140, 86, 75], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-reuse");
 }
 
 /// The sampler of the NN-guided strategy or one of its ablation arms.
@@ -147,6 +150,7 @@ fn nn_sampler(
         Strategy::NnRegions => Arm::Regions,
         Strategy::NnOracle => Arm::Oracle,
         Strategy::NnNostate => Arm::NoState,
+        Strategy::NnReuse => Arm::Reuse,
         _ => Arm::Full,
     };
     match super::NnSampler::arm(problem, models.clone(), arm) {

@@ -156,6 +156,13 @@ impl<T: Copy> GridIndex<T> {
     /// a cell): a caller that needs id order sorts what it keeps.
     pub fn within_with(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64, T)>) {
         out.clear();
+        self.visit_within(q, radius, |e, d| out.push((e.id as usize, d, e.value)));
+    }
+
+    /// Calls `f(entry, distance)` for every point within `radius` of `q`, in
+    /// the index's order.
+    #[inline]
+    fn visit_within(&self, q: &Point, radius: f64, mut f: impl FnMut(&Entry<T>, f64)) {
         let r2 = radius * radius;
         let n = self.cells_per_side;
         let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
@@ -165,7 +172,7 @@ impl<T: Copy> GridIndex<T> {
                 for e in &self.buckets[y * n + x] {
                     let d2 = (e.p - q).norm_squared();
                     if d2 <= r2 {
-                        out.push((e.id as usize, d2.sqrt(), e.value));
+                        f(e, d2.sqrt());
                     }
                 }
             }
@@ -183,20 +190,7 @@ impl GridIndex<()> {
     /// `out`, in the index's order (see [`GridIndex::within_with`]).
     pub fn within(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64)>) {
         out.clear();
-        let r2 = radius * radius;
-        let n = self.cells_per_side;
-        let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
-        let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
-        for y in lo.1..=hi.1 {
-            for x in lo.0..=hi.0 {
-                for e in &self.buckets[y * n + x] {
-                    let d2 = (e.p - q).norm_squared();
-                    if d2 <= r2 {
-                        out.push((e.id as usize, d2.sqrt()));
-                    }
-                }
-            }
-        }
+        self.visit_within(q, radius, |e, d| out.push((e.id as usize, d)));
     }
 }
 

@@ -1087,27 +1087,33 @@ fn bench_timing(
 ) -> Result<(), String> {
     use nngtl::bench;
     let mut timings = Vec::new();
-    for (what, text, refine) in [
+    use bench::Workload;
+    for (what, text, workload) in [
         (
             "a tree that never reaches its goal",
             bench::WALLED_SCENARIO,
-            false,
+            Workload::Grow,
         ),
         (
             "a refining tree, about half its nodes goals",
             bench::GOALS_SCENARIO,
-            true,
+            Workload::Refine,
         ),
         (
             "a refining tree, several automaton states per point",
             bench::STATES_SCENARIO,
-            true,
+            Workload::Refine,
+        ),
+        (
+            "a refining suffix tree of a recurrence task (timed alone)",
+            bench::CYCLE_SCENARIO,
+            Workload::RefineSuffix,
         ),
     ] {
         let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
         out!("time per iteration (median of 200 iterations), {what}:");
         for &s in strategies {
-            let t = bench::time_per_iteration(&sc, s, &a.tree_sizes, 200, a.seed, models, refine)
+            let t = bench::time_per_iteration(&sc, s, &a.tree_sizes, 200, a.seed, models, workload)
                 .map_err(|e| e.to_string())?;
             for (size, secs) in &t {
                 out!(

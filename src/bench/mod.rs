@@ -28,7 +28,8 @@ use thiserror::Error;
 
 pub use report::{Center, Report, Summary, TaskClass, summarize};
 pub use timing::{
-    GOALS_SCENARIO, IterationTimer, STATES_SCENARIO, WALLED_SCENARIO, time_per_iteration,
+    CYCLE_SCENARIO, GOALS_SCENARIO, IterationTimer, STATES_SCENARIO, WALLED_SCENARIO, Workload,
+    time_per_iteration,
 };
 
 use crate::generate::{self, instance_seed};

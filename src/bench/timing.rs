@@ -10,6 +10,7 @@ use crate::planner::{Budget, Observer, Planner, Stop};
 use crate::problem::Scenario;
 use crate::problem::{LoadError, problem_of};
 use crate::sampling::{Strategy, StrategyError};
+use crate::tree::Phase;
 
 /// Records the time of each iteration against the tree size, in windows
 /// starting at given sizes.
@@ -17,6 +18,8 @@ use crate::sampling::{Strategy, StrategyError};
 pub struct IterationTimer {
     sizes: Vec<usize>,
     window: usize,
+    /// Whether only the suffix trees' iterations count.
+    suffix_only: bool,
     /// `(size, seconds of each iteration in the window)`.
     pub samples: Vec<(usize, Vec<f64>)>,
 }
@@ -27,8 +30,15 @@ impl IterationTimer {
         IterationTimer {
             sizes: sizes.to_vec(),
             window,
+            suffix_only: false,
             samples: sizes.iter().map(|&s| (s, Vec::new())).collect(),
         }
+    }
+
+    /// Times only the suffix trees' iterations (the prefix tree's pass).
+    pub fn suffix_only(mut self) -> IterationTimer {
+        self.suffix_only = true;
+        self
     }
 
     /// Whether every window is full.
@@ -39,6 +49,9 @@ impl IterationTimer {
 
 impl Observer for IterationTimer {
     fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
+        if self.suffix_only && ev.phase == Phase::Prefix {
+            return CONTINUE;
+        }
         for (k, &s) in self.sizes.iter().enumerate() {
             let v = &mut self.samples[k].1;
             if ev.tree_size >= s && v.len() < self.window {
@@ -55,11 +68,24 @@ impl Observer for IterationTimer {
     }
 }
 
-/// Grows one prefix tree of `scenario` with `strategy` and returns the
-/// median seconds per iteration once the tree holds each of `sizes` nodes.
-/// For [`WALLED_SCENARIO`] (`refine` false) the tree never finds a goal; for
-/// [`GOALS_SCENARIO`] (`refine` true) it refines past its first goal while
-/// goals pile up, so the cost of goal bookkeeping shows.
+/// Which trees a timing run grows and times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Workload {
+    /// The prefix tree, with no refinement: for [`WALLED_SCENARIO`], which
+    /// never finds a goal.
+    Grow,
+    /// The prefix tree, refining past its first goal: for
+    /// [`GOALS_SCENARIO`] and [`STATES_SCENARIO`], where goals pile up.
+    Refine,
+    /// The (one) suffix tree, refining past its first cycle, timed alone
+    /// (the prefix tree refines as long first, untimed): for
+    /// [`CYCLE_SCENARIO`], a recurrence task.
+    RefineSuffix,
+}
+
+/// Grows the trees of `scenario` with `strategy` as `workload` says and
+/// returns the median seconds per iteration once the timed tree holds each
+/// of `sizes` nodes.
 pub fn time_per_iteration(
     scenario: &Scenario,
     strategy: Strategy,
@@ -67,18 +93,26 @@ pub fn time_per_iteration(
     window: usize,
     seed: u64,
     models: Option<&crate::nn::Models>,
-    refine: bool,
+    workload: Workload,
 ) -> Result<Vec<(usize, f64)>, TimingError> {
     let problem = problem_of(scenario, None)?;
     let max = sizes.iter().copied().max().unwrap_or(0);
     let enough = (max as u64 + window as u64) * 4;
     let budget = Budget {
         max_iterations: enough,
-        refine: if refine { enough } else { 0 },
+        refine: if workload == Workload::Grow {
+            0
+        } else {
+            enough
+        },
         max_suffix_trees: 1,
     };
     let sampler = strategy.sampler(&problem, models)?;
     let timer = IterationTimer::new(sizes, window);
+    let timer = match workload {
+        Workload::RefineSuffix => timer.suffix_only(),
+        _ => timer,
+    };
     let mut planner = Planner::new(&problem, sampler, timer, seed, budget);
     // The timer stops the run once its windows are full (`PlanError::Stopped`).
     let _ = planner.run();
@@ -171,6 +205,30 @@ label = "l3"
 polygon = [[0.6, 0.0], [1.0, 0.0], [1.0, 0.4], [0.6, 0.4]]
 "#;
 
+/// A recurrence task (patrol two regions, the shipped patrol's shape):
+/// its suffix tree, rooted at the prefix's goal, grows around the cycle
+/// where biased sampling concentrates its nodes (the near sets grow): the
+/// workload for [`Workload::RefineSuffix`] that showed the growth of long
+/// refinements (issue 22).
+pub const CYCLE_SCENARIO: &str = r#"name = "cycle"
+formula = "[]<> l1 && []<> l2"
+
+[workspace]
+bounds = [[0.0, 0.0], [1.0, 1.0]]
+start = [0.5, 0.1]
+
+[[workspace.obstacles]]
+polygon = [[0.45, 0.3], [0.55, 0.3], [0.55, 0.7], [0.45, 0.7]]
+
+[[workspace.regions]]
+label = "l1"
+polygon = [[0.1, 0.4], [0.2, 0.4], [0.2, 0.5], [0.1, 0.5]]
+
+[[workspace.regions]]
+label = "l2"
+polygon = [[0.8, 0.4], [0.9, 0.4], [0.9, 0.5], [0.8, 0.5]]
+"#;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,9 +254,77 @@ mod tests {
             nodes as f64 > 1.5 * it as f64,
             "{nodes} nodes in {it} iterations"
         );
-        let t = time_per_iteration(&sc, Strategy::Uniform, &[100, 400], 20, 1, None, true)
-            .expect("timing");
+        let t = time_per_iteration(
+            &sc,
+            Strategy::Uniform,
+            &[100, 400],
+            20,
+            1,
+            None,
+            Workload::Refine,
+        )
+        .expect("timing");
         assert_eq!(t.iter().map(|x| x.0).collect::<Vec<_>>(), [100, 400]);
         assert!(t.iter().all(|x| x.1 > 0.0 && x.1.is_finite()), "{t:?}");
+    }
+
+    /// The cycle workload times the suffix tree only: every timed iteration
+    /// is a suffix tree's (an observer that also counted the prefix tree's
+    /// would fill the small windows there first), at each size asked.
+    #[test]
+    fn the_cycle_workload_times_the_suffix_tree() {
+        let sc = Scenario::from_toml_str(CYCLE_SCENARIO, "<built-in>").expect("scenario");
+        let t = time_per_iteration(
+            &sc,
+            Strategy::Biased,
+            &[50, 300],
+            20,
+            1,
+            None,
+            Workload::RefineSuffix,
+        )
+        .expect("timing");
+        assert_eq!(t.iter().map(|x| x.0).collect::<Vec<_>>(), [50, 300]);
+        assert!(t.iter().all(|x| x.1 > 0.0 && x.1.is_finite()), "{t:?}");
+        // Beside a probe of the phases: the windows (from size 1) fill only
+        // once a suffix tree runs, so the run stops there; a timer that
+        // counted the prefix tree would stop it in the prefix tree.
+        let problem = problem_of(&sc, None).expect("problem");
+        let budget = Budget {
+            max_iterations: 4000,
+            refine: 4000,
+            max_suffix_trees: 1,
+        };
+        for (suffix_only, stops_in_suffix) in [(true, true), (false, false)] {
+            let timer = IterationTimer::new(&[1], 50);
+            let timer = if suffix_only {
+                timer.suffix_only()
+            } else {
+                timer
+            };
+            let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+            let mut planner =
+                Planner::new(&problem, sampler, (timer, Phases::default()), 1, budget);
+            let _ = planner.run();
+            let (timer, phases) = planner.into_observer();
+            assert!(timer.done(), "suffix_only {suffix_only}");
+            assert_eq!(
+                phases.0.last().is_some_and(|p| *p != Phase::Prefix),
+                stops_in_suffix,
+                "suffix_only {suffix_only}: {} prefix iterations",
+                phases.0.iter().filter(|p| **p == Phase::Prefix).count()
+            );
+        }
+    }
+
+    /// The phase of every iteration.
+    #[derive(Default)]
+    struct Phases(Vec<Phase>);
+
+    impl Observer for Phases {
+        fn iteration_done(&mut self, ev: &IterationDone) -> Flow {
+            self.0.push(ev.phase);
+            CONTINUE
+        }
     }
 }

@@ -145,11 +145,17 @@ fn most_iterations(budget: Budget, problem: &Problem) -> u64 {
 }
 
 /// Before a long run: how many iterations it may take (`runs` of them).
-/// Returns the most iterations of all the runs together.
+/// Returns the most iterations of all the runs together: `u64::MAX` when
+/// the suffix trees are not limited (`max_suffix_trees = 0`, one per prefix
+/// goal) and no `--max-total-iterations` caps the run.
 fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) -> u64 {
     let most = most_iterations(budget, problem);
     let most = run.max_total_iterations.map_or(most, |n| n.min(most));
     let all = most.saturating_mul(runs as u64);
+    let bound = match (budget.max_suffix_trees, run.max_total_iterations) {
+        (0, None) => u64::MAX,
+        _ => all,
+    };
     if all > ANNOUNCE_ITERATIONS {
         eprintln!(
             "note: up to {most} iterations per run ({} per tree, {} suffix tree(s) at most{}); \
@@ -166,7 +172,7 @@ fn announce(run: &RunArgs, budget: Budget, problem: &Problem, runs: usize) -> u6
             }
         );
     }
-    all
+    bound
 }
 
 /// Where the networks come from.
@@ -199,7 +205,8 @@ struct RecordArgs {
     /// Whether the file ends with its chunk index (Rerun's RRD footer, which
     /// lets viewers seek; the recorder holds about 6.8 KB per chunk of it
     /// until the file is finished). `auto`: for runs of at most 200,000
-    /// iterations in all (the announced cap, all strategies); without it the
+    /// iterations in all (the announced cap, all strategies; none with
+    /// `max_suffix_trees = 0` and no --max-total-iterations); without it the
     /// recorder's memory stays bounded and `rerun rrd merge FILE -o OUT` writes a copy with it.
     #[arg(long, value_enum, default_value_t = RecordIndex::Auto)]
     #[cfg_attr(not(feature = "rerun"), allow(dead_code))]

@@ -460,27 +460,38 @@ fn has_rrd_footer(path: &Path) -> bool {
 
 /// `--record-index`: `always` ends the file with the chunk index, `never`
 /// leaves it out, `auto` keeps it for a short run and drops it, saying so,
-/// when the announced cap is above 200,000 iterations; every file
+/// when the announced cap is above 200,000 iterations or there is none
+/// (unlimited suffix trees, no `--max-total-iterations`); every file
 /// reproduces its plan.
 #[test]
 fn cli_record_index_writes_or_skips_the_footer() {
-    let cases: [(&str, &[&str], bool); 4] = [
-        ("always", &["--record-index", "always"], true),
-        ("never", &["--record-index", "never"], false),
-        ("auto-short", &[], true),
-        ("auto-long", &["--max-iterations", "300000"], false),
+    // The case study with no limit on its suffix trees: no bound to announce.
+    let unbounded = tmp("case-unbounded.toml");
+    let text = std::fs::read_to_string(root().join("scenarios/case_study.toml")).expect("read");
+    write(
+        &unbounded,
+        &format!("{text}\n[planner]\nmax_suffix_trees = 0\n"),
+    );
+    let case = root().join("scenarios/case_study.toml");
+    let cases: [(&str, &Path, &[&str], bool); 6] = [
+        ("always", &case, &["--record-index", "always"], true),
+        ("never", &case, &["--record-index", "never"], false),
+        ("auto-short", &case, &[], true),
+        ("auto-long", &case, &["--max-iterations", "300000"], false),
+        ("auto-unbounded", &unbounded, &[], false),
+        (
+            "auto-unbounded-capped",
+            &unbounded,
+            &["--max-total-iterations", "50000"],
+            true,
+        ),
     ];
-    for (name, extra, footer) in cases {
+    for (name, scenario, extra, footer) in cases {
         let rrd = tmp(&format!("index-{name}.rrd"));
         let out = nngtl()
-            .args([
-                "plan",
-                "scenarios/case_study.toml",
-                "--strategy",
-                "biased",
-                "--seed",
-                "3",
-            ])
+            .arg("plan")
+            .arg(scenario)
+            .args(["--strategy", "biased", "--seed", "3"])
             .args(extra)
             .arg("--record")
             .arg(&rrd)
@@ -492,7 +503,7 @@ fn cli_record_index_writes_or_skips_the_footer() {
         assert_eq!(has_rrd_footer(&rrd), footer, "{name}: {stderr}");
         assert_eq!(
             stderr.contains("without its chunk index"),
-            name == "auto-long",
+            name == "auto-long" || name == "auto-unbounded",
             "{name}: {stderr}"
         );
         let out = nngtl().arg("reproduce").arg(&rrd).output().expect("run");

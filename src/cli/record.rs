@@ -73,9 +73,13 @@ impl RecordArgs {
             RecordIndex::Auto if most_iterations <= INDEX_ITERATIONS => FileIndex::Write,
             RecordIndex::Auto => {
                 if let Some(path) = &self.record {
+                    let most = match most_iterations {
+                        u64::MAX => "unbounded suffix trees".to_string(),
+                        n => format!("up to {n} iterations"),
+                    };
                     eprintln!(
-                        "note: {} is written without its chunk index (up to {most_iterations} \
-                         iterations: the index would grow the recorder's memory with every chunk); \
+                        "note: {} is written without its chunk index ({most}: the index would \
+                         grow the recorder's memory with every chunk); \
                          `rerun rrd merge FILE -o OUT` writes a copy with it, --record-index always keeps it",
                         path.display()
                     );

@@ -277,16 +277,16 @@ impl Sampler for NnSampler {
     fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
         let root = ctx.tree.node(0).point;
         let key = (ctx.phase, root);
-        // `nn-reuse`: a suffix tree keeps the prefix tree's prediction.
+        // `nn-reuse`: every tree after the first (a suffix tree, or the
+        // prefix tree resumed) keeps the first tree's prediction.
         if self.arm == Arm::Reuse
-            && ctx.phase != Phase::Prefix
             && let Some((k, g)) = &mut self.current
         {
-            if k.0 == Phase::Prefix {
-                g.source = "the prefix tree's PathNet heatmap and StateNet probabilities (not rerun at this root)";
+            if *k != key {
+                g.source = "the first tree's PathNet heatmap and StateNet probabilities (not rerun at this root)";
                 g.seconds = 0.0;
+                *k = key;
             }
-            *k = key;
             return Ok(self.guidance());
         }
         if self.current.as_ref().is_none_or(|c| c.0 != key) {

@@ -85,9 +85,6 @@ pub struct VisibilityGraph {
     geometry: Geometry,
     graph: UnGraph<Point, f64>,
     points: Vec<Point>,
-    /// Node `i`'s convex corners in `corner_list[corner_start[i]..corner_start[i + 1]]`.
-    corner_start: Vec<u32>,
-    corner_list: Vec<Corner>,
     /// Adjacency: node `i`'s `(neighbour, length)` in `adj[start[i]..start[i + 1]]`,
     /// neighbours in decreasing index order (petgraph's order for this graph).
     start: Vec<usize>,
@@ -163,8 +160,6 @@ impl Clone for VisibilityGraph {
             geometry: self.geometry.clone(),
             graph: self.graph.clone(),
             points: self.points.clone(),
-            corner_start: self.corner_start.clone(),
-            corner_list: self.corner_list.clone(),
             start: self.start.clone(),
             adj: self.adj.clone(),
             cells: self.cells.clone(),
@@ -597,21 +592,10 @@ impl VisibilityGraph {
             ),
             grid,
         };
-        let mut corner_start = Vec::with_capacity(n + 1);
-        corner_start.push(0u32);
-        let corner_list: Vec<Corner> = corners
-            .into_iter()
-            .flat_map(|c| {
-                corner_start.push(corner_start[corner_start.len() - 1] + c.len() as u32);
-                c
-            })
-            .collect();
         let mut vg = VisibilityGraph {
             geometry,
             graph,
             points,
-            corner_start,
-            corner_list,
             start,
             adj,
             cells,
@@ -735,11 +719,6 @@ impl VisibilityGraph {
         }
     }
 
-    /// Node `i`'s convex corners.
-    fn corners(&self, i: usize) -> &[Corner] {
-        &self.corner_list[self.corner_start[i] as usize..self.corner_start[i + 1] as usize]
-    }
-
     /// The precomputed tree for `to` (bitwise-equal target), if any.
     fn find_tree(&self, to: &Point) -> Option<&Tree> {
         self.trees.iter().find(|t| {
@@ -749,12 +728,10 @@ impl VisibilityGraph {
 
     /// The first node of a shortest path from `from` to `to` via the graph:
     /// the node `v` seen from `from` minimising `|from - v| + dist(v)`, the
-    /// lower index on ties. Only nodes the line from `from` is tangent at
-    /// are queued: a node with the least sum lies on a shortest free path
-    /// (the first node of a true shortest path, a turn, has its true distance
-    /// and is seen, so the least sum is the true length), and a free path
-    /// through a corner whose edges lie on both sides of its line would
-    /// enter the corner's wedge. `blocker`, an obstacle the segment from `from` to
+    /// lower index on ties. (Nodes the line from `from` is not tangent at
+    /// cannot start a shortest path in exact arithmetic, but their sums can
+    /// tie a true first node's in `f64`, so they are not filtered out.)
+    /// `blocker`, an obstacle the segment from `from` to
     /// the target enters, only speeds the search: its shadow hides the nodes
     /// behind it, which lie near that segment and so have the least sums.
     fn first_node(&self, tree: &Tree, from: &Point, blocker: Option<usize>) -> Option<usize> {
@@ -813,9 +790,7 @@ impl VisibilityGraph {
                             let i = k as usize;
                             let d = tree.dist[i];
                             let p = &self.points[i];
-                            // Only a node the line from `from` is tangent
-                            // at can start a shortest path (see `first_node`).
-                            if d.is_finite() && p != from && tangent(p, self.corners(i), from) {
+                            if d.is_finite() && p != from {
                                 let c = (p - from).norm() + d;
                                 s.candidates.push(Reverse((Key(c), i)));
                             }

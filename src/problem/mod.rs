@@ -273,9 +273,7 @@ impl Problem {
     /// [`Workspace::sample_free`], each tested through the prepared geometry
     /// (its broad phase) instead of every obstacle, so the same point.
     pub fn sample_free<R: rand::Rng + ?Sized>(&self, rng: &mut R) -> Point {
-        self.workspace
-            .try_sample_free_by(rng, 1_000_000, |p| self.rule.is_free(p))
-            .unwrap_or(self.workspace.start)
+        self.workspace.sample_free_by(rng, |p| self.rule.is_free(p))
     }
 
     /// The region containing `p` (boundary included), if any.

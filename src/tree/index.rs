@@ -50,29 +50,22 @@ impl<T: Copy> GridIndex<T> {
         g
     }
 
-    /// Number of points.
-    pub fn len(&self) -> usize {
-        self.slots.len()
-    }
-
-    /// Whether there is no point.
-    pub fn is_empty(&self) -> bool {
-        self.slots.is_empty()
-    }
-
     fn rebuild(&mut self, cells_per_side: usize) {
-        let mut all: Vec<Entry<T>> = self.buckets.drain(..).flatten().collect();
-        all.sort_unstable_by_key(|e| e.id);
+        let old = std::mem::take(&mut self.buckets);
         self.cells_per_side = cells_per_side;
         self.cell = [
             self.size[0] / cells_per_side as f64,
             self.size[1] / cells_per_side as f64,
         ];
         self.buckets = vec![Vec::new(); cells_per_side * cells_per_side];
-        for e in all {
+        // In id order (each point read where its slot says), so that every
+        // new cell holds its points by id.
+        for id in 0..self.slots.len() {
+            let (c, k) = self.slots[id];
+            let e = old[c as usize][k as usize];
             let c = Self::cell_of_in(self.min, self.cell, cells_per_side, &e.p);
             let cell = c.1 * cells_per_side + c.0;
-            self.slots[e.id as usize] = (cell as u32, self.buckets[cell].len() as u32);
+            self.slots[id] = (cell as u32, self.buckets[cell].len() as u32);
             self.buckets[cell].push(e);
         }
     }

@@ -280,7 +280,18 @@ impl Workspace {
     /// bounds. Gives up after a million rejections (free space of zero
     /// measure) and then returns the start, which validation guarantees free.
     pub fn sample_free<R: Rng + ?Sized>(&self, rng: &mut R) -> Point {
-        self.try_sample_free(rng, 1_000_000).unwrap_or(self.start)
+        self.sample_free_by(rng, |p| self.is_free(p))
+    }
+
+    /// [`Workspace::sample_free`] with `is_free` deciding which draws are
+    /// free (see [`Workspace::try_sample_free_by`]).
+    pub fn sample_free_by<R: Rng + ?Sized>(
+        &self,
+        rng: &mut R,
+        is_free: impl Fn(&Point) -> bool,
+    ) -> Point {
+        self.try_sample_free_by(rng, 1_000_000, is_free)
+            .unwrap_or(self.start)
     }
 
     /// Like [`Workspace::sample_free`], with at most `tries` draws.

@@ -937,6 +937,17 @@ mod tests {
     use crate::workspace::Polygon;
     use rand::{Rng, SeedableRng};
 
+    /// The unit square with `obstacles`, no regions.
+    fn unit_square(obstacles: Vec<Polygon>) -> Workspace {
+        Workspace {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(1.0, 1.0),
+            start: Point::new(0.0, 0.0),
+            obstacles,
+            regions: Vec::new(),
+        }
+    }
+
     /// A box said to lie in a shadow is hidden: no point of it (a 5x5
     /// lattice and the corners) is seen from the apex, for boxes of several
     /// sizes around random apexes among random squares.
@@ -956,13 +967,7 @@ mod tests {
                 }
             }
         }
-        let ws = Workspace {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(1.0, 1.0),
-            start: Point::new(0.0, 0.0),
-            obstacles,
-            regions: Vec::new(),
-        };
+        let ws = unit_square(obstacles);
         let g = Geometry::new(&ws, Vec::new());
         let (mut hidden, mut tested) = (0, 0);
         while tested < 400 {
@@ -1020,13 +1025,7 @@ mod tests {
                     Point::new(q(x + w), q(y + h)),
                 ));
             }
-            let ws = Workspace {
-                min: Point::new(0.0, 0.0),
-                max: Point::new(1.0, 1.0),
-                start: Point::new(0.0, 0.0),
-                obstacles,
-                regions: Vec::new(),
-            };
+            let ws = unit_square(obstacles);
             let target = loop {
                 let t = Point::new(rng.random_range(0.0..1.0), rng.random_range(0.0..1.0));
                 if ws.is_free(&t) {

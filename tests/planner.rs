@@ -801,6 +801,158 @@ fn tree_invariants_hold_after_every_iteration() {
     assert!(total.0 > 5_000 && total.2 > 0 && total.3 > 100, "{total:?}");
 }
 
+/// Checks every extension against a brute force over the whole tree (not
+/// the spatial index): each new node reached from a node at another point
+/// has the cheapest valid parent among the tree's nodes within the near
+/// radius (or the nearest node), ties to the lower id, and after the
+/// iteration no such near node is dearer than a new node that moves to its
+/// state, plus the segment between them.
+#[derive(Default)]
+struct RrtStarProbe {
+    /// Before the iteration: the tree's nodes (point, state, letter, cost,
+    /// has a parent) and the new point.
+    before: Vec<(nngtl::workspace::Point, usize, usize, f64, bool)>,
+    x_new: Option<nngtl::workspace::Point>,
+    nearest: usize,
+    /// The new nodes as created: id, state, cost, parent.
+    added: Vec<(usize, usize, f64, usize)>,
+    parents_checked: u64,
+    pairs_checked: u64,
+}
+
+impl RrtStarProbe {
+    fn check(&mut self, p: &nngtl::problem::Problem, tree: &nngtl::tree::Tree) {
+        let Some(x) = self.x_new else { return };
+        let aut = &p.automaton;
+        let letter = p.letter_at(&x);
+        let radius = p.near_radius(self.before.len());
+        let near: Vec<usize> = (0..self.before.len())
+            .filter(|&k| {
+                k == self.nearest || (self.before[k].0 - x).norm_squared() <= radius * radius
+            })
+            .collect();
+        // The cheapest parent per state, brute force.
+        let mut best: Vec<Option<(f64, usize)>> = vec![None; aut.num_states()];
+        for &k in &near {
+            let (pt, q, l, cost, _) = self.before[k];
+            let d = (pt - x).norm();
+            if d <= 0.0 || !p.segment_ok(&pt, &x) {
+                continue;
+            }
+            for &q2 in aut.successors(q, l) {
+                let c = cost + d;
+                if best[q2].is_none_or(|(bc, bid)| c < bc || (c == bc && k < bid)) {
+                    best[q2] = Some((c, k));
+                }
+            }
+        }
+        for &(id, q, cost, parent) in &self.added {
+            if parent < self.before.len() {
+                let (c, k) = best[q].expect("a new node from an old parent has a candidate");
+                assert!(
+                    parent == k && cost == c,
+                    "node {id} (state {q}): parent {parent} at {cost}, brute force {k} at {c}"
+                );
+                self.parents_checked += 1;
+            } else {
+                // Reached by re-reading the label at the new point: never
+                // dearer than its cheapest parent elsewhere.
+                assert!(
+                    best[q].is_none_or(|(c, _)| cost <= c),
+                    "node {id}: stutter copy dearer"
+                );
+            }
+        }
+        // No near node is left that a new node would make cheaper.
+        for &(id, qa, ca, _) in &self.added {
+            for &k in &near {
+                let (pt, q, _, _, has_parent) = self.before[k];
+                let d = (pt - x).norm();
+                let now = tree.node(k).cost;
+                if !has_parent
+                    || d <= 0.0
+                    || !aut.has_transition(qa, letter, q)
+                    || !p.segment_ok(&pt, &x)
+                {
+                    continue;
+                }
+                assert!(
+                    now <= ca + d + 1e-9 * (1.0 + now.abs()),
+                    "near node {k} costs {now}, through new node {id} it would cost {}",
+                    ca + d
+                );
+                self.pairs_checked += 1;
+            }
+        }
+    }
+}
+
+struct RrtStarCheck<'p> {
+    problem: &'p nngtl::problem::Problem,
+    probe: RrtStarProbe,
+}
+
+impl nngtl::planner::Observer for RrtStarCheck<'_> {
+    fn sampled(&mut self, ev: &nngtl::planner::observer::Sampled<'_>) -> Flow {
+        let b = &mut self.probe;
+        b.before.clear();
+        b.before.extend(
+            ev.tree
+                .nodes()
+                .iter()
+                .map(|n| (n.point, n.state, n.letter, n.cost, n.parent.is_some())),
+        );
+        b.x_new = ev.x_new;
+        b.nearest = ev.nearest;
+        b.added.clear();
+        CONTINUE
+    }
+
+    fn node_added(&mut self, ev: &nngtl::planner::observer::NodeAdded<'_>) -> Flow {
+        let n = ev.node;
+        let parent = n.parent.expect("a new node has a parent");
+        self.probe.added.push((ev.id, n.state, n.cost, parent));
+        CONTINUE
+    }
+
+    fn iteration_done(&mut self, ev: &nngtl::planner::observer::IterationDone) -> Flow {
+        self.probe.check(self.problem, ev.tree);
+        CONTINUE
+    }
+}
+
+#[test]
+fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
+    let mut scenarios = generate(SHIPPED_CORPUS, 6, 91).expect("generate");
+    scenarios.push(("patrol".into(), shipped("patrol.toml")));
+    let mut total = (0u64, 0u64);
+    for (_, sc) in &scenarios {
+        let problem = problem_of(sc, None).expect("problem");
+        for strategy in Strategy::model_free() {
+            let check = RrtStarCheck {
+                problem: &problem,
+                probe: RrtStarProbe::default(),
+            };
+            let budget = Budget {
+                max_iterations: 800,
+                refine: 400,
+                max_suffix_trees: 2,
+            };
+            let sampler = strategy.sampler(&problem, None).expect("sampler");
+            let mut planner = Planner::new(&problem, sampler, check, 5, budget);
+            let _ = planner.run();
+            let probe = planner.into_observer().probe;
+            total.0 += probe.parents_checked;
+            total.1 += probe.pairs_checked;
+        }
+    }
+    eprintln!(
+        "brute force: {} parents, {} rewiring pairs checked",
+        total.0, total.1
+    );
+    assert!(total.0 > 5_000 && total.1 > 50_000, "{total:?}");
+}
+
 /// Counts what a run with failing suffix trees does.
 #[derive(Default)]
 struct ResumeProbe {

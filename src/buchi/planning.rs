@@ -131,6 +131,11 @@ impl PlanningAutomaton {
         self.buchi.num_states()
     }
 
+    /// Number of letters (one per proposition, and the empty letter).
+    pub fn num_letters(&self) -> usize {
+        self.buchi.props.len() + 1
+    }
+
     /// The initial state.
     pub fn initial(&self) -> StateId {
         self.buchi.initial

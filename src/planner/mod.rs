@@ -33,7 +33,7 @@ use crate::buchi::{Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::plan::{Plan, PlanStats, TreeStats};
 use crate::problem::{Problem, ProblemError};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
-use crate::tree::{Near, Node, NodeId, Phase, Tree};
+use crate::tree::{Near, NearInfo, Node, NodeId, Phase, Tree};
 use crate::workspace::Point;
 use observer::{
     Extension, GoalFound, IterationDone, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
@@ -106,29 +106,23 @@ pub struct Outcome {
     pub stats: PlanStats,
 }
 
-/// Whether a near node's segment to the new point is free: checked lazily,
-/// when the node could be a cheaper parent or be rewired more cheaply
-/// (the answer cannot change anything otherwise).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Validity {
-    Unknown,
-    Free,
-    Blocked,
-}
-
 /// Scratch buffers reused across iterations (no allocation in the hot loop).
 #[derive(Default)]
 struct Scratch {
     /// The near nodes, their distances and the index's copy of their cost,
-    /// state and letter, in the spatial index's order.
+    /// state and letter, in the spatial index's order: materialised only to
+    /// say why an iteration added nothing.
     near: Vec<Near>,
-    /// Per near node: whether its segment to the new point is free, checked
-    /// only when the answer can matter ([`Validity`]).
-    valid: Vec<Validity>,
-    /// Rewiring candidates (indexes into `near`), in id order.
+    /// The segments to the new point checked this iteration, by their far
+    /// end, and whether each is free (checked only when the answer can
+    /// matter: for a node that could be a cheaper parent or be rewired).
+    checked: Vec<(Point, bool)>,
+    /// Rewiring candidates of one new node (indexes into `dear`), in id order.
     rewire: Vec<usize>,
     /// Per state: the cheapest cost and parent found for a node at the new point.
     best: Vec<Option<(f64, NodeId)>>,
+    /// Per state: the cost of `best` (infinite for none), for a quick test.
+    best_cost: Vec<f64>,
     /// Per state: reached by re-reading the new point's label from this
     /// state's node at the same point (the stutter closure).
     via: Vec<Option<StateId>>,
@@ -138,8 +132,10 @@ struct Scratch {
     open: Vec<StateId>,
     /// Per state: whether the new node being rewired from moves to it.
     to: Vec<bool>,
-    /// Near nodes (indexes into `near`) that some new node may rewire.
-    dear: Vec<usize>,
+    /// Per state: the cheapest new node's cost among those that move to it.
+    min_to: Vec<f64>,
+    /// Near nodes that some new node may rewire: id, distance, point, state.
+    dear: Vec<(NodeId, f64, Point, StateId)>,
     added: Vec<NodeId>,
 }
 
@@ -270,6 +266,9 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     budget: Budget,
     iteration: u64,
     scratch: Scratch,
+    /// Per state and letter (`q * letters + l`): the states it moves to, as
+    /// [`mask_bit`]s, to pass over near nodes that cannot be parents.
+    succ_mask: Vec<u64>,
     inference_seconds: f64,
     /// Iterations run past a tree's first goal (`--refine`), over all trees.
     refine_iterations: u64,
@@ -303,6 +302,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         termination: impl Into<Termination>,
     ) -> Self {
         let termination = termination.into();
+        let aut = &problem.automaton;
+        let succ_mask = (0..aut.num_states())
+            .flat_map(|q| {
+                (0..aut.num_letters())
+                    .map(move |l| aut.successors(q, l).iter().fold(0, |m, &t| m | mask_bit(t)))
+            })
+            .collect();
         Planner {
             problem,
             sampler,
@@ -313,6 +319,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             termination,
             iteration: 0,
             scratch: Scratch::default(),
+            succ_mask,
             inference_seconds: 0.0,
             refine_iterations: 0,
             run_started: Instant::now(),
@@ -830,6 +837,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
 
     /// Adds the nodes at `x_new`, rewires through them and detects goals;
     /// says what came of it (why nothing, when nothing was added).
+    ///
+    /// The near nodes are read in two passes over the spatial index, never
+    /// copied out: the first picks each state's cheapest parent, the second
+    /// (after the new nodes exist) keeps only the few near nodes that a new
+    /// node may rewire. Both give what one materialised near set gave: the
+    /// parent choice does not depend on the order the nodes come in (ties:
+    /// the lower id), and the rewiring candidates are settled in id order.
     fn extend(
         &mut self,
         run: &mut TreeRun,
@@ -841,40 +855,27 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let aut = &problem.automaton;
         let letter = problem.letter_at(&x_new);
         let radius = problem.near_radius(run.tree.len());
+        let first_new = run.tree.len();
         let mut s = std::mem::take(&mut self.scratch);
-        run.tree.near(&x_new, radius, &mut s.near);
-        if !s.near.iter().any(|n| n.0 == nearest) {
-            let d = (run.tree.node(nearest).point - x_new).norm();
-            s.near.push((nearest, d, run.tree.near_info(nearest)));
-        }
-        s.valid.clear();
-        s.valid.resize(s.near.len(), Validity::Unknown);
-        // The automaton copies of one point are consecutive ids (one
-        // extension adds them) and neighbours in the index, so one
-        // remembered segment check serves them all.
-        let mut last: Option<(Point, bool)> = None;
-        let mut free = |k: usize, s: &mut Scratch, tree: &Tree| -> bool {
-            match s.valid[k] {
-                Validity::Free => return true,
-                Validity::Blocked => return false,
-                Validity::Unknown => {}
+        let r2 = radius * radius;
+        // The nearest node takes part even when it lies outside the radius.
+        let nearest_point = run.tree.node(nearest).point;
+        let nearest_d = (nearest_point - x_new).norm();
+        let nearest_info = run.tree.near_info(nearest);
+        let nearest_outside = (nearest_point - x_new).norm_squared() > r2;
+        let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
+        // Segments checked this iteration, by their far end: the automaton
+        // copies of one point share it (and are neighbours in the index).
+        s.checked.clear();
+        let free = |checked: &mut Vec<(Point, bool)>, p: &Point, d: f64| -> bool {
+            if d <= 0.0 {
+                return false;
             }
-            let (id, d, _) = s.near[k];
-            let p = tree.node(id).point;
-            let ok = d > 0.0
-                && match last {
-                    Some((q, ok)) if q.x == p.x && q.y == p.y => ok,
-                    _ => {
-                        let ok = problem.segment_ok(&p, &x_new);
-                        last = Some((p, ok));
-                        ok
-                    }
-                };
-            s.valid[k] = if ok {
-                Validity::Free
-            } else {
-                Validity::Blocked
-            };
+            if let Some(&(_, ok)) = checked.iter().rev().find(|(q, _)| q.x == p.x && q.y == p.y) {
+                return ok;
+            }
+            let ok = problem.segment_ok(p, &x_new);
+            checked.push((*p, ok));
             ok
         };
         // Candidate parents: valid segments, the cheapest per reachable
@@ -882,37 +883,84 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // A segment is checked only for a node that would improve some state.
         s.best.clear();
         s.best.resize(aut.num_states(), None);
-        for k in 0..s.near.len() {
-            // The index's copy of the node's cost, state and letter: read
-            // with its point, not from the node.
-            let (id, d, n) = s.near[k];
-            let c = n.cost + d;
-            let better = |b: Option<(f64, NodeId)>| {
-                b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
+        s.best_cost.clear();
+        s.best_cost.resize(aut.num_states(), f64::INFINITY);
+        {
+            let consider = |s: &mut Scratch, id: NodeId, p: &Point, d: f64, n: &NearInfo| {
+                let c = n.cost + d;
+                let better = |b: Option<(f64, NodeId)>| {
+                    b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
+                };
+                let succ = aut.successors(n.state as StateId, n.letter as Letter);
+                if d <= 0.0
+                    || !succ.iter().any(|&q| better(s.best[q]))
+                    || !free(&mut s.checked, p, d)
+                {
+                    return;
+                }
+                for &q in succ {
+                    if better(s.best[q]) {
+                        s.best[q] = Some((c, id));
+                        s.best_cost[q] = c;
+                    }
+                }
             };
-            let succ = aut.successors(n.state as StateId, n.letter as Letter);
-            if d <= 0.0 || !succ.iter().any(|&q| better(s.best[q])) || !free(k, &mut s, &run.tree) {
-                continue;
+            if nearest_outside {
+                consider(&mut s, nearest, &nearest_point, nearest_d, &nearest_info);
             }
-            for &q in succ {
-                if better(s.best[q]) {
-                    s.best[q] = Some((c, id));
+            // The near nodes straight from the index's cells. Almost none
+            // can improve a state: a node whose cost plus distance exceeds
+            // the best cost of every state it moves to is passed over on
+            // its successors' bits (`succ_mask`) before anything else.
+            let letters = aut.num_letters();
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    for e in run.tree.bucket(y * side + x) {
+                        let d2 = (e.p - x_new).norm_squared();
+                        if d2 > r2 {
+                            continue;
+                        }
+                        let d = d2.sqrt();
+                        let n = &e.value;
+                        let c = n.cost + d;
+                        let mut reach =
+                            self.succ_mask[n.state as usize * letters + n.letter as usize];
+                        let mut may = reach & mask_bit(63) != 0;
+                        while !may && reach != 0 {
+                            may = c <= s.best_cost[reach.trailing_zeros() as usize];
+                            reach &= reach - 1;
+                        }
+                        if may {
+                            consider(&mut s, e.id as NodeId, &e.p, d, n);
+                        }
+                    }
                 }
             }
         }
         self.add_closed(run, x_new, letter, &mut s, None);
         if s.added.is_empty() {
+            // Why nothing was added: the near set once more, materialised
+            // (the same nodes: nothing changed).
+            run.tree.near(&x_new, radius, &mut s.near);
+            if nearest_outside {
+                s.near.push((nearest, nearest_d, nearest_info));
+            }
             let near = s.near.len();
-            let valid = (0..near).filter(|&k| free(k, &mut s, &run.tree)).count();
-            let x_near = run.tree.node(nearest).point;
+            let mut checked = std::mem::take(&mut s.checked);
+            let valid = s
+                .near
+                .iter()
+                .filter(|&&(id, d, _)| free(&mut checked, &run.tree.node(id).point, d))
+                .count();
+            s.checked = checked;
             let outcome = if valid > 0 {
                 Extension::NoTransition { valid }
-            } else if x_near == x_new {
+            } else if nearest_point == x_new {
                 Extension::Duplicate
             } else {
                 Extension::NoValidSegment {
                     near,
-                    nearest: problem.segment_fault(&x_near, &x_new),
+                    nearest: problem.segment_fault(&nearest_point, &x_new),
                 }
             };
             self.scratch = s;
@@ -923,24 +971,53 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // in id order. Costs only drop while rewiring, so a node that is not
         // cheaper through a new node before the loop is not during it: the
         // candidates are found first (no segment check), then settled.
-        // Only a near node dearer than the cheapest new node plus its
-        // distance can be rewired by any new node: found in one pass, before
-        // any rewiring (which only lowers costs, so no other node qualifies
-        // later; `x - 1e-9 (1 + |x|)` grows with `x`).
-        let min_new = s
-            .added
-            .iter()
-            .map(|&id| run.tree.node(id).cost)
-            .fold(f64::INFINITY, f64::min);
+        // Only a near node dearer than the cheapest new node that moves to
+        // its state, plus its distance, can be rewired: found in one pass
+        // over the index before any rewiring (which only lowers costs, so no
+        // other node qualifies later; `x - 1e-9 (1 + |x|)` grows with `x`).
+        s.min_to.clear();
+        s.min_to.resize(aut.num_states(), f64::INFINITY);
+        for &id in &s.added {
+            let n = run.tree.node(id);
+            for &q in aut.successors(n.state, letter) {
+                s.min_to[q] = s.min_to[q].min(n.cost);
+            }
+        }
         s.dear.clear();
-        for (k, &(_, d, n)) in s.near.iter().enumerate() {
-            // The costs as read by the near query: the new nodes changed none.
-            let cost = n.cost;
-            if s.valid[k] != Validity::Blocked
-                && n.has_parent
-                && min_new + d < cost - 1e-9 * (1.0 + cost.abs())
-            {
-                s.dear.push(k);
+        {
+            let (min_to, checked, dear) = (&s.min_to, &s.checked, &mut s.dear);
+            let mut keep = |id: NodeId, p: &Point, d: f64, n: &NearInfo| {
+                // A segment found blocked in the parent search stays blocked.
+                if n.has_parent
+                    && min_to[n.state as StateId] + d < n.cost - 1e-9 * (1.0 + n.cost.abs())
+                    && !checked
+                        .iter()
+                        .any(|(q, ok)| !ok && q.x == p.x && q.y == p.y)
+                {
+                    dear.push((id, d, *p, n.state as StateId));
+                }
+            };
+            if nearest_outside {
+                keep(nearest, &nearest_point, nearest_d, &nearest_info);
+            }
+            // The same cells (adding may have refined the grid); the new
+            // nodes are not near nodes. Most near nodes' states no new
+            // node moves to (`min_to` infinite): passed over before their
+            // distance is taken.
+            let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    for e in run.tree.bucket(y * side + x) {
+                        let n = &e.value;
+                        if (e.id as NodeId) >= first_new || min_to[n.state as StateId] >= n.cost {
+                            continue;
+                        }
+                        let d2 = (e.p - x_new).norm_squared();
+                        if d2 <= r2 {
+                            keep(e.id as NodeId, &e.p, d2.sqrt(), n);
+                        }
+                    }
+                }
             }
         }
         let mut to = std::mem::take(&mut s.to);
@@ -967,23 +1044,21 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     && to[n.state]
             };
             s.rewire.clear();
-            for &k in &s.dear {
-                let (id, d, _) = s.near[k];
-                if s.valid[k] != Validity::Blocked && cheaper(run.tree.node(id), d) {
+            for (k, &(id, d, _, q)) in s.dear.iter().enumerate() {
+                if to[q] && cheaper(run.tree.node(id), d) {
                     s.rewire.push(k);
                 }
             }
-            let near = &s.near;
-            s.rewire.sort_unstable_by_key(|&k| near[k].0);
+            let dear = &s.dear;
+            s.rewire.sort_unstable_by_key(|&k| dear[k].0);
             for r in 0..s.rewire.len() {
-                let k = s.rewire[r];
-                let (id, d, _) = s.near[k];
+                let (id, d, p, _) = s.dear[s.rewire[r]];
                 let n = run.tree.node(id);
                 let (old_cost, old_parent) = (n.cost, n.parent);
                 let Some(old_parent) = old_parent else {
                     continue;
                 };
-                if !cheaper(n, d) || !free(k, &mut s, &run.tree) {
+                if !cheaper(n, d) || !free(&mut s.checked, &p, d) {
                     continue;
                 }
                 let c = new_cost + d;
@@ -1123,6 +1198,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             }
         }
     }
+}
+
+/// The bit of state `q` in a mask of states: bit `min(q, 63)`, so bit 63
+/// stands for every state from 63 up (a mask with it says nothing).
+#[inline]
+fn mask_bit(q: StateId) -> u64 {
+    1 << q.min(63)
 }
 
 /// The states that re-reading `letter` reaches from `q` (not `q` itself

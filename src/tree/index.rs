@@ -9,10 +9,13 @@ use crate::workspace::Point;
 
 /// One point of a cell: its id, the point and its payload.
 #[derive(Clone, Copy, Debug)]
-struct Entry<T> {
-    id: u32,
-    p: Point,
-    value: T,
+pub struct Entry<T> {
+    /// The point's id.
+    pub id: u32,
+    /// The point.
+    pub p: Point,
+    /// Its payload.
+    pub value: T,
 }
 
 /// Grid buckets of points, at most [`GridIndex::LOAD`] points per cell on average.
@@ -150,6 +153,23 @@ impl<T: Copy> GridIndex<T> {
     pub fn within_with(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64, T)>) {
         out.clear();
         self.visit_within(q, radius, |e, d| out.push((e.id as usize, d, e.value)));
+    }
+
+    /// The cells that may hold points within `radius` of `q`: those of the
+    /// rows `y0..=y1` and columns `x0..=x1`, as `[x0, x1, y0, y1]`, and the
+    /// number of cells per row ([`GridIndex::bucket`] takes `y * n + x`).
+    /// Reading them row by row, each cell by id, is the index's order.
+    #[inline]
+    pub fn cell_range(&self, q: &Point, radius: f64) -> ([usize; 4], usize) {
+        let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
+        let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
+        ([lo.0, hi.0, lo.1, hi.1], self.cells_per_side)
+    }
+
+    /// The points of one cell, by id.
+    #[inline]
+    pub fn bucket(&self, cell: usize) -> &[Entry<T>] {
+        &self.buckets[cell]
     }
 
     /// Calls `f(entry, distance)` for every point within `radius` of `q`, in

@@ -6,7 +6,7 @@
 
 mod index;
 
-pub use index::GridIndex;
+pub use index::{Entry, GridIndex};
 
 use crate::buchi::{Letter, StateId};
 use crate::workspace::Point;
@@ -142,6 +142,21 @@ impl Tree {
     /// [`GridIndex::within_with`]).
     pub fn near(&self, p: &Point, radius: f64, out: &mut Vec<Near>) {
         self.index.within_with(p, radius, out)
+    }
+
+    /// The cells of the spatial index that may hold nodes within `radius`
+    /// of `p` ([`GridIndex::cell_range`]), to read with [`Tree::bucket`]:
+    /// the near query without a copy, for a caller's own loop.
+    #[inline]
+    pub fn near_range(&self, p: &Point, radius: f64) -> ([usize; 4], usize) {
+        self.index.cell_range(p, radius)
+    }
+
+    /// The nodes of one cell of the spatial index, by id, with what the
+    /// index keeps of them.
+    #[inline]
+    pub fn bucket(&self, cell: usize) -> &[Entry<NearInfo>] {
+        self.index.bucket(cell)
     }
 
     /// What a near query returns of node `id`.

@@ -810,14 +810,20 @@ fn tree_invariants_hold_after_every_iteration() {
 #[derive(Default)]
 struct RrtStarProbe {
     /// Before the iteration: the tree's nodes (point, state, letter, cost,
-    /// has a parent) and the new point.
+    /// has a parent), their parents, and the new point.
     before: Vec<(nngtl::workspace::Point, usize, usize, f64, bool)>,
+    before_parent: Vec<Option<usize>>,
     x_new: Option<nngtl::workspace::Point>,
     nearest: usize,
     /// The new nodes as created: id, state, cost, parent.
     added: Vec<(usize, usize, f64, usize)>,
+    /// The iteration's rewirings, in order: node, new parent, new cost, old cost.
+    rewired: Vec<(usize, usize, f64, f64)>,
     parents_checked: u64,
     pairs_checked: u64,
+    /// New nodes that got cheaper in their own iteration before their
+    /// rewiring turn (an earlier new node rewired one of their ancestors).
+    cheapened: u64,
 }
 
 impl RrtStarProbe {
@@ -863,8 +869,64 @@ impl RrtStarProbe {
                 );
             }
         }
-        // No near node is left that a new node would make cheaper.
-        for &(id, qa, ca, _) in &self.added {
+        // The rewirings replayed on a copy of the tree, new node by new node
+        // (the planner's order): each new node's cost when its turn came.
+        let n = tree.len();
+        let mut parent: Vec<Option<usize>> = self.before_parent.clone();
+        let mut cost: Vec<f64> = self.before.iter().map(|b| b.3).collect();
+        parent.resize(n, None);
+        cost.resize(n, f64::NAN);
+        for &(id, _, c, par) in &self.added {
+            parent[id] = Some(par);
+            cost[id] = c;
+        }
+        let mut turn_cost = Vec::with_capacity(self.added.len());
+        let mut events = self.rewired.iter().peekable();
+        for &(id, _, created, _) in &self.added {
+            turn_cost.push(cost[id]);
+            if cost[id] < created {
+                self.cheapened += 1;
+            }
+            while let Some(&&(node, new_parent, new_cost, old_cost)) = events.peek() {
+                if new_parent != id {
+                    break;
+                }
+                events.next();
+                assert!(
+                    (cost[node] - old_cost).abs() <= 1e-12 * (1.0 + old_cost.abs()),
+                    "rewired node {node}: replayed cost {} but the event says {old_cost}",
+                    cost[node]
+                );
+                let delta = cost[node] - new_cost;
+                cost[node] = new_cost;
+                parent[node] = Some(new_parent);
+                // Every node below `node` drops by the same amount.
+                for k in 0..n {
+                    let mut a = parent[k];
+                    while let Some(x) = a {
+                        if x == node {
+                            cost[k] -= delta;
+                            break;
+                        }
+                        a = parent[x];
+                    }
+                }
+            }
+        }
+        assert!(
+            events.next().is_none(),
+            "a rewiring to a node that is not new"
+        );
+        for (k, &c) in cost.iter().enumerate() {
+            let t = tree.node(k).cost;
+            assert!(
+                (c - t).abs() <= 1e-9 * (1.0 + t.abs()),
+                "node {k}: replayed {c}, tree {t}"
+            );
+        }
+        // No near node is left that a new node, at its cost when its turn
+        // came, would make cheaper.
+        for (&(id, qa, _, _), &ca) in self.added.iter().zip(&turn_cost) {
             for &k in &near {
                 let (pt, q, _, _, has_parent) = self.before[k];
                 let d = (pt - x).norm();
@@ -902,9 +964,20 @@ impl nngtl::planner::Observer for RrtStarCheck<'_> {
                 .iter()
                 .map(|n| (n.point, n.state, n.letter, n.cost, n.parent.is_some())),
         );
+        b.before_parent.clear();
+        b.before_parent
+            .extend(ev.tree.nodes().iter().map(|n| n.parent));
         b.x_new = ev.x_new;
         b.nearest = ev.nearest;
         b.added.clear();
+        b.rewired.clear();
+        CONTINUE
+    }
+
+    fn rewired(&mut self, ev: &nngtl::planner::observer::Rewired) -> Flow {
+        self.probe
+            .rewired
+            .push((ev.node, ev.new_parent, ev.new_cost, ev.old_cost));
         CONTINUE
     }
 
@@ -923,9 +996,9 @@ impl nngtl::planner::Observer for RrtStarCheck<'_> {
 
 #[test]
 fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
-    let mut scenarios = generate(SHIPPED_CORPUS, 6, 91).expect("generate");
+    let mut scenarios = generate(SHIPPED_CORPUS, 30, 91).expect("generate");
     scenarios.push(("patrol".into(), shipped("patrol.toml")));
-    let mut total = (0u64, 0u64);
+    let mut total = (0u64, 0u64, 0u64);
     for (_, sc) in &scenarios {
         let problem = problem_of(sc, None).expect("problem");
         for strategy in Strategy::model_free() {
@@ -935,7 +1008,7 @@ fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
             };
             let budget = Budget {
                 max_iterations: 800,
-                refine: 400,
+                refine: 1500,
                 max_suffix_trees: 2,
             };
             let sampler = strategy.sampler(&problem, None).expect("sampler");
@@ -944,11 +1017,12 @@ fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
             let probe = planner.into_observer().probe;
             total.0 += probe.parents_checked;
             total.1 += probe.pairs_checked;
+            total.2 += probe.cheapened;
         }
     }
     eprintln!(
-        "brute force: {} parents, {} rewiring pairs checked",
-        total.0, total.1
+        "brute force: {} parents, {} rewiring pairs checked, {} new nodes cheaper by their turn",
+        total.0, total.1, total.2
     );
     assert!(total.0 > 5_000 && total.1 > 50_000, "{total:?}");
 }

@@ -117,8 +117,8 @@ struct Scratch {
     /// end, and whether each is free (checked only when the answer can
     /// matter: for a node that could be a cheaper parent or be rewired).
     checked: Vec<(Point, bool)>,
-    /// Rewiring candidates of one new node (indexes into `dear`), in id order.
-    rewire: Vec<usize>,
+    /// Rewiring candidates of one new node: id, distance, point; in id order.
+    rewire: Vec<(NodeId, f64, Point)>,
     /// Per state: the cheapest cost and parent found for a node at the new point.
     best: Vec<Option<(f64, NodeId)>>,
     /// Per state: the cost of `best` (infinite for none), for a quick test.
@@ -132,8 +132,11 @@ struct Scratch {
     open: Vec<StateId>,
     /// Per state: whether the new node being rewired from moves to it.
     to: Vec<bool>,
-    /// Per state: the cheapest new node's cost among those that move to it.
+    /// Per state: the cheapest new node's cost, as created, among those
+    /// that move to it.
     min_to: Vec<f64>,
+    /// The new nodes' costs as created (by `added`).
+    added_cost: Vec<f64>,
     /// Near nodes that some new node may rewire: id, distance, point, state.
     dear: Vec<(NodeId, f64, Point, StateId)>,
     added: Vec<NodeId>,
@@ -841,9 +844,12 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
     /// The near nodes are read in two passes over the spatial index, never
     /// copied out: the first picks each state's cheapest parent, the second
     /// (after the new nodes exist) keeps only the few near nodes that a new
-    /// node may rewire. Both give what one materialised near set gave: the
-    /// parent choice does not depend on the order the nodes come in (ties:
-    /// the lower id), and the rewiring candidates are settled in id order.
+    /// node may rewire at its cost as created (a new node made cheaper
+    /// during the rewiring, by an earlier one rewiring its parent, has its
+    /// candidates looked up again). Both give what one materialised near
+    /// set gave: the parent choice does not depend on the order the nodes
+    /// come in (ties: the lower id), and each new node's rewiring
+    /// candidates are settled in id order.
     fn extend(
         &mut self,
         run: &mut TreeRun,
@@ -967,18 +973,21 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             return outcome;
         }
         let mut rewired = 0;
-        // Rewire the near nodes through the new ones where that is cheaper,
-        // in id order. Costs only drop while rewiring, so a node that is not
-        // cheaper through a new node before the loop is not during it: the
-        // candidates are found first (no segment check), then settled.
-        // Only a near node dearer than the cheapest new node that moves to
-        // its state, plus its distance, can be rewired: found in one pass
-        // over the index before any rewiring (which only lowers costs, so no
-        // other node qualifies later; `x - 1e-9 (1 + |x|)` grows with `x`).
+        // Rewire the near nodes through the new ones where that is cheaper:
+        // new node by new node, each one's candidates in id order. A near
+        // node dearer than no new node that moves to its state (plus its
+        // distance) cannot be rewired by one at its cost as created: those
+        // that can are found in one pass over the index before any rewiring
+        // (which only lowers the near nodes' costs, so none of the others
+        // qualifies later; `x - 1e-9 (1 + |x|)` grows with `x`). A new node
+        // can get cheaper during the loop (an earlier one rewired its
+        // parent); its candidates are then looked for again, at its cost.
         s.min_to.clear();
         s.min_to.resize(aut.num_states(), f64::INFINITY);
+        s.added_cost.clear();
         for &id in &s.added {
             let n = run.tree.node(id);
+            s.added_cost.push(n.cost);
             for &q in aut.successors(n.state, letter) {
                 s.min_to[q] = s.min_to[q].min(n.cost);
             }
@@ -1044,15 +1053,41 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     && to[n.state]
             };
             s.rewire.clear();
-            for (k, &(id, d, _, q)) in s.dear.iter().enumerate() {
-                if to[q] && cheaper(run.tree.node(id), d) {
-                    s.rewire.push(k);
+            if new_cost < s.added_cost[a] {
+                // Cheaper than when `dear` was gathered: every near node
+                // afresh (rare).
+                let mut offer = |id: NodeId, p: &Point, d: f64| {
+                    if cheaper(run.tree.node(id), d) {
+                        s.rewire.push((id, d, *p));
+                    }
+                };
+                if nearest_outside {
+                    offer(nearest, &nearest_point, nearest_d);
+                }
+                let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
+                for y in y0..=y1 {
+                    for x in x0..=x1 {
+                        for e in run.tree.bucket(y * side + x) {
+                            let d2 = (e.p - x_new).norm_squared();
+                            if (e.id as NodeId) < first_new
+                                && to[e.value.state as StateId]
+                                && d2 <= r2
+                            {
+                                offer(e.id as NodeId, &e.p, d2.sqrt());
+                            }
+                        }
+                    }
+                }
+            } else {
+                for &(id, d, p, q) in &s.dear {
+                    if to[q] && cheaper(run.tree.node(id), d) {
+                        s.rewire.push((id, d, p));
+                    }
                 }
             }
-            let dear = &s.dear;
-            s.rewire.sort_unstable_by_key(|&k| dear[k].0);
+            s.rewire.sort_unstable_by_key(|c| c.0);
             for r in 0..s.rewire.len() {
-                let (id, d, p, _) = s.dear[s.rewire[r]];
+                let (id, d, p) = s.rewire[r];
                 let n = run.tree.node(id);
                 let (old_cost, old_parent) = (n.cost, n.parent);
                 let Some(old_parent) = old_parent else {

@@ -159,10 +159,16 @@ impl<T: Copy> GridIndex<T> {
     /// rows `y0..=y1` and columns `x0..=x1`, as `[x0, x1, y0, y1]`, and the
     /// number of cells per row ([`GridIndex::bucket`] takes `y * n + x`).
     /// Reading them row by row, each cell by id, is the index's order.
+    ///
+    /// The box is widened by a margin far above rounding, so that every
+    /// point whose computed squared distance is at most `radius^2` lies in
+    /// it whatever the grid: a near set does not depend on where the cell
+    /// boundaries fall (the grid is refined as the tree grows).
     #[inline]
     pub fn cell_range(&self, q: &Point, radius: f64) -> ([usize; 4], usize) {
-        let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
-        let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
+        let r = radius + 1e-9 * (1.0 + radius + q.x.abs() + q.y.abs());
+        let lo = self.cell_of(&Point::new(q.x - r, q.y - r));
+        let hi = self.cell_of(&Point::new(q.x + r, q.y + r));
         ([lo.0, hi.0, lo.1, hi.1], self.cells_per_side)
     }
 
@@ -177,11 +183,9 @@ impl<T: Copy> GridIndex<T> {
     #[inline]
     fn visit_within(&self, q: &Point, radius: f64, mut f: impl FnMut(&Entry<T>, f64)) {
         let r2 = radius * radius;
-        let n = self.cells_per_side;
-        let lo = self.cell_of(&Point::new(q.x - radius, q.y - radius));
-        let hi = self.cell_of(&Point::new(q.x + radius, q.y + radius));
-        for y in lo.1..=hi.1 {
-            for x in lo.0..=hi.0 {
+        let ([x0, x1, y0, y1], n) = self.cell_range(q, radius);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
                 for e in &self.buckets[y * n + x] {
                     let d2 = (e.p - q).norm_squared();
                     if d2 <= r2 {

@@ -902,12 +902,14 @@ impl RrtStarProbe {
                 parent[node] = Some(new_parent);
                 // Every node below `node` drops by the same amount.
                 for k in 0..n {
-                    let mut a = parent[k];
+                    let (mut a, mut steps) = (parent[k], 0);
                     while let Some(x) = a {
                         if x == node {
                             cost[k] -= delta;
                             break;
                         }
+                        steps += 1;
+                        assert!(steps <= n, "node {k}: its parent chain loops");
                         a = parent[x];
                     }
                 }

@@ -802,6 +802,9 @@ fn print_summary(
             s.total_iterations
         );
     }
+    if let Some(reason) = &s.stopped {
+        out!("  stopped early: {reason}; the plan is the cheapest found by then");
+    }
 }
 
 #[cfg(feature = "nn")]

@@ -55,6 +55,10 @@ pub struct PlanStats {
     pub prefix_inference_seconds: f64,
     /// Iterations run past each tree's first goal (`--refine`), over all trees.
     pub refine_iterations: u64,
+    /// Why the run ended before its budget when a termination condition (a
+    /// time cap, `--max-total-iterations`) stopped it after a plan was
+    /// found: the plan is then the cheapest found by then.
+    pub stopped: Option<String>,
 }
 
 /// The JSON plan file (`--plan-out`), as in `shared/contracts.md`.
@@ -108,6 +112,10 @@ pub struct PlanFileStats {
     /// Seconds spent in model inference (NN strategy), reported apart.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inference_seconds: Option<f64>,
+    /// Why the run stopped before its budget, the plan being the cheapest
+    /// found by then (absent when it ran its budget).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stopped: Option<String>,
 }
 
 impl PlanFile {
@@ -141,6 +149,7 @@ impl PlanFile {
                 refine_iterations: stats.refine_iterations,
                 inference_seconds: (stats.inference_seconds > 0.0)
                     .then_some(stats.inference_seconds),
+                stopped: stats.stopped.clone(),
             },
         }
     }

@@ -339,6 +339,69 @@ fn cli_plan_then_check() {
     assert!(err.contains("does not satisfy the formula"), "{err}");
 }
 
+/// `--max-total-iterations` is a budget: a cap that comes after a plan was
+/// found (here in the suffix tree, which has its goal and is refining)
+/// ends the run with that plan, exit 0, the plan file saying why; a cap
+/// before any plan is a clear failure.
+#[test]
+fn cli_a_cap_after_a_plan_returns_it() {
+    let run = |cap: &str, plan: &Path| {
+        nngtl()
+            .args([
+                "plan",
+                "scenarios/patrol.toml",
+                "--strategy",
+                "biased",
+                "--seed",
+                "1",
+                "--refine",
+                "2000",
+                "--max-total-iterations",
+                cap,
+                "--plan-out",
+            ])
+            .arg(plan)
+            .current_dir(root())
+            .output()
+            .expect("run")
+    };
+    let plan = tmp("capped.json");
+    let summary = succeeded(&run("2200", &plan));
+    assert!(
+        summary.contains("stopped early: the run's cap of 2200"),
+        "{summary}"
+    );
+    let file: PlanFile =
+        serde_json::from_str(&std::fs::read_to_string(&plan).expect("plan")).expect("json");
+    assert_eq!(file.stats.total_iterations, 2200);
+    assert!(
+        file.stats
+            .stopped
+            .as_deref()
+            .is_some_and(|s| s.contains("cap of 2200 iterations")),
+        "{:?}",
+        file.stats.stopped
+    );
+    succeeded(
+        &nngtl()
+            .args(["check", "scenarios/patrol.toml"])
+            .arg(&plan)
+            .current_dir(root())
+            .output()
+            .expect("run"),
+    );
+    // The uncapped run's plan file has no `stopped`.
+    let full = tmp("uncapped.json");
+    succeeded(&run("1000000", &full));
+    let text = std::fs::read_to_string(&full).expect("plan");
+    assert!(!text.contains("stopped"), "{text}");
+    // Capped while the prefix tree refines: no suffix yet, no plan.
+    let none = tmp("capped-early.json");
+    let _ = std::fs::remove_file(&none);
+    fails_with(&run("1000", &none), &["cap of 1000 iterations"]);
+    assert!(!none.exists(), "no plan file for a run without a plan");
+}
+
 #[test]
 fn cli_unsatisfiable_task_fails_clearly() {
     let sc = tmp("unsat.toml");

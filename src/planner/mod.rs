@@ -280,6 +280,8 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     /// The first stop an observer or the termination asked for; the run
     /// ends once the iteration it came in is complete.
     halt: Option<Stop>,
+    /// Why the termination (not an observer) stopped the run, if it did.
+    capped: Option<String>,
 }
 
 /// Keeps the first stop of `flow` in `halt`.
@@ -327,6 +329,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             refine_iterations: 0,
             run_started: Instant::now(),
             halt: None,
+            capped: None,
         }
     }
 
@@ -340,6 +343,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         self.refine_iterations = 0;
         self.run_started = Instant::now();
         self.halt = None;
+        self.capped = None;
     }
 
     /// The observer, e.g. to finish a recording.
@@ -449,7 +453,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     cost: 0.0,
                     ..gnode.clone()
                 };
-                let suffix = self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point)))?;
+                // A suffix tree the termination stopped comes back when it
+                // has a goal; without one the run ends with the plan found
+                // before, if any (an observer's stop is always an error).
+                let suffix =
+                    match self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point))) {
+                        Ok(suffix) => suffix,
+                        Err(_) if self.capped.is_some() && best.is_some() => break,
+                        Err(e) => return Err(e),
+                    };
                 let Some(first) = suffix.first.clone() else {
                     continue;
                 };
@@ -488,6 +500,9 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                         return Err(self.stop_error(Phase::Suffix(k), stop));
                     }
                 }
+                if self.capped.is_some() {
+                    break;
+                }
             }
             if best.is_some()
                 || tried.len() >= limit
@@ -519,6 +534,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 inference_seconds: self.inference_seconds,
                 prefix_inference_seconds,
                 refine_iterations: self.refine_iterations,
+                stopped: self.capped.clone(),
             },
         })
     }
@@ -631,8 +647,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             s.added = added;
             self.scratch = s;
         }
-        self.advance(&mut run, None)?;
-        Ok(run)
+        match self.advance(&mut run, None) {
+            Ok(()) => Ok(run),
+            // The termination stopped the run in a suffix tree that has a
+            // goal: the caller makes a plan of what it has, and ends there.
+            Err(_) if self.capped.is_some() && cycle.is_some() && run.first.is_some() => Ok(run),
+            Err(e) => Err(e),
+        }
     }
 
     /// Grows `run` until its first goal plus `refine` iterations, or its
@@ -657,6 +678,9 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     elapsed: self.run_started.elapsed(),
                 };
                 if let Some(reason) = self.termination.check(&progress) {
+                    if self.halt.is_none() {
+                        self.capped = Some(reason.clone());
+                    }
                     self.halt = Some(Stop::Requested { reason });
                     break;
                 }

@@ -889,6 +889,20 @@ fn store_of(path: &Path, kind: rerun::StoreKind) -> Option<EntityDb> {
 /// Every row of the recording store, decoded with the rerun crates directly:
 /// `(entity, iteration or static, component, value)`, sorted; wall-clock data
 /// (`*/stats/iteration_ms`) and the recording properties (`__properties`) aside.
+/// The values of one row of a component, as text: what they mean, not how
+/// they are stored (a dictionary-coded column prints its values).
+fn values(v: &dyn rerun::external::arrow::array::Array) -> String {
+    use rerun::external::arrow::util::display::{ArrayFormatter, FormatOptions};
+    let options = FormatOptions::default().with_null("null");
+    match ArrayFormatter::try_new(v, &options) {
+        Ok(f) => {
+            let items: Vec<String> = (0..v.len()).map(|i| f.value(i).to_string()).collect();
+            format!("{}[{}]", v.data_type(), items.join(", "))
+        }
+        Err(e) => format!("{e}: {v:?}"),
+    }
+}
+
 fn content(path: &Path) -> Vec<(String, Option<i64>, String, String)> {
     let db = store_of(path, rerun::StoreKind::Recording).expect("a recording store");
     let engine = db.storage_engine();
@@ -915,8 +929,12 @@ fn content(path: &Path) -> Vec<(String, Option<i64>, String, String)> {
                 if list.is_null(row) {
                     continue;
                 }
-                let v = list.value(row);
-                rows.push((entity.clone(), *t, component.to_string(), format!("{v:?}")));
+                rows.push((
+                    entity.clone(),
+                    *t,
+                    component.to_string(),
+                    values(&list.value(row)),
+                ));
             }
         }
     }

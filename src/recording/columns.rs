@@ -63,14 +63,39 @@ pub(crate) struct NodeRow {
 pub(crate) struct Columns {
     strip_item_field: FieldRef,
     strip_point_field: FieldRef,
-    d_strips: ComponentDescriptor,
-    d_strip_classes: ComponentDescriptor,
+    /// `LineStrips3D:strips`.
+    pub d_strips: ComponentDescriptor,
+    /// `LineStrips3D:class_ids`.
+    pub d_strip_classes: ComponentDescriptor,
     /// One struct column per node (`id`, `parent`, `cost`, `label`, and
     /// `phase` among the finished trees): the viewer's hover card shows an
     /// instance's data only for at most 3 per-instance components (strips,
     /// class ids, this), so the node's data is one of them.
-    d_node: ComponentDescriptor,
+    pub d_node: ComponentDescriptor,
     node_fields: [FieldRef; 5],
+}
+
+/// The fields of the tree nodes' struct component `node`: `id`, `parent`
+/// (null for a root), `cost`, `label` (dictionary-coded), `phase` (finished
+/// trees only, dictionary-coded).
+pub(crate) fn node_fields() -> [FieldRef; 5] {
+    [
+        Arc::new(Field::new("id", DataType::UInt32, false)),
+        Arc::new(Field::new("parent", DataType::UInt32, true)),
+        Arc::new(Field::new("cost", DataType::Float64, false)),
+        Arc::new(Field::new_dictionary(
+            "label",
+            DataType::UInt8,
+            DataType::Utf8,
+            false,
+        )),
+        Arc::new(Field::new_dictionary(
+            "phase",
+            DataType::UInt16,
+            DataType::Utf8,
+            false,
+        )),
+    ]
 }
 
 /// The Arrow field of the items of a fixed-size-list datatype.
@@ -99,23 +124,7 @@ impl Columns {
             d_strips: rerun::LineStrips3D::descriptor_strips(),
             d_strip_classes: rerun::LineStrips3D::descriptor_class_ids(),
             d_node: ComponentDescriptor::partial("node"),
-            node_fields: [
-                Arc::new(Field::new("id", DataType::UInt32, false)),
-                Arc::new(Field::new("parent", DataType::UInt32, true)),
-                Arc::new(Field::new("cost", DataType::Float64, false)),
-                Arc::new(Field::new_dictionary(
-                    "label",
-                    DataType::UInt8,
-                    DataType::Utf8,
-                    false,
-                )),
-                Arc::new(Field::new_dictionary(
-                    "phase",
-                    DataType::UInt16,
-                    DataType::Utf8,
-                    false,
-                )),
-            ],
+            node_fields: node_fields(),
         })
     }
 

@@ -91,6 +91,7 @@
 //!
 //! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `nn`, `sampling`, `planner`; it knows strategies only as `Strategy` values and decisions only through `Decision::headline`, `details`, `sketch` and `data` (the README's code map; `tests/structure.rs` checks it).
 
+mod batch;
 mod blueprint;
 mod columns;
 mod guidance;

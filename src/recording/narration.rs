@@ -185,13 +185,27 @@ impl Narration {
     /// page to `why`.
     pub fn log(&self, w: &Writer, log: &EntityPath, why: &EntityPath) {
         log_text(w, log, rerun::TextLogLevel::DEBUG, &self.text);
-        w.log(why, &rerun::TextDocument::from_markdown(self.page.as_str()));
+        // As `rerun::TextDocument::from_markdown` logs it, as columns.
+        w.row(why, |r| {
+            r.texts(
+                &rerun::TextDocument::descriptor_text(),
+                [self.page.as_str()],
+            );
+            r.texts(
+                &rerun::TextDocument::descriptor_media_type(),
+                [rerun::MediaType::MARKDOWN],
+            );
+        });
     }
 }
 
-/// Logs one line of text to `log` at `level`.
+/// Logs one line of text to `log` at `level` (as `rerun::TextLog` with a
+/// level logs it, as columns).
 pub(crate) fn log_text(w: &Writer, log: &EntityPath, level: &str, text: &str) {
-    w.log(log, &rerun::TextLog::new(text).with_level(level));
+    w.row(log, |r| {
+        r.texts(&rerun::TextLog::descriptor_text(), [text]);
+        r.texts(&rerun::TextLog::descriptor_level(), [level]);
+    });
 }
 
 /// The log's line for a tree that starts (or resumes).

@@ -133,39 +133,58 @@ impl Overlay {
     /// Logs the markers to `points` and, when there are lines or the entity
     /// holds lines from before, the lines to `lines`.
     pub fn log(&mut self, w: &Writer, points: &EntityPath, lines: &EntityPath) {
-        w.log(
-            points,
-            // Each marker a little above the one before: a later marker at
-            // the same place (a smaller one, drawn as a ring) is in front.
-            &rerun::Points3D::new(
+        // As columns (`Writer::row`): the components `rerun::Points3D` and
+        // `rerun::LineStrips3D` would log, without their per-row arrays.
+        w.row(points, |r| {
+            r.vec3s(
+                &rerun::Points3D::descriptor_positions(),
                 self.points
                     .iter()
                     .enumerate()
                     .map(|(k, &p)| lift(p, Layer::Markers.nth(k))),
-            )
-            .with_colors(self.point_colors.iter().copied())
-            .with_labels(self.point_labels.iter().map(String::as_str))
-            .with_show_labels(true)
-            .with_radii(splat_or_each(&self.point_radii)),
-        );
-        if !self.strip_lens.is_empty() || self.lines_live {
-            let mut strips = Vec::with_capacity(self.strip_lens.len());
-            let mut at = 0;
-            for (k, &len) in self.strip_lens.iter().enumerate() {
-                let z = Layer::IterationLines.nth(k);
-                strips.push(rerun::LineStrip3D::from_iter(
-                    self.strip_points[at..at + len].iter().map(|&p| lift(p, z)),
-                ));
-                at += len;
-            }
-            w.log(
-                lines,
-                &rerun::LineStrips3D::new(strips)
-                    .with_colors(self.strip_colors.iter().copied())
-                    .with_labels(self.strip_labels.iter().map(String::as_str))
-                    .with_radii(splat_or_each(&self.strip_radii))
-                    .with_show_labels(false),
             );
+            r.colors(
+                &rerun::Points3D::descriptor_colors(),
+                self.point_colors.iter().copied(),
+            );
+            r.texts(
+                &rerun::Points3D::descriptor_labels(),
+                self.point_labels.iter().map(String::as_str),
+            );
+            r.bool(&rerun::Points3D::descriptor_show_labels(), true);
+            r.f32s(
+                &rerun::Points3D::descriptor_radii(),
+                splat_or_each(&self.point_radii),
+            );
+        });
+        if !self.strip_lens.is_empty() || self.lines_live {
+            let mut at = 0;
+            let pts = self.strip_lens.iter().enumerate().flat_map(|(k, &len)| {
+                let z = Layer::IterationLines.nth(k);
+                let strip = &self.strip_points[at..at + len];
+                at += len;
+                strip.iter().map(move |&p| lift(p, z))
+            });
+            w.row(lines, |r| {
+                r.strips(
+                    &rerun::LineStrips3D::descriptor_strips(),
+                    pts,
+                    self.strip_lens.iter().copied(),
+                );
+                r.colors(
+                    &rerun::LineStrips3D::descriptor_colors(),
+                    self.strip_colors.iter().copied(),
+                );
+                r.texts(
+                    &rerun::LineStrips3D::descriptor_labels(),
+                    self.strip_labels.iter().map(String::as_str),
+                );
+                r.f32s(
+                    &rerun::LineStrips3D::descriptor_radii(),
+                    splat_or_each(&self.strip_radii),
+                );
+                r.bool(&rerun::LineStrips3D::descriptor_show_labels(), false);
+            });
         }
         self.lines_live = !self.strip_lens.is_empty();
     }
@@ -273,16 +292,14 @@ impl GraphStyle {
 }
 
 /// Radii in UI points: one value for all when they are equal (fewer bytes).
-fn splat_or_each(radii: &[f32]) -> Vec<rerun::Radius> {
-    match radii {
-        [first, rest @ ..] if rest.iter().all(|r| r == first) => {
-            vec![rerun::Radius::new_ui_points(*first)]
-        }
-        _ => radii
-            .iter()
-            .map(|&r| rerun::Radius::new_ui_points(r))
-            .collect(),
-    }
+fn splat_or_each(radii: &[f32]) -> impl Iterator<Item = f32> + '_ {
+    let one = match radii {
+        [first, rest @ ..] if rest.iter().all(|r| r == first) => 1,
+        _ => radii.len(),
+    };
+    radii[..one]
+        .iter()
+        .map(|&r| rerun::Radius::new_ui_points(r).0.0)
 }
 
 /// The plan's prefix and suffix on `layer`.
@@ -344,8 +361,8 @@ mod tests {
 
     #[test]
     fn equal_radii_are_one_value() {
-        assert_eq!(splat_or_each(&[1.0, 1.0, 1.0]).len(), 1);
-        assert_eq!(splat_or_each(&[1.0, 2.0]).len(), 2);
-        assert!(splat_or_each(&[]).is_empty());
+        assert_eq!(splat_or_each(&[1.0, 1.0, 1.0]).count(), 1);
+        assert_eq!(splat_or_each(&[1.0, 2.0]).count(), 2);
+        assert_eq!(splat_or_each(&[]).count(), 0);
     }
 }

@@ -35,6 +35,7 @@
 use rerun::EntityPath;
 use rerun::log::RowId;
 
+use super::batch::{Batch, label_names};
 use super::columns::{Columns, MNode, NONE, NodeRow};
 use super::palette;
 use super::paths::{Entities, phase_name};
@@ -594,8 +595,11 @@ impl TreeLog {
         let path = e.path.clone();
         let pending = std::mem::take(&mut e.pending);
         let mut base = std::mem::take(&mut e.base);
-        let mut chunk_rows = Vec::with_capacity(pending.len());
-        let mut rows: Vec<NodeRow> = Vec::new();
+        // The rows as columns (`Batch`): one pass over each row's nodes, no
+        // per-row arrays.
+        let mut batch = Batch::default();
+        let names = label_names(out.props);
+        let z = Layer::Tree.z();
         for p in pending {
             if p.full {
                 base.clear();
@@ -607,40 +611,48 @@ impl TreeLog {
                 }
             }
             let Some(cols) = out.cols else { continue };
-            rows.clear();
-            rows.extend(base.iter().map(|&(id, parent, cost)| {
-                let f = self.fixed.get(id as usize);
-                let point = f.map_or([0.0; 2], |f| f.point);
-                let from = if parent == NONE {
-                    point
-                } else {
-                    self.fixed.get(parent as usize).map_or(point, |f| f.point)
-                };
-                NodeRow {
-                    id,
-                    from,
-                    node: MNode {
-                        point,
-                        state: f.map_or(0, |f| f.state),
-                        letter: f.map_or(0, |f| f.letter),
-                        parent,
-                        cost,
-                    },
-                    part: 0,
-                }
-            }));
-            match cols.nodes(Layer::Tree.z(), &rows, None, out.props) {
-                Ok(batches) => {
-                    chunk_rows.push((p.row, p.time, batches.into()));
-                    out.stats.node_records += rows.len() as u64;
-                    out.stats.tree_rows += 1;
-                }
-                Err(err) => w.report(format!("{path}: {err}")),
-            }
+            let fixed = &self.fixed;
+            let at = |id: u32| fixed.get(id as usize);
+            batch.row_with_id(p.row, p.time, |r| {
+                r.strips(
+                    &cols.d_strips,
+                    base.iter().flat_map(|&(id, parent, _)| {
+                        let point = at(id).map_or([0.0; 2], |f| f.point);
+                        let from = if parent == NONE {
+                            point
+                        } else {
+                            at(parent).map_or(point, |f| f.point)
+                        };
+                        [lift_f64(from, z), lift_f64(point, z)]
+                    }),
+                    std::iter::repeat_n(2, base.len()),
+                );
+                r.u16s(
+                    &cols.d_strip_classes,
+                    base.iter().map(|&(id, _, _)| {
+                        at(id).map_or(0, |f| f.state.min(u16::MAX as u32) as u16)
+                    }),
+                );
+                r.nodes(
+                    &cols.d_node,
+                    &names,
+                    base.iter().map(|&(id, parent, cost)| {
+                        let letter = at(id).map_or(0, |f| f.letter.min(255) as u8);
+                        (id, parent, cost, letter)
+                    }),
+                );
+            });
+            out.stats.node_records += base.len() as u64;
+            out.stats.tree_rows += 1;
         }
         self.entities[k as usize].base = base;
-        w.send_rows(&path, chunk_rows);
+        w.send_batch(&path, batch);
     }
+}
+
+/// `p` at height `z`, as the recording's `f32` points.
+fn lift_f64(p: [f64; 2], z: f32) -> [f32; 3] {
+    [p[0] as f32, p[1] as f32, z]
 }
 
 /// Where the tree log's rows go: the writer, the columns (none when Rerun's

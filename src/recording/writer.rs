@@ -20,6 +20,7 @@ use rerun::log::{Chunk, RowId};
 use rerun::time::{TimePoint, Timeline};
 use rerun::{AsComponents, EntityPath, RecordingStream, SerializedComponentBatch};
 
+use super::batch::{Batch, RowWriter};
 use super::{Shared, TIMELINE};
 
 /// The most rows of one entity a writer holds before it sends them.
@@ -32,11 +33,13 @@ pub(crate) const MAX_BYTES: usize = 1024 * 1024;
 /// A row: its id, its iteration, its components.
 pub(crate) type Row = (RowId, i64, Vec<SerializedComponentBatch>);
 
-/// One entity's rows not sent yet.
+/// One entity's rows not sent yet: those logged as components, and those
+/// written as columns ([`Writer::row`]).
 #[derive(Debug, Default)]
 struct Pending {
     rows: Vec<Row>,
     bytes: usize,
+    batch: Batch,
 }
 
 /// The batches of rows that may wait for the writer's thread.
@@ -46,6 +49,8 @@ pub(crate) const QUEUED: usize = 8;
 enum Job {
     /// Make these rows of this entity a chunk and send it.
     Rows(EntityPath, Vec<Row>),
+    /// Make these columns of this entity a chunk and send it.
+    Batch(EntityPath, Batch),
     /// Say when every job before is done.
     Done(std::sync::mpsc::SyncSender<()>),
 }
@@ -57,6 +62,7 @@ fn chunk_thread(rec: RecordingStream, shared: Arc<Shared>, jobs: std::sync::mpsc
     for job in jobs {
         match job {
             Job::Rows(path, rows) => send_chunk(&rec, &shared, timeline, &path, rows),
+            Job::Batch(path, batch) => send_batch(&rec, &shared, timeline, &path, batch),
             Job::Done(done) => {
                 let _ = done.send(());
             }
@@ -84,6 +90,21 @@ fn send_chunk(
     }
 }
 
+/// Builds one chunk of `path` from the columns of `batch` and sends it to
+/// `rec`; a chunk that cannot be built is reported into `shared`.
+fn send_batch(
+    rec: &RecordingStream,
+    shared: &Shared,
+    timeline: Timeline,
+    path: &EntityPath,
+    batch: Batch,
+) {
+    match batch.into_chunk(path, timeline) {
+        Ok(chunk) => rec.send_chunk(chunk),
+        Err(e) => shared.report(format!("{path}: {e}")),
+    }
+}
+
 /// A recorder's stream and the recording's shared state: every part of the
 /// recorder logs through it.
 #[derive(Debug)]
@@ -105,6 +126,7 @@ impl std::fmt::Debug for Job {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Job::Rows(path, rows) => write!(f, "Rows({path}, {} rows)", rows.len()),
+            Job::Batch(path, batch) => write!(f, "Batch({path}, {} rows)", batch.len()),
             Job::Done(_) => write!(f, "Done"),
         }
     }
@@ -141,10 +163,21 @@ impl Writer {
 
     /// Sends `rows` of `path` as one chunk (built on the writer's thread).
     pub fn send_rows(&self, path: &EntityPath, rows: Vec<Row>) {
-        if rows.is_empty() {
-            return;
+        if !rows.is_empty() {
+            self.run(Job::Rows(path.clone(), rows));
         }
-        let job = Job::Rows(path.clone(), rows);
+    }
+
+    /// Sends the rows of `batch` of `path` as one chunk (built on the
+    /// writer's thread).
+    pub fn send_batch(&self, path: &EntityPath, batch: Batch) {
+        if !batch.is_empty() {
+            self.run(Job::Batch(path.clone(), batch));
+        }
+    }
+
+    /// Hands `job` to the writer's thread (or does it here if there is none).
+    fn run(&self, job: Job) {
         let job = match &self.jobs {
             Some(tx) => match tx.send(job) {
                 Ok(()) => return,
@@ -152,10 +185,28 @@ impl Writer {
             },
             None => job,
         };
-        // No thread: build it here.
-        if let Job::Rows(path, rows) = job {
-            let timeline = Timeline::new_sequence(TIMELINE);
-            send_chunk(&self.rec, &self.shared, timeline, &path, rows);
+        let timeline = Timeline::new_sequence(TIMELINE);
+        match job {
+            Job::Rows(path, rows) => send_chunk(&self.rec, &self.shared, timeline, &path, rows),
+            Job::Batch(path, batch) => {
+                send_batch(&self.rec, &self.shared, timeline, &path, batch);
+            }
+            Job::Done(_) => {}
+        }
+    }
+
+    /// Writes a row of `path` at the current time as columns: `write` adds
+    /// its components (see [`Batch`]). Cheaper than [`Writer::log`] by far;
+    /// for the rows logged at every iteration.
+    pub fn row(&self, path: &EntityPath, write: impl FnOnce(&mut RowWriter<'_>)) {
+        let full = {
+            let mut pending = self.pending.borrow_mut();
+            let p = pending.entry(path.clone()).or_default();
+            p.batch.row(self.time.get(), write);
+            p.batch.len() >= MAX_ROWS || p.batch.bytes() >= MAX_BYTES
+        };
+        if full {
+            self.send(path);
         }
     }
 
@@ -211,23 +262,26 @@ impl Writer {
         }
     }
 
-    /// Logs one scalar to `path` at the current time.
+    /// Logs one scalar to `path` at the current time (as
+    /// `rerun::Scalars::single` does).
     pub fn scalar(&self, path: &EntityPath, value: f64) {
-        self.log(path, &rerun::Scalars::single(value));
+        let desc = rerun::Scalars::descriptor_scalars();
+        self.row(path, |r| r.f64s(&desc, [value]));
     }
 
     /// Sends the rows of `path` not sent yet.
     fn send(&self, path: &EntityPath) {
-        let rows = self
+        let (rows, batch) = self
             .pending
             .borrow_mut()
             .get_mut(path)
             .map(|p| {
                 p.bytes = 0;
-                std::mem::take(&mut p.rows)
+                (std::mem::take(&mut p.rows), std::mem::take(&mut p.batch))
             })
             .unwrap_or_default();
         self.send_rows(path, rows);
+        self.send_batch(path, batch);
     }
 
     /// Sends every row not sent yet, and waits until the writer's thread
@@ -248,7 +302,7 @@ impl Writer {
             .pending
             .borrow()
             .iter()
-            .filter(|(_, p)| !p.rows.is_empty())
+            .filter(|(_, p)| !p.rows.is_empty() || !p.batch.is_empty())
             .map(|(k, _)| k.clone())
             .collect();
         for path in paths {

@@ -538,10 +538,7 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
         .filter(|row| row.0.trim_start_matches('/') == b.phase)
         .map(|row| row.3)
         .collect();
-    assert!(
-        states.iter().any(|v| v.contains("\"suffix_0\"")),
-        "{states:?}"
-    );
+    assert!(states.iter().any(|v| v == "Utf8[suffix_0]"), "{states:?}");
     assert!(!states.iter().any(|v| v.contains("suffix 0")), "{states:?}");
     for (phase, tree) in &probe.trees {
         let last = probe

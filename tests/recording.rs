@@ -2202,3 +2202,65 @@ fn bench_content_of_two_files() {
         println!("{r:?}");
     }
 }
+
+/// A run of many trees sends a cell entity's rows in few chunks: a tree's
+/// last rows of an entity wait for the next trees' rows of the same entity
+/// (the outbox), so the chunks follow the rows (one per 256 of an entity),
+/// not the number of (entity, tree) pairs; and the trees still read back
+/// as they were at every snapshot (the rows carried over come before the
+/// next tree's clear in row order).
+#[test]
+fn a_run_of_many_trees_sends_few_chunks_per_cell_entity() {
+    let path = tmp("outbox.rrd");
+    let budget = Budget {
+        max_iterations: 3000,
+        refine: 300,
+        max_suffix_trees: 4,
+    };
+    let layout = TreeLayout {
+        cell_size: 16,
+        exact_costs: true,
+    };
+    let (outcome, probe) = record_run(&path, patrol_buchi(), "biased", 5, budget, layout, 50);
+    assert!(outcome.is_ok(), "{outcome:?}");
+    let r = RecordingReader::open(&path).expect("decodes");
+    // (A suffix tree that starts at the prefix's last iteration shows its
+    // root from its first iteration on, with that iteration's nodes: its
+    // start's snapshot, the root alone, is not in the recording.)
+    for ((phase, it), nodes) in probe.snapshots.iter().filter(|(_, n)| n.len() > 1) {
+        let rec = r.tree_at("biased", phase, *it as i64).expect("tree");
+        assert_tree(&rec, nodes, true, &format!("{phase} at {it}"));
+    }
+    let file = std::fs::File::open(&path).unwrap();
+    // Per cell entity: chunks, rows.
+    let mut cells: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    for msg in DecoderApp::decode_lazy(std::io::BufReader::new(file)) {
+        let msg = msg.unwrap();
+        if let rerun::log::LogMsg::ArrowMsg(s, a) = &msg
+            && s.kind() == rerun::StoreKind::Recording
+        {
+            let c = Chunk::from_arrow_msg(a).unwrap();
+            let e = c.entity_path().to_string();
+            let cell = e
+                .rsplit_once("/world/tree/")
+                .is_some_and(|(head, k)| !head.contains("finished") && k.parse::<u32>().is_ok());
+            if cell {
+                let entry = cells.entry(e).or_default();
+                entry.0 += 1;
+                entry.1 += c.num_rows();
+            }
+        }
+    }
+    let trees: BTreeSet<_> = probe.snapshots.keys().map(|k| k.0.clone()).collect();
+    assert!(trees.len() >= 3, "{trees:?}");
+    let chunks: usize = cells.values().map(|c| c.0).sum();
+    let rows: usize = cells.values().map(|c| c.1).sum();
+    // Checkpoints (every 2 s of wall clock) may send an entity's rows early.
+    let bound = 2 * cells.len() + rows / 256 + 4;
+    assert!(
+        chunks <= bound,
+        "{chunks} chunks of {rows} rows in {} cell entities over {} trees (bound {bound})",
+        cells.len(),
+        trees.len()
+    );
+}

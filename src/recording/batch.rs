@@ -123,6 +123,17 @@ impl Batch {
         self.row_ids.is_empty()
     }
 
+    /// Takes its rows, leaving it empty with room for as many (so that the
+    /// next rows grow no vector).
+    pub fn take(&mut self) -> Batch {
+        let room = Batch {
+            row_ids: Vec::with_capacity(self.row_ids.len()),
+            times: Vec::with_capacity(self.times.len()),
+            columns: self.columns.iter().map(Column::empty_like).collect(),
+        };
+        std::mem::replace(self, room)
+    }
+
     /// Its rows.
     pub fn len(&self) -> usize {
         self.row_ids.len()
@@ -164,6 +175,10 @@ impl Batch {
     pub fn into_chunk(self, path: &EntityPath, timeline: Timeline) -> Result<Chunk, String> {
         let mut components = Vec::with_capacity(self.columns.len());
         for c in self.columns {
+            if c.rows.iter().all(Option::is_none) {
+                // A component no row logs (kept from an earlier batch).
+                continue;
+            }
             let name = c.desc.component;
             let list = c.into_list().map_err(|e| format!("{name}: {e}"))?;
             components.push(list);
@@ -209,7 +224,48 @@ fn expect(dt: DataType, want: &DataType) -> Result<(), String> {
     }
 }
 
+impl Values {
+    /// No values, with room for as many as these.
+    fn empty_like(&self) -> Values {
+        fn room<T>(v: &[T]) -> Vec<T> {
+            Vec::with_capacity(v.len())
+        }
+        match self {
+            Values::F64(v) => Values::F64(room(v)),
+            Values::F32(v) => Values::F32(room(v)),
+            Values::U32(v) => Values::U32(room(v)),
+            Values::U16(v) => Values::U16(room(v)),
+            Values::Bool(v) => Values::Bool(room(v)),
+            Values::Vec3(v) => Values::Vec3(room(v)),
+            Values::Utf8 { bytes, ends } => Values::Utf8 {
+                bytes: room(bytes),
+                ends: room(ends),
+            },
+            Values::Strips { xyz, ends } => Values::Strips {
+                xyz: room(xyz),
+                ends: room(ends),
+            },
+            Values::Nodes(n) => Values::Nodes(NodeValues {
+                ids: room(&n.ids),
+                parents: room(&n.parents),
+                costs: room(&n.costs),
+                letters: room(&n.letters),
+                names: None,
+            }),
+        }
+    }
+}
+
 impl Column {
+    /// No rows, the same component, room for as many values and rows.
+    fn empty_like(&self) -> Column {
+        Column {
+            desc: self.desc.clone(),
+            values: self.values.empty_like(),
+            rows: Vec::with_capacity(self.rows.len()),
+        }
+    }
+
     /// The column as the chunk holds it: a list per row.
     fn into_list(self) -> Result<(ComponentDescriptor, ListArray), String> {
         use rerun::components as c;
@@ -325,7 +381,81 @@ impl NodeValues {
     }
 }
 
+/// One node of a tree cell's row (see [`RowWriter::tree_nodes`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TreeRecord {
+    /// Its id.
+    pub id: u32,
+    /// Its parent (`columns::NONE` for the root).
+    pub parent: u32,
+    /// Its cost.
+    pub cost: f64,
+    /// Where its edge starts (its parent's point; its own for the root).
+    pub from: [f32; 2],
+    /// Its point.
+    pub to: [f32; 2],
+    /// Its automaton state (the class id).
+    pub state: u16,
+    /// Its letter (index into the label names).
+    pub letter: u8,
+}
+
 impl RowWriter<'_> {
+    /// A tree cell's nodes, as `columns::Columns::nodes` logs them: each
+    /// node's edge (a strip from `from` to `to` at height `z`) under
+    /// `descs[0]`, its state as class id under `descs[1]`, its data under
+    /// `descs[2]` (labels coded by `names`). Plain loops, no iterator
+    /// adaptors: a long run writes millions of these.
+    pub fn tree_nodes(
+        &mut self,
+        descs: [&ComponentDescriptor; 3],
+        names: &Arc<StringArray>,
+        recs: &[TreeRecord],
+        z: f32,
+    ) {
+        let n = self.batch.row_ids.len();
+        let c = self.column(descs[0], || Values::Strips {
+            xyz: Vec::new(),
+            ends: Vec::new(),
+        });
+        if let Values::Strips { xyz, ends } = &mut c.values {
+            xyz.reserve(recs.len() * 6);
+            ends.reserve(recs.len());
+            let mut end = ends.last().copied().unwrap_or(0);
+            for r in recs {
+                xyz.extend_from_slice(&[r.from[0], r.from[1], z, r.to[0], r.to[1], z]);
+                end += 2;
+                ends.push(end);
+            }
+        }
+        Self::end(c, n);
+        let c = self.column(descs[1], || Values::U16(Vec::new()));
+        if let Values::U16(v) = &mut c.values {
+            v.reserve(recs.len());
+            for r in recs {
+                v.push(r.state);
+            }
+        }
+        Self::end(c, n);
+        let c = self.column(descs[2], || Values::Nodes(NodeValues::default()));
+        if let Values::Nodes(v) = &mut c.values {
+            if v.names.is_none() {
+                v.names = Some(Arc::clone(names));
+            }
+            v.ids.reserve(recs.len());
+            v.parents.reserve(recs.len());
+            v.costs.reserve(recs.len());
+            v.letters.reserve(recs.len());
+            for r in recs {
+                v.ids.push(r.id);
+                v.parents.push(r.parent);
+                v.costs.push(r.cost);
+                v.letters.push(r.letter);
+            }
+        }
+        Self::end(c, n);
+    }
+
     /// The column of `desc` (made, with every earlier row null, if the
     /// batch has none yet), and that it is of `kind`'s variant.
     fn column(&mut self, desc: &ComponentDescriptor, kind: fn() -> Values) -> &mut Column {
@@ -402,16 +532,6 @@ impl RowWriter<'_> {
         Self::end(c, n);
     }
 
-    /// `UInt16` instances (class ids).
-    pub fn u16s(&mut self, desc: &ComponentDescriptor, values: impl IntoIterator<Item = u16>) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::U16(Vec::new()));
-        if let Values::U16(v) = &mut c.values {
-            v.extend(values);
-        }
-        Self::end(c, n);
-    }
-
     /// One boolean.
     pub fn bool(&mut self, desc: &ComponentDescriptor, value: bool) {
         let n = self.batch.row_ids.len();
@@ -478,30 +598,6 @@ impl RowWriter<'_> {
             for n in lens {
                 end += n as i32;
                 ends.push(end);
-            }
-        }
-        Self::end(c, n);
-    }
-
-    /// Tree nodes (`node`): (id, parent or `NONE`, cost, letter), the labels
-    /// coded by `names` (`none`, then the regions).
-    pub fn nodes(
-        &mut self,
-        desc: &ComponentDescriptor,
-        names: &Arc<StringArray>,
-        nodes: impl IntoIterator<Item = (u32, u32, f64, u8)>,
-    ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::Nodes(NodeValues::default()));
-        if let Values::Nodes(v) = &mut c.values {
-            if v.names.is_none() {
-                v.names = Some(Arc::clone(names));
-            }
-            for (id, parent, cost, letter) in nodes {
-                v.ids.push(id);
-                v.parents.push(parent);
-                v.costs.push(cost);
-                v.letters.push(letter);
             }
         }
         Self::end(c, n);

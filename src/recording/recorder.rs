@@ -19,7 +19,7 @@ use super::palette::{NEAREST, REWIRED_NEW, REWIRED_OLD, STEER, X_NEW, X_RAND, st
 use super::paths::{Entities, phase_name};
 use super::scene::{self, SceneRef, xy};
 use super::series::Series;
-use super::tree_log::{FinishedTrees, Out, TreeLayout, TreeLog};
+use super::tree_log::{FinishedTrees, Out, Outbox, TreeLayout, TreeLog};
 use super::writer::Writer;
 use super::{RunSpec, Shared};
 use crate::plan::Plan;
@@ -160,6 +160,8 @@ pub struct RerunRecorder {
     begun: bool,
     /// Whether this recorder stopped the run for a logging error already.
     stopped: bool,
+    /// The growing tree's rows built and not sent yet.
+    outbox: Outbox,
 }
 
 impl Drop for RerunRecorder {
@@ -214,6 +216,7 @@ impl RerunRecorder {
             graph: GraphStyle::default(),
             time: None,
             stats: RecorderStats::default(),
+            outbox: Outbox::default(),
             begun: false,
             stopped: false,
         }
@@ -368,6 +371,7 @@ impl RerunRecorder {
             cols: self.columns.as_ref(),
             props: &self.scene.props,
             stats: &mut self.stats,
+            outbox: &mut self.outbox,
         };
         t.log(&mut out, tree, iteration);
     }
@@ -392,6 +396,8 @@ impl RerunRecorder {
         self.checkpoint_at = std::time::Instant::now();
         if live {
             self.send_tree();
+        } else {
+            self.outbox.send_all(&self.w);
         }
         let whole = match self.tree.as_mut().and_then(TreeLog::oldest_pending) {
             Some(t) => (t - 1).max(0) as u64,
@@ -400,14 +406,23 @@ impl RerunRecorder {
         self.series.checkpoint(&self.w, whole.min(iteration));
     }
 
-    /// Sends every row of the growing tree not sent yet (see `TreeLog::flush`).
+    /// Sends every row of the growing tree not sent yet (see
+    /// `TreeLog::flush`), and the earlier trees' rows in the outbox.
     fn send_tree(&mut self) {
+        self.hold_tree();
+        self.outbox.send_all(&self.w);
+    }
+
+    /// Builds every row of the growing tree not sent yet into the outbox
+    /// (the end of a tree: its last rows wait there for the next trees').
+    fn hold_tree(&mut self) {
         if let Some(t) = self.tree.as_mut() {
             let mut out = Out {
                 w: &self.w,
                 cols: self.columns.as_ref(),
                 props: &self.scene.props,
                 stats: &mut self.stats,
+                outbox: &mut self.outbox,
             };
             t.flush(&mut out);
         }
@@ -678,13 +693,14 @@ impl Observer for RerunRecorder {
         // the finished trees' entity gets the tree (exact costs, from the
         // tree the planner lends) when the time moves on.
         self.clear_overlay();
-        self.send_tree();
+        self.hold_tree();
         if let Some(t) = self.tree.take() {
             let mut out = Out {
                 w: &self.w,
                 cols: self.columns.as_ref(),
                 props: &self.scene.props,
                 stats: &mut self.stats,
+                outbox: &mut self.outbox,
             };
             self.finished.collapse(&mut out, &t, ev.tree);
         }

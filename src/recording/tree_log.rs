@@ -35,7 +35,7 @@
 use rerun::EntityPath;
 use rerun::log::RowId;
 
-use super::batch::{Batch, label_names};
+use super::batch::{Batch, TreeRecord, label_names};
 use super::columns::{Columns, MNode, NONE, NodeRow};
 use super::palette;
 use super::paths::{Entities, phase_name};
@@ -329,6 +329,9 @@ pub(crate) struct TreeLog {
     rewired: Vec<u32>,
     /// Goals whose bucket is logged (later ones are logged with the tree).
     goals_logged: usize,
+    /// The goals' marker points and labels (made once per goal).
+    goal_points: Vec<[f32; 2]>,
+    goal_labels: Vec<String>,
     /// Nodes changed since the last log, each once (`dirty_flag`).
     dirty: Vec<u32>,
     dirty_flag: Vec<bool>,
@@ -346,6 +349,8 @@ pub(crate) struct TreeLog {
     pub goals: Vec<(u32, f64)>,
     stack: Vec<u32>,
     scratch: Vec<u32>,
+    /// A row's nodes as [`TreeLog::send`] writes them (kept for its room).
+    recs: Vec<TreeRecord>,
 }
 
 impl TreeLog {
@@ -365,6 +370,8 @@ impl TreeLog {
             entities: Vec::new(),
             rewired: Vec::new(),
             goals_logged: 0,
+            goal_points: Vec::new(),
+            goal_labels: Vec::new(),
             dirty: Vec::new(),
             dirty_flag: Vec::new(),
             split: Vec::new(),
@@ -375,6 +382,7 @@ impl TreeLog {
             goals: Vec::new(),
             stack: Vec::new(),
             scratch: Vec::new(),
+            recs: Vec::new(),
         }
     }
 
@@ -561,14 +569,28 @@ impl TreeLog {
         self.dirty.clear();
         // Goals in buckets too: a goal re-logs its bucket, not every goal so far.
         if self.goals_logged < self.goals.len() {
+            // Each goal's marker made once (its label formatted once).
             let point = |i: usize| self.fixed.get(i).map(|n| n.point);
+            let new = &self.goals[self.goals_logged..];
+            push_goals(
+                &point,
+                new,
+                None,
+                &mut self.goal_points,
+                &mut self.goal_labels,
+            );
             for b in self.goals_logged / GOAL_BUCKET..self.goals.len().div_ceil(GOAL_BUCKET) {
-                let goals =
-                    &self.goals[b * GOAL_BUCKET..((b + 1) * GOAL_BUCKET).min(self.goals.len())];
-                let (mut pts, mut labels) = (Vec::new(), Vec::new());
-                push_goals(&point, goals, None, &mut pts, &mut labels);
+                // (a goal whose node is unknown has no marker: none here)
+                let end = ((b + 1) * GOAL_BUCKET).min(self.goal_points.len());
+                let range = (b * GOAL_BUCKET).min(end)..end;
                 let path = EntityPath::from(self.paths.goal_bucket(b));
-                w.log(&path, &goal_points(pts, labels, Layer::Goals));
+                log_goal_points(
+                    w,
+                    &path,
+                    &self.goal_points[range.clone()],
+                    &self.goal_labels[range],
+                    Layer::Goals,
+                );
             }
             self.goals_logged = self.goals.len();
         }
@@ -595,11 +617,13 @@ impl TreeLog {
         let path = e.path.clone();
         let pending = std::mem::take(&mut e.pending);
         let mut base = std::mem::take(&mut e.base);
-        // The rows as columns (`Batch`): one pass over each row's nodes, no
-        // per-row arrays.
-        let mut batch = Batch::default();
+        // The rows as columns, one pass over each row's nodes, into the
+        // entity's batch in the outbox (which may hold an earlier tree's
+        // rows of the same entity).
+        let batch = out.outbox.batch(k as usize, &path);
         let names = label_names(out.props);
         let z = Layer::Tree.z();
+        let mut recs = std::mem::take(&mut self.recs);
         for p in pending {
             if p.full {
                 base.clear();
@@ -611,52 +635,113 @@ impl TreeLog {
                 }
             }
             let Some(cols) = out.cols else { continue };
-            let fixed = &self.fixed;
-            let at = |id: u32| fixed.get(id as usize);
+            // One plain loop over the row's nodes, then one per column.
+            recs.clear();
+            recs.reserve(base.len());
+            for &(id, parent, cost) in &base {
+                let f = self.fixed.get(id as usize);
+                let point = f.map_or([0.0; 2], |f| f.point);
+                let from = match self.fixed.get(parent as usize) {
+                    Some(pf) if parent != NONE => pf.point,
+                    _ => point,
+                };
+                recs.push(TreeRecord {
+                    id,
+                    parent,
+                    cost,
+                    from: [from[0] as f32, from[1] as f32],
+                    to: [point[0] as f32, point[1] as f32],
+                    state: f.map_or(0, |f| f.state.min(u16::MAX as u32) as u16),
+                    letter: f.map_or(0, |f| f.letter.min(255) as u8),
+                });
+            }
             batch.row_with_id(p.row, p.time, |r| {
-                r.strips(
-                    &cols.d_strips,
-                    base.iter().flat_map(|&(id, parent, _)| {
-                        let point = at(id).map_or([0.0; 2], |f| f.point);
-                        let from = if parent == NONE {
-                            point
-                        } else {
-                            at(parent).map_or(point, |f| f.point)
-                        };
-                        [lift_f64(from, z), lift_f64(point, z)]
-                    }),
-                    std::iter::repeat_n(2, base.len()),
-                );
-                r.u16s(
-                    &cols.d_strip_classes,
-                    base.iter().map(|&(id, _, _)| {
-                        at(id).map_or(0, |f| f.state.min(u16::MAX as u32) as u16)
-                    }),
-                );
-                r.nodes(
-                    &cols.d_node,
+                r.tree_nodes(
+                    [&cols.d_strips, &cols.d_strip_classes, &cols.d_node],
                     &names,
-                    base.iter().map(|&(id, parent, cost)| {
-                        let letter = at(id).map_or(0, |f| f.letter.min(255) as u8);
-                        (id, parent, cost, letter)
-                    }),
+                    &recs,
+                    z,
                 );
             });
             out.stats.node_records += base.len() as u64;
             out.stats.tree_rows += 1;
         }
+        self.recs = recs;
         self.entities[k as usize].base = base;
-        w.send_batch(&path, batch);
+        out.outbox.sent(w, k as usize);
     }
 }
 
-/// `p` at height `z`, as the recording's `f32` points.
-fn lift_f64(p: [f64; 2], z: f32) -> [f32; 3] {
-    [p[0] as f32, p[1] as f32, z]
+/// The growing tree's rows built and not sent yet, per cell entity (shared
+/// by every tree of a run): a tree's last rows of an entity wait for the
+/// next trees' rows of the same entity, so that a run of many trees sends
+/// about one chunk per [`MAX_ROWS`] rows of an entity rather than one per
+/// entity and tree (a chunk's fixed cost in the file sink is about that of
+/// 100 KB of rows). An entity's batch goes out at [`MAX_ROWS`] rows, the
+/// biggest ones (down to half) when they hold over [`OUTBOX_BYTES`], and
+/// all at [`Outbox::send_all`] (each checkpoint, the run's end).
+#[derive(Debug, Default)]
+pub(crate) struct Outbox {
+    batches: Vec<(EntityPath, Batch)>,
+}
+
+/// The most bytes of rows the outbox holds (all of it goes out above).
+pub(crate) const OUTBOX_BYTES: usize = 8 * 1024 * 1024;
+
+impl Outbox {
+    /// The batch of cell entity `k` (at `path`).
+    pub fn batch(&mut self, k: usize, path: &EntityPath) -> &mut Batch {
+        if self.batches.len() <= k {
+            self.batches
+                .resize_with(k + 1, || (EntityPath::root(), Batch::default()));
+        }
+        let slot = &mut self.batches[k];
+        if slot.1.is_empty() {
+            slot.0 = path.clone();
+        }
+        &mut slot.1
+    }
+
+    /// After rows were added to entity `k`'s batch: sends it if full, and
+    /// every batch if they hold too much.
+    pub fn sent(&mut self, w: &Writer, k: usize) {
+        if self.batches.get(k).is_some_and(|b| b.1.len() >= MAX_ROWS) {
+            let (path, batch) = &mut self.batches[k];
+            w.send_batch(path, batch.take());
+        }
+        let mut bytes: usize = self.batches.iter().map(|b| b.1.bytes()).sum();
+        if bytes <= OUTBOX_BYTES {
+            return;
+        }
+        // The biggest batches go out, down to half the bound.
+        let mut order: Vec<(usize, usize)> = (self.batches.iter().map(|b| b.1.bytes()))
+            .enumerate()
+            .map(|(i, b)| (b, i))
+            .collect();
+        order.sort_unstable_by(|a, b| b.cmp(a));
+        for (b, i) in order {
+            if bytes <= OUTBOX_BYTES / 2 {
+                break;
+            }
+            let (path, batch) = &mut self.batches[i];
+            w.send_batch(path, std::mem::take(batch));
+            bytes -= b;
+        }
+    }
+
+    /// Sends every batch.
+    pub fn send_all(&mut self, w: &Writer) {
+        for (path, batch) in &mut self.batches {
+            if !batch.is_empty() {
+                w.send_batch(path, std::mem::take(batch));
+            }
+        }
+    }
 }
 
 /// Where the tree log's rows go: the writer, the columns (none when Rerun's
-/// datatypes are not the expected ones), the region names, the counters.
+/// datatypes are not the expected ones), the region names, the counters,
+/// the outbox.
 pub(crate) struct Out<'a> {
     /// The writer.
     pub w: &'a Writer,
@@ -666,6 +751,8 @@ pub(crate) struct Out<'a> {
     pub props: &'a [String],
     /// The counters.
     pub stats: &'a mut RecorderStats,
+    /// The rows built, not sent yet.
+    pub outbox: &'a mut Outbox,
 }
 
 /// The run's finished trees, each in an entity of its own
@@ -785,18 +872,36 @@ impl FinishedTrees {
         }
         let pts: Vec<[f32; 2]> = self.goals.iter().map(|g| g.1).collect();
         let labels: Vec<String> = self.goals.iter().map(|g| g.2.clone()).collect();
-        w.log(&self.goals_path, &goal_points(pts, labels, Layer::Finished));
+        log_goal_points(w, &self.goals_path, &pts, &labels, Layer::Finished);
     }
 }
 
-/// Goal markers: gold points labelled with their node and cost (shown on hover).
-fn goal_points(pts: Vec<[f32; 2]>, labels: Vec<String>, layer: Layer) -> rerun::Points3D {
+/// Logs goal markers to `path`: gold points on `layer` labelled with their
+/// node and cost (shown on hover), as `rerun::Points3D` would log them.
+fn log_goal_points(
+    w: &Writer,
+    path: &EntityPath,
+    pts: &[[f32; 2]],
+    labels: &[String],
+    layer: Layer,
+) {
     let z = layer.z();
-    rerun::Points3D::new(pts.into_iter().map(|p| lift(p, z)))
-        .with_colors([palette::GOAL])
-        .with_radii([rerun::Radius::new_ui_points(4.0)])
-        .with_labels(labels)
-        .with_show_labels(false)
+    w.row(path, |r| {
+        r.vec3s(
+            &rerun::Points3D::descriptor_positions(),
+            pts.iter().map(|&p| lift(p, z)),
+        );
+        r.colors(&rerun::Points3D::descriptor_colors(), [palette::GOAL]);
+        r.f32s(
+            &rerun::Points3D::descriptor_radii(),
+            [rerun::Radius::new_ui_points(4.0).0.0],
+        );
+        r.texts(
+            &rerun::Points3D::descriptor_labels(),
+            labels.iter().map(String::as_str),
+        );
+        r.bool(&rerun::Points3D::descriptor_show_labels(), false);
+    });
 }
 
 /// Appends the markers of `goals` (node, cost) of a tree whose node points

@@ -277,7 +277,7 @@ impl Writer {
             .get_mut(path)
             .map(|p| {
                 p.bytes = 0;
-                (std::mem::take(&mut p.rows), std::mem::take(&mut p.batch))
+                (std::mem::take(&mut p.rows), p.batch.take())
             })
             .unwrap_or_default();
         self.send_rows(path, rows);

@@ -72,3 +72,90 @@ impl Slice {
         f % self.of == self.index - 1
     }
 }
+
+/// `x` with `digits` decimals, exactly as `format!("{x:.digits$}")` writes
+/// it, in a fraction of the time: the text of a recording formats a few
+/// numbers per iteration, and Rust's exact float formatting costs more than
+/// a planner iteration's arithmetic. The fast path (a scaled integer) is
+/// taken only where its rounding provably agrees (|x| 10^digits below 1e9
+/// and not within 1e-6 of a rounding tie); elsewhere Rust's own formatting.
+#[derive(Clone, Copy, Debug)]
+pub struct Fixed(pub f64, pub usize);
+
+impl std::fmt::Display for Fixed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        const POW: [f64; 7] = [1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6];
+        const IPOW: [u64; 7] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000];
+        let Fixed(x, d) = *self;
+        if d < POW.len() && x.is_finite() {
+            let t = x.abs() * POW[d];
+            let frac = t - t.floor();
+            if t < 1e9 && (frac - 0.5).abs() > 1e-6 {
+                let v = t.round() as u64;
+                let sign = if x.is_sign_negative() { "-" } else { "" };
+                let (int, rest) = (v / IPOW[d], v % IPOW[d]);
+                return if d == 0 {
+                    write!(f, "{sign}{int}")
+                } else {
+                    write!(f, "{sign}{int}.{rest:0d$}")
+                };
+            }
+        }
+        write!(f, "{x:.d$}")
+    }
+}
+
+#[cfg(test)]
+mod fixed_tests {
+    use super::Fixed;
+
+    /// Every value, at every precision used, prints as Rust's `{:.N}`:
+    /// ties, near-ties, negatives and negative zero, tiny, large, and
+    /// non-finite values, and a deterministic spread of others.
+    #[test]
+    fn fixed_prints_as_rust_does() {
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.125,
+            0.0625,
+            0.12345,
+            1.00005,
+            0.00049999,
+            0.0005,
+            -0.00001,
+            999_999.99995,
+            1e8,
+            1e9,
+            1e12,
+            -1e15,
+            3.14159,
+            2.0f64.sqrt(),
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            1e-300,
+        ];
+        let mut s: u64 = 0x9E37_79B9_7F4A_7C15;
+        for _ in 0..20_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let unit = (s >> 11) as f64 / (1u64 << 53) as f64;
+            let scale = [1.0, 10.0, 1e3, 1e-2, 360.0][(s % 5) as usize];
+            xs.push((unit - 0.3) * scale);
+            // Values on a decimal grid: ties at every precision.
+            xs.push(((s % 200_000) as f64 - 100_000.0) / 20_000.0);
+        }
+        for &x in &xs {
+            for d in 0..=6 {
+                assert_eq!(Fixed(x, d).to_string(), format!("{x:.d$}"), "{x:e} at {d}");
+            }
+        }
+    }
+}

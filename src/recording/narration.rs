@@ -12,6 +12,7 @@ use super::writer::Writer;
 use crate::plan::Plan;
 use crate::planner::observer::{Extension, GoalFound, Sampled, TreeFinished, TreeStarted};
 use crate::sampling::Names;
+use crate::util::Fixed;
 use crate::workspace::SegmentFault;
 
 /// The iteration's text, built as its events come (reused buffers).
@@ -57,23 +58,25 @@ impl Narration {
             ev.decision.headline(names)
         );
         ev.decision.details(names, &mut self.doc);
-        let (x, y) = (ev.x_rand.x, ev.x_rand.y);
+        let (x, y) = (Fixed(ev.x_rand.x, 3), Fixed(ev.x_rand.y, 3));
         let _ = match (&ev.x_new, same) {
             (Some(_), true) => writeln!(
                 self.doc,
-                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is within a step of the nearest node \
+                "- **Steer.** `x_rand` ({x}, {y}) is within a step of the nearest node \
                  #{}: `x_new` = `x_rand`.",
                 ev.nearest
             ),
             (Some(p), false) => writeln!(
                 self.doc,
-                "- **Steer.** `x_rand` ({x:.3}, {y:.3}) is over a step from the nearest node \
-                 #{}: `x_new` ({:.3}, {:.3}), one step toward it.",
-                ev.nearest, p.x, p.y
+                "- **Steer.** `x_rand` ({x}, {y}) is over a step from the nearest node \
+                 #{}: `x_new` ({}, {}), one step toward it.",
+                ev.nearest,
+                Fixed(p.x, 3),
+                Fixed(p.y, 3)
             ),
             (None, _) => writeln!(
                 self.doc,
-                "- **Steer.** `x_rand` ({x:.3}, {y:.3}); a step from the nearest node #{} \
+                "- **Steer.** `x_rand` ({x}, {y}); a step from the nearest node #{} \
                  toward it is inside an obstacle.",
                 ev.nearest
             ),
@@ -168,12 +171,13 @@ impl Narration {
             let _ = write!(self.text, "; goal #{g}");
             let _ = writeln!(
                 self.doc,
-                "- **Goal.** Node #{g} {} (cost {c:.4}).",
+                "- **Goal.** Node #{g} {} (cost {}).",
                 if suffix {
                     "closes the cycle back to the suffix root"
                 } else {
                     "is in an accepting state and can close a cycle there"
-                }
+                },
+                Fixed(c, 4)
             );
         }
         // The page: the headline, then the steps.

@@ -630,7 +630,10 @@ impl Observer for RerunRecorder {
         self.overlay.strip_w(
             &[new_p, p],
             REWIRED_NEW,
-            format!("rewired: new #{new} -> #{id} ({:.4})", ev.new_cost),
+            format!(
+                "rewired: new #{new} -> #{id} ({})",
+                crate::util::Fixed(ev.new_cost, 4)
+            ),
             REWIRE_RADIUS,
         );
         self.flow()

@@ -920,8 +920,8 @@ fn push_goals(
         };
         pts.push([p[0] as f32, p[1] as f32]);
         labels.push(match phase {
-            Some(p) => format!("{p} goal #{g} (cost {c:.4})"),
-            None => format!("goal #{g} (cost {c:.4})"),
+            Some(p) => format!("{p} goal #{g} (cost {})", crate::util::Fixed(c, 4)),
+            None => format!("goal #{g} (cost {})", crate::util::Fixed(c, 4)),
         });
     }
 }

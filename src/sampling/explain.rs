@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use super::{BiasedDecision, Decision};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::problem::Problem;
+use crate::util::Fixed;
 
 /// The names an explanation uses: automaton states, the propositions that
 /// letters stand for, and region labels.
@@ -157,20 +158,20 @@ impl BiasedDecision {
                     let _ = writeln!(
                         out,
                         "- **S-4 · the region to reach.** `{}`, read after {}; x^L = its centre \
-                         ({:.3}, {:.3}).",
+                         ({}, {}).",
                         names.region(r),
                         steps(t.steps),
-                        t.point.x,
-                        t.point.y
+                        Fixed(t.point.x, 3),
+                        Fixed(t.point.y, 3)
                     );
                 }
                 None => {
                     let _ = writeln!(
                         out,
-                        "- **S-4 · the region to reach.** None: x^L = the suffix root ({:.3}, \
-                         {:.3}), closing the cycle after {}.",
-                        t.point.x,
-                        t.point.y,
+                        "- **S-4 · the region to reach.** None: x^L = the suffix root ({}, \
+                         {}), closing the cycle after {}.",
+                        Fixed(t.point.x, 3),
+                        Fixed(t.point.y, 3),
                         steps(t.steps)
                     );
                 }
@@ -179,10 +180,10 @@ impl BiasedDecision {
                 let _ = writeln!(
                     out,
                     "- **S-5 · the way there.** The waypoint, next vertex of the visibility \
-                     graph's shortest path from #{} to x^L: ({:.3}, {:.3}){}.",
+                     graph's shortest path from #{} to x^L: ({}, {}){}.",
                     self.closest,
-                    t.waypoint.x,
-                    t.waypoint.y,
+                    Fixed(t.waypoint.x, 3),
+                    Fixed(t.waypoint.y, 3),
                     if t.waypoint == t.point {
                         ", x^L itself (in sight)"
                     } else {
@@ -218,9 +219,10 @@ impl BiasedDecision {
                 let _ = writeln!(
                     out,
                     "- **S-6 · the draw.** The y_rand coin: toward the waypoint, from #{} at \
-                     distance {d:.3} (|N(0, σ_d)|), heading {:.1}° (N(waypoint's heading, σ_h)).",
+                     distance {} (|N(0, σ_d)|), heading {}° (N(waypoint's heading, σ_h)).",
                     self.closest,
-                    h.to_degrees()
+                    Fixed(d, 3),
+                    Fixed(h.to_degrees(), 1)
                 );
             }
             _ => out.push_str(

@@ -19,6 +19,7 @@ use crate::nn::encode::{self, GRID};
 use crate::nn::{ModelError, Models};
 use crate::problem::Problem;
 use crate::tree::Phase;
+use crate::util::Fixed;
 use crate::workspace::raster::rasterize;
 use crate::workspace::{Cell, Point};
 
@@ -96,23 +97,25 @@ impl Decision for NnDecision {
         if let Some(nn) = &self.nn {
             let _ = write!(
                 out,
-                "- **C-1 · StateNet.** The alpha coin {}: p(`{}`) = {:.2}, p(`{}`) = {:.2}",
+                "- **C-1 · StateNet.** The alpha coin {}: p(`{}`) = {}, p(`{}`) = {}",
                 if nn.statenet {
                     "let StateNet's probabilities weight the choices of S-1 to S-3"
                 } else {
                     "made S-1 to S-3 choose as in biased sampling"
                 },
                 names.state(d.accepting),
-                nn.p_accepting,
+                Fixed(f64::from(nn.p_accepting), 2),
                 names.state(d.q_closest),
-                nn.p_closest
+                Fixed(f64::from(nn.p_closest), 2)
             );
             if let (Some((a, b)), Some((s1, s2))) = (nn.p_succ, d.succ) {
                 let _ = write!(
                     out,
-                    ", p(`{}`) = {a:.2}, p(`{}`) = {b:.2}",
+                    ", p(`{}`) = {}, p(`{}`) = {}",
                     names.state(s1),
-                    names.state(s2)
+                    Fixed(f64::from(a), 2),
+                    names.state(s2),
+                    Fixed(f64::from(b), 2)
                 );
             }
             out.push_str(".\n");
@@ -122,14 +125,15 @@ impl Decision for NnDecision {
                 let _ = writeln!(
                     out,
                     "- **C-2 · PathNet.** `x_rand` drawn from PathNet's heatmap inside the \
-                     rectangle ({:.3}, {:.3})-({:.3}, {:.3}) between node #{} and x^L: cell \
-                     ({r}, {c}), heat {v:.3}, {:.2}% of the rectangle's weight.",
-                    lo.x,
-                    lo.y,
-                    hi.x,
-                    hi.y,
+                     rectangle ({}, {})-({}, {}) between node #{} and x^L: cell \
+                     ({r}, {c}), heat {}, {}% of the rectangle's weight.",
+                    Fixed(lo.x, 3),
+                    Fixed(lo.y, 3),
+                    Fixed(hi.x, 3),
+                    Fixed(hi.y, 3),
                     d.closest,
-                    share * 100.0
+                    Fixed(f64::from(v), 3),
+                    Fixed(share * 100.0, 2)
                 );
                 return;
             }

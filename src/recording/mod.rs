@@ -69,8 +69,10 @@
 //! timeline, the tree as it was after that iteration. The recorder keeps each
 //! leaf's rows as the records that changed and sends them as one chunk (up
 //! to 256 rows, or once its oldest row is max(1024, 64 per leaf entity)
-//! iterations old, or at the tree's end): a chunk's fixed cost (about 1 KB)
-//! is shared by many rows, rows of one leaf differ in a few nodes (which the
+//! iterations old; at the tree's end they wait in an outbox for the next
+//! trees' rows of the same entity, `tree_log::Outbox`): a chunk's fixed
+//! cost (about 1 KB of file, and in the file sink about what 100 KB of rows
+//! cost) is shared by many rows, rows of one leaf differ in a few nodes (which the
 //! file's compression finds), and the bytes per iteration stay about the
 //! same from short runs to long ones. The recorder's own memory is O(tree)
 //! plus the changed records of the rows not sent yet. See

@@ -2,7 +2,10 @@
 //! error (kept as the recording's first error, never a panic).
 //!
 //! The rows a recorder logs at the iterations (the overlay, the text, the
-//! series) are gathered per entity and sent as one chunk of many rows
+//! series) are written as columns ([`Writer::row`], [`super::batch`]: a
+//! row is a few vector pushes, no archetype serialization) or, for the rare
+//! ones, logged as components ([`Writer::log`]); both are gathered per
+//! entity and sent as one chunk of many rows
 //! ([`MAX_ROWS`] or [`MAX_BYTES`], or at [`Writer::flush`]: the checkpoints,
 //! the end of the run), not one at a time through Rerun's batcher: a row
 //! then costs no channel send and no wake-up of the batching thread, and

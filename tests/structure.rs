@@ -32,7 +32,15 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     (
         "sampling",
-        &["buchi", "workspace", "problem", "tree", "optimum", "nn"],
+        &[
+            "util",
+            "buchi",
+            "workspace",
+            "problem",
+            "tree",
+            "optimum",
+            "nn",
+        ],
     ),
     (
         "planner",

@@ -404,8 +404,9 @@ impl RowWriter<'_> {
     /// A tree cell's nodes, as `columns::Columns::nodes` logs them: each
     /// node's edge (a strip from `from` to `to` at height `z`) under
     /// `descs[0]`, its state as class id under `descs[1]`, its data under
-    /// `descs[2]` (labels coded by `names`). Plain loops, no iterator
-    /// adaptors: a long run writes millions of these.
+    /// `descs[2]` (labels coded by `names`). Each column grown once per row
+    /// and filled without a capacity check per value: a long run writes
+    /// millions of these.
     pub fn tree_nodes(
         &mut self,
         descs: [&ComponentDescriptor; 3],
@@ -419,22 +420,19 @@ impl RowWriter<'_> {
             ends: Vec::new(),
         });
         if let Values::Strips { xyz, ends } = &mut c.values {
-            xyz.reserve(recs.len() * 6);
-            ends.reserve(recs.len());
-            let mut end = ends.last().copied().unwrap_or(0);
-            for r in recs {
-                xyz.extend_from_slice(&[r.from[0], r.from[1], z, r.to[0], r.to[1], z]);
-                end += 2;
-                ends.push(end);
+            // Sized once, then filled: no capacity check per value.
+            let start = xyz.len();
+            xyz.resize(start + 6 * recs.len(), 0.0);
+            for (o, r) in xyz[start..].chunks_exact_mut(6).zip(recs) {
+                o.copy_from_slice(&[r.from[0], r.from[1], z, r.to[0], r.to[1], z]);
             }
+            let end = ends.last().copied().unwrap_or(0);
+            ends.extend((1..=recs.len() as i32).map(|i| end + 2 * i));
         }
         Self::end(c, n);
         let c = self.column(descs[1], || Values::U16(Vec::new()));
         if let Values::U16(v) = &mut c.values {
-            v.reserve(recs.len());
-            for r in recs {
-                v.push(r.state);
-            }
+            v.extend(recs.iter().map(|r| r.state));
         }
         Self::end(c, n);
         let c = self.column(descs[2], || Values::Nodes(NodeValues::default()));
@@ -442,16 +440,10 @@ impl RowWriter<'_> {
             if v.names.is_none() {
                 v.names = Some(Arc::clone(names));
             }
-            v.ids.reserve(recs.len());
-            v.parents.reserve(recs.len());
-            v.costs.reserve(recs.len());
-            v.letters.reserve(recs.len());
-            for r in recs {
-                v.ids.push(r.id);
-                v.parents.push(r.parent);
-                v.costs.push(r.cost);
-                v.letters.push(r.letter);
-            }
+            v.ids.extend(recs.iter().map(|r| r.id));
+            v.parents.extend(recs.iter().map(|r| r.parent));
+            v.costs.extend(recs.iter().map(|r| r.cost));
+            v.letters.extend(recs.iter().map(|r| r.letter));
         }
         Self::end(c, n);
     }

@@ -686,7 +686,7 @@ pub(crate) struct Outbox {
 }
 
 /// The most bytes of rows the outbox holds (all of it goes out above).
-pub(crate) const OUTBOX_BYTES: usize = 16 * 1024 * 1024;
+pub(crate) const OUTBOX_BYTES: usize = 8 * 1024 * 1024;
 
 impl Outbox {
     /// The batch of cell entity `k` (at `path`).
@@ -707,7 +707,7 @@ impl Outbox {
     pub fn sent(&mut self, w: &Writer, k: usize) {
         if self.batches.get(k).is_some_and(|b| b.1.len() >= MAX_ROWS) {
             let (path, batch) = &mut self.batches[k];
-            w.send_batch(path, batch.take());
+            w.send_batch(path, std::mem::take(batch));
         }
         let mut bytes: usize = self.batches.iter().map(|b| b.1.bytes()).sum();
         if bytes <= OUTBOX_BYTES {
@@ -724,7 +724,7 @@ impl Outbox {
                 break;
             }
             let (path, batch) = &mut self.batches[i];
-            w.send_batch(path, batch.take());
+            w.send_batch(path, std::mem::take(batch));
             bytes -= b;
         }
     }
@@ -733,7 +733,7 @@ impl Outbox {
     pub fn send_all(&mut self, w: &Writer) {
         for (path, batch) in &mut self.batches {
             if !batch.is_empty() {
-                w.send_batch(path, batch.take());
+                w.send_batch(path, std::mem::take(batch));
             }
         }
     }

@@ -27,7 +27,7 @@ use super::batch::{Batch, RowWriter};
 use super::{Shared, TIMELINE};
 
 /// The most rows of one entity a writer holds before it sends them.
-pub(crate) const MAX_ROWS: usize = 2048;
+pub(crate) const MAX_ROWS: usize = 512;
 
 /// The most bytes (of Arrow buffers) of one entity's rows a writer holds
 /// before it sends them.

@@ -7,8 +7,9 @@
 //! chunk is built (Rerun's own path serializes each row's components into
 //! arrays of their own, then concatenates them into the chunk's columns,
 //! which cost the recorder more than the planner's whole iteration). The
-//! columns have Rerun's datatypes for the components (read from the
-//! component types, [`Batch::into_chunk`]); a row that does not write a
+//! columns have Rerun's datatypes for the components: each kind of values
+//! serves the components named at its variant, and [`Batch::into_chunk`]
+//! checks the datatype Rerun gives that component type; a row that does not write a
 //! component the batch has holds a null there (not logged in that row), as
 //! in a chunk built row by row. `tests` compares the two ways.
 
@@ -27,22 +28,24 @@ use rerun::{ComponentDescriptor, EntityPath, Loggable};
 /// The values of one component over a batch's rows, flattened.
 #[derive(Debug, Clone)]
 enum Values {
-    /// `Float64` (scalars).
+    /// `Float64` (scalars: `components::Scalar`).
     F64(Vec<f64>),
-    /// `Float32` (radii).
+    /// `Float32` (radii: `components::Radius`).
     F32(Vec<f32>),
-    /// `UInt32` (colours).
+    /// `UInt32` (colours: `components::Color`).
     U32(Vec<u32>),
-    /// `UInt16` (class ids).
+    /// `UInt16` (class ids: `components::ClassId`).
     U16(Vec<u16>),
-    /// `Boolean`.
+    /// `Boolean` (`components::ShowLabels`).
     Bool(Vec<bool>),
-    /// A fixed-size list of three `Float32` (positions).
+    /// A fixed-size list of three `Float32` (positions:
+    /// `components::Position3D`).
     Vec3(Vec<f32>),
-    /// `Utf8`: the strings' bytes and where each ends.
+    /// `Utf8` (`components::Text`, and the other string components:
+    /// media type, log level): the strings' bytes and where each ends.
     Utf8 { bytes: Vec<u8>, ends: Vec<i32> },
-    /// A list of three-`Float32` points (line strips): the points, and where
-    /// each strip ends (in points).
+    /// A list of three-`Float32` points (`components::LineStrip3D`): the
+    /// points, and where each strip ends (in points).
     Strips { xyz: Vec<f32>, ends: Vec<i32> },
     /// The tree nodes' struct (`node`: id, parent, cost, label).
     Nodes(NodeValues),
@@ -108,7 +111,7 @@ pub(crate) struct Batch {
 }
 
 /// Writes one row of a [`Batch`]: each call adds one component's instances
-/// to the row (at most one call per component and row).
+/// to the row (a second call for the same component adds to them).
 #[derive(Debug)]
 pub(crate) struct RowWriter<'a> {
     batch: &'a mut Batch,

@@ -85,20 +85,32 @@ pub struct Fixed(pub f64, pub usize);
 impl std::fmt::Display for Fixed {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         const POW: [f64; 7] = [1.0, 10.0, 100.0, 1e3, 1e4, 1e5, 1e6];
-        const IPOW: [u64; 7] = [1, 10, 100, 1_000, 10_000, 100_000, 1_000_000];
         let Fixed(x, d) = *self;
         if d < POW.len() && x.is_finite() {
             let t = x.abs() * POW[d];
             let frac = t - t.floor();
             if t < 1e9 && (frac - 0.5).abs() > 1e-6 {
-                let v = t.round() as u64;
-                let sign = if x.is_sign_negative() { "-" } else { "" };
-                let (int, rest) = (v / IPOW[d], v % IPOW[d]);
-                return if d == 0 {
-                    write!(f, "{sign}{int}")
-                } else {
-                    write!(f, "{sign}{int}.{rest:0d$}")
-                };
+                // The digits right to left into a buffer, one write.
+                let mut v = t.round() as u64;
+                let mut buf = [0u8; 24];
+                let mut i = buf.len();
+                for k in 0.. {
+                    if k == d && d > 0 {
+                        i -= 1;
+                        buf[i] = b'.';
+                    }
+                    i -= 1;
+                    buf[i] = b'0' + (v % 10) as u8;
+                    v /= 10;
+                    if v == 0 && k >= d {
+                        break;
+                    }
+                }
+                if x.is_sign_negative() {
+                    i -= 1;
+                    buf[i] = b'-';
+                }
+                return f.write_str(std::str::from_utf8(&buf[i..]).unwrap_or("?"));
             }
         }
         write!(f, "{x:.d$}")

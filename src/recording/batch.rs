@@ -384,6 +384,14 @@ impl NodeValues {
     }
 }
 
+/// No line strips yet (the kind of a strips column).
+fn strips_kind() -> Values {
+    Values::Strips {
+        xyz: Vec::new(),
+        ends: Vec::new(),
+    }
+}
+
 /// One node of a tree cell's row (see [`RowWriter::tree_nodes`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TreeRecord {
@@ -417,38 +425,42 @@ impl RowWriter<'_> {
         recs: &[TreeRecord],
         z: f32,
     ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(descs[0], || Values::Strips {
-            xyz: Vec::new(),
-            ends: Vec::new(),
+        self.put(descs[0], strips_kind, |col| {
+            if let Values::Strips { xyz, ends } = col {
+                // Sized once, then filled: no capacity check per value.
+                let start = xyz.len();
+                xyz.resize(start + 6 * recs.len(), 0.0);
+                for (o, r) in xyz[start..].chunks_exact_mut(6).zip(recs) {
+                    o.copy_from_slice(&[r.from[0], r.from[1], z, r.to[0], r.to[1], z]);
+                }
+                let end = ends.last().copied().unwrap_or(0);
+                ends.extend((1..=recs.len() as i32).map(|i| end + 2 * i));
+            }
         });
-        if let Values::Strips { xyz, ends } = &mut c.values {
-            // Sized once, then filled: no capacity check per value.
-            let start = xyz.len();
-            xyz.resize(start + 6 * recs.len(), 0.0);
-            for (o, r) in xyz[start..].chunks_exact_mut(6).zip(recs) {
-                o.copy_from_slice(&[r.from[0], r.from[1], z, r.to[0], r.to[1], z]);
-            }
-            let end = ends.last().copied().unwrap_or(0);
-            ends.extend((1..=recs.len() as i32).map(|i| end + 2 * i));
-        }
-        Self::end(c, n);
-        let c = self.column(descs[1], || Values::U16(Vec::new()));
-        if let Values::U16(v) = &mut c.values {
-            v.extend(recs.iter().map(|r| r.state));
-        }
-        Self::end(c, n);
-        let c = self.column(descs[2], || Values::Nodes(NodeValues::default()));
-        if let Values::Nodes(v) = &mut c.values {
-            if v.names.is_none() {
-                v.names = Some(Arc::clone(names));
-            }
-            v.ids.extend(recs.iter().map(|r| r.id));
-            v.parents.extend(recs.iter().map(|r| r.parent));
-            v.costs.extend(recs.iter().map(|r| r.cost));
-            v.letters.extend(recs.iter().map(|r| r.letter));
-        }
-        Self::end(c, n);
+        self.put(
+            descs[1],
+            || Values::U16(Vec::new()),
+            |col| {
+                if let Values::U16(v) = col {
+                    v.extend(recs.iter().map(|r| r.state));
+                }
+            },
+        );
+        self.put(
+            descs[2],
+            || Values::Nodes(NodeValues::default()),
+            |col| {
+                if let Values::Nodes(v) = col {
+                    if v.names.is_none() {
+                        v.names = Some(Arc::clone(names));
+                    }
+                    v.ids.extend(recs.iter().map(|r| r.id));
+                    v.parents.extend(recs.iter().map(|r| r.parent));
+                    v.costs.extend(recs.iter().map(|r| r.cost));
+                    v.letters.extend(recs.iter().map(|r| r.letter));
+                }
+            },
+        );
     }
 
     /// The column of `desc` (made, with every earlier row null, if the
@@ -478,6 +490,20 @@ impl RowWriter<'_> {
         c
     }
 
+    /// Adds to the current row's instances of `desc` (a column of `kind`):
+    /// `fill` appends them to the column's values.
+    fn put(
+        &mut self,
+        desc: &ComponentDescriptor,
+        kind: fn() -> Values,
+        fill: impl FnOnce(&mut Values),
+    ) {
+        let n = self.batch.row_ids.len();
+        let c = self.column(desc, kind);
+        fill(&mut c.values);
+        Self::end(c, n);
+    }
+
     /// Ends the current row's part of column `c` (row `n - 1`; a component
     /// written twice in one row gets both calls' instances).
     fn end(c: &mut Column, n: usize) {
@@ -494,23 +520,29 @@ impl RowWriter<'_> {
 
     /// `Float64` instances.
     pub fn f64s(&mut self, desc: &ComponentDescriptor, values: impl IntoIterator<Item = f64>) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::F64(Vec::new()));
-        if let Values::F64(v) = &mut c.values {
-            v.extend(values);
-        }
-        Self::end(c, n);
+        self.put(
+            desc,
+            || Values::F64(Vec::new()),
+            |col| {
+                if let Values::F64(v) = col {
+                    v.extend(values);
+                }
+            },
+        );
     }
 
     /// `Float32` instances (radii as Rerun stores them: negative for UI
     /// points).
     pub fn f32s(&mut self, desc: &ComponentDescriptor, values: impl IntoIterator<Item = f32>) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::F32(Vec::new()));
-        if let Values::F32(v) = &mut c.values {
-            v.extend(values);
-        }
-        Self::end(c, n);
+        self.put(
+            desc,
+            || Values::F32(Vec::new()),
+            |col| {
+                if let Values::F32(v) = col {
+                    v.extend(values);
+                }
+            },
+        );
     }
 
     /// Colours (RGBA).
@@ -519,22 +551,28 @@ impl RowWriter<'_> {
         desc: &ComponentDescriptor,
         values: impl IntoIterator<Item = [u8; 4]>,
     ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::U32(Vec::new()));
-        if let Values::U32(v) = &mut c.values {
-            v.extend(values.into_iter().map(u32::from_be_bytes));
-        }
-        Self::end(c, n);
+        self.put(
+            desc,
+            || Values::U32(Vec::new()),
+            |col| {
+                if let Values::U32(v) = col {
+                    v.extend(values.into_iter().map(u32::from_be_bytes));
+                }
+            },
+        );
     }
 
     /// One boolean.
     pub fn bool(&mut self, desc: &ComponentDescriptor, value: bool) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::Bool(Vec::new()));
-        if let Values::Bool(v) = &mut c.values {
-            v.push(value);
-        }
-        Self::end(c, n);
+        self.put(
+            desc,
+            || Values::Bool(Vec::new()),
+            |col| {
+                if let Values::Bool(v) = col {
+                    v.push(value);
+                }
+            },
+        );
     }
 
     /// Points (x, y, z).
@@ -543,14 +581,17 @@ impl RowWriter<'_> {
         desc: &ComponentDescriptor,
         values: impl IntoIterator<Item = [f32; 3]>,
     ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::Vec3(Vec::new()));
-        if let Values::Vec3(v) = &mut c.values {
-            for p in values {
-                v.extend_from_slice(&p);
-            }
-        }
-        Self::end(c, n);
+        self.put(
+            desc,
+            || Values::Vec3(Vec::new()),
+            |col| {
+                if let Values::Vec3(v) = col {
+                    for p in values {
+                        v.extend_from_slice(&p);
+                    }
+                }
+            },
+        );
     }
 
     /// Strings.
@@ -559,18 +600,18 @@ impl RowWriter<'_> {
         desc: &ComponentDescriptor,
         values: impl IntoIterator<Item = &'s str>,
     ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::Utf8 {
+        let kind = || Values::Utf8 {
             bytes: Vec::new(),
             ends: Vec::new(),
-        });
-        if let Values::Utf8 { bytes, ends } = &mut c.values {
-            for s in values {
-                bytes.extend_from_slice(s.as_bytes());
-                ends.push(bytes.len() as i32);
+        };
+        self.put(desc, kind, |col| {
+            if let Values::Utf8 { bytes, ends } = col {
+                for s in values {
+                    bytes.extend_from_slice(s.as_bytes());
+                    ends.push(bytes.len() as i32);
+                }
             }
-        }
-        Self::end(c, n);
+        });
     }
 
     /// Line strips: `points`, cut into strips of `lens` points each.
@@ -580,22 +621,18 @@ impl RowWriter<'_> {
         points: impl IntoIterator<Item = [f32; 3]>,
         lens: impl IntoIterator<Item = usize>,
     ) {
-        let n = self.batch.row_ids.len();
-        let c = self.column(desc, || Values::Strips {
-            xyz: Vec::new(),
-            ends: Vec::new(),
+        self.put(desc, strips_kind, |col| {
+            if let Values::Strips { xyz, ends } = col {
+                for p in points {
+                    xyz.extend_from_slice(&p);
+                }
+                let mut end = ends.last().copied().unwrap_or(0);
+                for n in lens {
+                    end += n as i32;
+                    ends.push(end);
+                }
+            }
         });
-        if let Values::Strips { xyz, ends } = &mut c.values {
-            for p in points {
-                xyz.extend_from_slice(&p);
-            }
-            let mut end = ends.last().copied().unwrap_or(0);
-            for n in lens {
-                end += n as i32;
-                ends.push(end);
-            }
-        }
-        Self::end(c, n);
     }
 }
 

@@ -682,7 +682,10 @@ impl TreeLog {
 /// all at [`Outbox::send_all`] (each checkpoint, the run's end).
 #[derive(Debug, Default)]
 pub(crate) struct Outbox {
-    batches: Vec<(EntityPath, Batch)>,
+    /// Per entity: its path, its batch, the batch's bytes when last counted.
+    batches: Vec<(EntityPath, Batch, usize)>,
+    /// The sum of the counted bytes.
+    bytes: usize,
 }
 
 /// The most bytes of rows the outbox holds (all of it goes out above).
@@ -693,7 +696,7 @@ impl Outbox {
     pub fn batch(&mut self, k: usize, path: &EntityPath) -> &mut Batch {
         if self.batches.len() <= k {
             self.batches
-                .resize_with(k + 1, || (EntityPath::root(), Batch::default()));
+                .resize_with(k + 1, || (EntityPath::root(), Batch::default(), 0));
         }
         let slot = &mut self.batches[k];
         if slot.1.is_empty() {
@@ -702,38 +705,47 @@ impl Outbox {
         &mut slot.1
     }
 
+    /// Sends entity `i`'s batch.
+    fn send(&mut self, w: &Writer, i: usize) {
+        let (path, batch, bytes) = &mut self.batches[i];
+        w.send_batch(path, std::mem::take(batch));
+        self.bytes -= std::mem::take(bytes);
+    }
+
     /// After rows were added to entity `k`'s batch: sends it if full, and
-    /// every batch if they hold too much.
+    /// the biggest batches if they hold too much.
     pub fn sent(&mut self, w: &Writer, k: usize) {
-        if self.batches.get(k).is_some_and(|b| b.1.len() >= MAX_ROWS) {
-            let (path, batch) = &mut self.batches[k];
-            w.send_batch(path, std::mem::take(batch));
+        let Some((_, batch, counted)) = self.batches.get_mut(k) else {
+            return;
+        };
+        let (rows, now) = (batch.len(), batch.bytes());
+        self.bytes = self.bytes - *counted + now;
+        *counted = now;
+        if rows >= MAX_ROWS {
+            self.send(w, k);
         }
-        let mut bytes: usize = self.batches.iter().map(|b| b.1.bytes()).sum();
-        if bytes <= OUTBOX_BYTES {
+        if self.bytes <= OUTBOX_BYTES {
             return;
         }
         // The biggest batches go out, down to half the bound.
-        let mut order: Vec<(usize, usize)> = (self.batches.iter().map(|b| b.1.bytes()))
+        let mut order: Vec<(usize, usize)> = (self.batches.iter().map(|b| b.2))
             .enumerate()
             .map(|(i, b)| (b, i))
             .collect();
         order.sort_unstable_by(|a, b| b.cmp(a));
-        for (b, i) in order {
-            if bytes <= OUTBOX_BYTES / 2 {
+        for (_, i) in order {
+            if self.bytes <= OUTBOX_BYTES / 2 {
                 break;
             }
-            let (path, batch) = &mut self.batches[i];
-            w.send_batch(path, std::mem::take(batch));
-            bytes -= b;
+            self.send(w, i);
         }
     }
 
     /// Sends every batch.
     pub fn send_all(&mut self, w: &Writer) {
-        for (path, batch) in &mut self.batches {
-            if !batch.is_empty() {
-                w.send_batch(path, std::mem::take(batch));
+        for i in 0..self.batches.len() {
+            if !self.batches[i].1.is_empty() {
+                self.send(w, i);
             }
         }
     }

@@ -60,12 +60,16 @@ fn bench(c: &mut Criterion) {
 
 /// Both networks once (what the NN strategy pays per tree root): encoding
 /// included, on the case study, one thread (tract runs single-threaded).
+/// The models of `$NNGTL_MODELS` when set, else the shipped `models/`.
 #[cfg(feature = "nn")]
 fn inference(c: &mut Criterion) {
     let root = env!("CARGO_MANIFEST_DIR");
-    let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&format!("{root}/models")))
-    else {
-        eprintln!("no models in {root}/models: inference benchmark skipped");
+    let dir = std::env::var(nngtl::nn::source::MODELS_ENV)
+        .ok()
+        .filter(|d| !d.is_empty())
+        .unwrap_or_else(|| format!("{root}/models"));
+    let Ok(models) = nngtl::nn::Models::load(std::path::Path::new(&dir)) else {
+        eprintln!("no models in {dir}: inference benchmark skipped");
         return;
     };
     let sc = Scenario::load(std::path::Path::new(&format!(

@@ -184,24 +184,63 @@ def up_block(c_in: int, c_out: int, dropout: float, output_padding: int = 0) -> 
 PATHNET_DEFAULTS = dict(
     in_channels=8,
     node_features=13,
+    grid=200,
+    pool=1,
     enc_widths=(8, 16, 32, 64, 128),
     gat_widths=(64, 64, 64, 64, 64),
     dec_widths=(64, 32, 16, 8, 8),
     graph_skip_channels=32,
+    graph_skip_block=2,
     conv_dropout=0.1,
     gat_dropout=0.1,
 )
+
+# The compact PathNet (`train.py --pathnet-size compact`): the map averaged over 2 x 2
+# cells first, so the U-Net runs at 100 x 100 (four blocks down to 6 x 6 and
+# four back), narrower decoder; its logits repeated over the 2 x 2 cells.
+# Same inputs and output shape as the full-size net.
+PATHNET_COMPACT = dict(
+    pool=2,
+    enc_widths=(16, 32, 64, 64),
+    dec_widths=(32, 16, 8, 8),
+    graph_skip_channels=16,
+    graph_skip_block=1,
+)
+
+
+def pool_map(x: torch.Tensor, p: int) -> torch.Tensor:
+    """[B, C, H, W] -> [B, C, H/p, W/p]: the mean of each p x p block, as a
+    depthwise convolution with constant weights (tract runs it as a
+    convolution; a reshape and a mean cost it 3 ms on 200 x 200 x 8)."""
+    if p == 1:
+        return x
+    c = x.shape[1]
+    w = torch.full((c, 1, p, p), 1.0 / (p * p), dtype=x.dtype, device=x.device)
+    return F.conv2d(x, w, stride=p, groups=c)
+
+
+def repeat_cells(x: torch.Tensor, p: int) -> torch.Tensor:
+    """[B, h, w] -> [B, h p, w p]: each value repeated over a p x p block, as
+    a transposed convolution with a kernel of ones (fixed shapes in the
+    exported graph)."""
+    if p == 1:
+        return x
+    w = torch.ones(1, 1, p, p, dtype=x.dtype, device=x.device)
+    return F.conv_transpose2d(x.unsqueeze(1), w, stride=p).squeeze(1)
 
 
 class PathNet(nn.Module):
     """Map encoder + automaton encoder + fusion + U-Net decoder -> [B, G, G] heatmap.
 
-    Resolutions for a 200 x 200 map: 200 -> 100 -> 50 -> 25 -> 12 -> 6 and back
-    (12 -> 25 with output_padding = 1). Skips: each decoder block's output is
-    concatenated with the map encoder block of the same resolution; at 25 x 25
-    also with the third graph layer's pooled vector (projected, broadcast); at
-    200 x 200 with the input map itself. The bottleneck gets the linear
-    projection of all five pooled graph vectors, broadcast over 6 x 6.
+    With the defaults (the full-size net) the resolutions for a 200 x 200 map
+    are 200 -> 100 -> 50 -> 25 -> 12 -> 6 and back (12 -> 25 with
+    output_padding = 1). Skips: each decoder block's output is concatenated
+    with the map encoder block of the same resolution; at the resolution of
+    encoder block `graph_skip_block` (25 x 25) also with the third graph
+    layer's pooled vector (projected, broadcast); at the last with the input
+    map itself. The bottleneck gets the linear projection of all five pooled
+    graph vectors, broadcast over 6 x 6. With `pool` = p the map is first
+    averaged over p x p cells and the logits repeated over them.
     """
 
     def __init__(self, **cfg):
@@ -210,32 +249,42 @@ class PathNet(nn.Module):
         c.update(cfg)
         self.config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in c.items()}
         enc, gat, dec = list(c["enc_widths"]), list(c["gat_widths"]), list(c["dec_widths"])
-        if len(enc) != 5 or len(gat) != 5 or len(dec) != 5:
-            raise ValueError("PathNet needs five encoder, five graph and five decoder widths")
+        n = len(enc)
+        if n < 2 or len(dec) != n or len(gat) < 3:
+            raise ValueError("PathNet needs as many decoder as encoder widths (at least two) and three graph layers")
+        self.pool = int(c["pool"])
+        grid = int(c["grid"])
+        if grid % self.pool:
+            raise ValueError(f"PathNet: grid {grid} is not a multiple of pool {self.pool}")
+        self.skip_block = int(c["graph_skip_block"])
+        if not 0 <= self.skip_block < n - 1:
+            raise ValueError(f"PathNet: graph_skip_block must be below {n - 1}")
         cd, gd = c["conv_dropout"], c["gat_dropout"]
 
         chans = [c["in_channels"]] + enc
-        self.encoder = nn.ModuleList([conv_block(chans[i], chans[i + 1], cd) for i in range(5)])
+        self.encoder = nn.ModuleList([conv_block(chans[i], chans[i + 1], cd) for i in range(n)])
+        # spatial size after each encoder block (4x4, stride 2, padding 1: floor(s / 2))
+        sizes = [grid // self.pool]
+        for _ in range(n):
+            sizes.append(sizes[-1] // 2)
 
         dims = [c["node_features"]] + gat
-        self.gat = nn.ModuleList([HeteroGAT(dims[i], dims[i + 1]) for i in range(5)])
+        self.gat = nn.ModuleList([HeteroGAT(dims[i], dims[i + 1]) for i in range(len(gat))])
         self.gat_dropout = nn.Dropout(gd)
 
-        self.fuse = nn.Linear(sum(gat), enc[4])
+        self.fuse = nn.Linear(sum(gat), enc[-1])
         self.graph_skip = nn.Linear(gat[2], c["graph_skip_channels"])
 
-        # decoder input channels: bottleneck (map + fused graph), then each skip concat
-        d_in = [
-            2 * enc[4],
-            dec[0] + enc[3],
-            dec[1] + enc[2] + c["graph_skip_channels"],
-            dec[2] + enc[1],
-            dec[3] + enc[0],
-        ]
-        self.decoder = nn.ModuleList(
-            [up_block(d_in[i], dec[i], cd, output_padding=1 if i == 1 else 0) for i in range(5)]
-        )
-        self.head = nn.Conv2d(dec[4] + c["in_channels"], 1, 1)
+        # decoder block i reads the block before (bottleneck: map + fused graph)
+        # joined with encoder block n-1-i; the last block's output meets the map
+        d_in = [2 * enc[-1]]
+        for i in range(1, n):
+            k = n - 1 - i
+            d_in.append(dec[i - 1] + enc[k] + (c["graph_skip_channels"] if k == self.skip_block else 0))
+        # output_padding makes each block's output the size of the skip it meets
+        pads = [sizes[n - 1 - i] - 2 * sizes[n - i] for i in range(n)]
+        self.decoder = nn.ModuleList([up_block(d_in[i], dec[i], cd, output_padding=pads[i]) for i in range(n)])
+        self.head = nn.Conv2d(dec[-1] + c["in_channels"], 1, 1)
 
     def graph_encode(self, node_feat, adj, node_mask):
         masks = GraphMasks(node_feat, adj)
@@ -247,32 +296,32 @@ class PathNet(nn.Module):
         return pooled
 
     def logits(self, map_, node_feat, adj, node_mask) -> torch.Tensor:
+        n = len(self.encoder)
+        m = pool_map(map_, self.pool)
         skips = []
-        x = map_
+        x = m
         for block in self.encoder:
             x = block(x)
-            skips.append(x)  # 100, 50, 25, 12, 6
+            skips.append(x)  # full size: 100, 50, 25, 12, 6
         pooled = self.graph_encode(node_feat, adj, node_mask)
-        g = self.fuse(torch.cat(pooled, dim=1))  # [B, C5]
+        g = self.fuse(torch.cat(pooled, dim=1))  # [B, C_last]
         x = torch.cat([x, broadcast_map(g, x)], dim=1)
-
-        x = self.decoder[0](x)  # 12
-        x = torch.cat([x, skips[3]], dim=1)
-        x = self.decoder[1](x)  # 25
-        g3 = self.graph_skip(pooled[2])
-        s3 = skips[2]
-        x = torch.cat([x, s3, broadcast_map(g3, s3)], dim=1)
-        x = self.decoder[2](x)  # 50
-        x = torch.cat([x, skips[1]], dim=1)
-        x = self.decoder[3](x)  # 100
-        x = torch.cat([x, skips[0]], dim=1)
-        x = self.decoder[4](x)  # 200
-        x = torch.cat([x, map_], dim=1)
+        for i in range(n - 1):
+            x = self.decoder[i](x)
+            k = n - 2 - i
+            s = skips[k]
+            if k == self.skip_block:
+                x = torch.cat([x, s, broadcast_map(self.graph_skip(pooled[2]), s)], dim=1)
+            else:
+                x = torch.cat([x, s], dim=1)
+        x = self.decoder[n - 1](x)
+        x = torch.cat([x, m], dim=1)
         # the 1x1 conv to one channel, written as a weighted channel sum (same
         # parameters and result as self.head(x); the conv kernel for 16 -> 1
         # channels at 200 x 200 was a third of the training step on CPU)
         w = self.head.weight[:, :, 0, 0].unsqueeze(2).unsqueeze(3)  # [1, C, 1, 1]
-        return (x * w).sum(dim=1) + self.head.bias  # [B, G, G] logits
+        out = (x * w).sum(dim=1) + self.head.bias  # [B, G/p, G/p] logits
+        return repeat_cells(out, self.pool)
 
     def forward(self, map_, node_feat, adj, node_mask) -> torch.Tensor:
         return torch.sigmoid(self.logits(map_, node_feat, adj, node_mask))
@@ -301,12 +350,21 @@ class ResBlock(nn.Module):
 STATENET_DEFAULTS = dict(
     in_channels=8,
     node_features=13,
+    stem=4,
     res_widths=(16, 32, 64, 128),
     map_dim=256,
     lift_dim=256,
     gat_widths=(64, 64, 64, 64, 64),
     head_hidden=64,
     gat_dropout=0.1,
+)
+
+# The compact StateNet (`train.py --statenet-size compact`): an 8 x 8, stride 8 stem
+# (200 -> 25), so the residual stages run at 25 -> 13 -> 7 -> 4; narrower lift.
+STATENET_COMPACT = dict(
+    stem=8,
+    lift_dim=128,
+    map_dim=128,
 )
 
 
@@ -329,7 +387,8 @@ class StateNet(nn.Module):
         self.config = {k: (list(v) if isinstance(v, tuple) else v) for k, v in c.items()}
         rw = list(c["res_widths"])
         self.to_rgb = nn.Conv2d(c["in_channels"], 3, 1)
-        self.stem_conv = nn.Conv2d(3, rw[0], 4, stride=4, bias=False)
+        st = int(c["stem"])
+        self.stem_conv = nn.Conv2d(3, rw[0], st, stride=st, bias=False)
         self.stem = nn.Sequential(nn.BatchNorm2d(rw[0]), nn.ReLU())
         stages = []
         prev = rw[0]
@@ -349,7 +408,7 @@ class StateNet(nn.Module):
         self.fc2 = nn.Linear(c["head_hidden"], 2)
 
     def composed_stem(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """Weight [C, 8, 4, 4] and bias [C] of stem_conv(to_rgb(.)) as one conv."""
+        """Weight [C, 8, k, k] and bias [C] of stem_conv(to_rgb(.)) as one conv."""
         w_rgb = self.to_rgb.weight[:, :, 0, 0]  # [3, 8]
         w_stem = self.stem_conv.weight  # [C, 3, 4, 4]
         w = torch.matmul(w_stem.permute(0, 2, 3, 1), w_rgb).permute(0, 3, 1, 2)
@@ -360,7 +419,8 @@ class StateNet(nn.Module):
         """Bakes the composed stem into a plain Conv2d so the exported graph has
         one Conv with constant weights (call on a copy: eval/export only)."""
         w, b = self.composed_stem()
-        conv = nn.Conv2d(w.shape[1], w.shape[0], 4, stride=4)
+        k = w.shape[-1]
+        conv = nn.Conv2d(w.shape[1], w.shape[0], k, stride=k)
         with torch.no_grad():
             conv.weight.copy_(w)
             conv.bias.copy_(b)
@@ -376,7 +436,7 @@ class StateNet(nn.Module):
             x = folded(map_)
         else:
             w, b = self.composed_stem()
-            x = F.conv2d(map_, w, b, stride=4)
+            x = F.conv2d(map_, w, b, stride=w.shape[-1])
         x = self.stages(self.stem(x))
         return self.map_fc(x.mean(dim=(2, 3)))
 
@@ -394,6 +454,14 @@ class StateNet(nn.Module):
     def forward(self, map_, node_feat, adj, node_mask) -> torch.Tensor:
         p = torch.softmax(self.logits(map_, node_feat, adj, node_mask), dim=-1)
         return p[:, :, 1] * node_mask
+
+
+# The sizes `train.py --pathnet-size / --statenet-size` offer: overrides of
+# the defaults (full = the defaults, the nets shipped before the compact ones).
+SIZES = {
+    "pathnet": {"full": {}, "compact": PATHNET_COMPACT},
+    "statenet": {"full": {}, "compact": STATENET_COMPACT},
+}
 
 
 def build(kind: str, config: dict | None = None) -> nn.Module:

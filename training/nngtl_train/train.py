@@ -251,6 +251,12 @@ def parse_args(argv=None):
     ap.add_argument("--statenet", metavar="CKPT",
                     help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
                          "instead of training one")
+    ap.add_argument("--pathnet-size", choices=list(NN.SIZES["pathnet"]), default="compact",
+                    help="full: the U-Net at the map's 200 x 200; compact: at 100 x 100 (the map averaged over "
+                         "2 x 2 cells), narrower, under 5 ms on one core (default %(default)s)")
+    ap.add_argument("--statenet-size", choices=list(NN.SIZES["statenet"]), default="compact",
+                    help="full: a 4 x 4 stem (residual stages from 50 x 50); compact: an 8 x 8 stem (from 25 x 25) "
+                         "and a 128-wide lift (default %(default)s)")
     ap.add_argument("--no-init-from-statenet", action="store_true",
                     help="do not copy StateNet attention layers into PathNet's graph encoder")
     ap.add_argument("--log-every", type=int, default=50, help="progress line every N batches (0 = off)")
@@ -297,8 +303,10 @@ def main(argv=None) -> int:
             torch.save(ck, out_pt)
         export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
     else:
-        state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
-        log(f"statenet: {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, batch {args.batch}")
+        state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
+                            **NN.SIZES["statenet"][args.statenet_size]).to(device)
+        log(f"statenet ({args.statenet_size}): {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, "
+            f"batch {args.batch}")
         t0 = time.perf_counter()
         hist_state = run_epochs("statenet", state, state_loss, data, train_idx, held_idx, args.epochs_state,
                                 args.batch, args.lr_state, args.seed, device, args.log_every)
@@ -309,11 +317,13 @@ def main(argv=None) -> int:
 
     # ---- PathNet
     torch.manual_seed(args.seed + 1)
-    path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features).to(device)
+    path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
+                      grid=data.maxima.grid, **NN.SIZES["pathnet"][args.pathnet_size]).to(device)
     copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
     pos_frac = D.positive_fraction(data, train_idx)
     loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac, args.label)
-    log(f"pathnet: {NN.count_parameters(path)} parameters, {args.epochs_path} epochs, batch {args.batch}; "
+    log(f"pathnet ({args.pathnet_size}): {NN.count_parameters(path)} parameters, {args.epochs_path} epochs, "
+        f"batch {args.batch}; "
         f"graph layers initialised from StateNet: {copied or 'none'}; loss {loss_kind} "
         f"(pos_weight {pos_weight:.2f}): {reason}")
     t0 = time.perf_counter()

@@ -220,7 +220,8 @@ def test_context_split_equals_concatenation(dataset):
     assert torch.allclose(a, b, atol=1e-5)
 
 
-def test_outputs_ignore_the_amount_of_padding(dataset):
+@pytest.mark.parametrize("size", ["full", "compact"])
+def test_outputs_ignore_the_amount_of_padding(dataset, size):
     """Real-node outputs must not change when more padding nodes are appended."""
     data = D.load_dataset(dataset)
     x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
@@ -230,7 +231,7 @@ def test_outputs_ignore_the_amount_of_padding(dataset):
           torch.nn.functional.pad(x[3], (0, extra))]
     for kind in ("statenet", "pathnet"):
         torch.manual_seed(1)
-        m = NN.build(kind).eval()
+        m = NN.build(kind, NN.SIZES[kind][size]).eval()
         with torch.no_grad():
             a, b = m(*x), m(*xp)
         if kind == "statenet":
@@ -251,6 +252,49 @@ def test_cropping_padding_nodes_keeps_the_losses(tmp_path):
         m = NN.build(kind).eval()
         with torch.no_grad():
             assert float(loss_fn(m, b, S)) == pytest.approx(float(loss_fn(m, c, S)), rel=1e-5), kind
+
+
+def test_pooling_and_repeating_are_the_block_mean_and_the_block_copy():
+    torch.manual_seed(3)
+    x = torch.randn(2, 8, 12, 12)
+    want = x.reshape(2, 8, 6, 2, 6, 2).mean(dim=(3, 5))
+    assert torch.allclose(NN.pool_map(x, 2), want, atol=1e-6)
+    y = torch.randn(2, 6, 6)
+    want = y.repeat_interleave(2, dim=1).repeat_interleave(2, dim=2)
+    assert torch.equal(NN.repeat_cells(y, 2), want)
+    assert NN.pool_map(x, 1) is x and NN.repeat_cells(y, 1) is y
+
+
+def test_compact_pathnet_keeps_the_output_shape_with_one_value_per_two_by_two_cells(dataset):
+    data = D.load_dataset(dataset)
+    x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
+         (data.map, data.node_feat, data.adj, data.node_mask)]
+    torch.manual_seed(2)
+    m = NN.build("pathnet", NN.PATHNET_COMPACT).eval()
+    with torch.no_grad():
+        h = m(*x)
+    assert h.shape == (2, GRID, GRID)
+    assert torch.equal(h[:, 0::2, 0::2], h[:, 1::2, 1::2]) and torch.equal(h[:, 0::2, 0::2], h[:, 0::2, 1::2])
+    assert h.std() > 0  # not a constant map
+    # fewer parameters than the full-size net, and the graph layers StateNet can seed
+    full = NN.build("pathnet")
+    assert NN.count_parameters(m) < NN.count_parameters(full) / 1.5
+    s = NN.build("statenet", NN.STATENET_COMPACT)
+    assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
+
+
+def test_statenet_stem_folds_into_one_convolution_at_either_size(dataset):
+    data = D.load_dataset(dataset)
+    x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
+         (data.map, data.node_feat, data.adj, data.node_mask)]
+    for size in ("full", "compact"):
+        torch.manual_seed(4)
+        m = NN.build("statenet", NN.SIZES["statenet"][size]).eval()
+        with torch.no_grad():
+            a = m(*x)
+            m.fold_for_export()
+            b = m(*x)
+        assert torch.allclose(a, b, atol=1e-5), size
 
 
 # ----- metrics -------------------------------------------------------------------
@@ -289,9 +333,13 @@ def test_training_runs_and_changes_parameters(trained):
     assert np.isfinite(met["held_out"]["pathnet"]["bce"])
     # parameters moved away from their initial values
     for kind, seed in (("statenet", 5), ("pathnet", 6)):
-        torch.manual_seed(seed)
-        init = NN.build(kind).state_dict()
         ck = torch.load(os.path.join(trained, f"{kind}.pt"), weights_only=False)
+        # train.py's default size is the compact one
+        compact = NN.build(kind, NN.SIZES[kind]["compact"]).config
+        assert {k: ck["config"][k] for k in compact} == compact, kind
+        torch.manual_seed(seed)
+        init = NN.build(kind, ck["config"]).state_dict()
+        assert init.keys() == ck["state_dict"].keys(), kind
         moved = [n for n, v in ck["state_dict"].items() if v.dtype.is_floating_point and not torch.equal(v, init[n])]
         assert len(moved) > 10, kind
 

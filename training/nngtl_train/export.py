@@ -33,7 +33,7 @@ ALLOWED_OPS = {
     "LeakyRelu", "Relu", "Concat", "Reshape", "Expand", "Tile", "ReduceMean", "ReduceSum",
     "Mul", "Add", "Sub", "Div", "Where", "Transpose", "Unsqueeze", "Squeeze", "Gather",
     "Slice", "Clip", "Max", "Min", "MaxPool", "GlobalAveragePool", "Constant", "Identity",
-    "Flatten", "Shape", "Cast", "Split",
+    "Flatten", "Shape", "Cast", "Split", "ReduceMax", "Exp",
 }
 
 

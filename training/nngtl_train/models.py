@@ -193,6 +193,8 @@ PATHNET_DEFAULTS = dict(
     graph_skip_block=2,
     conv_dropout=0.1,
     gat_dropout=0.1,
+    output="sigmoid",
+    density_floor=0.05,
 )
 
 # The compact PathNet (`train.py --pathnet-size compact`): the map averaged over 2 x 2
@@ -324,7 +326,31 @@ class PathNet(nn.Module):
         return repeat_cells(out, self.pool)
 
     def forward(self, map_, node_feat, adj, node_mask) -> torch.Tensor:
-        return torch.sigmoid(self.logits(map_, node_feat, adj, node_mask))
+        """The heatmap in [0, 1]. `output` = "sigmoid": each cell's
+        probability (trained with binary cross entropy); "density": the
+        logits are a log-density over the map (trained with `density_loss`),
+        shown as floor + (1 - floor) * density / its maximum, so the most
+        likely cell is 1 and every cell at least the floor, as the hand
+        prior's blobs are."""
+        logits = self.logits(map_, node_feat, adj, node_mask)
+        if self.config.get("output", "sigmoid") == "density":
+            f = float(self.config.get("density_floor", 0.05))
+            top = logits.amax(dim=(1, 2), keepdim=True)
+            return f + (1.0 - f) * torch.exp(logits - top)
+        return torch.sigmoid(logits)
+
+
+def density_loss(logits: torch.Tensor, label: torch.Tensor, floor: float) -> torch.Tensor:
+    """Cross entropy between the label above its floor, normalised per map,
+    and the softmax of the logits over all cells ([B, H, W] both): what the
+    sampler uses is the heatmap's share of mass per cell, so the loss is on
+    shares. A map whose label has nothing above the floor counts as flat."""
+    b = logits.shape[0]
+    t = torch.clamp(label - floor, min=0.0).reshape(b, -1)
+    total = t.sum(dim=1, keepdim=True)
+    t = torch.where(total > 0, t / torch.clamp(total, min=1e-12), torch.full_like(t, 1.0 / t.shape[1]))
+    logp = torch.log_softmax(logits.reshape(b, -1), dim=1)
+    return -(t * logp).sum(dim=1).mean()
 
 
 # ----- StateNet ----------------------------------------------------------------

@@ -105,6 +105,8 @@ def make_path_loss(kind: str, pos_weight: float, gamma: float = 2.0):
             p = torch.sigmoid(logits)
             pt = p * y + (1 - p) * (1 - y)
             return ((1 - pt) ** gamma * bce).mean()
+        if kind == "density":
+            return NN.density_loss(logits, y, float(model.config.get("density_floor", L.FLOOR)))
         if kind == "weighted":
             if pw is None or pw.device != logits.device:
                 pw = torch.tensor(pos_weight, device=logits.device)
@@ -117,6 +119,10 @@ def make_path_loss(kind: str, pos_weight: float, gamma: float = 2.0):
 def choose_path_loss(requested: str, pos_frac: float, label: str = "path") -> tuple[str, float, str]:
     """(kind, pos_weight, reason). 'auto' decides from the label and the measured positive share."""
     odds = (1 - pos_frac) / pos_frac if pos_frac > 0 else 1.0
+    if requested == "density":
+        return "density", 1.0, (
+            "requested: cross entropy between the label above its floor (normalised per map) and the "
+            "softmax of the logits over the map; the heatmap is floor + (1 - floor) * density / max")
     if requested == "auto" and label != "path":
         return "bce", 1.0, (
             f"soft {label} label (mean value {pos_frac:.4f}, floor included): plain BCE, whose minimiser is "
@@ -242,8 +248,10 @@ def parse_args(argv=None):
                     help="torch CPU threads (default 2; use 1 while the machine is busy with other work)")
     ap.add_argument("--lr-state", type=float, default=1e-3, help="StateNet Adam learning rate (default %(default)s)")
     ap.add_argument("--lr-path", type=float, default=1e-3, help="PathNet Adam learning rate (default %(default)s)")
-    ap.add_argument("--path-loss", choices=["auto", "bce", "weighted", "focal"], default="auto",
-                    help="auto: weighted BCE (pos_weight sqrt(neg/pos)) when under 10%% of the mask cells are positive")
+    ap.add_argument("--path-loss", choices=["auto", "bce", "weighted", "focal", "density"], default="auto",
+                    help="auto: weighted BCE (pos_weight sqrt(neg/pos)) when under 10%% of the mask cells are "
+                         "positive, plain BCE on a soft label; density: a log-density over the map, trained on "
+                         "the label's shares of mass (PathNet output 'density')")
     ap.add_argument("--label", choices=list(L.LABELS), default="target",
                     help="PathNet's training target: target = blobs on the regions the optimal prefix visits "
                          "plus a faint corridor along it (labels.py), path = the rasterised optimal prefix "
@@ -318,7 +326,9 @@ def main(argv=None) -> int:
     # ---- PathNet
     torch.manual_seed(args.seed + 1)
     path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
-                      grid=data.maxima.grid, **NN.SIZES["pathnet"][args.pathnet_size]).to(device)
+                      grid=data.maxima.grid, **NN.SIZES["pathnet"][args.pathnet_size],
+                      **({"output": "density", "density_floor": L.FLOOR} if args.path_loss == "density" else {})
+                      ).to(device)
     copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
     pos_frac = D.positive_fraction(data, train_idx)
     loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac, args.label)

@@ -283,6 +283,39 @@ def test_compact_pathnet_keeps_the_output_shape_with_one_value_per_two_by_two_ce
     assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
 
 
+def test_density_output_and_loss(dataset, tmp_path):
+    data = D.load_dataset(dataset)
+    x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
+         (data.map, data.node_feat, data.adj, data.node_mask)]
+    torch.manual_seed(5)
+    m = NN.build("pathnet", dict(NN.PATHNET_COMPACT, output="density", density_floor=0.05)).eval()
+    with torch.no_grad():
+        h = m(*x)
+        lg = m.logits(*x)
+    assert h.shape == (2, GRID, GRID)
+    assert float(h.min()) >= 0.05 - 1e-6 and torch.allclose(h.amax(dim=(1, 2)), torch.ones(2))
+    # the loss is the cross entropy of the label's shares above the floor
+    label = torch.full((2, GRID, GRID), 0.05)
+    label[0, 3, 4] = 1.0
+    label[1, 10:12, 10:12] = 0.55
+    got = NN.density_loss(lg, label, 0.05)
+    logp = torch.log_softmax(lg.reshape(2, -1), dim=1)
+    want = -(logp[0, 3 * GRID + 4] + logp[1].reshape(GRID, GRID)[10:12, 10:12].mean()) / 2
+    assert torch.allclose(got, want, atol=1e-5)
+    # a label with nothing above the floor is a flat target
+    flat = NN.density_loss(lg, torch.full((2, GRID, GRID), 0.05), 0.05)
+    assert torch.allclose(flat, -logp.mean(dim=1).mean(), atol=1e-5)
+    # it exports with tract's ops and onnxruntime gives PyTorch's values
+    maxima = {"states": S, "transitions": T, "nodes": NMAX, "props": 7, "node_features": 13, "grid": GRID}
+    path = str(tmp_path / "pathnet.onnx")
+    proto = X.export_onnx(m, "pathnet", path, maxima, example=tuple(a[:1] for a in x))
+    assert X.op_types(proto) <= X.ALLOWED_OPS
+    ort = pytest.importorskip("onnxruntime")
+    got = ort.InferenceSession(path, providers=["CPUExecutionProvider"]).run(
+        None, dict(zip(X.INPUT_NAMES, [a[:1].numpy() for a in x])))[0]
+    assert np.abs(got - h[:1].numpy()).max() < 1e-4
+
+
 def test_statenet_stem_folds_into_one_convolution_at_either_size(dataset):
     data = D.load_dataset(dataset)
     x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in

@@ -413,3 +413,6 @@ if __name__ == "__main__":
     except D.DatasetError as e:
         print(f"error: {e}", file=sys.stderr)
         sys.exit(2)
+    except ValueError as e:  # a model size that does not fit the data (models.py names it)
+        print(f"error: {e}", file=sys.stderr)
+        sys.exit(2)

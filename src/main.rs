@@ -328,7 +328,7 @@ struct CompareArgs {
     /// Scenario file (TOML).
     scenario: PathBuf,
     /// Strategies, comma separated (default: the paper's three; the ablation
-    /// arms nn-flat, nn-regions, nn-oracle, nn-nostate on request).
+    /// arms nn-flat, nn-regions, nn-weighted, nn-oracle, nn-nostate, nn-reuse on request).
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::main())]
     strategies: Vec<Strategy>,
     #[command(flatten)]
@@ -406,7 +406,7 @@ struct BenchArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Strategies, comma separated (default: the paper's three; the ablation
-    /// arms nn-flat, nn-regions, nn-oracle, nn-nostate on request).
+    /// arms nn-flat, nn-regions, nn-weighted, nn-oracle, nn-nostate, nn-reuse on request).
     #[arg(long, value_enum, value_delimiter = ',', default_values_t = Strategy::main())]
     strategies: Vec<Strategy>,
     /// `[planner] p_region` for every run: with this probability a draw aimed

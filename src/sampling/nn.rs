@@ -235,6 +235,9 @@ impl NnSampler {
             Arm::Regions => {
                 "a hand prior on the task's regions (no PathNet) and StateNet's probabilities"
             }
+            Arm::Weighted => {
+                "the hand prior's region blobs weighted by PathNet's heat in each region, and StateNet's probabilities"
+            }
             Arm::Oracle => "the optimal path's cells (no PathNet) and StateNet's probabilities",
             Arm::Full | Arm::NoState | Arm::Reuse => "PathNet's heatmap",
         }
@@ -268,6 +271,7 @@ impl Sampler for NnSampler {
             Arm::Full => "nn",
             Arm::Flat => "nn-flat",
             Arm::Regions => "nn-regions",
+            Arm::Weighted => "nn-weighted",
             Arm::Oracle => "nn-oracle",
             Arm::NoState => "nn-nostate",
             Arm::Reuse => "nn-reuse",
@@ -298,9 +302,10 @@ impl Sampler for NnSampler {
                 .models
                 .predict_from(ctx.problem, &self.raster, &self.graph, &root)
                 .map_err(|e| SamplerError(e.to_string()))?;
-            let (source, heat) = match self.stand.for_phase(ctx.phase) {
-                None => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
-                Some(h) => (self.stand_source(), h.to_vec()),
+            let (source, heat) = match (&self.stand, self.stand.for_phase(ctx.phase)) {
+                (Stand::Weighted(blobs), _) => (self.stand_source(), blobs.weighted(&p.heatmap)),
+                (_, None) => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
+                (_, Some(h)) => (self.stand_source(), h.to_vec()),
             };
             // `[planner] heat_power`: C-2 draws from the heatmap to that power
             // (the recording shows what it draws from).

@@ -124,6 +124,9 @@ strategies! {
     /// Ablation: NN-guided with a hand prior on the task's regions in C-2 (no PathNet).
     NnRegions = "nn-regions", [44, 160, 44], models: true, main: false,
         |p, r| nn_sampler(p, r, "nn-regions");
+    /// Ablation: NN-guided with the hand prior's region blobs in C-2, each weighted by PathNet's heat in its region.
+    NnWeighted = "nn-weighted", [255, 127, 14], models: true, main: false,
+        |p, r| nn_sampler(p, r, "nn-weighted");
     /// Ablation: NN-guided with the optimal path's cells in C-2 (PathNet's label, an upper bound).
     NnOracle = "nn-oracle", [188, 189, 34], models: true, main: false,
         |p, r| nn_sampler(p, r, "nn-oracle");
@@ -148,6 +151,7 @@ fn nn_sampler(
     let arm = match strategy {
         Strategy::NnFlat => Arm::Flat,
         Strategy::NnRegions => Arm::Regions,
+        Strategy::NnWeighted => Arm::Weighted,
         Strategy::NnOracle => Arm::Oracle,
         Strategy::NnNostate => Arm::NoState,
         Strategy::NnReuse => Arm::Reuse,

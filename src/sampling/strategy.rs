@@ -125,7 +125,7 @@ strategies! {
     NnRegions = "nn-regions", [44, 160, 44], models: true, main: false,
         |p, r| nn_sampler(p, r, "nn-regions");
     /// Ablation: NN-guided with the hand prior's region blobs in C-2, each weighted by PathNet's heat in its region.
-    NnWeighted = "nn-weighted", [255, 127, 14], models: true, main: false,
+    NnWeighted = "nn-weighted", [152, 223, 138], models: true, main: false,
         |p, r| nn_sampler(p, r, "nn-weighted");
     /// Ablation: NN-guided with the optimal path's cells in C-2 (PathNet's label, an upper bound).
     NnOracle = "nn-oracle", [188, 189, 34], models: true, main: false,

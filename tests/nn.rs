@@ -383,7 +383,10 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
     assert_eq!(g.heatmaps[0], blobs.weighted(&g_full.heatmaps[0]));
     assert!(g.heatmaps[0].iter().zip(&prior).all(|(w, r)| w <= r));
     assert_eq!(g.heatmaps[0].iter().copied().fold(0.0f32, f32::max), 1.0);
-    assert_ne!(g.heatmaps[0], prior, "PathNet weighs the case study's regions unequally");
+    assert_ne!(
+        g.heatmaps[0], prior,
+        "PathNet weighs the case study's regions unequally"
+    );
     // nn-oracle: the optimal prefix's cells at 1, the rest at the floor.
     let (_, g) = run(Strategy::NnOracle, &p);
     let h = &g.heatmaps[0];

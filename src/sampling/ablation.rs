@@ -90,15 +90,15 @@ impl Stand {
         })
     }
 
-    /// The heatmap for a tree of `phase`, when this is a stand-in that
-    /// does not depend on the tree root's prediction (`None` for PathNet's
-    /// and for [`Stand::Weighted`], see [`RegionBlobs::weighted`]).
-    pub fn for_phase(&self, phase: Phase) -> Option<&[f32]> {
+    /// The heatmap a tree of `phase` draws from instead of PathNet's
+    /// `predicted` one (`None`: PathNet's own).
+    pub fn stand_in(&self, phase: Phase, predicted: &[f32]) -> Option<Vec<f32>> {
         match (self, phase) {
-            (Stand::PathNet | Stand::Weighted(_), _) => None,
-            (Stand::Fixed(h), _) => Some(h),
-            (Stand::ByPhase { prefix, .. }, Phase::Prefix) => Some(prefix),
-            (Stand::ByPhase { suffix, .. }, Phase::Suffix(_)) => Some(suffix),
+            (Stand::PathNet, _) => None,
+            (Stand::Fixed(h), _) => Some(h.clone()),
+            (Stand::Weighted(blobs), _) => Some(blobs.weighted(predicted)),
+            (Stand::ByPhase { prefix, .. }, Phase::Prefix) => Some(prefix.clone()),
+            (Stand::ByPhase { suffix, .. }, Phase::Suffix(_)) => Some(suffix.clone()),
         }
     }
 }

@@ -302,10 +302,9 @@ impl Sampler for NnSampler {
                 .models
                 .predict_from(ctx.problem, &self.raster, &self.graph, &root)
                 .map_err(|e| SamplerError(e.to_string()))?;
-            let (source, heat) = match (&self.stand, self.stand.for_phase(ctx.phase)) {
-                (Stand::Weighted(blobs), _) => (self.stand_source(), blobs.weighted(&p.heatmap)),
-                (_, None) => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
-                (_, Some(h)) => (self.stand_source(), h.to_vec()),
+            let (source, heat) = match self.stand.stand_in(ctx.phase, &p.heatmap) {
+                None => ("PathNet's heatmap and StateNet's probabilities", p.heatmap),
+                Some(h) => (self.stand_source(), h),
             };
             // `[planner] heat_power`: C-2 draws from the heatmap to that power
             // (the recording shows what it draws from).

@@ -79,6 +79,11 @@ struct RunArgs {
     /// arms; overrides `[planner] heat_power`, default 1).
     #[arg(long, value_parser = heat_power)]
     heat_power: Option<f64>,
+    /// The near set of each extension: RRT*'s radius, or the k nearest
+    /// nodes (flat work per iteration on long refinements; overrides
+    /// `[planner] neighbours`, default radius).
+    #[arg(long, value_enum)]
+    neighbours: Option<nngtl::problem::config::Neighbours>,
 }
 
 /// A heatmap power on the command line.
@@ -119,6 +124,9 @@ impl RunArgs {
         }
         if let Some(p) = self.heat_power {
             problem.config.heat_power = p;
+        }
+        if let Some(n) = self.neighbours {
+            problem.config.neighbours = n;
         }
     }
 

@@ -12,6 +12,7 @@ use nngtl::plan::PlanFile;
 use nngtl::planner::observer::{CONTINUE, Flow};
 use nngtl::planner::{Budget, NoopObserver, Planner};
 use nngtl::problem::Scenario;
+use nngtl::problem::config::Neighbours;
 use nngtl::problem::problem_of;
 use nngtl::sampling::Strategy;
 use rand::{Rng, SeedableRng};
@@ -894,11 +895,26 @@ impl RrtStarProbe {
         let Some(x) = self.x_new else { return };
         let aut = &p.automaton;
         let letter = p.letter_at(&x);
-        let radius = p.near_radius(self.before.len());
+        let r2 = match p.config.neighbours {
+            Neighbours::Radius => {
+                let r = p.near_radius(self.before.len());
+                r * r
+            }
+            Neighbours::KNearest => {
+                // The k-th smallest squared distance over the whole tree,
+                // at most a step.
+                let mut d2: Vec<f64> = self
+                    .before
+                    .iter()
+                    .map(|b| (b.0 - x).norm_squared())
+                    .collect();
+                d2.sort_by(f64::total_cmp);
+                let k = p.near_count(self.before.len()).min(d2.len());
+                d2[k - 1].min(p.step() * p.step())
+            }
+        };
         let near: Vec<usize> = (0..self.before.len())
-            .filter(|&k| {
-                k == self.nearest || (self.before[k].0 - x).norm_squared() <= radius * radius
-            })
+            .filter(|&k| k == self.nearest || (self.before[k].0 - x).norm_squared() <= r2)
             .collect();
         // The cheapest parent per state, brute force.
         let mut best: Vec<Option<(f64, usize)>> = vec![None; aut.num_states()];
@@ -1063,9 +1079,29 @@ impl nngtl::planner::Observer for RrtStarCheck<'_> {
 fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
     let mut scenarios = generate(SHIPPED_CORPUS, 30, 91).expect("generate");
     scenarios.push(("patrol".into(), shipped("patrol.toml")));
+    let total = brute_force_runs(&scenarios, Neighbours::Radius);
+    assert!(total.0 > 5_000 && total.1 > 50_000, "{total:?}");
+}
+
+/// The same with `neighbours = "k-nearest"`: the near set is the nodes
+/// within the k-th smallest distance (at most a step), found by the
+/// index's ring search; checked against a sort of the whole tree's
+/// distances.
+#[test]
+fn k_nearest_extensions_choose_parents_and_rewire_as_a_brute_force_does() {
+    let mut scenarios = generate(SHIPPED_CORPUS, 10, 92).expect("generate");
+    scenarios.push(("patrol".into(), shipped("patrol.toml")));
+    let total = brute_force_runs(&scenarios, Neighbours::KNearest);
+    assert!(total.0 > 2_000 && total.1 > 5_000, "{total:?}");
+}
+
+/// Runs every model-free strategy on each scenario with the brute-force
+/// check; the totals of parents, rewiring pairs and cheapened new nodes.
+fn brute_force_runs(scenarios: &[(String, Scenario)], neighbours: Neighbours) -> (u64, u64, u64) {
     let mut total = (0u64, 0u64, 0u64);
-    for (_, sc) in &scenarios {
-        let problem = problem_of(sc, None).expect("problem");
+    for (_, sc) in scenarios {
+        let mut problem = problem_of(sc, None).expect("problem");
+        problem.config.neighbours = neighbours;
         for strategy in Strategy::model_free() {
             let check = RrtStarCheck {
                 problem: &problem,
@@ -1086,10 +1122,10 @@ fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
         }
     }
     eprintln!(
-        "brute force: {} parents, {} rewiring pairs checked, {} new nodes cheaper by their turn",
+        "brute force ({neighbours:?}): {} parents, {} rewiring pairs checked, {} new nodes cheaper by their turn",
         total.0, total.1, total.2
     );
-    assert!(total.0 > 5_000 && total.1 > 50_000, "{total:?}");
+    total
 }
 
 /// Counts what a run with failing suffix trees does.
@@ -1407,4 +1443,70 @@ fn problem_sample_free_draws_as_the_workspace_does() {
         assert!(sc.workspace.is_free(&p));
     }
     assert_eq!(a.random::<u64>(), b.random::<u64>(), "same draws consumed");
+}
+
+/// `--neighbours k-nearest` and `[planner] neighbours = "k-nearest"` give
+/// the same valid plan, one that differs from the radius rule's; a value
+/// that is neither is refused with its position in the file named.
+#[test]
+fn k_nearest_neighbours_from_the_command_line_or_the_scenario() {
+    let sc = root().join("scenarios/patrol.toml");
+    let run = |scenario: &Path, extra: &[&str], out: &Path| {
+        let o = nngtl()
+            .arg("plan")
+            .arg(scenario)
+            .args([
+                "--strategy",
+                "biased",
+                "--seed",
+                "2",
+                "--refine",
+                "300",
+                "-q",
+            ])
+            .args(extra)
+            .arg("--plan-out")
+            .arg(out)
+            .output()
+            .expect("run");
+        succeeded(&o);
+        let check = nngtl()
+            .arg("check")
+            .arg(scenario)
+            .arg(out)
+            .output()
+            .expect("run");
+        succeeded(&check);
+        let mut plan: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).expect("read")).expect("json");
+        plan.as_object_mut().expect("object").remove("stats");
+        plan
+    };
+    let radius = run(&sc, &[], &tmp("nb-radius.json"));
+    let flag = run(&sc, &["--neighbours", "k-nearest"], &tmp("nb-flag.json"));
+    let text = std::fs::read_to_string(&sc).expect("read");
+    let keyed = tmp("patrol-knn.toml");
+    write(
+        &keyed,
+        &text.replace("[planner]\n", "[planner]\nneighbours = \"k-nearest\"\n"),
+    );
+    assert!(
+        std::fs::read_to_string(&keyed)
+            .expect("read")
+            .contains("neighbours")
+    );
+    let key = run(&keyed, &[], &tmp("nb-key.json"));
+    assert_eq!(flag, key, "the flag and the key plan alike");
+    assert_ne!(flag, radius, "k-nearest changes the plan");
+    let bad = tmp("patrol-bad-nb.toml");
+    write(
+        &bad,
+        &text.replace("[planner]\n", "[planner]\nneighbours = \"knn\"\n"),
+    );
+    let o = nngtl().arg("plan").arg(&bad).output().expect("run");
+    // The file, line and column, the bad value and the accepted ones.
+    fails_with(
+        &o,
+        &["patrol-bad-nb.toml:", "`knn`", "`radius` or `k-nearest`"],
+    );
 }

@@ -31,6 +31,7 @@ use thiserror::Error;
 
 use crate::buchi::{Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::plan::{Plan, PlanStats, TreeStats};
+use crate::problem::config::Neighbours;
 use crate::problem::{Problem, ProblemError};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
 use crate::tree::{Near, NearInfo, Node, NodeId, Phase, Tree};
@@ -139,6 +140,8 @@ struct Scratch {
     added_cost: Vec<f64>,
     /// Near nodes that some new node may rewire: id, distance, point, state.
     dear: Vec<(NodeId, f64, Point, StateId)>,
+    /// The k smallest squared distances of a k-nearest query.
+    kth: Vec<f64>,
     added: Vec<NodeId>,
 }
 
@@ -884,10 +887,23 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let problem = self.problem;
         let aut = &problem.automaton;
         let letter = problem.letter_at(&x_new);
-        let radius = problem.near_radius(run.tree.len());
         let first_new = run.tree.len();
         let mut s = std::mem::take(&mut self.scratch);
-        let r2 = radius * radius;
+        // The near set: every node whose squared distance to the new point
+        // is at most `r2` (the cells read are those within `radius`).
+        let r2 = match problem.config.neighbours {
+            Neighbours::Radius => {
+                let r = problem.near_radius(run.tree.len());
+                r * r
+            }
+            Neighbours::KNearest => {
+                let k = problem.near_count(run.tree.len());
+                let kth = run.tree.kth_distance_sq(&x_new, k, &mut s.kth);
+                let step = problem.step();
+                kth.min(step * step)
+            }
+        };
+        let radius = r2.sqrt();
         // The nearest node takes part even when it lies outside the radius.
         let nearest_point = run.tree.node(nearest).point;
         let nearest_d = (nearest_point - x_new).norm();
@@ -971,7 +987,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         if s.added.is_empty() {
             // Why nothing was added: the near set once more, materialised
             // (the same nodes: nothing changed).
-            run.tree.near(&x_new, radius, &mut s.near);
+            run.tree.near_sq(&x_new, r2, &mut s.near);
             if nearest_outside {
                 s.near.push((nearest, nearest_d, nearest_info));
             }

@@ -45,9 +45,37 @@ pub struct PlannerConfig {
     /// `lambda * prefix + (1 - lambda) * (a lower bound of the suffix)`;
     /// 0 means every prefix goal.
     pub max_suffix_trees: usize,
+    /// Which nodes a new node may take as its parent and rewire: those
+    /// within RRT*'s shrinking radius (the paper's, by default) or the
+    /// k nearest (k-nearest RRT*, whose work per iteration stays flat as a
+    /// refining tree packs its nodes). Written to scenario files only when set.
+    #[serde(skip_serializing_if = "Neighbours::is_radius")]
+    pub neighbours: Neighbours,
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
     pub allow_unbacked: bool,
+}
+
+/// The near set of an extension: which existing nodes a new node may
+/// connect to (its parent candidates and the nodes it may rewire).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum Neighbours {
+    /// The nodes within `min(gamma (log n / n)^(1/2), step_size)` times the
+    /// length scale (RRT*'s radius; the paper's and the default).
+    #[default]
+    Radius,
+    /// The `ceil(e (1 + 1/2) ln(n + 1))` nodes nearest to the new point
+    /// (with any as near as the last of them), within `step_size` times
+    /// the length scale (k-nearest RRT*, as OMPL's `RRTstar` offers).
+    KNearest,
+}
+
+impl Neighbours {
+    /// Whether this is the default, [`Neighbours::Radius`].
+    pub fn is_radius(&self) -> bool {
+        *self == Neighbours::Radius
+    }
 }
 
 /// Whether `v` is 0 (a key left out of written files at its default).
@@ -127,6 +155,7 @@ impl Default for PlannerConfig {
             alpha: 0.8,
             p_region: 0.0,
             heat_power: 1.0,
+            neighbours: Neighbours::Radius,
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,

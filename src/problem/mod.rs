@@ -339,6 +339,15 @@ impl Problem {
         (gamma * ((n + 1.0).ln() / n).sqrt()).min(self.config.step_size) * self.length_scale
     }
 
+    /// How many nearest nodes an extension in a tree of `n` nodes connects
+    /// to under [`config::Neighbours::KNearest`]: `ceil(k_rrt ln(n + 1))`
+    /// with `k_rrt = e (1 + 1/d)`, `d = 2` (Karaman and Frazzoli's k-nearest
+    /// RRT*; OMPL's `RRTstar` with its rewire factor at 1).
+    pub fn near_count(&self, n: usize) -> usize {
+        let k_rrt = std::f64::consts::E * 1.5;
+        (k_rrt * (n as f64 + 1.0).ln()).ceil().max(1.0) as usize
+    }
+
     /// The steering step: `step_size` times [`Problem::length_scale`].
     pub fn step(&self) -> f64 {
         self.config.step_size * self.length_scale

@@ -147,12 +147,71 @@ impl<T: Copy> GridIndex<T> {
         best.map(|(_, id)| id)
     }
 
+    /// The squared distance from `q` to its `k`-th nearest point (`k >= 1`;
+    /// the farthest point when there are fewer), `None` when the index is
+    /// empty. `best` is scratch space (its contents are replaced). The same
+    /// ring search as [`GridIndex::nearest`], keeping the `k` smallest
+    /// squared distances: it reads the cells within that distance and one
+    /// ring more, whatever the number of points elsewhere.
+    pub fn kth_distance_sq(&self, q: &Point, k: usize, best: &mut Vec<f64>) -> Option<f64> {
+        best.clear();
+        if self.slots.is_empty() {
+            return None;
+        }
+        let k = k.max(1);
+        let n = self.cells_per_side as isize;
+        let (cx, cy) = self.cell_of(q);
+        let (cx, cy) = (cx as isize, cy as isize);
+        let min_cell = self.cell[0].min(self.cell[1]);
+        for ring in 0..n {
+            if best.len() == k {
+                let reach = (ring as f64 - 1.0).max(0.0) * min_cell;
+                if reach * reach > best[k - 1] {
+                    break;
+                }
+            }
+            let (x0, x1, y0, y1) = (cx - ring, cx + ring, cy - ring, cy + ring);
+            for y in y0.max(0)..=y1.min(n - 1) {
+                // Each cell once: a row inside the ring has only its two
+                // ends in it (and neither where it falls off the grid).
+                let on_edge_row = y == y0 || y == y1;
+                let mut x = if on_edge_row { x0.max(0) } else { x0 };
+                while x <= x1.min(n - 1) {
+                    let next = if on_edge_row || x == x1 { x + 1 } else { x1 };
+                    if x < 0 {
+                        x = next;
+                        continue;
+                    }
+                    for e in &self.buckets[(y * n + x) as usize] {
+                        let d2 = (e.p - q).norm_squared();
+                        if best.len() < k || d2 < best[k - 1] {
+                            // Sorted insertion: `k` is small (tens).
+                            let at = best.partition_point(|&b| b <= d2);
+                            if best.len() == k {
+                                best.pop();
+                            }
+                            best.insert(at, d2);
+                        }
+                    }
+                    x = next;
+                }
+            }
+        }
+        best.last().copied()
+    }
+
     /// Every point within `radius` of `q` (inclusive) with its distance and
     /// payload, into `out`, in the index's order (cell by cell, by id within
     /// a cell): a caller that needs id order sorts what it keeps.
     pub fn within_with(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64, T)>) {
+        self.within_sq_with(q, radius * radius, out)
+    }
+
+    /// [`GridIndex::within_with`] for the squared radius `r2`: every point
+    /// whose squared distance to `q` is at most `r2`.
+    pub fn within_sq_with(&self, q: &Point, r2: f64, out: &mut Vec<(usize, f64, T)>) {
         out.clear();
-        self.visit_within(q, radius, |e, d| out.push((e.id as usize, d, e.value)));
+        self.visit_within(q, r2, |e, d| out.push((e.id as usize, d, e.value)));
     }
 
     /// The cells that may hold points within `radius` of `q`: those of the
@@ -178,12 +237,11 @@ impl<T: Copy> GridIndex<T> {
         &self.buckets[cell]
     }
 
-    /// Calls `f(entry, distance)` for every point within `radius` of `q`, in
-    /// the index's order.
+    /// Calls `f(entry, distance)` for every point whose squared distance to
+    /// `q` is at most `r2`, in the index's order.
     #[inline]
-    fn visit_within(&self, q: &Point, radius: f64, mut f: impl FnMut(&Entry<T>, f64)) {
-        let r2 = radius * radius;
-        let ([x0, x1, y0, y1], n) = self.cell_range(q, radius);
+    fn visit_within(&self, q: &Point, r2: f64, mut f: impl FnMut(&Entry<T>, f64)) {
+        let ([x0, x1, y0, y1], n) = self.cell_range(q, r2.sqrt());
         for y in y0..=y1 {
             for x in x0..=x1 {
                 for e in &self.buckets[y * n + x] {
@@ -207,7 +265,7 @@ impl GridIndex<()> {
     /// `out`, in the index's order (see [`GridIndex::within_with`]).
     pub fn within(&self, q: &Point, radius: f64, out: &mut Vec<(usize, f64)>) {
         out.clear();
-        self.visit_within(q, radius, |e, d| out.push((e.id as usize, d)));
+        self.visit_within(q, radius * radius, |e, d| out.push((e.id as usize, d)));
     }
 }
 
@@ -217,11 +275,16 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     #[test]
-    fn nearest_and_within_match_brute_force() {
+    fn nearest_kth_and_within_match_brute_force() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut g: GridIndex = GridIndex::new(Point::new(0.0, 0.0), Point::new(2.0, 1.0));
         let mut pts = Vec::new();
         let mut out = Vec::new();
+        let mut scratch = Vec::new();
+        assert_eq!(
+            g.kth_distance_sq(&Point::new(0.0, 0.0), 3, &mut scratch),
+            None
+        );
         for i in 0..3000 {
             // Clustered points stress the ring search.
             let p = if i % 3 == 0 {
@@ -244,6 +307,17 @@ mod tests {
                 "query {q} after {} points",
                 pts.len()
             );
+            if i % 10 == 0 {
+                let k = rng.random_range(1..40);
+                let mut all: Vec<f64> = pts.iter().map(|p| (p - q).norm_squared()).collect();
+                all.sort_by(f64::total_cmp);
+                let want = all[(k - 1).min(all.len() - 1)];
+                assert_eq!(
+                    g.kth_distance_sq(&q, k, &mut scratch),
+                    Some(want),
+                    "k = {k}"
+                );
+            }
             if i % 50 == 0 {
                 let r = rng.random_range(0.0..0.4);
                 g.within(&q, r, &mut out);

@@ -137,11 +137,22 @@ impl Tree {
         self.index.nearest(p).unwrap_or(0)
     }
 
+    /// The squared distance from `p` to its `k`-th nearest node
+    /// ([`GridIndex::kth_distance_sq`]; `scratch` is working space).
+    pub fn kth_distance_sq(&self, p: &Point, k: usize, scratch: &mut Vec<f64>) -> f64 {
+        self.index.kth_distance_sq(p, k, scratch).unwrap_or(0.0)
+    }
+
     /// Nodes within `radius` of `p`, with their distances and what the
     /// index keeps of them, in the spatial index's order (not by id; see
     /// [`GridIndex::within_with`]).
     pub fn near(&self, p: &Point, radius: f64, out: &mut Vec<Near>) {
         self.index.within_with(p, radius, out)
+    }
+
+    /// [`Tree::near`] for the squared radius `r2`.
+    pub fn near_sq(&self, p: &Point, r2: f64, out: &mut Vec<Near>) {
+        self.index.within_sq_with(p, r2, out)
     }
 
     /// The cells of the spatial index that may hold nodes within `radius`

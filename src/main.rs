@@ -79,9 +79,9 @@ struct RunArgs {
     /// arms; overrides `[planner] heat_power`, default 1).
     #[arg(long, value_parser = heat_power)]
     heat_power: Option<f64>,
-    /// The near set of each extension: RRT*'s radius, or the k nearest
-    /// nodes (flat work per iteration on long refinements; overrides
-    /// `[planner] neighbours`, default radius).
+    /// The near set of each extension: RRT*'s radius, or, once a tree
+    /// refines, the k nearest nodes (flat work per iteration on long
+    /// refinements; overrides `[planner] neighbours`, default radius).
     #[arg(long, value_enum)]
     neighbours: Option<nngtl::problem::config::Neighbours>,
 }
@@ -425,6 +425,10 @@ struct BenchArgs {
     /// raised to this power (default 1, the paper's algorithm).
     #[arg(long, value_parser = heat_power)]
     heat_power: Option<f64>,
+    /// `[planner] neighbours` for every run and every `--tree-sizes`
+    /// workload: RRT*'s radius (the default, the paper's) or the k nearest.
+    #[arg(long, value_enum)]
+    neighbours: Option<nngtl::problem::config::Neighbours>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
@@ -1029,6 +1033,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
         p_region: a.p_region.unwrap_or(0.0),
         heat_power: a.heat_power.unwrap_or(1.0),
+        neighbours: a.neighbours.unwrap_or_default(),
     };
     let rows = pool(a.threads)?.install(|| -> Result<_, String> {
         let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;
@@ -1128,7 +1133,10 @@ fn bench_timing(
             Workload::RefineSuffix,
         ),
     ] {
-        let sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
+        let mut sc = Scenario::from_toml_str(text, "<built-in>").map_err(|e| e.to_string())?;
+        if let Some(n) = a.neighbours {
+            sc.planner.neighbours = n;
+        }
         out!("time per iteration (median of 200 iterations), {what}:");
         for &s in strategies {
             let t = bench::time_per_iteration(&sc, s, &a.tree_sizes, 200, a.seed, models, workload)

@@ -888,6 +888,12 @@ struct RrtStarProbe {
     /// New nodes that got cheaper in their own iteration before their
     /// rewiring turn (an earlier new node rewired one of their ancestors).
     cheapened: u64,
+    /// Whether the growing tree had a goal before this iteration, and
+    /// whether it has one now.
+    refining: bool,
+    goal_seen: bool,
+    /// Iterations checked with the k-nearest rule.
+    k_nearest_checked: u64,
 }
 
 impl RrtStarProbe {
@@ -896,11 +902,7 @@ impl RrtStarProbe {
         let aut = &p.automaton;
         let letter = p.letter_at(&x);
         let r2 = match p.config.neighbours {
-            Neighbours::Radius => {
-                let r = p.near_radius(self.before.len());
-                r * r
-            }
-            Neighbours::KNearest => {
+            Neighbours::KNearest if self.refining => {
                 // The k-th smallest squared distance over the whole tree,
                 // at most a step.
                 let mut d2: Vec<f64> = self
@@ -911,6 +913,10 @@ impl RrtStarProbe {
                 d2.sort_by(f64::total_cmp);
                 let k = p.near_count(self.before.len()).min(d2.len());
                 d2[k - 1].min(p.step() * p.step())
+            }
+            Neighbours::Radius | Neighbours::KNearest => {
+                let r = p.near_radius(self.before.len());
+                r * r
             }
         };
         let near: Vec<usize> = (0..self.before.len())
@@ -1052,6 +1058,22 @@ impl nngtl::planner::Observer for RrtStarCheck<'_> {
         b.nearest = ev.nearest;
         b.added.clear();
         b.rewired.clear();
+        b.refining = b.goal_seen;
+        if b.refining && self.problem.config.neighbours == Neighbours::KNearest {
+            b.k_nearest_checked += 1;
+        }
+        CONTINUE
+    }
+
+    fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) -> Flow {
+        if !ev.resumed {
+            self.probe.goal_seen = false;
+        }
+        CONTINUE
+    }
+
+    fn goal_found(&mut self, _: &nngtl::planner::observer::GoalFound) -> Flow {
+        self.probe.goal_seen = true;
         CONTINUE
     }
 
@@ -1083,22 +1105,28 @@ fn extensions_choose_parents_and_rewire_as_a_brute_force_does() {
     assert!(total.0 > 5_000 && total.1 > 50_000, "{total:?}");
 }
 
-/// The same with `neighbours = "k-nearest"`: the near set is the nodes
-/// within the k-th smallest distance (at most a step), found by the
-/// index's ring search; checked against a sort of the whole tree's
-/// distances.
+/// The same with `neighbours = "k-nearest"`: once a tree has a goal, the
+/// near set is the nodes within the k-th smallest distance (at most a
+/// step), found by the index's ring search; checked against a sort of the
+/// whole tree's distances (and the radius before the first goal).
 #[test]
 fn k_nearest_extensions_choose_parents_and_rewire_as_a_brute_force_does() {
     let mut scenarios = generate(SHIPPED_CORPUS, 10, 92).expect("generate");
     scenarios.push(("patrol".into(), shipped("patrol.toml")));
     let total = brute_force_runs(&scenarios, Neighbours::KNearest);
-    assert!(total.0 > 2_000 && total.1 > 5_000, "{total:?}");
+    assert!(
+        total.0 > 2_000 && total.1 > 5_000 && total.3 > 10_000,
+        "{total:?}"
+    );
 }
 
 /// Runs every model-free strategy on each scenario with the brute-force
 /// check; the totals of parents, rewiring pairs and cheapened new nodes.
-fn brute_force_runs(scenarios: &[(String, Scenario)], neighbours: Neighbours) -> (u64, u64, u64) {
-    let mut total = (0u64, 0u64, 0u64);
+fn brute_force_runs(
+    scenarios: &[(String, Scenario)],
+    neighbours: Neighbours,
+) -> (u64, u64, u64, u64) {
+    let mut total = (0u64, 0u64, 0u64, 0u64);
     for (_, sc) in scenarios {
         let mut problem = problem_of(sc, None).expect("problem");
         problem.config.neighbours = neighbours;
@@ -1119,11 +1147,12 @@ fn brute_force_runs(scenarios: &[(String, Scenario)], neighbours: Neighbours) ->
             total.0 += probe.parents_checked;
             total.1 += probe.pairs_checked;
             total.2 += probe.cheapened;
+            total.3 += probe.k_nearest_checked;
         }
     }
     eprintln!(
-        "brute force ({neighbours:?}): {} parents, {} rewiring pairs checked, {} new nodes cheaper by their turn",
-        total.0, total.1, total.2
+        "brute force ({neighbours:?}): {} parents, {} rewiring pairs checked, {} new nodes cheaper by their turn, {} iterations with the k nearest",
+        total.0, total.1, total.2, total.3
     );
     total
 }

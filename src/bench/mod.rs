@@ -38,6 +38,7 @@ use crate::plan::PlanFile;
 use crate::planner::observer::{CONTINUE, Flow, IterationDone};
 use crate::planner::{Budget, NoopObserver, Observer, PlanError, Planner, Stop, Termination};
 use crate::problem::Scenario;
+use crate::problem::config::Neighbours;
 use crate::problem::problem_of;
 use crate::sampling::Strategy;
 use crate::tree::Phase;
@@ -146,6 +147,9 @@ pub struct BenchParams {
     /// `[planner] heat_power` for every run (1: the paper's algorithm).
     #[serde(default = "one")]
     pub heat_power: f64,
+    /// `[planner] neighbours` for every run (radius: the paper's algorithm).
+    #[serde(default, skip_serializing_if = "Neighbours::is_radius")]
+    pub neighbours: Neighbours,
 }
 
 /// `heat_power`'s default in files written before it existed.
@@ -587,6 +591,7 @@ pub fn run(
             let mut scenario = inst.scenario.clone();
             scenario.planner.p_region = params.p_region;
             scenario.planner.heat_power = params.heat_power;
+            scenario.planner.neighbours = params.neighbours;
             let mut rec = run_one(
                 &scenario,
                 s,

@@ -892,15 +892,17 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         // The near set: every node whose squared distance to the new point
         // is at most `r2` (the cells read are those within `radius`).
         let r2 = match problem.config.neighbours {
-            Neighbours::Radius => {
-                let r = problem.near_radius(run.tree.len());
-                r * r
-            }
-            Neighbours::KNearest => {
+            // k-nearest once the tree refines (it has a goal): its first
+            // goal is the radius rule's.
+            Neighbours::KNearest if run.first.is_some() => {
                 let k = problem.near_count(run.tree.len());
                 let kth = run.tree.kth_distance_sq(&x_new, k, &mut s.kth);
                 let step = problem.step();
                 kth.min(step * step)
+            }
+            Neighbours::Radius | Neighbours::KNearest => {
+                let r = problem.near_radius(run.tree.len());
+                r * r
             }
         };
         let radius = r2.sqrt();

@@ -46,9 +46,10 @@ pub struct PlannerConfig {
     /// 0 means every prefix goal.
     pub max_suffix_trees: usize,
     /// Which nodes a new node may take as its parent and rewire: those
-    /// within RRT*'s shrinking radius (the paper's, by default) or the
-    /// k nearest (k-nearest RRT*, whose work per iteration stays flat as a
-    /// refining tree packs its nodes). Written to scenario files only when set.
+    /// within RRT*'s shrinking radius (the paper's, by default), or, once a
+    /// tree refines, the k nearest (k-nearest RRT*, whose work per
+    /// iteration stays flat as a refining tree packs its nodes). Written to
+    /// scenario files only when set.
     #[serde(skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
     /// Accept formula propositions that label no region (they are then never
@@ -65,9 +66,13 @@ pub enum Neighbours {
     /// length scale (RRT*'s radius; the paper's and the default).
     #[default]
     Radius,
-    /// The `ceil(e (1 + 1/2) ln(n + 1))` nodes nearest to the new point
-    /// (with any as near as the last of them), within `step_size` times
-    /// the length scale (k-nearest RRT*, as OMPL's `RRTstar` offers).
+    /// While a tree refines (from its first goal on): the
+    /// `ceil(e (1 + 1/2) ln(n + 1))` nodes nearest to the new point (with
+    /// any as near as the last of them), within `step_size` times the
+    /// length scale (k-nearest RRT*, as OMPL's `RRTstar` offers). Until
+    /// its first goal a tree uses the radius, so first plans are the
+    /// radius rule's: the k nearest alone found fewer first plans (706 of
+    /// 720 bench runs for biased, 451 for uniform, against 720 and 590).
     KNearest,
 }
 
@@ -160,5 +165,30 @@ impl Default for PlannerConfig {
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `neighbours` is left out of written files at its default and
+    /// written as the scenario key otherwise, and reads back the same (a
+    /// recording keeps its runs' `[planner]` table this way; `reproduce`
+    /// replans from it).
+    #[test]
+    fn neighbours_round_trips_through_toml() {
+        let default = toml::to_string(&PlannerConfig::default()).expect("toml");
+        assert!(!default.contains("neighbours"), "{default}");
+        let knn = PlannerConfig {
+            neighbours: Neighbours::KNearest,
+            ..PlannerConfig::default()
+        };
+        let text = toml::to_string(&knn).expect("toml");
+        assert!(text.contains("neighbours = \"k-nearest\""), "{text}");
+        let back: PlannerConfig = toml::from_str(&text).expect("parse");
+        assert_eq!(back, knn);
+        let radius: PlannerConfig = toml::from_str("neighbours = \"radius\"").expect("parse");
+        assert_eq!(radius, PlannerConfig::default());
     }
 }

@@ -111,17 +111,71 @@ impl<T: Copy> GridIndex<T> {
 
     /// The id of the point nearest to `q` (ties: the smallest id), if any.
     pub fn nearest(&self, q: &Point) -> Option<usize> {
+        let mut best: Option<(f64, usize)> = None;
+        self.ring_search(
+            q,
+            &mut best,
+            |b| b.map(|(d2, _)| d2),
+            |b, e| {
+                let d2 = (e.p - q).norm_squared();
+                let id = e.id as usize;
+                if b.is_none_or(|(bd, bid)| d2 < bd || (d2 == bd && id < bid)) {
+                    *b = Some((d2, id));
+                }
+            },
+        );
+        best.map(|(_, id)| id)
+    }
+
+    /// The squared distance from `q` to its `k`-th nearest point (`k >= 1`;
+    /// the farthest point when there are fewer), `None` when the index is
+    /// empty. `best` is scratch space (its contents are replaced). The ring
+    /// search of [`GridIndex::nearest`], keeping the `k` smallest squared
+    /// distances: it reads the cells within that distance and one ring
+    /// more, whatever the number of points elsewhere.
+    pub fn kth_distance_sq(&self, q: &Point, k: usize, best: &mut Vec<f64>) -> Option<f64> {
+        best.clear();
+        let k = k.max(1);
+        self.ring_search(
+            q,
+            best,
+            |b| (b.len() == k).then(|| b[k - 1]),
+            |b, e| {
+                let d2 = (e.p - q).norm_squared();
+                if b.len() < k || d2 < b[k - 1] {
+                    // Sorted insertion: `k` is small (tens).
+                    let at = b.partition_point(|&x| x <= d2);
+                    if b.len() == k {
+                        b.pop();
+                    }
+                    b.insert(at, d2);
+                }
+            },
+        );
+        best.last().copied()
+    }
+
+    /// The cells around `q`'s, ring by ring, each cell once: `visit(state,
+    /// entry)` for each of their points, until `enough(state)` is a squared
+    /// distance that no point outside the rings read so far can beat.
+    #[inline]
+    fn ring_search<S>(
+        &self,
+        q: &Point,
+        state: &mut S,
+        enough: impl Fn(&S) -> Option<f64>,
+        mut visit: impl FnMut(&mut S, &Entry<T>),
+    ) {
         if self.slots.is_empty() {
-            return None;
+            return;
         }
         let n = self.cells_per_side as isize;
         let (cx, cy) = self.cell_of(q);
         let (cx, cy) = (cx as isize, cy as isize);
-        let mut best: Option<(f64, usize)> = None;
         let min_cell = self.cell[0].min(self.cell[1]);
         for ring in 0..n {
-            // Every point outside the rings searched so far is at least this far away.
-            if let Some((d2, _)) = best {
+            // Every point outside the rings read so far is at least this far away.
+            if let Some(d2) = enough(state) {
                 let reach = (ring as f64 - 1.0).max(0.0) * min_cell;
                 if reach * reach > d2 {
                     break;
@@ -129,75 +183,21 @@ impl<T: Copy> GridIndex<T> {
             }
             let (x0, x1, y0, y1) = (cx - ring, cx + ring, cy - ring, cy + ring);
             for y in y0.max(0)..=y1.min(n - 1) {
-                let on_edge_row = y == y0 || y == y1;
-                let mut x = x0.max(0);
-                while x <= x1.min(n - 1) {
-                    for e in &self.buckets[(y * n + x) as usize] {
-                        let d2 = (e.p - q).norm_squared();
-                        let id = e.id as usize;
-                        if best.is_none_or(|(bd, bid)| d2 < bd || (d2 == bd && id < bid)) {
-                            best = Some((d2, id));
-                        }
-                    }
-                    // Inside the ring only its left and right columns are new.
-                    x = if on_edge_row || x == x1 { x + 1 } else { x1 };
-                }
-            }
-        }
-        best.map(|(_, id)| id)
-    }
-
-    /// The squared distance from `q` to its `k`-th nearest point (`k >= 1`;
-    /// the farthest point when there are fewer), `None` when the index is
-    /// empty. `best` is scratch space (its contents are replaced). The same
-    /// ring search as [`GridIndex::nearest`], keeping the `k` smallest
-    /// squared distances: it reads the cells within that distance and one
-    /// ring more, whatever the number of points elsewhere.
-    pub fn kth_distance_sq(&self, q: &Point, k: usize, best: &mut Vec<f64>) -> Option<f64> {
-        best.clear();
-        if self.slots.is_empty() {
-            return None;
-        }
-        let k = k.max(1);
-        let n = self.cells_per_side as isize;
-        let (cx, cy) = self.cell_of(q);
-        let (cx, cy) = (cx as isize, cy as isize);
-        let min_cell = self.cell[0].min(self.cell[1]);
-        for ring in 0..n {
-            if best.len() == k {
-                let reach = (ring as f64 - 1.0).max(0.0) * min_cell;
-                if reach * reach > best[k - 1] {
-                    break;
-                }
-            }
-            let (x0, x1, y0, y1) = (cx - ring, cx + ring, cy - ring, cy + ring);
-            for y in y0.max(0)..=y1.min(n - 1) {
-                // Each cell once: a row inside the ring has only its two
-                // ends in it (and neither where it falls off the grid).
+                // A row inside the ring has only its two ends in it (and
+                // neither where it falls off the grid).
                 let on_edge_row = y == y0 || y == y1;
                 let mut x = if on_edge_row { x0.max(0) } else { x0 };
                 while x <= x1.min(n - 1) {
                     let next = if on_edge_row || x == x1 { x + 1 } else { x1 };
-                    if x < 0 {
-                        x = next;
-                        continue;
-                    }
-                    for e in &self.buckets[(y * n + x) as usize] {
-                        let d2 = (e.p - q).norm_squared();
-                        if best.len() < k || d2 < best[k - 1] {
-                            // Sorted insertion: `k` is small (tens).
-                            let at = best.partition_point(|&b| b <= d2);
-                            if best.len() == k {
-                                best.pop();
-                            }
-                            best.insert(at, d2);
+                    if x >= 0 {
+                        for e in &self.buckets[(y * n + x) as usize] {
+                            visit(state, e);
                         }
                     }
                     x = next;
                 }
             }
         }
-        best.last().copied()
     }
 
     /// Every point within `radius` of `q` (inclusive) with its distance and

@@ -209,6 +209,15 @@ PATHNET_COMPACT = dict(
     graph_skip_block=1,
 )
 
+# A narrower compact PathNet (`--pathnet-size narrow`, measured, not shipped):
+# encoder 8-16-32-32, decoder 16-8-8-8, graph skip 8 (193k parameters).
+PATHNET_NARROW = dict(
+    PATHNET_COMPACT,
+    enc_widths=(8, 16, 32, 32),
+    dec_widths=(16, 8, 8, 8),
+    graph_skip_channels=8,
+)
+
 
 def pool_map(x: torch.Tensor, p: int) -> torch.Tensor:
     """[B, C, H, W] -> [B, C, H/p, W/p]: the mean of each p x p block, as a
@@ -485,7 +494,7 @@ class StateNet(nn.Module):
 # The sizes `train.py --pathnet-size / --statenet-size` offer: overrides of
 # the defaults (full = the defaults, the nets shipped before the compact ones).
 SIZES = {
-    "pathnet": {"full": {}, "compact": PATHNET_COMPACT},
+    "pathnet": {"full": {}, "compact": PATHNET_COMPACT, "narrow": PATHNET_NARROW},
     "statenet": {"full": {}, "compact": STATENET_COMPACT},
 }
 

@@ -261,7 +261,8 @@ def parse_args(argv=None):
                          "instead of training one")
     ap.add_argument("--pathnet-size", choices=list(NN.SIZES["pathnet"]), default="compact",
                     help="full: the U-Net at the map's 200 x 200; compact: at 100 x 100 (the map averaged over "
-                         "2 x 2 cells), narrower, under 5 ms on one core (default %(default)s)")
+                         "2 x 2 cells), narrower, under 5 ms on one core; narrow: the compact net at about half "
+                         "its widths (measured, not shipped) (default %(default)s)")
     ap.add_argument("--statenet-size", choices=list(NN.SIZES["statenet"]), default="compact",
                     help="full: a 4 x 4 stem (residual stages from 50 x 50); compact: an 8 x 8 stem (from 25 x 25) "
                          "and a 128-wide lift (default %(default)s)")

@@ -283,6 +283,28 @@ def test_compact_pathnet_keeps_the_output_shape_with_one_value_per_two_by_two_ce
     assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
 
 
+def test_narrow_pathnet_keeps_the_interface_with_fewer_parameters(dataset):
+    """`--pathnet-size narrow`: the compact net's shapes in and out, about
+    half its parameters, padding-invariant, and StateNet can still seed its
+    graph layers."""
+    data = D.load_dataset(dataset)
+    x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
+         (data.map, data.node_feat, data.adj, data.node_mask)]
+    extra = 5
+    xp = [x[0], torch.nn.functional.pad(x[1], (0, 0, 0, extra)), torch.nn.functional.pad(x[2], (0, extra, 0, extra)),
+          torch.nn.functional.pad(x[3], (0, extra))]
+    torch.manual_seed(4)
+    m = NN.build("pathnet", NN.SIZES["pathnet"]["narrow"]).eval()
+    with torch.no_grad():
+        h, hp = m(*x), m(*xp)
+    assert h.shape == (2, GRID, GRID) and h.std() > 0
+    assert torch.allclose(h, hp, atol=1e-5)
+    compact = NN.build("pathnet", NN.PATHNET_COMPACT)
+    assert NN.count_parameters(m) < 0.6 * NN.count_parameters(compact)
+    s = NN.build("statenet", NN.STATENET_COMPACT)
+    assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
+
+
 def test_density_output_and_loss(dataset, tmp_path):
     data = D.load_dataset(dataset)
     x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in

@@ -466,3 +466,40 @@ fn bad_bench_options_are_refused() {
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
     }
 }
+
+/// `--neighbours` and `--p-region` reach the anytime runs as well as the
+/// runs (the anytime runs once read the instance's own `[planner]` table):
+/// with the k nearest the refining prefix trees of the anytime curves
+/// change while the first plans stay the radius rule's; the region draw
+/// changes both.
+#[test]
+fn bench_overrides_reach_the_anytime_runs() {
+    let anytime = |dir: &Path| read(&dir.join("anytime.csv"));
+    let base = tmp("anytime-radius");
+    small(&base, &["--anytime-iterations", "2000"]);
+    let knn = tmp("anytime-knn");
+    small(
+        &knn,
+        &["--anytime-iterations", "2000", "--neighbours", "k-nearest"],
+    );
+    assert_ne!(
+        anytime(&base),
+        anytime(&knn),
+        "k-nearest changes the anytime curves"
+    );
+    assert_eq!(
+        runs_without_times(&base),
+        runs_without_times(&knn),
+        "the same first plans"
+    );
+    let region = tmp("anytime-region");
+    small(
+        &region,
+        &["--anytime-iterations", "2000", "--p-region", "0.5"],
+    );
+    assert_ne!(
+        anytime(&base),
+        anytime(&region),
+        "the region draw changes the anytime curves"
+    );
+}

@@ -152,6 +152,19 @@ pub struct BenchParams {
     pub neighbours: Neighbours,
 }
 
+impl BenchParams {
+    /// `scenario` with the `[planner]` keys every run of the benchmark sets
+    /// (`p_region`, `heat_power`, `neighbours`): the runs and the anytime
+    /// runs alike.
+    pub fn configure(&self, scenario: &Scenario) -> Scenario {
+        let mut s = scenario.clone();
+        s.planner.p_region = self.p_region;
+        s.planner.heat_power = self.heat_power;
+        s.planner.neighbours = self.neighbours;
+        s
+    }
+}
+
 /// `heat_power`'s default in files written before it existed.
 fn one() -> f64 {
     1.0
@@ -502,8 +515,11 @@ impl Observer for Anytime {
 
 /// The anytime run of one instance: the prefix tree grown for `iterations`
 /// iterations (refining past its first plan), its best cost sampled 50 times.
+/// `scenario` is the instance's, as the benchmark configures it
+/// ([`BenchParams::configure`]).
 pub fn anytime_run(
     inst: &Instance,
+    scenario: &Scenario,
     strategy: Strategy,
     seed: u64,
     iterations: u64,
@@ -511,7 +527,7 @@ pub fn anytime_run(
     time_cap_seconds: f64,
     models: Option<&Models>,
 ) -> Vec<AnytimeRow> {
-    let Ok(problem) = problem_of(&inst.scenario, None) else {
+    let Ok(problem) = problem_of(scenario, None) else {
         return Vec::new();
     };
     let Ok(sampler) = strategy.sampler(&problem, models) else {
@@ -588,12 +604,8 @@ pub fn run(
         .map(|&(k, s, r)| {
             let inst = &instances[k];
             let seed = params.seed.wrapping_add(r as u64);
-            let mut scenario = inst.scenario.clone();
-            scenario.planner.p_region = params.p_region;
-            scenario.planner.heat_power = params.heat_power;
-            scenario.planner.neighbours = params.neighbours;
             let mut rec = run_one(
-                &scenario,
+                &params.configure(&inst.scenario),
                 s,
                 seed,
                 params.max_iterations,
@@ -623,6 +635,7 @@ pub fn run(
             .map(|&(k, s)| {
                 let rows = anytime_run(
                     &instances[k],
+                    &params.configure(&instances[k].scenario),
                     s,
                     params.seed,
                     params.anytime_iterations,

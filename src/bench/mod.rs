@@ -513,21 +513,19 @@ impl Observer for Anytime {
     }
 }
 
-/// The anytime run of one instance: the prefix tree grown for `iterations`
-/// iterations (refining past its first plan), its best cost sampled 50 times.
-/// `scenario` is the instance's, as the benchmark configures it
+/// The anytime run of one instance: the prefix tree grown for the
+/// benchmark's `anytime_iterations` (refining past its first plan), its
+/// best cost sampled 50 times; the scenario configured as the runs' are
 /// ([`BenchParams::configure`]).
 pub fn anytime_run(
     inst: &Instance,
-    scenario: &Scenario,
+    params: &BenchParams,
     strategy: Strategy,
-    seed: u64,
-    iterations: u64,
     optimum: Option<f64>,
-    time_cap_seconds: f64,
     models: Option<&Models>,
 ) -> Vec<AnytimeRow> {
-    let Ok(problem) = problem_of(scenario, None) else {
+    let (seed, iterations) = (params.seed, params.anytime_iterations);
+    let Ok(problem) = problem_of(&params.configure(&inst.scenario), None) else {
         return Vec::new();
     };
     let Ok(sampler) = strategy.sampler(&problem, models) else {
@@ -542,7 +540,7 @@ pub fn anytime_run(
         every: (iterations / 50).max(1),
         points: Vec::new(),
     };
-    let until = Termination::from(budget).with_time_cap(cap_of(time_cap_seconds));
+    let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
     let mut planner = Planner::new(&problem, sampler, obs, seed, until);
     let _ = planner.run();
     let anytime = planner.into_observer();
@@ -633,16 +631,7 @@ pub fn run(
         anytime_jobs
             .par_iter()
             .map(|&(k, s)| {
-                let rows = anytime_run(
-                    &instances[k],
-                    &params.configure(&instances[k].scenario),
-                    s,
-                    params.seed,
-                    params.anytime_iterations,
-                    optima[k],
-                    params.time_cap_seconds,
-                    models,
-                );
+                let rows = anytime_run(&instances[k], params, s, optima[k], models);
                 tick();
                 rows
             })

@@ -402,6 +402,18 @@ STATENET_COMPACT = dict(
     map_dim=128,
 )
 
+# A narrower compact StateNet (`--statenet-size narrow`, measured, not
+# shipped): residual stages 8-16-32-64, 64-wide map vector and lift,
+# 32-wide attention layers and head (151k parameters).
+STATENET_NARROW = dict(
+    STATENET_COMPACT,
+    res_widths=(8, 16, 32, 64),
+    map_dim=64,
+    lift_dim=64,
+    gat_widths=(32, 32, 32, 32, 32),
+    head_hidden=32,
+)
+
 
 class StateNet(nn.Module):
     """Map -> 256-vector; node features lifted to 256 by attention; map vector
@@ -495,7 +507,7 @@ class StateNet(nn.Module):
 # the defaults (full = the defaults, the nets shipped before the compact ones).
 SIZES = {
     "pathnet": {"full": {}, "compact": PATHNET_COMPACT, "narrow": PATHNET_NARROW},
-    "statenet": {"full": {}, "compact": STATENET_COMPACT},
+    "statenet": {"full": {}, "compact": STATENET_COMPACT, "narrow": STATENET_NARROW},
 }
 
 

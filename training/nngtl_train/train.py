@@ -265,7 +265,8 @@ def parse_args(argv=None):
                          "its widths (measured, not shipped) (default %(default)s)")
     ap.add_argument("--statenet-size", choices=list(NN.SIZES["statenet"]), default="compact",
                     help="full: a 4 x 4 stem (residual stages from 50 x 50); compact: an 8 x 8 stem (from 25 x 25) "
-                         "and a 128-wide lift (default %(default)s)")
+                         "and a 128-wide lift; narrow: the compact net at a quarter of its parameters "
+                         "(measured, not shipped) (default %(default)s)")
     ap.add_argument("--no-init-from-statenet", action="store_true",
                     help="do not copy StateNet attention layers into PathNet's graph encoder")
     ap.add_argument("--log-every", type=int, default=50, help="progress line every N batches (0 = off)")

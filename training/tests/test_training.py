@@ -283,10 +283,10 @@ def test_compact_pathnet_keeps_the_output_shape_with_one_value_per_two_by_two_ce
     assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
 
 
-def test_narrow_pathnet_keeps_the_interface_with_fewer_parameters(dataset):
+def test_narrow_nets_keep_the_interface_with_fewer_parameters(dataset):
     """`--pathnet-size narrow`: the compact net's shapes in and out, about
     half its parameters, padding-invariant, and StateNet can still seed its
-    graph layers."""
+    graph layers; `--statenet-size narrow` likewise."""
     data = D.load_dataset(dataset)
     x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
          (data.map, data.node_feat, data.adj, data.node_mask)]
@@ -303,6 +303,15 @@ def test_narrow_pathnet_keeps_the_interface_with_fewer_parameters(dataset):
     assert NN.count_parameters(m) < 0.6 * NN.count_parameters(compact)
     s = NN.build("statenet", NN.STATENET_COMPACT)
     assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
+    # `--statenet-size narrow`: a probability per node, padding-invariant, a
+    # third of the compact StateNet's parameters
+    torch.manual_seed(4)
+    sn = NN.build("statenet", NN.SIZES["statenet"]["narrow"]).eval()
+    with torch.no_grad():
+        p, pp = sn(*x), sn(*xp)[:, :NMAX]
+    assert p.shape == (2, NMAX) and float(p.min()) >= 0.0 and float(p.max()) <= 1.0
+    assert torch.allclose(p, pp, atol=1e-5)
+    assert NN.count_parameters(sn) < 0.3 * NN.count_parameters(s)
 
 
 def test_density_output_and_loss(dataset, tmp_path):

@@ -474,14 +474,18 @@ fn bad_bench_options_are_refused() {
 /// changes both.
 #[test]
 fn bench_overrides_reach_the_anytime_runs() {
+    // The small bench with 2,000 anytime iterations and `extra`, into `name`.
+    let bench = |name: &str, extra: &[&str]| {
+        let dir = tmp(name);
+        let mut args = vec!["--anytime-iterations", "2000"];
+        args.extend_from_slice(extra);
+        small(&dir, &args);
+        dir
+    };
     let anytime = |dir: &Path| read(&dir.join("anytime.csv"));
-    let base = tmp("anytime-radius");
-    small(&base, &["--anytime-iterations", "2000"]);
-    let knn = tmp("anytime-knn");
-    small(
-        &knn,
-        &["--anytime-iterations", "2000", "--neighbours", "k-nearest"],
-    );
+    let base = bench("anytime-radius", &[]);
+    let knn = bench("anytime-knn", &["--neighbours", "k-nearest"]);
+    let region = bench("anytime-region", &["--p-region", "0.5"]);
     assert_ne!(
         anytime(&base),
         anytime(&knn),
@@ -491,11 +495,6 @@ fn bench_overrides_reach_the_anytime_runs() {
         runs_without_times(&base),
         runs_without_times(&knn),
         "the same first plans"
-    );
-    let region = tmp("anytime-region");
-    small(
-        &region,
-        &["--anytime-iterations", "2000", "--p-region", "0.5"],
     );
     assert_ne!(
         anytime(&base),

@@ -220,7 +220,7 @@ def test_context_split_equals_concatenation(dataset):
     assert torch.allclose(a, b, atol=1e-5)
 
 
-@pytest.mark.parametrize("size", ["full", "compact"])
+@pytest.mark.parametrize("size", ["full", "compact", "narrow"])
 def test_outputs_ignore_the_amount_of_padding(dataset, size):
     """Real-node outputs must not change when more padding nodes are appended."""
     data = D.load_dataset(dataset)
@@ -285,32 +285,28 @@ def test_compact_pathnet_keeps_the_output_shape_with_one_value_per_two_by_two_ce
 
 def test_narrow_nets_keep_the_interface_with_fewer_parameters(dataset):
     """`--pathnet-size narrow`: the compact net's shapes in and out, about
-    half its parameters, padding-invariant, and StateNet can still seed its
-    graph layers; `--statenet-size narrow` likewise."""
+    half its parameters, and StateNet can still seed its graph layers;
+    `--statenet-size narrow` likewise (padding invariance of both: the
+    parametrised test above)."""
     data = D.load_dataset(dataset)
     x = [torch.from_numpy(np.asarray(a[:2], dtype=np.float32)) for a in
          (data.map, data.node_feat, data.adj, data.node_mask)]
-    extra = 5
-    xp = [x[0], torch.nn.functional.pad(x[1], (0, 0, 0, extra)), torch.nn.functional.pad(x[2], (0, extra, 0, extra)),
-          torch.nn.functional.pad(x[3], (0, extra))]
     torch.manual_seed(4)
     m = NN.build("pathnet", NN.SIZES["pathnet"]["narrow"]).eval()
     with torch.no_grad():
-        h, hp = m(*x), m(*xp)
+        h = m(*x)
     assert h.shape == (2, GRID, GRID) and h.std() > 0
-    assert torch.allclose(h, hp, atol=1e-5)
     compact = NN.build("pathnet", NN.PATHNET_COMPACT)
     assert NN.count_parameters(m) < 0.6 * NN.count_parameters(compact)
     s = NN.build("statenet", NN.STATENET_COMPACT)
     assert NN.init_pathnet_from_statenet(m, s) == ["gat.1", "gat.2", "gat.3", "gat.4"]
-    # `--statenet-size narrow`: a probability per node, padding-invariant, a
-    # third of the compact StateNet's parameters
+    # `--statenet-size narrow`: a probability per node, under a third of the
+    # compact StateNet's parameters
     torch.manual_seed(4)
     sn = NN.build("statenet", NN.SIZES["statenet"]["narrow"]).eval()
     with torch.no_grad():
-        p, pp = sn(*x), sn(*xp)[:, :NMAX]
+        p = sn(*x)
     assert p.shape == (2, NMAX) and float(p.min()) >= 0.0 and float(p.max()) <= 1.0
-    assert torch.allclose(p, pp, atol=1e-5)
     assert NN.count_parameters(sn) < 0.3 * NN.count_parameters(s)
 
 

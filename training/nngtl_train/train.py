@@ -259,14 +259,14 @@ def parse_args(argv=None):
     ap.add_argument("--statenet", metavar="CKPT",
                     help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
                          "instead of training one")
-    ap.add_argument("--pathnet-size", choices=list(NN.SIZES["pathnet"]), default="compact",
+    ap.add_argument("--pathnet-size", choices=list(NN.SIZES["pathnet"]), default="narrow",
                     help="full: the U-Net at the map's 200 x 200; compact: at 100 x 100 (the map averaged over "
-                         "2 x 2 cells), narrower, under 5 ms on one core; narrow: the compact net at about half "
-                         "its widths (measured, not shipped) (default %(default)s)")
-    ap.add_argument("--statenet-size", choices=list(NN.SIZES["statenet"]), default="compact",
+                         "2 x 2 cells), narrower; narrow: the compact net at about half its widths, about 3 ms "
+                         "on one core (the shipped net) (default %(default)s)")
+    ap.add_argument("--statenet-size", choices=list(NN.SIZES["statenet"]), default="narrow",
                     help="full: a 4 x 4 stem (residual stages from 50 x 50); compact: an 8 x 8 stem (from 25 x 25) "
-                         "and a 128-wide lift; narrow: the compact net at a quarter of its parameters "
-                         "(measured, not shipped) (default %(default)s)")
+                         "and a 128-wide lift; narrow: the compact net at a quarter of its parameters, about "
+                         "1.5 ms on one core (the shipped net) (default %(default)s)")
     ap.add_argument("--no-init-from-statenet", action="store_true",
                     help="do not copy StateNet attention layers into PathNet's graph encoder")
     ap.add_argument("--log-every", type=int, default=50, help="progress line every N batches (0 = off)")

@@ -387,16 +387,19 @@ def test_training_runs_and_changes_parameters(trained):
         assert met["models"][kind]["parameters"] > 0 and met["models"][kind]["onnx_bytes"] > 0
     assert met["data"]["count"] == COUNT and met["data"]["split"]["held_out"] == 1
     assert met["models"]["pathnet"]["loss_reason"]
-    assert met["models"]["pathnet"]["initialised_from_statenet"] == ["gat.1", "gat.2", "gat.3", "gat.4"]
+    # the default (narrow) StateNet's attention layers are 32 wide, the narrow
+    # PathNet's 64: nothing fits, so nothing is copied (the shipped PathNet was
+    # seeded from the compact StateNet through --statenet: models/README.md)
+    assert met["models"]["pathnet"]["initialised_from_statenet"] == []
     for k in ("accuracy", "roc_auc", "topk_hit_rate"):
         assert k in met["held_out"]["statenet"]
     assert np.isfinite(met["held_out"]["pathnet"]["bce"])
     # parameters moved away from their initial values
     for kind, seed in (("statenet", 5), ("pathnet", 6)):
         ck = torch.load(os.path.join(trained, f"{kind}.pt"), weights_only=False)
-        # train.py's default size is the compact one
-        compact = NN.build(kind, NN.SIZES[kind]["compact"]).config
-        assert {k: ck["config"][k] for k in compact} == compact, kind
+        # train.py's default size is the narrow one (the shipped nets)
+        narrow = NN.build(kind, NN.SIZES[kind]["narrow"]).config
+        assert {k: ck["config"][k] for k in narrow} == narrow, kind
         torch.manual_seed(seed)
         init = NN.build(kind, ck["config"]).state_dict()
         assert init.keys() == ck["state_dict"].keys(), kind

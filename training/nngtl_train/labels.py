@@ -21,6 +21,13 @@ width and floor (`REGION_SD`, `FLOOR`: `BLOB_SD_CELLS` and `BLOB_FLOOR` in
 and the path adds a faint corridor between them. Soft targets, trained with
 plain binary cross entropy: the net's output estimates the target.
 
+The `sharp` label is the target squared, value by value (floor 0.0025,
+corridor peak 0.09, blobs of sd REGION_SD / sqrt 2): C-2 draws in
+proportion to the heatmap, so a net that estimates it puts, against the
+floor, the weight on the regions that the target label's estimate has
+only when raised to the power 2 (`[planner] heat_power = 2`), which was
+measured to halve nn's iterations (docs/benchmark.md, "Sharper heatmaps").
+
 Distances are exact (Euclidean, in cells) up to the radius where the term
 falls under the floor, computed by two separable passes of shifts, batched
 in numpy.
@@ -39,7 +46,7 @@ FLOOR = 0.05
 REGION_RADIUS = 9
 PATH_RADIUS = 4
 
-LABELS = ("path", "target")
+LABELS = ("path", "target", "sharp")
 
 
 def truncated_sq_distance(mask: np.ndarray, radius: int) -> np.ndarray:
@@ -114,6 +121,8 @@ def label_u8(kind: str, map_: np.ndarray, path: np.ndarray, batch: int = 256) ->
         p = path[s:s + batch]
         if kind == "path":
             v = (np.asarray(p) > 0).astype(np.float32)
+        elif kind == "sharp":
+            v = np.square(target_label(map_[s:s + batch], p))
         else:
             v = target_label(map_[s:s + batch], p)
         out[s:s + batch] = np.rint(v * 255).astype(np.uint8)

@@ -252,10 +252,10 @@ def parse_args(argv=None):
                     help="auto: weighted BCE (pos_weight sqrt(neg/pos)) when under 10%% of the mask cells are "
                          "positive, plain BCE on a soft label; density: a log-density over the map, trained on "
                          "the label's shares of mass (PathNet output 'density')")
-    ap.add_argument("--label", choices=list(L.LABELS), default="target",
+    ap.add_argument("--label", choices=list(L.LABELS), default="sharp",
                     help="PathNet's training target: target = blobs on the regions the optimal prefix visits "
-                         "plus a faint corridor along it (labels.py), path = the rasterised optimal prefix "
-                         "(default %(default)s)")
+                         "plus a faint corridor along it (labels.py), sharp = that target squared (the shipped "
+                         "PathNet's), path = the rasterised optimal prefix (default %(default)s)")
     ap.add_argument("--statenet", metavar="CKPT",
                     help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
                          "instead of training one")
@@ -373,7 +373,7 @@ def main(argv=None) -> int:
                         "label": args.label,
                         "label_parameters": {"region_sd_cells": L.REGION_SD, "path_sd_cells": L.PATH_SD,
                                              "path_weight": L.PATH_WEIGHT, "floor": L.FLOOR}
-                        if args.label == "target" else None,
+                        if args.label in ("target", "sharp") else None,
                         "initialised_from_statenet": copied},
         },
         "batch": args.batch,

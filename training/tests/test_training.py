@@ -553,3 +553,20 @@ def test_target_label_is_hot_on_the_visited_region_only():
     assert prior[0, 41, 41] == 1.0 and prior[0, 11, 11] == 1.0, "the hand prior has every region"
     u8 = L.label_u8("target", m, path)
     assert u8.dtype == np.uint8 and u8[0, 11, 11] == 255
+
+
+def test_sharp_label_is_the_target_squared():
+    from nngtl_train import labels as L
+
+    g = 50
+    m = np.zeros((1, 8, g, g), dtype=np.int8)
+    m[0, 1, 10:13, 10:13] = 1
+    path = np.zeros((1, g, g), dtype=np.uint8)
+    path[0, 11, 0:12] = 1
+    target = L.target_label(m, path)
+    sharp = L.label_u8("sharp", m, path)
+    assert sharp.dtype == np.uint8
+    assert np.array_equal(sharp, np.rint(np.square(target) * 255).astype(np.uint8))
+    assert sharp[0, 11, 11] == 255, "inside the visited region, as the target"
+    assert sharp[0, 11, 2] == round(L.PATH_WEIGHT**2 * 255), "the corridor squared"
+    assert sharp[0, 41, 41] == round(L.FLOOR**2 * 255), "the floor squared"

@@ -26,7 +26,7 @@ corridor peak 0.09, blobs of sd REGION_SD / sqrt 2): C-2 draws in
 proportion to the heatmap, so a net that estimates it puts, against the
 floor, the weight on the regions that the target label's estimate has
 only when raised to the power 2 (`[planner] heat_power = 2`), which was
-measured to halve nn's iterations (docs/benchmark.md, "Sharper heatmaps").
+measured to cut nn's iterations by about 40% (docs/benchmark.md, "Sharper heatmaps").
 
 Distances are exact (Euclidean, in cells) up to the radius where the term
 falls under the floor, computed by two separable passes of shifts, batched

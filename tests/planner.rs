@@ -1539,3 +1539,176 @@ fn k_nearest_neighbours_from_the_command_line_or_the_scenario() {
         &["patrol-bad-nb.toml:", "`knn`", "`radius` or `k-nearest`"],
     );
 }
+
+/// Every event as a line: its numbers, the decision, and a digest of the
+/// tree it lends (every node's point, state, letter, parent and cost bits,
+/// and every children list in order).
+#[derive(Default)]
+struct Trace {
+    lines: Vec<String>,
+}
+
+fn tree_digest(t: &nngtl::tree::Tree) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |v: u64| {
+        h ^= v;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    for (i, n) in t.nodes().iter().enumerate() {
+        eat(n.point.x.to_bits());
+        eat(n.point.y.to_bits());
+        eat(n.state as u64);
+        eat(n.letter as u64);
+        eat(n.parent.map_or(u64::MAX, |p| p as u64));
+        eat(n.cost.to_bits());
+        for &c in t.children(i) {
+            eat(c as u64);
+        }
+    }
+    h
+}
+
+impl nngtl::planner::Observer for Trace {
+    fn tree_started(&mut self, ev: &nngtl::planner::observer::TreeStarted<'_>) -> Flow {
+        self.lines.push(format!(
+            "start {:?} {} {:?} {:?} {} {:?} {}",
+            ev.phase,
+            ev.iteration,
+            ev.root,
+            ev.cycle_state,
+            ev.resumed,
+            ev.goal_distance,
+            tree_digest(ev.tree)
+        ));
+        CONTINUE
+    }
+    fn sampled(&mut self, ev: &nngtl::planner::observer::Sampled<'_>) -> Flow {
+        self.lines.push(format!(
+            "sampled {} {} {:?} {:?} {} {:?} {}",
+            ev.iteration,
+            ev.tree_iteration,
+            ev.x_rand,
+            ev.decision,
+            ev.nearest,
+            ev.x_new,
+            tree_digest(ev.tree)
+        ));
+        CONTINUE
+    }
+    fn node_added(&mut self, ev: &nngtl::planner::observer::NodeAdded<'_>) -> Flow {
+        self.lines.push(format!(
+            "added {} {:?} {:?}",
+            ev.id, ev.node, ev.parent_point
+        ));
+        CONTINUE
+    }
+    fn rewired(&mut self, ev: &nngtl::planner::observer::Rewired) -> Flow {
+        self.lines.push(format!("rewired {ev:?}"));
+        CONTINUE
+    }
+    fn goal_found(&mut self, ev: &nngtl::planner::observer::GoalFound) -> Flow {
+        self.lines.push(format!("goal {ev:?}"));
+        CONTINUE
+    }
+    fn iteration_done(&mut self, ev: &nngtl::planner::observer::IterationDone) -> Flow {
+        self.lines.push(format!(
+            "done {} {:?} {:?} {} {:?} {}",
+            ev.iteration,
+            ev.outcome,
+            ev.goal_distance,
+            ev.tree_size,
+            ev.best_cost,
+            tree_digest(ev.tree)
+        ));
+        CONTINUE
+    }
+    fn tree_finished(&mut self, ev: &nngtl::planner::observer::TreeFinished<'_>) -> Flow {
+        self.lines.push(format!(
+            "finished tree {} {} {} {} {}",
+            ev.iteration,
+            ev.iterations,
+            ev.nodes,
+            ev.goals,
+            tree_digest(ev.tree)
+        ));
+        CONTINUE
+    }
+    fn plan_improved(&mut self, iteration: u64, plan: &nngtl::plan::Plan) -> Flow {
+        self.lines.push(format!("plan {iteration} {plan:?}"));
+        CONTINUE
+    }
+    fn finished(&mut self, iteration: u64, plan: Option<&nngtl::plan::Plan>) -> Flow {
+        self.lines.push(format!("end {iteration} {plan:?}"));
+        CONTINUE
+    }
+}
+
+#[test]
+fn an_observer_on_its_own_thread_sees_the_same_events_and_trees() {
+    // Patrol with biased draws refines 8 suffix trees (rewirings all
+    // along); uniform with 150 iterations a tree resumes its prefix tree
+    // for some seeds (see `failed_suffixes_resume_the_prefix_tree`), which
+    // comes to the thread whole.
+    let sc = shipped("patrol.toml");
+    let problem = problem_of(&sc, None).expect("problem");
+    let short = Budget {
+        max_iterations: 150,
+        refine: 0,
+        max_suffix_trees: 0,
+    };
+    let mut runs = vec![(
+        Strategy::Biased,
+        2,
+        Budget {
+            refine: 300,
+            ..Budget::from_config(&problem.config)
+        },
+    )];
+    runs.extend((0..6).map(|seed| (Strategy::Uniform, seed, short)));
+    let mut resumed = false;
+    for (strategy, seed, budget) in runs {
+        let sampler = strategy.sampler(&problem, None).expect("sampler");
+        let mut direct = Planner::new(&problem, sampler, Trace::default(), seed, budget);
+        let a = direct.run().map(|o| o.plan);
+        let here = direct.into_observer().lines;
+        let sampler = strategy.sampler(&problem, None).expect("sampler");
+        let bg = nngtl::planner::Background::new(Trace::default());
+        let mut threaded = Planner::new(&problem, sampler, bg, seed, budget);
+        let b = threaded.run().map(|o| o.plan);
+        let there = threaded
+            .into_observer()
+            .into_inner()
+            .expect("the observer back")
+            .lines;
+        assert_eq!(a.ok(), b.ok(), "{strategy:?}: the same plan");
+        assert!(
+            here.len() > 300,
+            "{strategy:?} {seed}: {} events",
+            here.len()
+        );
+        assert_eq!(here.len(), there.len(), "{strategy:?}: as many events");
+        for (i, (x, y)) in here.iter().zip(&there).enumerate() {
+            assert_eq!(x, y, "{strategy:?}: event {i}");
+        }
+        resumed |= here
+            .iter()
+            .any(|l| l.starts_with("start Prefix") && l.contains(" true "));
+    }
+    assert!(resumed, "no run resumed its prefix tree");
+    // A stop the observer asks for on its thread still ends the run, with
+    // the observer's error; the observer comes back either way.
+    let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+    let stop = StopAt {
+        at: 5,
+        fail: true,
+        samples_after: 0,
+        stopped: false,
+    };
+    let budget = Budget::from_config(&problem.config);
+    let bg = nngtl::planner::Background::new(stop);
+    let mut planner = Planner::new(&problem, sampler, bg, 3, budget);
+    let e = planner.run().expect_err("stopped");
+    assert!(e.to_string().contains("disk full"), "{e}");
+    let back = planner.into_observer().into_inner().expect("observer");
+    assert!(back.stopped);
+}

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use nngtl::nn::{ModelSource, Models};
 use nngtl::plan::Plan;
-use nngtl::planner::{Budget, NoopObserver, Planner};
+use nngtl::planner::{Background, Budget, NoopObserver, Planner};
 use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
 use nngtl::recording::png::{self, RenderOptions, TreeCollector};
 use nngtl::recording::{
@@ -29,8 +29,9 @@ pub struct Outputs {
     every: u64,
 }
 
-/// The observers that feed [`Outputs`].
-pub type Watch = (Option<RerunRecorder>, Option<TreeCollector>);
+/// The observers that feed [`Outputs`]: the recorder runs on a thread of
+/// its own, beside the planner.
+pub type Watch = (Option<Background<RerunRecorder>>, Option<TreeCollector>);
 
 /// The header of a recording of `strategies` on scenario `sc` (read from `path`).
 pub fn header(
@@ -127,7 +128,10 @@ impl Outputs {
             budget,
             self.every,
         );
-        (recorder, self.png.as_ref().map(|_| TreeCollector::new()))
+        (
+            recorder.map(Background::new),
+            self.png.as_ref().map(|_| TreeCollector::new()),
+        )
     }
 
     /// Finishes the recording and draws the picture (whether or not a plan was found).
@@ -220,7 +224,7 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
         let mut planner = Planner::new(
             &problem,
             sampler,
-            recorder,
+            recorder.map(Background::new),
             a.run.seed,
             a.run.termination(budget),
         );

@@ -17,9 +17,11 @@
 //! [`crate::sampling::Guidance`]), `recording` or `bench` (they are
 //! observers).
 
+mod background;
 pub mod observer;
 mod termination;
 
+pub use background::Background;
 pub use observer::{Flow, NoopObserver, Observer, ObserverError, Stop};
 pub use termination::{Budget, Progress, Termination};
 

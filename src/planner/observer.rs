@@ -72,7 +72,7 @@ pub struct NodeAdded<'a> {
 }
 
 /// A node changed parent because the new node offers a cheaper path.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Rewired {
     /// Which tree.
     pub phase: Phase,
@@ -93,7 +93,7 @@ pub struct Rewired {
 }
 
 /// A goal node was found: an accepting prefix node, or a node closing a suffix cycle.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct GoalFound {
     /// Which tree.
     pub phase: Phase,

@@ -59,7 +59,7 @@ pub struct SampleContext<'a> {
 /// [`Decision::details`]), draws itself ([`Decision::sketch`]) and names its
 /// numbers ([`Decision::data`]). The recorder knows decisions only through
 /// these methods; a test that wants the fields downcasts (`&dyn Any`).
-pub trait Decision: std::fmt::Debug + Any {
+pub trait Decision: std::fmt::Debug + Any + DecisionCopy {
     /// One short line in plain words: what was aimed at, how `x_rand` was drawn.
     fn headline(&self, names: &Names<'_>) -> String;
     /// Appends the step-by-step breakdown to `out`: one Markdown bullet per
@@ -71,6 +71,21 @@ pub trait Decision: std::fmt::Debug + Any {
     /// run's subtree, when the strategy records any (default: none).
     fn data(&self) -> Option<(&'static str, Vec<(&'static str, Datum)>)> {
         None
+    }
+}
+
+/// An owned copy of a decision, for an observer that reads it after the
+/// planner moved on (one on a thread of its own:
+/// [`Background`](crate::planner::Background)). Every decision that is
+/// `Clone` and `Send` has it.
+pub trait DecisionCopy {
+    /// The decision, boxed.
+    fn boxed(&self) -> Box<dyn Decision + Send>;
+}
+
+impl<D: Decision + Clone + Send> DecisionCopy for D {
+    fn boxed(&self) -> Box<dyn Decision + Send> {
+        Box::new(self.clone())
     }
 }
 

@@ -97,76 +97,82 @@ impl Narration {
     /// the sample (the nodes added, or which check kept it from adding any)
     /// and its goals, and builds the page. `suffix`: the tree is a suffix tree.
     pub fn explain_outcome(&mut self, outcome: &Extension, suffix: bool, names: &Names<'_>) {
-        let (short, long) = match *outcome {
+        // Written straight into the headline and the steps (no string per
+        // iteration).
+        let (text, doc) = (&mut self.text, &mut self.doc);
+        let plural = |n: usize| if n == 1 { "" } else { "s" };
+        text.push_str("; ");
+        match *outcome {
             Extension::Added { nodes, rewired } => {
                 // One node per automaton state reachable from a near node
                 // with a valid segment, each from its cheapest parent.
-                let mut long = "- **Extend.** Added".to_string();
+                let _ = write!(text, "added {nodes} node{}", plural(nodes));
+                doc.push_str("- **Extend.** Added");
                 for &(id, q) in &self.new_nodes {
-                    let _ = write!(long, " #{id} (`{}`)", state(names, q as usize));
+                    let _ = write!(doc, " #{id} (`{}`)", state(names, q as usize));
                 }
-                let mut short = format!("added {nodes} node{}", if nodes == 1 { "" } else { "s" });
                 if rewired > 0 {
-                    let _ = write!(short, ", rewired {rewired}");
-                    let _ = write!(long, "; rewired {rewired} (a cheaper path through them)");
+                    let _ = write!(text, ", rewired {rewired}");
+                    let _ = write!(doc, "; rewired {rewired} (a cheaper path through them)");
                 }
-                long.push('.');
-                (short, long)
+                doc.push('.');
             }
-            Extension::NotFree => (
-                "nothing added: x_new is inside an obstacle".to_string(),
-                "- **Extend.** Nothing added: `x_new` is inside an obstacle.".to_string(),
-            ),
-            Extension::Duplicate => (
-                "nothing added: x_new is already a tree node".to_string(),
-                "- **Extend.** Nothing added: `x_new` is the nearest node's own point.".to_string(),
-            ),
+            Extension::NotFree => {
+                text.push_str("nothing added: x_new is inside an obstacle");
+                doc.push_str("- **Extend.** Nothing added: `x_new` is inside an obstacle.");
+            }
+            Extension::Duplicate => {
+                text.push_str("nothing added: x_new is already a tree node");
+                doc.push_str(
+                    "- **Extend.** Nothing added: `x_new` is the nearest node's own point.",
+                );
+            }
             Extension::NoValidSegment { near, nearest } => {
                 let region = |r: usize| names.regions.get(r).map_or("?", String::as_str);
-                let (short, why) = match nearest {
-                    Some(SegmentFault::Obstacle(_)) => (
-                        "the step crosses an obstacle".to_string(),
-                        "the segment from the nearest node crosses an obstacle".to_string(),
-                    ),
-                    Some(SegmentFault::Label(r)) => (
-                        format!("the step would cross {} on the way", region(r)),
-                        format!(
+                text.push_str("nothing added: ");
+                let _ = write!(
+                    doc,
+                    "- **Extend.** Nothing added: no valid segment (no obstacle, one label \
+                     change at most) from the {near} near node{}; ",
+                    plural(near)
+                );
+                match nearest {
+                    Some(SegmentFault::Obstacle(_)) => {
+                        text.push_str("the step crosses an obstacle");
+                        doc.push_str("the segment from the nearest node crosses an obstacle");
+                    }
+                    Some(SegmentFault::Label(r)) => {
+                        let _ = write!(text, "the step would cross {} on the way", region(r));
+                        let _ = write!(
+                            doc,
                             "the segment from the nearest node would change the label twice \
                              (through or around {}), and the label may change at most once \
                              per step (the paper's transition rule)",
                             region(r)
-                        ),
-                    ),
-                    Some(SegmentFault::OutOfBounds) => (
-                        "the step leaves the workspace".to_string(),
-                        "the segment from the nearest node leaves the workspace".to_string(),
-                    ),
-                    None => (
-                        "no near node has a valid segment".to_string(),
-                        "the nearest node's own segment is valid but gives no state".to_string(),
-                    ),
-                };
-                (
-                    format!("nothing added: {short}"),
-                    format!(
-                        "- **Extend.** Nothing added: no valid segment (no obstacle, one label \
-                         change at most) from the {near} near node{}; {why}.",
-                        if near == 1 { "" } else { "s" }
-                    ),
-                )
+                        );
+                    }
+                    Some(SegmentFault::OutOfBounds) => {
+                        text.push_str("the step leaves the workspace");
+                        doc.push_str("the segment from the nearest node leaves the workspace");
+                    }
+                    None => {
+                        text.push_str("no near node has a valid segment");
+                        doc.push_str("the nearest node's own segment is valid but gives no state");
+                    }
+                }
+                doc.push('.');
             }
-            Extension::NoTransition { valid } => (
-                "nothing added: the automaton allows no move there".to_string(),
-                format!(
+            Extension::NoTransition { valid } => {
+                text.push_str("nothing added: the automaton allows no move there");
+                let _ = write!(
+                    doc,
                     "- **Extend.** Nothing added: {valid} near node{} could move to `x_new`, \
                      but the automaton has no transition from their states on their labels.",
-                    if valid == 1 { "" } else { "s" }
-                ),
-            ),
-        };
-        let _ = write!(self.text, "; {short}");
-        self.doc.push_str(&long);
-        self.doc.push('\n');
+                    plural(valid)
+                );
+            }
+        }
+        doc.push('\n');
         for &(g, c) in &self.goals {
             let _ = write!(self.text, "; goal #{g}");
             let _ = writeln!(

@@ -37,7 +37,10 @@ pub(crate) struct Overlay {
     strip_points: Vec<[f32; 2]>,
     strip_lens: Vec<usize>,
     strip_colors: Vec<[u8; 4]>,
-    strip_labels: Vec<String>,
+    /// The lines' labels, one after the other, and where each ends (no
+    /// string per label: an iteration may rewire dozens of edges).
+    strip_text: String,
+    strip_label_ends: Vec<usize>,
     strip_radii: Vec<f32>,
     /// Markers closer than this (workspace units) share one label.
     pub merge_distance: f32,
@@ -58,7 +61,8 @@ impl Overlay {
         self.strip_points.clear();
         self.strip_lens.clear();
         self.strip_colors.clear();
-        self.strip_labels.clear();
+        self.strip_text.clear();
+        self.strip_label_ends.clear();
         self.strip_radii.clear();
         self.highlight.clear();
     }
@@ -89,17 +93,41 @@ impl Overlay {
     }
 
     /// A line of the usual width.
-    pub fn strip(&mut self, pts: &[[f32; 2]], color: [u8; 4], label: String) {
-        self.strip_w(pts, color, label, STRIP_RADIUS);
+    pub fn strip(&mut self, pts: &[[f32; 2]], color: [u8; 4], label: &str) {
+        self.strip_text.push_str(label);
+        self.push_strip(pts, color, STRIP_RADIUS);
     }
 
-    /// A line `radius` wide.
-    pub fn strip_w(&mut self, pts: &[[f32; 2]], color: [u8; 4], label: String, radius: f32) {
+    /// A line `radius` wide, its label written from `label`.
+    pub fn strip_w(
+        &mut self,
+        pts: &[[f32; 2]],
+        color: [u8; 4],
+        label: std::fmt::Arguments<'_>,
+        radius: f32,
+    ) {
+        use std::fmt::Write as _;
+        let _ = self.strip_text.write_fmt(label);
+        self.push_strip(pts, color, radius);
+    }
+
+    /// A line whose label was just written at the end of `strip_text`.
+    fn push_strip(&mut self, pts: &[[f32; 2]], color: [u8; 4], radius: f32) {
         self.strip_points.extend_from_slice(pts);
         self.strip_lens.push(pts.len());
         self.strip_colors.push(color);
-        self.strip_labels.push(label);
+        self.strip_label_ends.push(self.strip_text.len());
         self.strip_radii.push(radius);
+    }
+
+    /// The lines' labels, in order.
+    fn strip_labels(&self) -> impl Iterator<Item = &str> + '_ {
+        let mut start = 0;
+        self.strip_label_ends.iter().map(move |&end| {
+            let label = self.strip_text.get(start..end).unwrap_or("");
+            start = end;
+            label
+        })
     }
 
     /// Moves the labels of the markers that would print over another label
@@ -177,7 +205,7 @@ impl Overlay {
                 );
                 r.texts(
                     &rerun::LineStrips3D::descriptor_labels(),
-                    self.strip_labels.iter().map(String::as_str),
+                    self.strip_labels(),
                 );
                 r.f32s(
                     &rerun::LineStrips3D::descriptor_radii(),
@@ -210,8 +238,7 @@ impl Sketch for OverlaySketch<'_> {
 
     fn line(&mut self, points: &[Point], role: Role, label: &str) {
         let pts: Vec<[f32; 2]> = points.iter().map(xy).collect();
-        self.0
-            .strip(&pts, palette::role_color(role), label.to_string());
+        self.0.strip(&pts, palette::role_color(role), label);
     }
 
     fn state(&mut self, q: StateId, role: Role) {

@@ -577,11 +577,8 @@ impl Observer for RerunRecorder {
             .map(|n| [n.point.x, n.point.y]);
         if let Some(p) = nearest {
             self.overlay.point(f32p(p), NEAREST, "x_nearest");
-            self.overlay.strip(
-                &[f32p(p), x_rand],
-                STEER,
-                "steering toward x_rand".to_string(),
-            );
+            self.overlay
+                .strip(&[f32p(p), x_rand], STEER, "steering toward x_rand");
         }
         if let Some(x) = &ev.x_new {
             // Drawn even when it is x_rand (the label then says `x_rand = x_new`).
@@ -604,7 +601,7 @@ impl Observer for RerunRecorder {
         let from = [ev.parent_point.x as f32, ev.parent_point.y as f32];
         // Which nodes it joins is in the iteration's document (`<S>/why`).
         self.overlay
-            .strip(&[from, xy(&ev.node.point)], color, "new edge".to_string());
+            .strip(&[from, xy(&ev.node.point)], color, "new edge");
         self.flow()
     }
 
@@ -624,13 +621,13 @@ impl Observer for RerunRecorder {
         self.overlay.strip_w(
             &[old_p, p],
             REWIRED_OLD,
-            format!("rewired: old #{old} -> #{id}"),
+            format_args!("rewired: old #{old} -> #{id}"),
             REWIRE_RADIUS,
         );
         self.overlay.strip_w(
             &[new_p, p],
             REWIRED_NEW,
-            format!(
+            format_args!(
                 "rewired: new #{new} -> #{id} ({})",
                 crate::util::Fixed(ev.new_cost, 4)
             ),

@@ -2,6 +2,10 @@
 //! that logs a planner run into a Rerun recording, a [`Recording`] is the
 //! recording itself (a file, a live viewer, or both), and [`read_metadata`]
 //! reads back what a recording needs to be a bug report on its own.
+//! `nngtl plan` and `nngtl compare` run the recorder in a
+//! [`Background`](crate::planner::Background): on a thread of its own,
+//! beside the planner, seeing the same events and trees (the recording's
+//! content is the same either way).
 //!
 //! # Entity layout
 //!

@@ -11,7 +11,9 @@
 //! planner's tree, bit for bit, whenever the observer reads it. The wrapped
 //! observer sees the same events as it would on the planner's thread.
 //!
-//! Events go in batches of [`BATCH`] over a channel of [`QUEUE`] batches:
+//! Events go in batches (at least [`BATCH`] events, cut at the end of an
+//! iteration, so that the thread always gets whole iterations) over a
+//! channel of [`QUEUE`] batches:
 //! the planner waits only when the observer is that far behind, which
 //! bounds the memory the events in flight take. A stop the observer asks
 //! for (a recording that cannot be written) reaches the planner at its next
@@ -34,7 +36,8 @@ use crate::sampling::{Decision, Guidance};
 use crate::tree::{Node, NodeId, Phase, Tree};
 use crate::workspace::Point;
 
-/// Events per batch sent to the thread (about 200 iterations).
+/// The fewest events in a batch sent to the thread (about 200 iterations;
+/// the run's last batch may hold fewer).
 pub const BATCH: usize = 1024;
 
 /// Batches that may wait for the thread before the planner waits for it.

@@ -144,15 +144,13 @@ impl<O: Observer> Worker<O> {
 
     /// Handles one event: updates the replica, tells the observer.
     fn apply(&mut self, msg: Msg) {
-        if let Msg::Barrier(done) = msg {
-            let _ = done.send(self.status.first());
-            return;
-        }
-        if self.broken {
-            return;
-        }
         let flow = match msg {
-            Msg::Barrier(_) => CONTINUE,
+            // Answered even when the events stopped fitting the replica.
+            Msg::Barrier(done) => {
+                let _ = done.send(self.status.first());
+                return;
+            }
+            _ if self.broken => return,
             Msg::TreeStarted {
                 phase,
                 iteration,

@@ -84,6 +84,11 @@ struct RunArgs {
     /// refinements; overrides `[planner] neighbours`, default radius).
     #[arg(long, value_enum)]
     neighbours: Option<nngtl::problem::config::Neighbours>,
+    /// Where biased (and nn's fallback) finds the next vertex toward a
+    /// target: the exact visibility graph, a grid guide, or auto (the graph
+    /// up to 1,500 obstacle vertices; overrides `[planner] guide`).
+    #[arg(long, value_enum)]
+    guide: Option<nngtl::workspace::GuideMode>,
 }
 
 /// A heatmap power on the command line.
@@ -127,6 +132,9 @@ impl RunArgs {
         }
         if let Some(n) = self.neighbours {
             problem.config.neighbours = n;
+        }
+        if let Some(g) = self.guide {
+            problem.config.guide = g;
         }
     }
 
@@ -429,6 +437,10 @@ struct BenchArgs {
     /// workload: RRT*'s radius (the default, the paper's) or the k nearest.
     #[arg(long, value_enum)]
     neighbours: Option<nngtl::problem::config::Neighbours>,
+    /// `[planner] guide` for every run: the exact visibility graph, the
+    /// grid guide, or auto (the default).
+    #[arg(long, value_enum)]
+    guide: Option<nngtl::workspace::GuideMode>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
     #[arg(long, default_value_t = 1)]
     repeats: usize,
@@ -462,6 +474,20 @@ struct BenchArgs {
     /// Output folder: bench.json, runs.csv, anytime.csv, summary.json, table.txt, plots.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
+    /// Benchmark real maps instead of generated instances: every ROS map
+    /// YAML file (and its image) in DIR or its subfolders, imported as
+    /// `import-map` does, with --tasks tasks placed on each (maps.csv,
+    /// maps_table.txt, maps_summary.json, maps.json, maps_iterations.svg).
+    #[arg(long, value_name = "DIR")]
+    maps: Option<PathBuf>,
+    /// With --maps: tasks per map (a corpus formula of at most 3
+    /// propositions, the start and 0.6 m regions placed by the seed).
+    #[arg(long, default_value_t = 3)]
+    tasks: usize,
+    /// With --maps: the optimum is computed on maps of at most this many
+    /// traced vertices (where it is affordable).
+    #[arg(long, default_value_t = 5000)]
+    optimum_max_vertices: usize,
     #[command(flatten)]
     models: ModelArgs,
 }
@@ -824,13 +850,27 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
     let ModelsCommand::Check { dir } = c;
     let source = ModelSource::resolve(dir.as_deref());
     out!("models: {source}");
+    let t = std::time::Instant::now();
     let models = source.load().map_err(|e| models_error(&e))?;
+    out!(
+        "loaded and checked in {:.1} ms (parse, opset, metadata, shapes; nothing optimised yet)",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     let sc = Scenario::from_toml_str(
         include_str!("../scenarios/case_study.toml"),
         "case_study.toml",
     )
     .map_err(|e| e.to_string())?;
     let problem = nngtl::problem::problem_of(&sc, None).map_err(|e| e.to_string())?;
+    let nodes = nngtl::nn::encode::encode_automaton(&problem)
+        .map_err(|e| e.to_string())?
+        .num_nodes;
+    let t = std::time::Instant::now();
+    let bucket = models.prepare(nodes).map_err(|e| models_error(&e))?;
+    out!(
+        "case study ({nodes} automaton nodes): its {bucket}-node bucket optimised in {:.1} ms (both nets side by side)",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     let p = models
         .predict(&problem, &problem.workspace.start)
         .map_err(|e| e.to_string())?;
@@ -844,6 +884,13 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
     {
         out!("{} ({file}): sha256 {hash}", net.path.display());
     }
+    // Every bucket, so that a check covers the sizes other automata need.
+    let t = std::time::Instant::now();
+    let (a, b) = (models.pathnet.buckets(), models.statenet.buckets());
+    out!(
+        "node buckets: PathNet {a:?}, StateNet {b:?} (all optimised in {:.1} ms more)",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     out!(
         "both models load and run: case study heatmap max {:.3}, state probabilities {:?}, {:.1} ms",
         p.heatmap.iter().copied().fold(0.0f32, f32::max),
@@ -1017,6 +1064,9 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
             a.time_cap
         ));
     }
+    if let Some(dir) = &a.maps {
+        return bench_maps(&a, dir, &strategies);
+    }
     let source = ModelSource::resolve(a.models.models.as_deref());
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     let params = BenchParams {
@@ -1034,6 +1084,7 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         p_region: a.p_region.unwrap_or(0.0),
         heat_power: a.heat_power.unwrap_or(1.0),
         neighbours: a.neighbours.unwrap_or_default(),
+        guide: a.guide.unwrap_or_default(),
     };
     let rows = pool(a.threads)?.install(|| -> Result<_, String> {
         let instances = bench::instances(&params, a.shard).map_err(|e| bench_error(&e))?;
@@ -1062,6 +1113,61 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
         a.out.join("summary.json").display()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl bench --maps DIR`.
+fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<ExitCode, String> {
+    use nngtl::bench::maps::{self, MapParams};
+    if a.tasks == 0 {
+        return Err("--tasks must be at least 1".into());
+    }
+    if !a.tree_sizes.is_empty() {
+        return Err("--tree-sizes times generated workloads: run it without --maps".into());
+    }
+    let source = ModelSource::resolve(a.models.models.as_deref());
+    let t = std::time::Instant::now();
+    let models = models_for(strategies, &source).map_err(|e| models_error(&e))?;
+    let load = models.as_ref().map(|_| t.elapsed().as_secs_f64());
+    let params = MapParams {
+        dir: dir.to_path_buf(),
+        tasks: a.tasks,
+        seed: a.seed,
+        strategies: strategies.to_vec(),
+        repeats: a.repeats,
+        max_iterations: a.max_iterations,
+        time_cap_seconds: a.time_cap,
+        optimum_max_vertices: a.optimum_max_vertices,
+        guide: a.guide.unwrap_or_default(),
+        models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
+    };
+    let (runs, failures) = pool(a.threads)?.install(|| -> Result<_, String> {
+        let (tasks, failures) =
+            maps::map_tasks(&params, &a.out, a.shard).map_err(|e| bench_error(&e))?;
+        for f in &failures {
+            eprintln!("map failed: {}: {}", f.map.display(), f.message);
+        }
+        let bar = progress_bar(
+            (tasks.len() * strategies.len() * a.repeats) as u64,
+            "runs, {elapsed} elapsed, ~{eta} left",
+        );
+        let runs = maps::run_maps(&params, &tasks, models.as_ref(), &|| bar.inc(1));
+        bar.finish_and_clear();
+        Ok((runs, failures))
+    })?;
+    let table = maps::write_map_outputs(&a.out, &params, &runs, &failures, load)
+        .map_err(|e| e.to_string())?;
+    out!("{}", table.trim_end());
+    out!(
+        "{} runs; rows in {}, tasks in {}",
+        runs.len(),
+        a.out.join("maps.csv").display(),
+        a.out.join("maps").display()
+    );
+    Ok(if runs.is_empty() {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// `nngtl bench merge`.
@@ -1190,7 +1296,12 @@ fn import_map_cmd(a: ImportMapArgs) -> Result<ExitCode, String> {
             unknown_is_obstacle: a.unknown == "obstacle",
         },
     };
-    let im = import_map(&a.map, &a.regions, &opts).map_err(|e| e.to_string())?;
+    let mut im = import_map(&a.map, &a.regions, &opts).map_err(|e| e.to_string())?;
+    let out_dir = match a.out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    im.refer_to_map(nngtl::problem::import::relative_to(&out_dir, &a.map));
     let meta = &im.map.meta;
     for (key, line) in &meta.ignored {
         eprintln!("note: {}:{line}: key `{key}` is not used", a.map.display());

@@ -661,6 +661,64 @@ fn the_cli_writes_a_scenario_that_plans_and_checks() {
     assert_eq!(code, 0, "{err}");
     let (code, err) = nngtl(&["check", out.to_str().unwrap(), plan.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
+    // The scenario names its map, relative to its own folder, and a
+    // recording draws the grid under the workspace (obstacle outlines, no
+    // hatching); without the map image it falls back to hatching, with a note.
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("map = \"map.yaml\""), "{text}");
+    let rrd = d.join("room.rrd");
+    let (code, err) = nngtl(&[
+        "plan",
+        out.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let r = nngtl::recording::reader::RecordingReader::open(&rrd).unwrap();
+    let entities = r.entity_paths();
+    assert!(
+        entities.iter().any(|e| e == "world/workspace/map"),
+        "{entities:?}"
+    );
+    std::fs::remove_file(d.join("map.pgm")).unwrap();
+    let (code, err) = nngtl(&[
+        "plan",
+        out.to_str().unwrap(),
+        "--record",
+        rrd.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("map") && err.contains("hatches the obstacles"),
+        "{err}"
+    );
+    let r = nngtl::recording::reader::RecordingReader::open(&rrd).unwrap();
+    assert!(!r.entity_paths().iter().any(|e| e == "world/workspace/map"));
+}
+
+/// A colour image whose every pixel is grey (R = G = B) reads as the grey
+/// image it is; a colour one is refused (above).
+#[test]
+fn an_rgb_map_with_grey_pixels_reads_as_grey() {
+    let d = dir("rgbgrey");
+    let (w, h, px) = pixels(ROOM);
+    let grey = image::GrayImage::from_raw(w, h, px.clone()).unwrap();
+    grey.save(d.join("grey.png")).unwrap();
+    let rgb = image::RgbImage::from_fn(w, h, |x, y| {
+        let v = px[(y * w + x) as usize];
+        image::Rgb([v, v, v])
+    });
+    rgb.save(d.join("rgb.png")).unwrap();
+    let load = |image: &str| {
+        let p = d.join(format!("{image}.yaml"));
+        std::fs::write(&p, format!("image: {image}.png\n{YAML}")).unwrap();
+        OccupancyMap::load(&p).unwrap()
+    };
+    let (a, b) = (load("grey"), load("rgb"));
+    assert_eq!(a.cells, b.cells);
+    assert!(a.counts().0 > 0 && a.counts().1 > 0);
 }
 
 // ------------------------------------------------------------ the shipped office map
@@ -734,12 +792,14 @@ fn clear_of_cells(map: &OccupancyMap, plan: &serde_json::Value) {
 fn the_shipped_office_map_imports_to_the_shipped_scenario_and_its_plan_is_clear() {
     // Integration tests run in the crate root.
     assert!(root().join("maps/office.yaml").exists());
-    let im = import(
+    let mut im = import(
         Path::new("maps/office.yaml"),
         Path::new("maps/office_regions.toml"),
         1.0,
     )
     .expect("the shipped map imports");
+    // As `import-map ... --out scenarios/office.toml` names the map.
+    im.refer_to_map("../maps/office.yaml");
     let shipped = std::fs::read_to_string("scenarios/office.toml").expect("shipped scenario");
     assert_eq!(
         im.text, shipped,

@@ -121,6 +121,43 @@ fn every_node_bucket_gives_the_full_size_outputs() {
     assert_eq!(nngtl::nn::model::bucket_for(&big), MAX_NODES);
 }
 
+/// Loading optimises nothing; a sampler optimises the one bucket its
+/// automaton needs (both nets, shared by every clone of the models); the
+/// other buckets wait until something needs them.
+#[test]
+fn a_net_optimises_only_the_bucket_it_needs_when_it_needs_it() {
+    let m = models();
+    assert!(
+        m.pathnet.prepared().is_empty(),
+        "{:?}",
+        m.pathnet.prepared()
+    );
+    assert!(m.statenet.prepared().is_empty());
+    assert!(m.pathnet.load_seconds > 0.0 && m.load_seconds() >= m.pathnet.load_seconds);
+    let sc = Scenario::load(&root().join("scenarios/case_study.toml")).expect("scenario");
+    let p = problem_of(&sc, None).expect("problem");
+    let nodes = nngtl::nn::encode::encode_automaton(&p)
+        .expect("fits")
+        .num_nodes;
+    assert!(
+        nodes <= 32,
+        "the case study fits the smallest bucket ({nodes})"
+    );
+    let s = Strategy::Nn.sampler(&p, Some(&m)).expect("sampler");
+    assert_eq!(m.pathnet.prepared(), vec![32], "set-up prepared the bucket");
+    assert_eq!(m.statenet.prepared(), vec![32]);
+    Planner::new(&p, s, NoopObserver, 1, Budget::from_config(&p.config))
+        .run()
+        .expect("plan");
+    assert_eq!(
+        m.pathnet.prepared(),
+        vec![32],
+        "the run needed no other bucket"
+    );
+    assert_eq!(m.prepare(40).expect("bigger"), 64);
+    assert_eq!(m.statenet.prepared(), vec![32, 64]);
+}
+
 fn copy_models(to: &Path) {
     std::fs::create_dir_all(to).expect("dir");
     for f in [PATHNET_FILE, STATENET_FILE] {

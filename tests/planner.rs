@@ -1279,6 +1279,7 @@ fn each_biased_step_does_what_the_paper_says() {
             tree: &tree,
             phase: nngtl::tree::Phase::Prefix,
             cycle: None,
+            explain: true,
         };
         let nl = problem.num_letters();
         let aut = &problem.automaton;

@@ -73,6 +73,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         "bench",
         &[
             "util",
+            "ltl",
             "buchi",
             "workspace",
             "problem",

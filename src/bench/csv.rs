@@ -98,7 +98,8 @@ fn field(out: &mut String, s: &str) {
     }
 }
 
-fn line(out: &mut String, fields: &[String]) {
+/// Appends one CSV line of `fields` (quoted where needed) to `out`.
+pub(crate) fn line(out: &mut String, fields: &[String]) {
     for (k, f) in fields.iter().enumerate() {
         if k > 0 {
             out.push(',');

@@ -11,9 +11,10 @@
 //! [`merge`] gives the unsharded rows. Everything the summary holds is
 //! computed from the rows ([`report`]).
 //!
-//! May import: `util`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `check`, `optimum`, `generate`, `nn`, `sampling`, `planner`; never `recording` (the README's code map; `tests/structure.rs` checks it).
+//! May import: `util`, `ltl`, `buchi`, `workspace`, `problem`, `tree`, `plan`, `check`, `optimum`, `generate`, `nn`, `sampling`, `planner`; never `recording` (the README's code map; `tests/structure.rs` checks it).
 
 pub mod csv;
+pub mod maps;
 pub mod plot;
 pub mod report;
 pub mod timing;
@@ -43,6 +44,7 @@ use crate::problem::problem_of;
 use crate::sampling::Strategy;
 use crate::tree::Phase;
 use crate::util::{Slice, write_atomic};
+use crate::workspace::GuideMode;
 
 /// The format tag of `bench.json`.
 pub const FORMAT: &str = "nngtl-bench-1";
@@ -150,6 +152,9 @@ pub struct BenchParams {
     /// `[planner] neighbours` for every run (radius: the paper's algorithm).
     #[serde(default, skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
+    /// `[planner] guide` for every run (auto: the default).
+    #[serde(default, skip_serializing_if = "GuideMode::is_auto")]
+    pub guide: GuideMode,
 }
 
 impl BenchParams {
@@ -161,6 +166,9 @@ impl BenchParams {
         s.planner.p_region = self.p_region;
         s.planner.heat_power = self.heat_power;
         s.planner.neighbours = self.neighbours;
+        if !self.guide.is_auto() {
+            s.planner.guide = self.guide;
+        }
         s
     }
 }
@@ -462,20 +470,25 @@ pub fn run_one(
             rec.plan = Some(file);
         }
         Err(e) => {
-            rec.stop = match &e {
-                PlanError::PrefixBudget { iterations, nodes } => {
-                    rec.iterations = *iterations;
-                    rec.nodes = *nodes;
-                    StopKind::Budget
-                }
-                PlanError::SuffixBudget { .. } => StopKind::Budget,
-                PlanError::Stopped { .. } => StopKind::TimeCap,
-                _ => StopKind::Error,
-            };
+            rec.stop = stop_kind(&e, &mut rec);
             rec.error = Some(e.to_string());
         }
     }
     rec
+}
+
+/// How a failed run ended (a prefix budget's iterations and nodes go into `rec`).
+fn stop_kind(e: &PlanError, rec: &mut RunRecord) -> StopKind {
+    match e {
+        PlanError::PrefixBudget { iterations, nodes } => {
+            rec.iterations = *iterations;
+            rec.nodes = *nodes;
+            StopKind::Budget
+        }
+        PlanError::SuffixBudget { .. } => StopKind::Budget,
+        PlanError::Stopped { .. } => StopKind::TimeCap,
+        _ => StopKind::Error,
+    }
 }
 
 /// A time cap in seconds as a duration (a cap too large to represent is none).

@@ -43,6 +43,7 @@ pub fn header(
 ) -> Result<RecordingHeader, String> {
     let mut h = RecordingHeader::new(sc.name.clone(), sc.source.clone(), strategies);
     h.scenario_path = Some(path.display().to_string());
+    h.map = scenario_map(sc);
     if let Some(m) = models {
         h.model_hashes = m.hashes();
     }
@@ -52,6 +53,24 @@ pub fn header(
         );
     }
     Ok(h)
+}
+
+/// The scenario's occupancy map, for the recording to draw; a map that
+/// cannot be read is a note (the recording hatches the obstacles instead).
+pub fn scenario_map(
+    sc: &Scenario,
+) -> Option<std::sync::Arc<nngtl::workspace::occupancy::OccupancyMap>> {
+    let path = sc.map_path()?;
+    match nngtl::workspace::occupancy::OccupancyMap::load(&path) {
+        Ok(m) => Some(std::sync::Arc::new(m)),
+        Err(e) => {
+            eprintln!(
+                "note: {}: [workspace] map: {e}; the recording hatches the obstacles instead",
+                sc.origin
+            );
+            None
+        }
+    }
 }
 
 impl RecordArgs {

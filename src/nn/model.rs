@@ -1,6 +1,8 @@
 //! PathNet and StateNet in Rust: the ONNX files of `models/` loaded with
-//! tract-onnx, checked against the encodings ([`super::encode`]) and
-//! optimised once; then run once per tree root.
+//! tract-onnx and checked against the encodings ([`super::encode`]); each
+//! node bucket is optimised when it is first needed (a process optimises
+//! only its automaton's bucket, beside the sampler's other set-up: see
+//! [`Models::prepare`]); then run once per tree root.
 //!
 //! The input/output contract (written by `training/nngtl_train/export.py`):
 //! inputs `map` `[1, 8, 200, 200]`, `node_feat` `[1, MAX_NODES, 13]`, `adj`
@@ -22,7 +24,7 @@
 
 use std::path::{Path, PathBuf};
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
 
 use sha2::{Digest, Sha256};
@@ -53,18 +55,40 @@ pub const OPSETS: std::ops::RangeInclusive<i64> = 11..=18;
 /// last one is [`MAX_NODES`]).
 pub const NODE_BUCKETS: [usize; 3] = [32, 64, MAX_NODES];
 
+/// A node bucket's plan, optimised on first use (`None` inside: the graph
+/// cannot be typed for that many nodes).
+type Bucket = OnceLock<Option<Arc<TypedRunnableModel>>>;
+
 /// One loaded network.
+///
+/// Loading parses and checks the file (opset, metadata, the inputs' and the
+/// output's shapes) but optimises nothing: each node bucket is typed and
+/// optimised for tract on first use ([`Net::prepare`], or the first
+/// [`Net::run`] that needs it), so a process optimises only the bucket its
+/// automaton needs. Clones share the prepared buckets.
 #[derive(Clone)]
 pub struct Net {
-    /// `(nodes, plan)` per node bucket, smallest first; the last one has
-    /// [`MAX_NODES`] nodes.
-    plans: Vec<(usize, Arc<TypedRunnableModel>)>,
+    /// The parsed file, kept to type a bucket when it is first needed.
+    proto: Arc<tract_onnx::pb::ModelProto>,
+    /// Per node bucket, smallest first (the last one has [`MAX_NODES`]
+    /// nodes): its plan once prepared; `None` inside when the graph cannot
+    /// be typed for that many nodes (a shape fixed inside the model), so it
+    /// runs in the next bucket.
+    plans: Arc<[(usize, Bucket)]>,
+    /// The full-size model as typed by the checks, taken by the first
+    /// preparation of the full bucket.
+    full: Arc<Mutex<Option<TypedModel>>>,
+    /// Why the full bucket could not be optimised, once it was tried.
+    full_error: Arc<OnceLock<String>>,
     /// Whether the output has one value per node (StateNet).
     per_node: bool,
     /// The file it came from.
     pub path: PathBuf,
     /// SHA-256 of the file, hex.
     pub sha256: String,
+    /// Seconds the load took (parse, checks), optimisation excluded.
+    pub load_seconds: f64,
+    output: Vec<usize>,
     output_len: usize,
 }
 
@@ -129,6 +153,7 @@ impl Net {
         kind: &str,
         output: &[usize],
     ) -> Result<Net, ModelError> {
+        let t0 = Instant::now();
         let sha256 = hex(&Sha256::digest(bytes));
         let corrupt = |e: &dyn std::fmt::Display| ModelError::Corrupt {
             path: path.to_path_buf(),
@@ -181,6 +206,25 @@ impl Net {
                 "made for {n} padded automaton nodes; this nngtl encodes {MAX_NODES}"
             )));
         }
+        let per_node = output == [1, MAX_NODES];
+        let net = |full: Option<TypedModel>, proto| Net {
+            proto: Arc::new(proto),
+            plans: NODE_BUCKETS.iter().map(|&b| (b, OnceLock::new())).collect(),
+            full: Arc::new(Mutex::new(full)),
+            full_error: Arc::new(OnceLock::new()),
+            per_node,
+            path: path.to_path_buf(),
+            sha256: sha256.clone(),
+            load_seconds: t0.elapsed().as_secs_f64(),
+            output: output.to_vec(),
+            output_len: output.iter().product(),
+        };
+        // The shapes the file declares, when it declares them all: checked
+        // without typing the graph (typing waits for the first bucket).
+        if let Some((inputs, outputs)) = declared_shapes(&proto) {
+            check_declared(&inputs, &outputs, output).map_err(incompatible)?;
+            return Ok(net(None, proto));
+        }
         let model = onnx
             .model_for_proto_model(&proto)
             .map_err(|e| corrupt(&e))?;
@@ -218,38 +262,83 @@ impl Net {
                 out_fact.shape
             )));
         }
-        let per_node = output == [1, MAX_NODES];
-        let full = typed
-            .into_optimized()
-            .and_then(|m| m.into_runnable())
-            .map_err(|e| corrupt(&e))?;
-        // The smaller buckets: the same graph typed for fewer nodes. A model
-        // that cannot be (a shape fixed inside it) runs at the full size.
-        let mut plans: Vec<(usize, Arc<TypedRunnableModel>)> = NODE_BUCKETS
-            .iter()
-            .filter(|&&b| b < MAX_NODES)
-            .filter_map(|&b| {
-                let out = if per_node {
-                    vec![1, b]
-                } else {
-                    output.to_vec()
+        Ok(net(Some(typed), proto))
+    }
+
+    /// The plan of bucket `k` of [`NODE_BUCKETS`], typed and optimised now
+    /// if it was not yet (`None`: the graph cannot run at that size).
+    fn plan(&self, k: usize) -> Option<&Arc<TypedRunnableModel>> {
+        let (nodes, cell) = &self.plans[k];
+        cell.get_or_init(|| {
+            if *nodes == MAX_NODES {
+                // The model as the checks typed it (or typed again, should
+                // a clone have taken it).
+                let typed = self.full.lock().unwrap_or_else(|e| e.into_inner()).take();
+                let typed = match typed {
+                    Some(t) => Ok(t),
+                    None => tract_onnx::onnx()
+                        .model_for_proto_model(&self.proto)
+                        .and_then(|m| m.into_typed()),
                 };
-                bucket_plan(&onnx, &proto, b, &out).map(|p| (b, p))
-            })
-            .collect();
-        plans.push((MAX_NODES, full));
-        Ok(Net {
-            plans,
-            per_node,
-            path: path.to_path_buf(),
-            sha256,
-            output_len: output.iter().product(),
+                match typed
+                    .and_then(|m| m.into_optimized())
+                    .and_then(|m| m.into_runnable())
+                {
+                    Ok(p) => Some(p),
+                    Err(e) => {
+                        let _ = self.full_error.set(e.to_string());
+                        None
+                    }
+                }
+            } else {
+                // The smaller buckets: the same graph typed for fewer nodes.
+                let out = if self.per_node {
+                    vec![1, *nodes]
+                } else {
+                    self.output.clone()
+                };
+                bucket_plan(&tract_onnx::onnx(), &self.proto, *nodes, &out)
+            }
+        })
+        .as_ref()
+    }
+
+    /// Types and optimises the bucket a graph of `nodes` real nodes runs in
+    /// (see [`bucket_for`]), so that the first [`Net::run`] does not; a
+    /// no-op when it is ready. Fails when the network cannot run at all.
+    pub fn prepare(&self, nodes: usize) -> Result<usize, ModelError> {
+        for k in 0..self.plans.len() {
+            if self.plans[k].0 >= nodes && self.plan(k).is_some() {
+                return Ok(self.plans[k].0);
+            }
+        }
+        Err(ModelError::Corrupt {
+            path: self.path.clone(),
+            message: self
+                .full_error
+                .get()
+                .cloned()
+                .unwrap_or_else(|| format!("cannot run a graph of {nodes} nodes")),
         })
     }
 
-    /// The node buckets this network runs in, smallest first.
+    /// The node buckets optimised so far, smallest first (none after
+    /// loading; see [`Net::prepare`]).
+    pub fn prepared(&self) -> Vec<usize> {
+        self.plans
+            .iter()
+            .filter(|(_, c)| c.get().is_some_and(Option::is_some))
+            .map(|(n, _)| *n)
+            .collect()
+    }
+
+    /// The node buckets this network runs in, smallest first. Prepares
+    /// every bucket (see [`Net::prepare`]): for checks, not for planning.
     pub fn buckets(&self) -> Vec<usize> {
-        self.plans.iter().map(|p| p.0).collect()
+        (0..self.plans.len())
+            .filter(|&k| self.plan(k).is_some())
+            .map(|k| self.plans[k].0)
+            .collect()
     }
 
     /// Runs the network on encoded inputs (at `MAX_NODES` nodes), in the
@@ -288,10 +377,15 @@ impl Net {
                 )));
             }
         }
-        let Some((n, plan)) = self.plans.iter().find(|p| p.0 >= nodes) else {
-            return Err(fail(&format!("no bucket of {nodes} nodes")));
+        let Some((n, plan)) = (0..self.plans.len())
+            .filter(|&k| self.plans[k].0 >= nodes)
+            .find_map(|k| self.plan(k).map(|p| (self.plans[k].0, p)))
+        else {
+            return Err(fail(&match self.full_error.get() {
+                Some(e) => format!("cannot be optimised: {e}"),
+                None => format!("no bucket of {nodes} nodes"),
+            }));
         };
-        let n = *n;
         let f = NODE_FEATURES;
         let feat: Vec<f32> = node_feat[..n * f].to_vec();
         let mut a = Vec::with_capacity(n * n);
@@ -320,6 +414,75 @@ impl Net {
         }
         Ok(values)
     }
+}
+
+/// A declared value: its name, ONNX element type and concrete dimensions.
+type Declared = (String, i32, Vec<i64>);
+
+/// The graph's inputs (initialisers left out) and outputs as the file
+/// declares them, or `None` when a type or a dimension is not declared as
+/// a number.
+fn declared_shapes(proto: &tract_onnx::pb::ModelProto) -> Option<(Vec<Declared>, Vec<Declared>)> {
+    use tract_onnx::pb::tensor_shape_proto::dimension::Value as Dim;
+    use tract_onnx::pb::type_proto::Value as Type;
+    let graph = proto.graph.as_ref()?;
+    let inits: std::collections::HashSet<&str> =
+        graph.initializer.iter().map(|t| t.name.as_str()).collect();
+    let one = |v: &tract_onnx::pb::ValueInfoProto| -> Option<Declared> {
+        let Type::TensorType(t) = v.r#type.as_ref()?.value.as_ref()?;
+        let dims = t
+            .shape
+            .as_ref()?
+            .dim
+            .iter()
+            .map(|d| match d.value.as_ref()? {
+                Dim::DimValue(n) => Some(*n),
+                Dim::DimParam(_) => None,
+            })
+            .collect::<Option<Vec<i64>>>()?;
+        Some((v.name.clone(), t.elem_type, dims))
+    };
+    let inputs = graph
+        .input
+        .iter()
+        .filter(|v| !inits.contains(v.name.as_str()))
+        .map(one)
+        .collect::<Option<Vec<_>>>()?;
+    let outputs = graph.output.iter().map(one).collect::<Option<Vec<_>>>()?;
+    Some((inputs, outputs))
+}
+
+/// The declared inputs and output against the contract (see the module docs).
+fn check_declared(
+    inputs: &[Declared],
+    outputs: &[Declared],
+    output: &[usize],
+) -> Result<(), String> {
+    /// ONNX's element type of `f32`.
+    const FLOAT: i32 = 1;
+    let expected = input_shapes();
+    if inputs.len() != expected.len() {
+        return Err(format!(
+            "{} inputs, expected {} (map, node_feat, adj, node_mask)",
+            inputs.len(),
+            expected.len()
+        ));
+    }
+    let as_i64 = |s: &[usize]| s.iter().map(|&d| d as i64).collect::<Vec<_>>();
+    for (i, ((node, ty, dims), (name, shape))) in inputs.iter().zip(&expected).enumerate() {
+        if *ty != FLOAT || *dims != as_i64(shape) {
+            return Err(format!(
+                "input {i} ({node}) is of ONNX type {ty} {dims:?}, expected {name} f32 {shape:?}"
+            ));
+        }
+    }
+    if outputs.len() != 1 {
+        return Err(format!("{} outputs, expected 1", outputs.len()));
+    }
+    if outputs[0].2 != as_i64(output) {
+        return Err(format!("output is {:?}, expected {output:?}", outputs[0].2));
+    }
+    Ok(())
 }
 
 /// `proto` typed and optimised for `nodes` padded nodes, if its output is
@@ -398,6 +561,22 @@ impl Models {
             statenet,
             dir: None,
         })
+    }
+
+    /// Optimises both networks for a graph of `nodes` real nodes, side by
+    /// side (see [`Net::prepare`]); returns the bucket's size.
+    pub fn prepare(&self, nodes: usize) -> Result<usize, ModelError> {
+        let (a, b) = rayon::join(
+            || self.pathnet.prepare(nodes),
+            || self.statenet.prepare(nodes),
+        );
+        b?;
+        a
+    }
+
+    /// Seconds both files took to load and check (optimisation excluded).
+    pub fn load_seconds(&self) -> f64 {
+        self.pathnet.load_seconds + self.statenet.load_seconds
     }
 
     /// The files' hashes, `(file name, sha256)`, PathNet first.

@@ -562,6 +562,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree: &tree,
             phase,
             cycle,
+            explain: self.observer.reads_decisions(),
         };
         let strategy = self.sampler.name();
         // A tree done at its root (a trivial suffix, or a first-feasible
@@ -732,6 +733,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree: &run.tree,
             phase: run.phase,
             cycle: run.cycle,
+            explain: self.observer.reads_decisions(),
         };
         let guidance = self
             .sampler
@@ -832,6 +834,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             tree: &run.tree,
             phase: run.phase,
             cycle: run.cycle,
+            explain: self.observer.reads_decisions(),
         };
         let x_rand = self.sampler.sample(&ctx, &mut self.rng);
         let nearest = run.tree.nearest(&x_rand);

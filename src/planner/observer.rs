@@ -276,6 +276,13 @@ pub trait Observer {
     fn finished(&mut self, _iteration: u64, _plan: Option<&Plan>) -> Flow {
         CONTINUE
     }
+    /// Whether the observer reads the samplers' decisions (the default):
+    /// when it does not, a sampler may leave out what its draw did not
+    /// need (the biased waypoint of a draw that was not aimed), which
+    /// changes no draw.
+    fn reads_decisions(&self) -> bool {
+        true
+    }
 }
 
 /// The observer that ignores everything (a run nobody watches: `reproduce`,
@@ -283,12 +290,19 @@ pub trait Observer {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct NoopObserver;
 
-impl Observer for NoopObserver {}
+impl Observer for NoopObserver {
+    fn reads_decisions(&self) -> bool {
+        false
+    }
+}
 
 /// Forwards every event (one line per method).
 macro_rules! forward {
     ($($method:ident($($arg:ident: $ty:ty),*);)+) => {
         impl<O: Observer + ?Sized> Observer for &mut O {
+            fn reads_decisions(&self) -> bool {
+                (**self).reads_decisions()
+            }
             $(#[inline]
             fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 (**self).$method($($arg),*)
@@ -298,6 +312,9 @@ macro_rules! forward {
         /// Two observers fed the same events, `.0` first; both see every
         /// event, and the first to stop gives the reason.
         impl<A: Observer, B: Observer> Observer for (A, B) {
+            fn reads_decisions(&self) -> bool {
+                self.0.reads_decisions() || self.1.reads_decisions()
+            }
             $(#[inline]
             fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 let a = self.0.$method($($arg),*);
@@ -308,6 +325,9 @@ macro_rules! forward {
 
         /// An observer that may be absent (e.g. a recorder only when `--record` is given).
         impl<O: Observer> Observer for Option<O> {
+            fn reads_decisions(&self) -> bool {
+                self.as_ref().is_some_and(|o| o.reads_decisions())
+            }
             $(#[inline]
             fn $method(&mut self, $($arg: $ty),*) -> Flow {
                 match self {

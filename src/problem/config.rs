@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::workspace::GuideMode;
+
 /// TL-RRT* and sampler parameters. Every field has the reference default
 /// (`shared/reference-notes.md`); a scenario's `[planner]` table overrides any of them.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -52,6 +54,13 @@ pub struct PlannerConfig {
     /// scenario files only when set.
     #[serde(skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
+    /// Where the biased steps (S-5, and NN-guided sampling's fallback) find
+    /// the next vertex toward a target: `auto` (the default: the exact
+    /// visibility graph up to 1,500 obstacle vertices, else the grid
+    /// guide), `graph` or `grid` ([`crate::workspace::guide`]). Written to
+    /// scenario files only when set.
+    #[serde(skip_serializing_if = "GuideMode::is_auto")]
+    pub guide: GuideMode,
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
     pub allow_unbacked: bool,
@@ -161,6 +170,7 @@ impl Default for PlannerConfig {
             p_region: 0.0,
             heat_power: 1.0,
             neighbours: Neighbours::Radius,
+            guide: GuideMode::Auto,
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,

@@ -44,12 +44,48 @@ pub struct Imported {
     /// Its TOML, with a header comment saying where it came from: the text
     /// to write (reading it back gives the same scenario).
     pub text: String,
+    /// That header comment.
+    pub header: String,
     /// The map.
     pub map: OccupancyMap,
     /// What tracing found.
     pub traced: Traced,
     /// Seconds spent reading, tracing and checking.
     pub seconds: f64,
+}
+
+impl Imported {
+    /// Names the map in the scenario (`[workspace] map`, as the scenario
+    /// file will reach it: relative to the folder it is written to), so
+    /// that recordings draw the occupancy grid under the workspace.
+    pub fn refer_to_map(&mut self, map: impl Into<String>) {
+        self.scenario.map = Some(map.into());
+        self.text = format!("{}{}", self.header, self.scenario.to_toml());
+        self.scenario.source = self.text.clone();
+    }
+}
+
+/// `to` as reached from the folder `from`: relative when both resolve
+/// (`..` where needed, `/` as separator), else `to` made absolute if it can
+/// be, else as given.
+pub fn relative_to(from: &Path, to: &Path) -> String {
+    let abs = |p: &Path| std::fs::canonicalize(p).ok();
+    let (Some(f), Some(t)) = (abs(from), abs(to)) else {
+        return to.display().to_string();
+    };
+    let fc: Vec<_> = f.components().collect();
+    let tc: Vec<_> = t.components().collect();
+    let common = fc.iter().zip(&tc).take_while(|(a, b)| a == b).count();
+    if common == 0 {
+        return t.display().to_string();
+    }
+    let mut parts: Vec<String> = vec!["..".to_string(); fc.len() - common];
+    parts.extend(
+        tc[common..]
+            .iter()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
+    );
+    parts.join("/")
 }
 
 /// Why an import failed: each names its file and the line, key or item.
@@ -314,6 +350,7 @@ pub fn import_map(
     Ok(Imported {
         scenario,
         text,
+        header,
         map,
         traced,
         seconds: t0.elapsed().as_secs_f64(),

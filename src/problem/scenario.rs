@@ -42,6 +42,11 @@ pub struct Scenario {
     pub workspace: Workspace,
     /// The `[planner]` table (defaults for missing keys).
     pub planner: PlannerConfig,
+    /// `[workspace] map`: the ROS map YAML the obstacles were traced from
+    /// (`nngtl import-map` writes it), as written: relative to the
+    /// scenario file's folder, or absolute. Only drawn (the recording shows
+    /// the occupancy grid under the workspace); planning reads the polygons.
+    pub map: Option<String>,
     /// The file text verbatim (the recorder embeds it).
     pub source: String,
     /// Where it came from: the path, or `"<string>"`.
@@ -153,6 +158,8 @@ struct RawWorkspace {
     bounds: [[f64; 2]; 2],
     start: [f64; 2],
     #[serde(default)]
+    map: Option<String>,
+    #[serde(default)]
     obstacles: Vec<toml::Spanned<RawObstacle>>,
     #[serde(default)]
     regions: Vec<toml::Spanned<RawRegion>>,
@@ -183,6 +190,8 @@ struct OutScenario<'a> {
 struct OutWorkspace {
     bounds: [[f64; 2]; 2],
     start: [f64; 2],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    map: Option<String>,
     obstacles: Vec<RawObstacle>,
     regions: Vec<RawRegion>,
 }
@@ -254,6 +263,7 @@ impl Scenario {
             .iter()
             .map(|r| r.span().start)
             .collect();
+        let map = raw.workspace.map.clone();
         let workspace = Workspace {
             min: pt(raw.workspace.bounds[0]),
             max: pt(raw.workspace.bounds[1]),
@@ -283,6 +293,7 @@ impl Scenario {
             formula: raw.formula,
             workspace,
             planner: raw.planner,
+            map,
             source: text.to_string(),
             origin: origin.to_string(),
         };
@@ -312,11 +323,30 @@ impl Scenario {
             formula: formula.into(),
             workspace,
             planner,
+            map: None,
             source: String::new(),
             origin: "<string>".to_string(),
         };
         s.source = s.to_toml();
         s
+    }
+
+    /// The map YAML of `[workspace] map`, resolved against the scenario
+    /// file's folder (a scenario read from a string resolves against the
+    /// current folder).
+    pub fn map_path(&self) -> Option<std::path::PathBuf> {
+        let m = self.map.as_deref()?;
+        let p = Path::new(m);
+        if p.is_absolute() {
+            return Some(p.to_path_buf());
+        }
+        let dir = Path::new(&self.origin)
+            .parent()
+            .filter(|_| self.origin != "<string>" && Path::new(&self.origin).is_file());
+        Some(match dir {
+            Some(d) => d.join(p),
+            None => p.to_path_buf(),
+        })
     }
 
     fn check_rules(&self) -> Result<(), Violation> {
@@ -356,6 +386,7 @@ impl Scenario {
             workspace: OutWorkspace {
                 bounds: [[ws.min.x, ws.min.y], [ws.max.x, ws.max.y]],
                 start: [ws.start.x, ws.start.y],
+                map: self.map.clone(),
                 obstacles: ws
                     .obstacles
                     .iter()

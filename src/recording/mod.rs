@@ -240,6 +240,10 @@ pub struct RecordingHeader {
     /// The automaton file's text (HOA) when the run used `--automaton` instead
     /// of translating the formula.
     pub automaton_source: Option<String>,
+    /// The occupancy map the scenario was traced from (`[workspace] map`),
+    /// drawn under the workspace as RViz draws a map; without one the
+    /// obstacles are hatched.
+    pub map: Option<std::sync::Arc<crate::workspace::occupancy::OccupancyMap>>,
 }
 
 impl RecordingHeader {
@@ -259,6 +263,7 @@ impl RecordingHeader {
                 .collect(),
             model_hashes: Vec::new(),
             automaton_source: None,
+            map: None,
         }
     }
 }

@@ -14,6 +14,9 @@ use crate::tree::Phase;
 pub const WORLD: &str = "world";
 /// The workspace's bounds.
 pub const WORKSPACE_BOUNDS: &str = "world/workspace/bounds";
+/// The occupancy grid an imported scenario was traced from (a textured
+/// rectangle under everything), when the scenario names its map.
+pub const WORKSPACE_MAP: &str = "world/workspace/map";
 /// The workspace's obstacles (hatched).
 pub const WORKSPACE_OBSTACLES: &str = "world/workspace/obstacles";
 /// The workspace's regions.

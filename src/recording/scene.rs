@@ -343,19 +343,26 @@ fn log_shared(
     let width = (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y);
     let mut strips: Vec<Vec<[f32; 2]>> = Vec::new();
     let mut labels = Vec::new();
+    // With the map drawn under them, the traced polygons are thin outlines
+    // (hide them to see the grid alone); without it they are hatched.
+    let hatched = header.map.is_none();
+    if let Some(map) = &header.map {
+        log_map(rec, map)?;
+    }
     for (i, o) in ws.obstacles.iter().enumerate() {
         strips.push(closed(o));
         labels.push(format!("obstacle {i}"));
-        for seg in hatch(o, width / 150.0) {
+        for seg in hatch(o, width / 150.0).into_iter().filter(|_| hatched) {
             strips.push(seg.to_vec());
             labels.push(format!("obstacle {i}"));
         }
     }
+    let line = if hatched { 1.0 } else { 0.5 };
     rec.log_static(
         paths::WORKSPACE_OBSTACLES,
         &rerun::LineStrips3D::new(strips.into_iter().map(|s| strip_on(z, s)))
             .with_colors([palette::OBSTACLE])
-            .with_radii([rerun::Radius::new_ui_points(1.0)])
+            .with_radii([rerun::Radius::new_ui_points(line)])
             .with_labels(labels)
             .with_show_labels(false),
     )?;
@@ -415,6 +422,64 @@ fn log_shared(
         &rerun::TextDocument::from_markdown(description_markdown(&header.strategies)),
     )?;
     Ok(())
+}
+
+/// The longest side, in texels, of the map's texture: a larger map is drawn
+/// at a whole fraction of its cells.
+pub(crate) const MAP_TEXELS: usize = 1024;
+
+/// The greys of a map cell as `map_server` saves them and RViz shows them:
+/// free near white, occupied black, unknown grey.
+pub(crate) fn map_grey(c: crate::workspace::occupancy::Occupancy) -> u8 {
+    use crate::workspace::occupancy::Occupancy;
+    match c {
+        Occupancy::Free => 254,
+        Occupancy::Occupied => 0,
+        Occupancy::Unknown => 205,
+    }
+}
+
+/// The map's texture: `(columns, rows, grey per texel)`, row 0 at the top,
+/// each texel a block of `k x k` cells (the smallest `k` that keeps both
+/// sides within [`MAP_TEXELS`]) showing its darkest class (occupied over
+/// unknown over free), so that walls one cell thick stay drawn.
+pub(crate) fn map_texture(
+    map: &crate::workspace::occupancy::OccupancyMap,
+) -> (usize, usize, Vec<u8>) {
+    let k = map.width.max(map.height).div_ceil(MAP_TEXELS).max(1);
+    let (cols, rows) = (map.width.div_ceil(k), map.height.div_ceil(k));
+    let mut grey = vec![255u8; cols * rows];
+    for r in 0..map.height {
+        for c in 0..map.width {
+            let t = (r / k) * cols + c / k;
+            grey[t] = grey[t].min(map_grey(map.cells[r * map.width + c]));
+        }
+    }
+    (cols, rows, grey)
+}
+
+/// Logs the occupancy grid as a textured rectangle over the map's extent,
+/// below the heatmap (meshes are drawn opaque).
+fn log_map(
+    rec: &RecordingStream,
+    map: &crate::workspace::occupancy::OccupancyMap,
+) -> Result<(), rerun::RecordingStreamError> {
+    let (cols, rows, grey) = map_texture(map);
+    let (lo, hi) = map.bounds();
+    let (x0, y0, x1, y1) = (lo.x as f32, lo.y as f32, hi.x as f32, hi.y as f32);
+    let z = Layer::Heatmap.z() - LAYER_STEP;
+    let rgb: Vec<u8> = grey.iter().flat_map(|&g| [g, g, g]).collect();
+    rec.log_static(
+        paths::WORKSPACE_MAP,
+        &rerun::Mesh3D::new([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+            .with_triangle_indices([[0, 1, 2], [0, 2, 3]])
+            // Image row 0 is the map's top (y max).
+            .with_vertex_texcoords([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]])
+            .with_albedo_texture(
+                rerun::datatypes::ImageFormat::rgb8([cols as u32, rows as u32]),
+                rgb,
+            ),
+    )
 }
 
 fn formula_markdown(scene: &SceneRef<'_>) -> String {
@@ -685,5 +750,42 @@ mod guard_tests {
         );
         // Letters the workspace cannot produce do not count.
         assert_eq!(exclusive_guard_text(0b1011, 0b0011, &props), "true");
+    }
+}
+
+#[cfg(test)]
+mod map_tests {
+    use super::{MAP_TEXELS, map_texture};
+    use crate::workspace::occupancy::{MapMeta, Occupancy, OccupancyMap};
+    use std::path::Path;
+
+    fn map(width: usize, height: usize, cells: Vec<Occupancy>) -> OccupancyMap {
+        let meta = MapMeta::parse(
+            "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+            Path::new("m.yaml"),
+        )
+        .expect("meta");
+        OccupancyMap::from_cells(meta, width, height, cells)
+    }
+
+    #[test]
+    fn a_small_map_is_drawn_cell_for_cell_in_its_greys() {
+        use Occupancy::*;
+        let m = map(3, 2, vec![Free, Occupied, Unknown, Unknown, Free, Free]);
+        assert_eq!(map_texture(&m), (3, 2, vec![254, 0, 205, 205, 254, 254]));
+    }
+
+    #[test]
+    fn a_large_map_keeps_its_one_cell_walls() {
+        // 2,500 x 10 cells: drawn at a third (2,500 / 3 <= 1024), a wall
+        // of one cell in a block shows the block as occupied.
+        let (w, h) = (2500, 10);
+        let mut cells = vec![Occupancy::Free; w * h];
+        cells[5 * w + 1000] = Occupancy::Occupied;
+        let (cols, rows, grey) = map_texture(&map(w, h, cells));
+        assert_eq!((cols, rows), (w.div_ceil(3), h.div_ceil(3)));
+        assert!(cols <= MAP_TEXELS);
+        assert_eq!(grey[cols + 1000 / 3], 0);
+        assert_eq!(grey.iter().filter(|&&g| g == 0).count(), 1);
     }
 }

@@ -17,7 +17,7 @@ use super::{Decision, PlannerRng, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::problem::Problem;
 use crate::tree::NodeId;
-use crate::workspace::{Location, Point, VisibilityGraph};
+use crate::workspace::{Guide, Location, Point};
 
 /// Where a biased sample was aimed (steps S-4, S-5).
 #[derive(Clone, Debug, PartialEq)]
@@ -109,12 +109,17 @@ impl Default for BiasedDecision {
 /// the current tree's nodes by product state.
 #[derive(Debug)]
 pub(super) struct Biasing {
-    visibility: VisibilityGraph,
+    visibility: Guide,
     centroids: Vec<Point>,
     /// Suffix roots whose shortest-path tree is already in `visibility`.
     roots: Vec<Point>,
     /// The current tree's nodes by product state (S-2).
     index: ProductIndex,
+    /// The last target's S-5 waypoint, not looked up yet: `(x_closest,
+    /// x^L)`. A draw that does not sample toward the target (the `y_rand`
+    /// coin, a heatmap draw) never needs it; [`Biasing::resolve`] looks it
+    /// up when the draw or the observer does.
+    pending: Option<(Point, Point)>,
 }
 
 /// What [`Biasing::aim`] leaves for the draw: the chosen node's point, and
@@ -130,7 +135,11 @@ impl Biasing {
     /// Builds the visibility graph and the region centroids once for `problem`.
     pub fn new(problem: &Problem) -> Biasing {
         Biasing {
-            visibility: VisibilityGraph::new(&problem.workspace),
+            visibility: Guide::with_targets(
+                &problem.workspace,
+                problem.config.guide,
+                &Biasing::targets(problem),
+            ),
             centroids: problem
                 .workspace
                 .regions
@@ -139,7 +148,16 @@ impl Biasing {
                 .collect(),
             roots: Vec::new(),
             index: ProductIndex::new(problem),
+            pending: None,
         }
+    }
+
+    /// The centroids of the regions the task reads (S-4's targets).
+    fn targets(problem: &Problem) -> Vec<Point> {
+        (0..problem.workspace.regions.len())
+            .filter(|&r| problem.region_letter(r) != 0)
+            .map(|r| problem.workspace.regions[r].polygon.centroid())
+            .collect()
     }
 
     /// Whether there is anything to aim at (the planner refuses problems
@@ -163,6 +181,7 @@ impl Biasing {
         d: &mut BiasedDecision,
     ) -> Aimed {
         let problem = ctx.problem;
+        self.pending = None;
         let accepting = steps::accepting_state(ctx, weights, rng);
         let dist = steps::goal_distances(ctx, accepting);
         self.index.sync(ctx);
@@ -200,6 +219,21 @@ impl Biasing {
         Aimed {
             x_closest,
             walked: aim.walked,
+        }
+    }
+
+    /// S-5's waypoint into `d`'s target, if it was left for later (see
+    /// `pending`): the second vertex of the visibility graph's shortest
+    /// path from `x_closest` to `x^L` (`x^L` itself, with `path` false,
+    /// where there is none).
+    pub fn resolve(&mut self, d: &mut BiasedDecision) {
+        let Some((from, to)) = self.pending.take() else {
+            return;
+        };
+        if let Some(t) = d.target.as_mut() {
+            let (waypoint, path) = steps::waypoint(&self.visibility, &from, &to);
+            t.waypoint = waypoint;
+            t.path = path;
         }
     }
 
@@ -274,7 +308,8 @@ impl Biasing {
             self.visibility.add_target(&root);
             self.roots.push(root);
         }
-        steps::aim(&self.visibility, x_c, None, None, steps, root)
+        self.pending = Some((*x_c, root));
+        steps::unresolved(None, None, steps, root)
     }
 
     /// S-3 to S-5 from `closest`: the successor states on a shortest product
@@ -318,14 +353,15 @@ impl Biasing {
         let target = match walk.letter {
             Some(found) => {
                 match steps::target_region(problem, &x_c, closest.letter, found, rng) {
-                    Some(r) => Ok(steps::aim(
-                        &self.visibility,
-                        &x_c,
-                        Some(found.0),
-                        Some(r),
-                        found.1,
-                        self.centroids[r],
-                    )),
+                    Some(r) => {
+                        self.pending = Some((x_c, self.centroids[r]));
+                        Ok(steps::unresolved(
+                            Some(found.0),
+                            Some(r),
+                            found.1,
+                            self.centroids[r],
+                        ))
+                    }
                     None => match here {
                         // The next region is the one the node is in, after a
                         // step outside (`GF l1` from inside l1): aim just
@@ -374,13 +410,20 @@ impl Sampler for BiasedSampler {
         }
         let d = &mut self.last;
         let aimed = self.biasing.aim(ctx, None, rng, d);
+        if ctx.explain {
+            self.biasing.resolve(d);
+        }
         if let Some(x) = Biasing::region_draw(problem, d, rng) {
             return x;
         }
         // S-6: toward the target with probability y_rand.
-        if let Some(t) = &d.target {
+        if d.target.is_some() {
             d.toward_target = rng.random_bool(problem.config.y_rand);
             if d.toward_target {
+                self.biasing.resolve(d);
+                let Some(t) = &d.target else {
+                    return problem.sample_free(rng);
+                };
                 match steps::toward_target(problem, &aimed.x_closest, t, rng) {
                     Some((point, polar)) => {
                         d.polar = Some(polar);

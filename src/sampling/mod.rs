@@ -52,6 +52,10 @@ pub struct SampleContext<'a> {
     pub phase: Phase,
     /// For a suffix tree, the automaton state and point the cycle returns to.
     pub cycle: Option<(StateId, Point)>,
+    /// Whether the decision will be read ([`crate::planner::Observer::reads_decisions`]):
+    /// when not, a sampler may skip what only explains its draw. Never
+    /// changes a draw.
+    pub explain: bool,
 }
 
 /// Why a draw was made, in a strategy's own terms: every strategy has its

@@ -213,8 +213,30 @@ impl NnSampler {
             Arm::NoState => 0.0,
             _ => problem.config.alpha,
         };
+        // The networks' bucket is optimised while the visibility graph is
+        // built: the two are the sampler's set-up.
+        let real = graph.num_nodes;
+        let (biasing, prepared) = std::thread::scope(|s| {
+            match std::thread::Builder::new()
+                .name("nngtl-models".into())
+                .spawn_scoped(s, || models.prepare(real))
+            {
+                Ok(h) => {
+                    let b = Biasing::new(problem);
+                    let p = h.join().unwrap_or_else(|_| {
+                        Err(ModelError::Inference {
+                            path: models.pathnet.path.clone(),
+                            message: "the optimising thread panicked".into(),
+                        })
+                    });
+                    (b, p)
+                }
+                Err(_) => (Biasing::new(problem), models.prepare(real)),
+            }
+        });
+        prepared?;
         Ok(NnSampler {
-            biasing: Biasing::new(problem),
+            biasing,
             models,
             arm,
             stand,
@@ -349,6 +371,10 @@ impl Sampler for NnSampler {
         let weights = probs.filter(|_| rng.random_bool(self.alpha.clamp(0.0, 1.0)));
         let last = &mut self.last;
         let aimed = self.biasing.aim(ctx, weights, rng, &mut last.steps);
+        if ctx.explain || heatmap.is_none() {
+            // S-5's waypoint: C-2 draws between x_closest and x^L without it.
+            self.biasing.resolve(&mut last.steps);
+        }
         let d = &mut last.steps;
         last.nn = probs.map(|p| NnChoices {
             statenet: weights.is_some(),

@@ -14,7 +14,7 @@ use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::nn::encode::GRID;
 use crate::problem::{Problem, letters_adjacent};
 use crate::tree::{NodeId, Phase, Tree};
-use crate::workspace::{Point, VisibilityGraph};
+use crate::workspace::{Guide, Point};
 
 /// How many times S-6 and C-2 draw again when a draw leaves the free space,
 /// before the sample falls back to uniform.
@@ -380,24 +380,42 @@ pub fn exit_target(problem: &Problem, x: &Point, r: usize) -> Option<Target> {
 /// and `x^target`, the next vertex of the visibility-graph shortest path
 /// from `x_closest` to it (`point` itself when the graph has no path).
 pub fn aim(
-    visibility: &VisibilityGraph,
+    visibility: &Guide,
     x_closest: &Point,
     letter: Option<Letter>,
     region: Option<usize>,
     steps: u32,
     point: Point,
 ) -> Target {
-    let (waypoint, path) = match visibility.next_waypoint(x_closest, &point) {
-        Some(w) => (w, true),
-        None => (point, false),
-    };
+    let mut t = unresolved(letter, region, steps, point);
+    (t.waypoint, t.path) = waypoint(visibility, x_closest, &point);
+    t
+}
+
+/// The target of [`aim`] with its waypoint not looked up yet: `x^L` itself,
+/// `path` false (see [`waypoint`]).
+pub fn unresolved(
+    letter: Option<Letter>,
+    region: Option<usize>,
+    steps: u32,
+    point: Point,
+) -> Target {
     Target {
         letter,
         region,
         steps,
         point,
-        waypoint,
-        path,
+        waypoint: point,
+        path: false,
+    }
+}
+
+/// S-5's waypoint from `x_closest` toward `point` and whether the
+/// visibility graph has a path there (`point` itself, `false`, without one).
+pub fn waypoint(visibility: &Guide, x_closest: &Point, point: &Point) -> (Point, bool) {
+    match visibility.next_waypoint(x_closest, point) {
+        Some(w) => (w, true),
+        None => (*point, false),
     }
 }
 

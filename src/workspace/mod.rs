@@ -32,6 +32,7 @@ use rand::Rng;
 mod broad;
 pub mod generate;
 pub mod geometry;
+pub mod guide;
 pub mod occupancy;
 pub mod predicates;
 pub mod raster;
@@ -40,6 +41,7 @@ pub mod validate;
 pub mod visibility;
 
 pub use geometry::{Geometry, SegmentFault};
+pub use guide::{Guide, GuideMode};
 
 /// The planner's name for [`Geometry`]: the paper's transition rule.
 pub type TransitionRule = Geometry;

@@ -108,7 +108,7 @@ pub struct VisibilityGraph {
 /// of the 1,600-obstacle grid, seed 1, repeat an earlier one), so the answers
 /// of a whole tree fit; the memory stays bounded whatever the run's length.
 #[derive(Debug, Clone)]
-struct Waypoints {
+pub(super) struct Waypoints {
     slots: Vec<Option<([u64; 4], Option<Point>)>>,
 }
 
@@ -124,7 +124,7 @@ impl Waypoints {
     /// Slots kept (a power of two): 8,192 x 56 bytes.
     const SIZE: usize = 1 << 13;
 
-    fn key(from: &Point, to: &Point) -> [u64; 4] {
+    pub(super) fn key(from: &Point, to: &Point) -> [u64; 4] {
         [
             from.x.to_bits(),
             from.y.to_bits(),
@@ -141,14 +141,14 @@ impl Waypoints {
         (h >> 32) as usize & (Self::SIZE - 1)
     }
 
-    fn get(&self, key: &[u64; 4]) -> Option<Option<Point>> {
+    pub(super) fn get(&self, key: &[u64; 4]) -> Option<Option<Point>> {
         match &self.slots[Self::slot(key)] {
             Some((k, answer)) if k == key => Some(*answer),
             _ => None,
         }
     }
 
-    fn put(&mut self, key: [u64; 4], answer: Option<Point>) {
+    pub(super) fn put(&mut self, key: [u64; 4], answer: Option<Point>) {
         let i = Self::slot(&key);
         self.slots[i] = Some((key, answer));
     }

@@ -8,7 +8,7 @@
 //!
 //! | key | meaning |
 //! |---|---|
-//! | `image` | the occupancy image, relative to the YAML file's folder (or absolute): binary PGM (`P5`, 8-bit) or PNG (8-bit grey, or grey + alpha) |
+//! | `image` | the occupancy image, relative to the YAML file's folder (or absolute): binary PGM (`P5`, 8-bit) or PNG (8-bit grey, or grey + alpha; RGB or RGBA only when every pixel is grey, R = G = B) |
 //! | `resolution` | metres per cell, finite and > 0 |
 //! | `origin` | `[x, y, yaw]` of the lower-left corner of the lower-left cell; a non-zero yaw is refused |
 //! | `negate` | `0`/`1` (or `false`/`true`): with 1, occupancy is `v / 255` instead of `(255 - v) / 255` |
@@ -160,7 +160,7 @@ pub enum MapError {
     },
     /// The image is not 8-bit grey (with or without alpha).
     #[error(
-        "{}: the map image is {color}; an occupancy map must be 8-bit grey (PGM P5, PNG grey or grey + alpha)",
+        "{}: the map image is {color}; an occupancy map must be 8-bit grey (PGM P5, PNG grey or grey + alpha, or RGB whose every pixel is grey)",
         .image.display()
     )]
     ColorType {
@@ -441,6 +441,34 @@ impl OccupancyMap {
                     }
                 })
                 .collect(),
+            // A colour image whose every pixel is grey (R = G = B, as some
+            // maps are saved) reads as grey; a colour one is refused.
+            image::DynamicImage::ImageRgb8(g)
+                if g.as_raw()
+                    .chunks_exact(3)
+                    .all(|p| p[0] == p[1] && p[1] == p[2]) =>
+            {
+                g.as_raw()
+                    .chunks_exact(3)
+                    .map(|p| meta.classify(p[0]))
+                    .collect()
+            }
+            image::DynamicImage::ImageRgba8(g)
+                if g.as_raw()
+                    .chunks_exact(4)
+                    .all(|p| p[0] == p[1] && p[1] == p[2]) =>
+            {
+                g.as_raw()
+                    .chunks_exact(4)
+                    .map(|p| {
+                        if p[3] < 255 {
+                            Occupancy::Unknown
+                        } else {
+                            meta.classify(p[0])
+                        }
+                    })
+                    .collect()
+            }
             other => {
                 return Err(MapError::ColorType {
                     image: meta.image.clone(),

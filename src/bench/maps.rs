@@ -1,0 +1,869 @@
+//! `nngtl bench --maps DIR`: the strategies on real occupancy maps (ROS
+//! `map_server` YAML files and their images), each map imported as
+//! `nngtl import-map` imports it, with tasks placed on it by the seed.
+//!
+//! Per map, `tasks` tasks: task `t` of map `m` (maps in sorted path order)
+//! draws from [`instance_seed`]`(seed, m * 1000 + t, attempt)` a corpus
+//! formula of at most [`MAX_PROPS`] propositions (renamed `l1`, `l2`, ...)
+//! and places the start and one [`REGION_SIDE`]-metre square region per
+//! proposition in the map's largest free area, clear of its walls (cells
+//! with enough clearance) and spread apart (each region the farthest of
+//! [`CANDIDATES`] random candidates from what is placed). The regions file
+//! and the scenario are written under `OUT/maps/<map>/`, so every task can
+//! be planned again with `nngtl plan`. Every strategy then plans every task
+//! `repeats` times (planner seeds `seed`, `seed + 1`, ...).
+//!
+//! The optimum (`nngtl optimum`) is computed where it is affordable: maps of
+//! at most `optimum_max_vertices` traced vertices (a deterministic rule, not
+//! a time cap, so that the rows do not depend on the machine).
+//!
+//! A map that cannot be read, has no room for the regions or whose tasks do
+//! not import is a [`MapFailure`], named in the report; the other maps run.
+//! Jobs are pure functions of their settings and land in a fixed order;
+//! `--shard I/N` runs the tasks `k` (counted over all maps) with
+//! `k % N == I - 1`.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use rand::seq::IndexedRandom;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::report::Center;
+use super::{BenchError, RunRecord, StopKind, cap_of};
+use crate::generate::{SHIPPED_CORPUS, instance_seed, rename_props, usable};
+use crate::nn::Models;
+use crate::plan::PlanFile;
+use crate::planner::{Budget, NoopObserver, Planner, Termination};
+use crate::problem::import::{ImportOptions, import_map};
+use crate::problem::{Scenario, problem_of};
+use crate::sampling::Strategy;
+use crate::util::{Slice, write_atomic};
+use crate::workspace::occupancy::{Occupancy, OccupancyMap};
+
+/// The side of every placed region, in metres.
+pub const REGION_SIDE: f64 = 0.6;
+/// The most propositions a map task's formula has.
+pub const MAX_PROPS: usize = 3;
+/// Random candidates per placed region.
+pub const CANDIDATES: usize = 64;
+/// Placement attempts per task before the map is reported.
+pub const ATTEMPTS: usize = 20;
+
+/// What a map benchmark runs (`maps.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapParams {
+    /// The folder searched for map YAML files.
+    pub dir: PathBuf,
+    /// Tasks per map.
+    pub tasks: usize,
+    /// Seed of the tasks and of the planners.
+    pub seed: u64,
+    /// Strategies, in the order of the rows.
+    pub strategies: Vec<Strategy>,
+    /// Planner seeds per task and strategy.
+    pub repeats: usize,
+    /// Iteration budget of each tree.
+    pub max_iterations: u64,
+    /// Wall-clock cap of one run.
+    pub time_cap_seconds: f64,
+    /// The optimum is computed on maps of at most this many traced vertices.
+    pub optimum_max_vertices: usize,
+    /// `[planner] guide` for every run (auto: the default).
+    #[serde(default)]
+    pub guide: crate::workspace::GuideMode,
+    /// `(file, sha256)` of the models, when a strategy uses them.
+    pub models: Vec<(String, String)>,
+}
+
+/// A map that could not be benchmarked.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapFailure {
+    /// The map's YAML file.
+    pub map: PathBuf,
+    /// Why, naming the file (and line or item).
+    pub message: String,
+}
+
+/// One task on one map.
+#[derive(Clone, Debug)]
+pub struct MapTask {
+    /// Index over all tasks of the benchmark (maps in order, then tasks).
+    pub index: usize,
+    /// The map's name (its folder and stem, e.g. `nav2_depot/depot`).
+    pub map: String,
+    /// The map's YAML file.
+    pub yaml: PathBuf,
+    /// The task's index on its map.
+    pub task: usize,
+    /// The seed it was placed with.
+    pub instance_seed: u64,
+    /// The imported scenario.
+    pub scenario: Scenario,
+    /// Traced polygons and vertices of the map.
+    pub polygons: usize,
+    /// Vertices after simplification.
+    pub vertices: usize,
+    /// The optimal prefix length, when affordable.
+    pub optimum: Option<f64>,
+}
+
+/// One run on a map task: the bench's run record, and the process-level
+/// times beside it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MapRun {
+    /// The map's name.
+    pub map: String,
+    /// The task's index on its map.
+    pub task: usize,
+    /// The run (instance: the task's global index).
+    pub run: RunRecord,
+    /// Seconds building the problem and the sampler (automaton, visibility
+    /// graph, the networks' bucket on a bucket's first use).
+    pub setup_seconds: f64,
+    /// Seconds of the whole run: set-up, planning (both trees), inference
+    /// and the check.
+    pub wall_seconds: f64,
+}
+
+/// The YAML files under `dir` (and its subfolders), sorted.
+pub fn find_maps(dir: &Path) -> Result<Vec<PathBuf>, BenchError> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let entries = std::fs::read_dir(&d).map_err(|source| BenchError::Io {
+            path: d.clone(),
+            source,
+        })?;
+        for e in entries {
+            let e = e.map_err(|source| BenchError::Io {
+                path: d.clone(),
+                source,
+            })?;
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p
+                .extension()
+                .is_some_and(|x| x.eq_ignore_ascii_case("yaml") || x.eq_ignore_ascii_case("yml"))
+            {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    if out.is_empty() {
+        return Err(BenchError::Options(format!(
+            "{}: no map YAML files (*.yaml) in it or its subfolders",
+            dir.display()
+        )));
+    }
+    Ok(out)
+}
+
+/// A map's name: its path below `dir` without the extension.
+pub fn map_name(dir: &Path, yaml: &Path) -> String {
+    let rel = yaml.strip_prefix(dir).unwrap_or(yaml);
+    let s = rel.with_extension("").to_string_lossy().replace('\\', "/");
+    if s.is_empty() { "map".into() } else { s }
+}
+
+/// Free cells of the largest 4-connected free area of `map`, with their
+/// clearance: 8-connected steps to the nearest cell that is not free
+/// (occupied or unknown) or to the map's edge; `None` elsewhere.
+pub fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
+    let (w, h) = (map.width, map.height);
+    let mut dist = vec![u32::MAX; w * h];
+    let mut queue = std::collections::VecDeque::new();
+    for (k, d) in dist.iter_mut().enumerate() {
+        let (r, c) = (k / w, k % w);
+        let edge = r == 0 || c == 0 || r + 1 == h || c + 1 == w;
+        if map.cells[k] != Occupancy::Free {
+            *d = 0;
+            queue.push_back(k);
+        } else if edge {
+            *d = 1;
+            queue.push_back(k);
+        }
+    }
+    while let Some(k) = queue.pop_front() {
+        let (r, c) = ((k / w) as i64, (k % w) as i64);
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (nr, nc) = (r + dr, c + dc);
+                if (dr, dc) == (0, 0) || nr < 0 || nc < 0 || nr >= h as i64 || nc >= w as i64 {
+                    continue;
+                }
+                let n = nr as usize * w + nc as usize;
+                if dist[n] == u32::MAX {
+                    dist[n] = dist[k] + 1;
+                    queue.push_back(n);
+                }
+            }
+        }
+    }
+    let mut label = vec![usize::MAX; w * h];
+    let mut best = (0usize, usize::MAX);
+    for start in 0..w * h {
+        if dist[start] == 0 || label[start] != usize::MAX {
+            continue;
+        }
+        let mut size = 0;
+        label[start] = start;
+        queue.push_back(start);
+        while let Some(k) = queue.pop_front() {
+            size += 1;
+            let (r, c) = (k / w, k % w);
+            let mut visit = |n: usize| {
+                if dist[n] > 0 && label[n] == usize::MAX {
+                    label[n] = start;
+                    queue.push_back(n);
+                }
+            };
+            if r > 0 {
+                visit(k - w);
+            }
+            if r + 1 < h {
+                visit(k + w);
+            }
+            if c > 0 {
+                visit(k - 1);
+            }
+            if c + 1 < w {
+                visit(k + 1);
+            }
+        }
+        if size > best.0 {
+            best = (size, start);
+        }
+    }
+    (0..w * h)
+        .map(|k| (label[k] == best.1 && dist[k] > 0).then_some(dist[k]))
+        .collect()
+}
+
+/// The centre of cell `k` (row-major, row 0 at the top), in metres.
+fn cell_centre(map: &OccupancyMap, k: usize) -> (f64, f64) {
+    let (r, c) = (k / map.width, k % map.width);
+    let res = map.meta.resolution;
+    let o = map.meta.origin;
+    (
+        o.x + (c as f64 + 0.5) * res,
+        o.y + ((map.height - 1 - r) as f64 + 0.5) * res,
+    )
+}
+
+/// The corpus formulas a map task draws from: with at most [`MAX_PROPS`]
+/// propositions, renamed `l1`, `l2`, ..., and usable as the generator's
+/// tasks are ([`usable`]: a feasible accepting state at least two
+/// transitions from the initial state).
+pub fn map_formulas() -> Vec<String> {
+    SHIPPED_CORPUS
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .filter_map(rename_props)
+        .filter(|f| {
+            crate::ltl::parse(f).is_ok_and(|p| {
+                let props = p.props();
+                !props.is_empty() && props.len() <= MAX_PROPS
+            })
+        })
+        .filter(|f| usable(f))
+        .collect()
+}
+
+/// A regions file (formula, start, regions) for task `seed` on `map`, or
+/// why none fits.
+fn place(
+    map: &OccupancyMap,
+    clear: &[Option<u32>],
+    formulas: &[String],
+    seed: u64,
+) -> Result<String, String> {
+    let res = map.meta.resolution;
+    let half = REGION_SIDE / 2.0;
+    // A region's square stays half a cell plus the tracing tolerance (one
+    // cell) and a margin clear of every cell that is not free.
+    let need = (half / res).ceil() as u32 + 3;
+    let roomy: Vec<usize> = (0..clear.len())
+        .filter(|&k| clear[k].is_some_and(|c| c >= need))
+        .collect();
+    let open: Vec<usize> = (0..clear.len())
+        .filter(|&k| clear[k].is_some_and(|c| c >= 3))
+        .collect();
+    if roomy.len() < 2 || open.is_empty() {
+        return Err(format!(
+            "no room for the regions: the largest free area has {} cells {:.2} m or more from every wall (a {REGION_SIDE} m region needs them)",
+            roomy.len(),
+            f64::from(need) * res
+        ));
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let formula = formulas
+        .choose(&mut rng)
+        .ok_or("no formula of the corpus fits a map task")?;
+    let mut props = crate::ltl::parse(formula)
+        .map_err(|e| e.to_string())?
+        .props()
+        .into_iter()
+        .collect::<Vec<_>>();
+    props.sort();
+    let start = open[rng.random_range(0..open.len())];
+    let mut picks = vec![cell_centre(map, start)];
+    let mut text = format!(
+        "# Placed by `nngtl bench --maps` (seed {seed}).\nformula = {formula:?}\n\n[workspace]\nstart = [{}, {}]\n",
+        picks[0].0, picks[0].1
+    );
+    for p in &props {
+        let far = (0..CANDIDATES)
+            .map(|_| cell_centre(map, roomy[rng.random_range(0..roomy.len())]))
+            .max_by(|a, b| {
+                let d = |q: &(f64, f64)| {
+                    picks
+                        .iter()
+                        .map(|s| (s.0 - q.0).hypot(s.1 - q.1))
+                        .fold(f64::INFINITY, f64::min)
+                };
+                d(a).total_cmp(&d(b))
+            })
+            .ok_or("no candidate")?;
+        picks.push(far);
+        let (x, y) = far;
+        let _ = write!(
+            text,
+            "\n[[workspace.regions]]\nlabel = {p:?}\npolygon = [[{}, {}], [{}, {}], [{}, {}], [{}, {}]]\n",
+            x - half,
+            y - half,
+            x + half,
+            y - half,
+            x + half,
+            y + half,
+            x - half,
+            y + half
+        );
+    }
+    Ok(text)
+}
+
+/// The tasks of every map under `params.dir` (this shard's, when sharded),
+/// their files written under `out/maps/`, and the maps that failed.
+pub fn map_tasks(
+    params: &MapParams,
+    out: &Path,
+    shard: Option<Slice>,
+) -> Result<(Vec<MapTask>, Vec<MapFailure>), BenchError> {
+    let yamls = find_maps(&params.dir)?;
+    let formulas = map_formulas();
+    let per_map: Vec<Result<Vec<MapTask>, MapFailure>> = yamls
+        .par_iter()
+        .enumerate()
+        .map(|(m, yaml)| map_tasks_of(params, out, shard, &formulas, m, yaml))
+        .collect();
+    let mut tasks = Vec::new();
+    let mut failures = Vec::new();
+    for r in per_map {
+        match r {
+            Ok(t) => tasks.extend(t),
+            Err(f) => failures.push(f),
+        }
+    }
+    Ok((tasks, failures))
+}
+
+fn map_tasks_of(
+    params: &MapParams,
+    out: &Path,
+    shard: Option<Slice>,
+    formulas: &[String],
+    m: usize,
+    yaml: &Path,
+) -> Result<Vec<MapTask>, MapFailure> {
+    let fail = |message: String| MapFailure {
+        map: yaml.to_path_buf(),
+        message,
+    };
+    let name = map_name(&params.dir, yaml);
+    let map = OccupancyMap::load(yaml).map_err(|e| fail(e.to_string()))?;
+    let clear = clearance(&map);
+    let folder = out.join("maps").join(&name);
+    std::fs::create_dir_all(&folder)
+        .map_err(|e| fail(format!("{}: cannot create: {e}", folder.display())))?;
+    let mut tasks = Vec::new();
+    for t in 0..params.tasks {
+        let index = m * params.tasks + t;
+        if shard.is_some_and(|s| !s.owns(index)) {
+            continue;
+        }
+        let mut last = String::new();
+        let mut placed = None;
+        for attempt in 0..ATTEMPTS {
+            let seed = instance_seed(params.seed, m * 1000 + t, attempt);
+            let text = place(&map, &clear, formulas, seed).map_err(|e| fail(e.clone()))?;
+            let regions = folder.join(format!("task-{t}.regions.toml"));
+            write_atomic(&regions, text.as_bytes())
+                .map_err(|e| fail(format!("{}: cannot write: {e}", regions.display())))?;
+            let imported = import_map(yaml, &regions, &ImportOptions::default())
+                .map_err(|e| e.to_string())
+                .and_then(|im| {
+                    // A task the start cannot begin (its first letter is
+                    // asked for at once), or one met at the start (its
+                    // first prefix needs no iteration), is drawn again.
+                    let problem = problem_of(&im.scenario, None).map_err(|e| e.to_string())?;
+                    problem.check_feasible().map_err(|e| e.to_string())?;
+                    if met_at_start(&problem) {
+                        return Err("the task is met at the start".to_string());
+                    }
+                    Ok(im)
+                });
+            match imported {
+                Ok(mut im) => {
+                    let scenario_path = folder.join(format!("task-{t}.toml"));
+                    im.scenario.name = format!("{}-t{t}", name.replace('/', "-"));
+                    im.refer_to_map(crate::problem::import::relative_to(&folder, yaml));
+                    write_atomic(&scenario_path, im.text.as_bytes()).map_err(|e| {
+                        fail(format!("{}: cannot write: {e}", scenario_path.display()))
+                    })?;
+                    placed = Some((seed, im));
+                    break;
+                }
+                Err(e) => last = e,
+            }
+        }
+        let Some((seed, im)) = placed else {
+            return Err(fail(format!(
+                "task {t}: no placement imports in {ATTEMPTS} attempts; the last: {last}"
+            )));
+        };
+        let optimum = if im.traced.vertices <= params.optimum_max_vertices {
+            problem_of(&im.scenario, None).ok().and_then(|p| {
+                crate::optimum::optimum(&p, &crate::optimum::OptimumOptions::default())
+                    .ok()
+                    .map(|o| o.prefix.cost)
+            })
+        } else {
+            None
+        };
+        tasks.push(MapTask {
+            index,
+            map: name.clone(),
+            yaml: yaml.to_path_buf(),
+            task: t,
+            instance_seed: seed,
+            polygons: im.traced.polygons.len(),
+            vertices: im.traced.vertices,
+            scenario: im.scenario,
+            optimum,
+        });
+    }
+    Ok(tasks)
+}
+
+/// Whether the first feasible prefix of `problem` is its start (the
+/// planner needs no iteration for it: a task that measures nothing).
+fn met_at_start(problem: &crate::problem::Problem) -> bool {
+    let Ok(sampler) = Strategy::Uniform.sampler(problem, None) else {
+        return false;
+    };
+    let mut budget = Budget::from_config(&problem.config);
+    budget.max_iterations = 1;
+    budget.max_suffix_trees = 1;
+    matches!(
+        Planner::new(problem, sampler, NoopObserver, 0, budget).run(),
+        Ok(out) if out.stats.prefix.iterations == 0
+    )
+}
+
+/// Plans `task` with `strategy` and `seed`, timing the set-up and the whole
+/// run apart from the planner's own seconds.
+pub fn run_map_one(
+    task: &MapTask,
+    strategy: Strategy,
+    repeat: usize,
+    params: &MapParams,
+    models: Option<&Models>,
+) -> MapRun {
+    let seed = params.seed + repeat as u64;
+    let t0 = Instant::now();
+    let configured = (!params.guide.is_auto()).then(|| {
+        let mut s = task.scenario.clone();
+        s.planner.guide = params.guide;
+        s
+    });
+    let sc = configured.as_ref().unwrap_or(&task.scenario);
+    let mut rec = RunRecord {
+        instance: task.index,
+        scenario: sc.name.clone(),
+        formula: sc.formula.clone(),
+        instance_seed: task.instance_seed,
+        class: super::TaskClass::Unclassified,
+        strategy,
+        repeat,
+        seed,
+        found: false,
+        valid: None,
+        stop: StopKind::Error,
+        error: None,
+        iterations: 0,
+        nodes: 0,
+        seconds: 0.0,
+        inference_seconds: 0.0,
+        length: 0.0,
+        optimum: None,
+        length_over_optimum: None,
+        suffix_iterations: 0,
+        total_cost: 0.0,
+        plan: None,
+    };
+    let done = |mut rec: RunRecord, setup: f64| {
+        super::set_optimum(&mut rec, task.optimum);
+        rec.plan = None;
+        MapRun {
+            map: task.map.clone(),
+            task: task.task,
+            run: rec,
+            setup_seconds: setup,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+        }
+    };
+    let problem = match problem_of(sc, None) {
+        Ok(p) => p,
+        Err(e) => {
+            rec.error = Some(e.to_string());
+            return done(rec, t0.elapsed().as_secs_f64());
+        }
+    };
+    let sampler = match strategy.sampler(&problem, models) {
+        Ok(s) => s,
+        Err(e) => {
+            rec.error = Some(e.to_string());
+            return done(rec, t0.elapsed().as_secs_f64());
+        }
+    };
+    let setup = t0.elapsed().as_secs_f64();
+    let mut budget = Budget::from_config(&problem.config);
+    budget.max_iterations = params.max_iterations;
+    let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
+    match Planner::new(&problem, sampler, NoopObserver, seed, until).run() {
+        Ok(out) => {
+            rec.found = true;
+            rec.stop = StopKind::Found;
+            rec.iterations = out.stats.prefix.iterations;
+            rec.nodes = out.stats.prefix.nodes;
+            rec.seconds = out.stats.prefix.seconds;
+            rec.length = out.plan.prefix_cost;
+            rec.suffix_iterations = out.stats.suffix.iterations;
+            rec.total_cost = out.plan.total;
+            rec.inference_seconds = out.stats.prefix_inference_seconds;
+            let file = PlanFile::new(
+                &sc.name,
+                &sc.formula,
+                strategy.name(),
+                seed,
+                &out.plan,
+                &out.stats,
+            );
+            rec.valid = Some(crate::check::check_plan(&sc.workspace, &sc.formula, &file).is_ok());
+        }
+        Err(e) => {
+            rec.stop = super::stop_kind(&e, &mut rec);
+            rec.error = Some(e.to_string());
+        }
+    }
+    done(rec, setup)
+}
+
+/// Every run of the benchmark on `tasks`, in a fixed order (task, strategy,
+/// repeat) whatever the threads; `tick` after each.
+pub fn run_maps(
+    params: &MapParams,
+    tasks: &[MapTask],
+    models: Option<&Models>,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<MapRun> {
+    let jobs: Vec<(usize, Strategy, usize)> = (0..tasks.len())
+        .flat_map(|k| {
+            params
+                .strategies
+                .iter()
+                .flat_map(move |&s| (0..params.repeats).map(move |r| (k, s, r)))
+        })
+        .collect();
+    jobs.par_iter()
+        .map(|&(k, s, r)| {
+            let run = run_map_one(&tasks[k], s, r, params, models);
+            tick();
+            run
+        })
+        .collect()
+}
+
+/// The columns of `maps.csv`, in order, with their meaning.
+pub const MAP_COLUMNS: [(&str, &str); 21] = [
+    ("map", "the map's path below the folder, without `.yaml`"),
+    ("task", "the task's index on its map"),
+    ("instance", "the task's index over all maps"),
+    (
+        "instance_seed",
+        "the seed its formula and regions were placed with",
+    ),
+    ("formula", "the LTL task"),
+    ("strategy", "the strategy"),
+    ("repeat", "repeat index, from 0"),
+    ("seed", "the planner's seed"),
+    ("found", "whether a plan was found"),
+    (
+        "valid",
+        "whether it passes `nngtl check` (empty without a plan)",
+    ),
+    ("stop", "`found`, `budget`, `time-cap` or `error`"),
+    (
+        "iterations",
+        "prefix iterations to the first feasible prefix",
+    ),
+    ("nodes", "prefix tree nodes then"),
+    (
+        "planner_seconds",
+        "planner seconds to the first feasible prefix",
+    ),
+    (
+        "inference_seconds",
+        "network seconds for the prefix tree (nn)",
+    ),
+    (
+        "setup_seconds",
+        "building the problem and the sampler (automaton, visibility graph, the networks' bucket on first use)",
+    ),
+    (
+        "wall_seconds",
+        "the whole run: set-up, both trees, inference, the check",
+    ),
+    ("length", "length of the first feasible prefix"),
+    (
+        "optimum",
+        "the task's optimal prefix length, where affordable",
+    ),
+    ("length_over_optimum", "length / optimum"),
+    ("error", "the planner's message when no plan was found"),
+];
+
+/// `maps.csv`'s text.
+pub fn map_csv(runs: &[MapRun]) -> String {
+    let mut s = String::new();
+    let head: Vec<String> = MAP_COLUMNS.iter().map(|c| c.0.to_string()).collect();
+    super::csv::line(&mut s, &head);
+    let opt = |v: Option<f64>| v.map(|x| x.to_string()).unwrap_or_default();
+    for m in runs {
+        let r = &m.run;
+        let fields = [
+            m.map.clone(),
+            m.task.to_string(),
+            r.instance.to_string(),
+            r.instance_seed.to_string(),
+            r.formula.clone(),
+            r.strategy.name().to_string(),
+            r.repeat.to_string(),
+            r.seed.to_string(),
+            r.found.to_string(),
+            r.valid.map(|v| v.to_string()).unwrap_or_default(),
+            r.stop.name().to_string(),
+            r.iterations.to_string(),
+            r.nodes.to_string(),
+            r.seconds.to_string(),
+            r.inference_seconds.to_string(),
+            m.setup_seconds.to_string(),
+            m.wall_seconds.to_string(),
+            r.length.to_string(),
+            opt(r.optimum),
+            opt(r.length_over_optimum),
+            r.error.clone().unwrap_or_default(),
+        ];
+        super::csv::line(&mut s, &fields);
+    }
+    s
+}
+
+/// One strategy's figures over a set of runs (medians over found runs for
+/// iterations and seconds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapSummary {
+    /// The map (or `all`).
+    pub map: String,
+    /// The strategy.
+    pub strategy: Strategy,
+    /// Runs.
+    pub runs: usize,
+    /// Runs that found a plan.
+    pub found: usize,
+    /// Found plans that pass the check.
+    pub valid: usize,
+    /// Prefix iterations (found runs).
+    pub iterations: Center,
+    /// Planner seconds to the first prefix (found runs).
+    pub planner_seconds: Center,
+    /// Set-up seconds (every run).
+    pub setup_seconds: Center,
+    /// Whole-run seconds (every run).
+    pub wall_seconds: Center,
+    /// First prefix over the optimum (found runs with an optimum).
+    pub length_over_optimum: Center,
+}
+
+/// The summary of `runs` per map and over all maps, strategies in `order`.
+pub fn summarize_maps(runs: &[MapRun], order: &[Strategy]) -> Vec<MapSummary> {
+    let mut maps: Vec<&str> = runs.iter().map(|r| r.map.as_str()).collect();
+    maps.sort_unstable();
+    maps.dedup();
+    let mut out = Vec::new();
+    for map in maps.iter().copied().map(Some).chain([None]) {
+        for &s in order {
+            let rs: Vec<&MapRun> = runs
+                .iter()
+                .filter(|r| r.run.strategy == s && map.is_none_or(|m| r.map == m))
+                .collect();
+            let found: Vec<&&MapRun> = rs.iter().filter(|r| r.run.found).collect();
+            let c = |f: &dyn Fn(&MapRun) -> Option<f64>, from: &[&MapRun]| {
+                let mut v: Vec<f64> = from.iter().filter_map(|r| f(r)).collect();
+                Center::of(&mut v)
+            };
+            let found_runs: Vec<&MapRun> = found.iter().map(|r| **r).collect();
+            out.push(MapSummary {
+                map: map.unwrap_or("all").to_string(),
+                strategy: s,
+                runs: rs.len(),
+                found: found.len(),
+                valid: found.iter().filter(|r| r.run.valid == Some(true)).count(),
+                iterations: c(&|r| Some(r.run.iterations as f64), &found_runs),
+                planner_seconds: c(&|r| Some(r.run.seconds), &found_runs),
+                setup_seconds: c(&|r| Some(r.setup_seconds), &rs),
+                wall_seconds: c(&|r| Some(r.wall_seconds), &rs),
+                length_over_optimum: c(&|r| r.run.length_over_optimum, &found_runs),
+            });
+        }
+    }
+    out
+}
+
+/// The summary as a plain-text table, with the failed maps below it.
+pub fn maps_table(
+    summary: &[MapSummary],
+    failures: &[MapFailure],
+    model_load_seconds: Option<f64>,
+) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "{:<28} {:<10} {:>9} {:>10} {:>11} {:>9} {:>9} {:>9}",
+        "map", "strategy", "found", "iter med", "planner ms", "setup ms", "wall ms", "len/opt"
+    );
+    for s in summary {
+        let lo = if s.length_over_optimum.count > 0 {
+            format!("{:.3}", s.length_over_optimum.median)
+        } else {
+            "-".into()
+        };
+        let _ = writeln!(
+            t,
+            "{:<28} {:<10} {:>9} {:>10} {:>11.1} {:>9.1} {:>9.1} {:>9}",
+            s.map,
+            s.strategy.name(),
+            format!("{}/{}", s.found, s.runs),
+            s.iterations.median.round(),
+            s.planner_seconds.median * 1e3,
+            s.setup_seconds.median * 1e3,
+            s.wall_seconds.median * 1e3,
+            lo
+        );
+    }
+    if let Some(l) = model_load_seconds {
+        let _ = writeln!(
+            t,
+            "models loaded once for every run in {:.1} ms (not in the set-up above)",
+            l * 1e3
+        );
+    }
+    for f in failures {
+        let _ = writeln!(t, "map failed: {}: {}", f.map.display(), f.message);
+    }
+    let _ = writeln!(t, "{} map(s) failed", failures.len());
+    t
+}
+
+/// Writes `maps.json` (parameters and failures), `maps.csv`,
+/// `maps_summary.json`, `maps_table.txt` and `maps_iterations.svg` to `out`
+/// (each to a temporary name, then renamed). Returns the table's text.
+pub fn write_map_outputs(
+    out: &Path,
+    params: &MapParams,
+    runs: &[MapRun],
+    failures: &[MapFailure],
+    model_load_seconds: Option<f64>,
+) -> Result<String, BenchError> {
+    std::fs::create_dir_all(out).map_err(|source| BenchError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let summary = summarize_maps(runs, &params.strategies);
+    let table = maps_table(&summary, failures, model_load_seconds);
+    let io = |p: PathBuf, bytes: &[u8]| {
+        write_atomic(&p, bytes).map_err(|source| BenchError::Io { path: p, source })
+    };
+    let file = MapsFile {
+        format: MAPS_FORMAT.to_string(),
+        params: params.clone(),
+        failures: failures.to_vec(),
+        model_load_seconds,
+    };
+    io(out.join("maps.json"), json(&file).as_bytes())?;
+    io(out.join("maps.csv"), map_csv(runs).as_bytes())?;
+    io(out.join("maps_summary.json"), json(&summary).as_bytes())?;
+    io(out.join("maps_table.txt"), table.as_bytes())?;
+    let rows: Vec<super::plot::BoxRow> = summary
+        .iter()
+        .filter(|s| s.map != "all")
+        .map(|s| super::plot::BoxRow {
+            label: format!("{} {}", s.map, s.strategy.name()),
+            strategy: s.strategy,
+            values: runs
+                .iter()
+                .filter(|r| r.map == s.map && r.run.strategy == s.strategy && r.run.found)
+                .map(|r| r.run.iterations as f64)
+                .collect(),
+        })
+        .collect();
+    io(
+        out.join("maps_iterations.svg"),
+        super::plot::box_plot(
+            "First-prefix iterations per map",
+            "iterations (log)",
+            true,
+            &rows,
+        )
+        .as_bytes(),
+    )?;
+    Ok(table)
+}
+
+/// Pretty JSON (of plain data, which cannot fail to serialise).
+fn json<T: Serialize>(v: &T) -> String {
+    serde_json::to_string_pretty(v).unwrap_or_default()
+}
+
+/// The format tag of `maps.json`.
+pub const MAPS_FORMAT: &str = "nngtl-bench-maps-1";
+
+/// `maps.json`: what the benchmark ran and which maps failed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapsFile {
+    /// [`MAPS_FORMAT`].
+    pub format: String,
+    /// The parameters.
+    pub params: MapParams,
+    /// The maps that could not be benchmarked.
+    pub failures: Vec<MapFailure>,
+    /// Seconds the models took to load, once for every run.
+    pub model_load_seconds: Option<f64>,
+}

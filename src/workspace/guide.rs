@@ -1,0 +1,722 @@
+//! Where the biased sampler heads (S-5): the next vertex of a shortest
+//! path from a tree node toward a target, by one of two guides.
+//!
+//! - [`GuideMode::Graph`]: the exact visibility graph of the obstacles'
+//!   corners ([`VisibilityGraph`]): exact shortest paths, but a set-up that
+//!   grows with the square of the corners (pairs are tested), seconds at
+//!   ten thousand corners and minutes beyond.
+//! - [`GuideMode::Grid`]: a **grid guide** ([`GridGuide`]): the workspace
+//!   rasterised at [`GRID_CELLS`] cells on its longer side (a cell is
+//!   blocked when its closed square meets an obstacle's interior, so a
+//!   line through unblocked cells is free), and per target, on first use,
+//!   an any-angle shortest-path tree over the cells by Lazy Theta* (Nash,
+//!   Koenig and Tovey 2010): each cell's parent is a cell centre (or the
+//!   target) it sees, and following parents gives a path of straight
+//!   segments that bends near the obstacles' corners. The waypoint from a
+//!   point is its cell's parent when the point sees it (checked on the
+//!   exact geometry), else the best neighbouring cell it sees. Set-up and
+//!   memory grow with the cells, not the corners: `O(C log C)` per target.
+//!   Its answers are near the graph's, not equal: a waypoint is a cell
+//!   centre beside the corner the exact path turns at.
+//! - [`GuideMode::Auto`] (the default): the graph for workspaces of at most
+//!   [`AUTO_GRAPH_MAX_VERTICES`] obstacle vertices (every generated and
+//!   shipped scenario: their answers and plans are the graph's), the grid
+//!   beyond (traced occupancy maps).
+//!
+//! Both answer `next_waypoint(from, to)`: `to` itself when it is in sight,
+//! else the first vertex to head for; `None` when either point is not free
+//! or `to` cannot be reached. Both keep their last answers by `(from, to)`.
+
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
+use std::sync::{Arc, Mutex};
+
+use serde::{Deserialize, Serialize};
+
+use super::visibility::Waypoints;
+use super::{Geometry, Point, VisibilityGraph, Workspace};
+
+/// Which guide the biased steps use (`[planner] guide`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum GuideMode {
+    /// The graph up to [`AUTO_GRAPH_MAX_VERTICES`] obstacle vertices, else the grid.
+    #[default]
+    Auto,
+    /// The exact visibility graph.
+    Graph,
+    /// The grid guide.
+    Grid,
+}
+
+impl GuideMode {
+    /// Whether this is the default, [`GuideMode::Auto`].
+    pub fn is_auto(&self) -> bool {
+        *self == GuideMode::Auto
+    }
+
+    /// The name in scenario files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GuideMode::Auto => "auto",
+            GuideMode::Graph => "graph",
+            GuideMode::Grid => "grid",
+        }
+    }
+}
+
+/// Up to this many obstacle vertices, [`GuideMode::Auto`] builds the exact
+/// visibility graph (the shipped office map has 154, navigation2's
+/// warehouse 2,016 and depot 2,203).
+pub const AUTO_GRAPH_MAX_VERTICES: usize = 1500;
+
+/// Cells on the longer side of the grid guide's raster, at most.
+pub const GRID_CELLS: usize = 512;
+
+/// Cells of the grid guide's raster, at most (a square workspace gets
+/// about 362 on a side).
+pub const GRID_MAX_CELLS: usize = 1 << 17;
+
+/// Trees toward targets kept by the grid guide beside the precomputed ones.
+const CACHE: usize = 16;
+
+/// The guide of a workspace: see the module docs.
+#[derive(Debug, Clone)]
+pub enum Guide {
+    /// The exact visibility graph.
+    Graph(VisibilityGraph),
+    /// The grid guide.
+    Grid(GridGuide),
+}
+
+impl Guide {
+    /// The guide `mode` asks for on `ws` (resolving [`GuideMode::Auto`]),
+    /// with the region centroids as its first targets.
+    pub fn new(ws: &Workspace, mode: GuideMode) -> Guide {
+        let targets: Vec<Point> = ws.regions.iter().map(|r| r.polygon.centroid()).collect();
+        Guide::with_targets(ws, mode, &targets)
+    }
+
+    /// The guide `mode` asks for on `ws`, prepared for `targets` (the
+    /// regions a task visits: their trees are made now, side by side, so
+    /// that they count as set-up).
+    pub fn with_targets(ws: &Workspace, mode: GuideMode, targets: &[Point]) -> Guide {
+        let vertices: usize = ws.obstacles.iter().map(|o| o.vertices.len()).sum();
+        let grid = match mode {
+            GuideMode::Auto => vertices > AUTO_GRAPH_MAX_VERTICES,
+            GuideMode::Graph => false,
+            GuideMode::Grid => true,
+        };
+        if grid {
+            let mut g = GridGuide::new(ws);
+            g.prepare(targets);
+            Guide::Grid(g)
+        } else {
+            Guide::Graph(VisibilityGraph::with_targets(ws, targets))
+        }
+    }
+
+    /// The mode this guide is (never [`GuideMode::Auto`]).
+    pub fn mode(&self) -> GuideMode {
+        match self {
+            Guide::Graph(_) => GuideMode::Graph,
+            Guide::Grid(_) => GuideMode::Grid,
+        }
+    }
+
+    /// The first vertex toward `to` from `from` (see the module docs).
+    pub fn next_waypoint(&self, from: &Point, to: &Point) -> Option<Point> {
+        match self {
+            Guide::Graph(g) => g.next_waypoint(from, to),
+            Guide::Grid(g) => g.next_waypoint(from, to),
+        }
+    }
+
+    /// Prepares the guide for a target it will be asked about often (a
+    /// suffix tree's root).
+    pub fn add_target(&mut self, target: &Point) {
+        match self {
+            Guide::Graph(g) => g.add_target(target),
+            Guide::Grid(g) => g.add_target(target),
+        }
+    }
+}
+
+/// "No parent": a cell the target cannot be reached from.
+const NONE: u32 = u32::MAX;
+
+/// The any-angle shortest-path tree toward one target.
+#[derive(Debug)]
+struct Field {
+    target: Point,
+    /// Path length from each cell's centre to the target (infinite when cut off).
+    g: Vec<f32>,
+    /// Each cell's parent: a cell, [`Field::at_target`] for the target itself, or [`NONE`].
+    parent: Vec<u32>,
+    /// The parent index standing for the target (the number of cells).
+    at_target: u32,
+}
+
+/// The grid guide of a workspace (see the module docs).
+#[derive(Debug)]
+pub struct GridGuide {
+    geometry: Geometry,
+    min: Point,
+    /// The cells' side.
+    h: f64,
+    nx: usize,
+    ny: usize,
+    /// Row-major from the bottom: whether a cell's closed square meets an
+    /// obstacle's interior, or its centre is out of bounds.
+    blocked: Vec<bool>,
+    /// Trees toward the targets added or precomputed, then the cache.
+    fields: Mutex<Vec<Arc<Field>>>,
+    /// How many of `fields` are kept for good (the rest is the cache).
+    kept: Mutex<Vec<Point>>,
+    waypoints: Mutex<Waypoints>,
+}
+
+impl Clone for GridGuide {
+    fn clone(&self) -> Self {
+        GridGuide {
+            geometry: self.geometry.clone(),
+            min: self.min,
+            h: self.h,
+            nx: self.nx,
+            ny: self.ny,
+            blocked: self.blocked.clone(),
+            fields: Mutex::new(lock(&self.fields).clone()),
+            kept: Mutex::new(lock(&self.kept).clone()),
+            waypoints: Mutex::new(lock(&self.waypoints).clone()),
+        }
+    }
+}
+
+/// A lock whose poisoning is ignored: the guarded data are finished values.
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// An `f32` ordered for the heap.
+#[derive(Clone, Copy, PartialEq)]
+struct Key(f32);
+impl Eq for Key {}
+impl PartialOrd for Key {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Key {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+impl GridGuide {
+    /// Rasterises `ws`; the trees toward the region centroids are made on
+    /// their first use.
+    pub fn new(ws: &Workspace) -> GridGuide {
+        let (w, hh) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+        let h = (w.max(hh) / GRID_CELLS as f64)
+            .max((w * hh / GRID_MAX_CELLS as f64).sqrt())
+            .max(f64::MIN_POSITIVE);
+        let nx = ((w / h).ceil() as usize).max(1);
+        let ny = ((hh / h).ceil() as usize).max(1);
+        let mut g = GridGuide {
+            geometry: Geometry::new(ws, Vec::new()),
+            min: ws.min,
+            h,
+            nx,
+            ny,
+            blocked: vec![false; nx * ny],
+            fields: Mutex::new(Vec::new()),
+            kept: Mutex::new(ws.regions.iter().map(|r| r.polygon.centroid()).collect()),
+            waypoints: Mutex::new(Waypoints::default()),
+        };
+        for k in 0..nx * ny {
+            let c = g.centre(k);
+            if !g.geometry.in_bounds(&c) {
+                g.blocked[k] = true;
+            }
+        }
+        for o in &ws.obstacles {
+            g.block_polygon(&o.vertices);
+        }
+        g
+    }
+
+    /// The centre of cell `k`.
+    fn centre(&self, k: usize) -> Point {
+        let (col, row) = (k % self.nx, k / self.nx);
+        Point::new(
+            self.min.x + (col as f64 + 0.5) * self.h,
+            self.min.y + (row as f64 + 0.5) * self.h,
+        )
+    }
+
+    /// The cell holding `p`, clamped to the grid.
+    fn cell(&self, p: &Point) -> usize {
+        let col = ((p.x - self.min.x) / self.h)
+            .floor()
+            .clamp(0.0, (self.nx - 1) as f64) as usize;
+        let row = ((p.y - self.min.y) / self.h)
+            .floor()
+            .clamp(0.0, (self.ny - 1) as f64) as usize;
+        row * self.nx + col
+    }
+
+    /// Marks the cells a polygon's interior meets: those whose centre is
+    /// inside it (scanlines through the centres), and those its boundary
+    /// passes through or touches.
+    fn block_polygon(&mut self, v: &[Point]) {
+        let n = v.len();
+        if n < 3 {
+            return;
+        }
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+                (a.min(p.y), b.max(p.y))
+            });
+        let row_of = |y: f64| ((y - self.min.y) / self.h - 0.5).ceil().max(0.0) as usize;
+        let last = ((hi - self.min.y) / self.h - 0.5).floor();
+        let mut xs: Vec<f64> = Vec::new();
+        if last >= 0.0 {
+            for row in row_of(lo)..=(last as usize).min(self.ny - 1) {
+                let y = self.min.y + (row as f64 + 0.5) * self.h;
+                xs.clear();
+                for i in 0..n {
+                    let (p, q) = (&v[i], &v[(i + 1) % n]);
+                    if (p.y <= y) != (q.y <= y) {
+                        xs.push(p.x + (y - p.y) / (q.y - p.y) * (q.x - p.x));
+                    }
+                }
+                xs.sort_by(f64::total_cmp);
+                for pair in xs.chunks_exact(2) {
+                    let c0 = ((pair[0] - self.min.x) / self.h - 0.5).ceil().max(0.0);
+                    let c1 = ((pair[1] - self.min.x) / self.h - 0.5).floor();
+                    if c1 < c0 {
+                        continue;
+                    }
+                    let c1 = (c1 as usize).min(self.nx - 1);
+                    for col in c0 as usize..=c1 {
+                        self.blocked[row * self.nx + col] = true;
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            let (p, q) = (v[i], v[(i + 1) % n]);
+            let blocked = &mut self.blocked;
+            self_cells(self.min, self.h, self.nx, self.ny, &p, &q, &mut |k| {
+                blocked[k] = true;
+                true
+            });
+        }
+    }
+
+    /// Whether the segment between two points meets only unblocked cells
+    /// (then it is free).
+    fn clear(&self, a: &Point, b: &Point) -> bool {
+        self_cells(self.min, self.h, self.nx, self.ny, a, b, &mut |k| {
+            !self.blocked[k]
+        })
+    }
+
+    /// The tree toward `to`: kept, cached, or made now (and kept or cached).
+    fn field_for(&self, to: &Point) -> Arc<Field> {
+        let same = |p: &Point| p.x.to_bits() == to.x.to_bits() && p.y.to_bits() == to.y.to_bits();
+        if let Some(f) = lock(&self.fields).iter().find(|f| same(&f.target)) {
+            return Arc::clone(f);
+        }
+        let f = Arc::new(self.field(to));
+        let keep = lock(&self.kept).iter().any(same);
+        let mut fields = lock(&self.fields);
+        if !keep {
+            let kept = lock(&self.kept);
+            let cached: Vec<usize> = (0..fields.len())
+                .filter(|&i| !kept.iter().any(|p| p == &fields[i].target))
+                .collect();
+            if cached.len() >= CACHE {
+                fields.remove(cached[0]);
+            }
+        }
+        fields.push(Arc::clone(&f));
+        f
+    }
+
+    /// Makes and keeps the trees toward `targets`, in parallel.
+    pub fn prepare(&mut self, targets: &[Point]) {
+        use rayon::prelude::*;
+        let made: Vec<Field> = targets.par_iter().map(|t| self.field(t)).collect();
+        let mut kept = lock(&self.kept);
+        let mut fields = lock(&self.fields);
+        for f in made {
+            if !kept.contains(&f.target) {
+                kept.push(f.target);
+            }
+            fields.push(Arc::new(f));
+        }
+    }
+
+    /// Keeps the tree toward `target` for the guide's lifetime (made on first use).
+    pub fn add_target(&mut self, target: &Point) {
+        let mut kept = lock(&self.kept);
+        if !kept.contains(target) {
+            kept.push(*target);
+        }
+    }
+
+    /// Dijkstra from `target` over the unblocked cells (8-connected; a
+    /// diagonal step needs both cells beside it unblocked), started from
+    /// the cells around the target that see it.
+    fn field(&self, target: &Point) -> Field {
+        let n = self.nx * self.ny;
+        let at_target = n as u32;
+        let mut g = vec![f32::INFINITY; n];
+        let mut parent = vec![NONE; n];
+        let mut heap: BinaryHeap<Reverse<(Key, u32)>> = BinaryHeap::new();
+        if self.geometry.is_free(target) {
+            let t = self.cell(target);
+            let (tc, tr) = ((t % self.nx) as i64, (t / self.nx) as i64);
+            for dr in -2i64..=2 {
+                for dc in -2i64..=2 {
+                    let (r, c) = (tr + dr, tc + dc);
+                    if r < 0 || c < 0 || r >= self.ny as i64 || c >= self.nx as i64 {
+                        continue;
+                    }
+                    let k = r as usize * self.nx + c as usize;
+                    let p = self.centre(k);
+                    if !self.blocked[k] && self.geometry.segment_free(&p, target) {
+                        let d = (p - target).norm() as f32;
+                        if d < g[k] {
+                            g[k] = d;
+                            parent[k] = at_target;
+                            heap.push(Reverse((Key(d), k as u32)));
+                        }
+                    }
+                }
+            }
+        }
+        while let Some(Reverse((Key(d), s))) = heap.pop() {
+            let s = s as usize;
+            if d > g[s] {
+                continue;
+            }
+            self.neighbours(s, |k, step| {
+                let c = d + step;
+                if c < g[k] {
+                    g[k] = c;
+                    parent[k] = s as u32;
+                    heap.push(Reverse((Key(c), k as u32)));
+                }
+            });
+        }
+        Field {
+            target: *target,
+            g,
+            parent,
+            at_target,
+        }
+    }
+
+    /// Calls `f(k, step)` for the unblocked 8-neighbours `k` of cell `s`
+    /// (a diagonal one only when both cells beside the step are unblocked).
+    fn neighbours(&self, s: usize, mut f: impl FnMut(usize, f32)) {
+        let (col, row) = ((s % self.nx) as i64, (s / self.nx) as i64);
+        let (nx, ny) = (self.nx as i64, self.ny as i64);
+        let free = |c: i64, r: i64| {
+            c >= 0 && r >= 0 && c < nx && r < ny && !self.blocked[(r * nx + c) as usize]
+        };
+        let h = self.h as f32;
+        for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+            if free(col + dc, row + dr) {
+                f(((row + dr) * nx + col + dc) as usize, h);
+            }
+        }
+        for (dc, dr) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+            if free(col + dc, row + dr) && free(col + dc, row) && free(col, row + dr) {
+                f(
+                    ((row + dr) * nx + col + dc) as usize,
+                    h * std::f32::consts::SQRT_2,
+                );
+            }
+        }
+    }
+
+    /// The first vertex toward `to` from `from` (see the module docs).
+    pub fn next_waypoint(&self, from: &Point, to: &Point) -> Option<Point> {
+        let key = Waypoints::key(from, to);
+        if let Some(answer) = lock(&self.waypoints).get(&key) {
+            return answer;
+        }
+        let answer = self.next_waypoint_uncached(from, to);
+        lock(&self.waypoints).put(key, answer);
+        answer
+    }
+
+    fn next_waypoint_uncached(&self, from: &Point, to: &Point) -> Option<Point> {
+        if !self.geometry.is_free(from) || !self.geometry.is_free(to) {
+            return None;
+        }
+        if from == to || self.geometry.blocker(from, to).is_none() {
+            return Some(*to);
+        }
+        let f = self.field_for(to);
+        let c = self.cell(from);
+        if !self.blocked[c]
+            && f.parent[c] != NONE
+            && let Some(p) = self.pull(&f, from, c, to)
+        {
+            return Some(p);
+        }
+        // The point sits where its cell's parent is out of its sight (or in
+        // a blocked cell beside an obstacle): the best cell around it that
+        // it sees, by the path length through it.
+        let (col, row) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        let mut best: Option<(f64, Point)> = None;
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (r, cc) = (row + dr, col + dc);
+                if r < 0 || cc < 0 || r >= self.ny as i64 || cc >= self.nx as i64 {
+                    continue;
+                }
+                let k = r as usize * self.nx + cc as usize;
+                if self.blocked[k] || !f.g[k].is_finite() {
+                    continue;
+                }
+                let p = self.centre(k);
+                let cost = (p - from).norm() + f64::from(f.g[k]);
+                if best.is_none_or(|(b, _)| cost < b) && self.geometry.segment_free(from, &p) {
+                    best = Some((cost, p));
+                }
+            }
+        }
+        best.map(|(_, p)| p)
+    }
+}
+
+impl GridGuide {
+    /// String pulling from `from` (in unblocked cell `c`) along the cells'
+    /// parents toward `to`: the farthest parent on the way that `from` sees
+    /// through unblocked cells (exponential then binary search along the
+    /// chain, taking sight along it to end once lost), or `to` when it sees
+    /// the chain's end; `None` when it sees not even the first.
+    fn pull(&self, f: &Field, from: &Point, c: usize, to: &Point) -> Option<Point> {
+        CHAIN.with(|chain| {
+            let mut chain = chain.borrow_mut();
+            chain.clear();
+            let mut k = f.parent[c];
+            // The chain is a shortest-path tree's: it ends at the target.
+            while k != f.at_target && k != NONE && chain.len() <= f.parent.len() {
+                chain.push(k);
+                k = f.parent[k as usize];
+            }
+            let sees = |i: usize| {
+                if i == chain.len() {
+                    self.geometry.segment_free(from, to)
+                } else {
+                    self.clear(from, &self.centre(chain[i] as usize))
+                }
+            };
+            let last = chain.len(); // index `last` stands for the target
+            if !sees(0) {
+                return None;
+            }
+            // Largest i in [0, last] seen: gallop, then bisect.
+            let (mut lo, mut step) = (0usize, 1usize);
+            let mut hi = loop {
+                let i = (lo + step).min(last);
+                if i == lo {
+                    break None;
+                }
+                if sees(i) {
+                    lo = i;
+                    step *= 2;
+                } else {
+                    break Some(i);
+                }
+            };
+            while let Some(h) = hi {
+                if h - lo <= 1 {
+                    break;
+                }
+                let mid = lo + (h - lo) / 2;
+                if sees(mid) {
+                    lo = mid;
+                } else {
+                    hi = Some(mid);
+                }
+            }
+            Some(if lo == last {
+                *to
+            } else {
+                self.centre(chain[lo] as usize)
+            })
+        })
+    }
+}
+
+thread_local! {
+    /// The parents walked by [`GridGuide::pull`], reused between queries.
+    static CHAIN: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Visits every cell whose closed square the segment `[a, b]` meets (the
+/// grid of `nx x ny` cells of side `h` from `min`; a margin of 1e-9 cells
+/// takes in the cells it passes within rounding of); stops, returning
+/// false, when `f` does.
+fn self_cells(
+    min: Point,
+    h: f64,
+    nx: usize,
+    ny: usize,
+    a: &Point,
+    b: &Point,
+    f: &mut dyn FnMut(usize) -> bool,
+) -> bool {
+    const EPS: f64 = 1e-9;
+    let (x0, x1) = ((a.x - min.x) / h, (b.x - min.x) / h);
+    let (y0, y1) = ((a.y - min.y) / h, (b.y - min.y) / h);
+    // The cells `i` whose closed interval [i, i + 1] meets [lo, hi].
+    let span = |lo: f64, hi: f64, n: usize| {
+        let first = (lo - EPS).floor().max(0.0);
+        let last = (hi + EPS).floor().min(n as f64 - 1.0);
+        (first as i64, last as i64)
+    };
+    let (cx0, cx1) = (x0.min(x1), x0.max(x1));
+    let (c_first, c_last) = span(cx0, cx1, nx);
+    for c in c_first..=c_last {
+        // The part of the segment over column c, and its rows.
+        let (s0, s1) = (cx0.max(c as f64), cx1.min(c as f64 + 1.0));
+        let (ya, yb) = if x1 == x0 {
+            (y0.min(y1), y0.max(y1))
+        } else {
+            let y_at = |x: f64| y0 + (y1 - y0) * (x - x0) / (x1 - x0);
+            let (u, v) = (y_at(s0.max(cx0)), y_at(s1.min(cx1)));
+            (u.min(v), u.max(v))
+        };
+        let (r_first, r_last) = span(ya, yb, ny);
+        for r in r_first..=r_last {
+            if !f(r as usize * nx + c as usize) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workspace::Polygon;
+
+    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
+        Polygon::from_coords(&[[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    }
+
+    fn ws(obstacles: Vec<Polygon>) -> Workspace {
+        Workspace {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(1.0, 1.0),
+            start: Point::new(0.05, 0.05),
+            obstacles,
+            regions: Vec::new(),
+        }
+    }
+
+    /// A line through unblocked cells is free: random segments the grid
+    /// calls clear never meet an obstacle (the raster is conservative).
+    #[test]
+    fn clear_segments_are_free() {
+        use rand::{Rng, SeedableRng};
+        let w = ws(vec![
+            square(0.3, 0.2, 0.5, 0.7),
+            Polygon::from_coords(&[[0.6, 0.1], [0.9, 0.3], [0.7, 0.5]]),
+        ]);
+        let g = GridGuide::new(&w);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut clear = 0;
+        for _ in 0..20_000 {
+            let a = Point::new(rng.random(), rng.random());
+            let b = Point::new(rng.random(), rng.random());
+            if g.clear(&a, &b) {
+                clear += 1;
+                assert!(g.geometry.segment_free(&a, &b), "{a:?} {b:?}");
+            }
+        }
+        assert!(clear > 2_000, "{clear}");
+        // Axis-aligned and cell-boundary segments too.
+        let h = g.h;
+        for k in 0..200 {
+            let y = k as f64 * h;
+            let (a, b) = (Point::new(0.0, y), Point::new(1.0, y));
+            if g.clear(&a, &b) {
+                assert!(g.geometry.segment_free(&a, &b), "y {y}");
+            }
+            let (a, b) = (Point::new(y, 0.0), Point::new(y, 1.0));
+            if g.clear(&a, &b) {
+                assert!(g.geometry.segment_free(&a, &b), "x {y}");
+            }
+        }
+    }
+
+    /// Around a wall, the grid's waypoint is near the exact one (the
+    /// wall's corner), on the same side, and in sight.
+    #[test]
+    fn the_waypoint_around_a_wall_is_beside_its_corner() {
+        // A wall with a gap below it (obstacles that merely touch the
+        // bounds leave a passage of zero width along them, which the
+        // exact graph takes and the grid does not).
+        let w = ws(vec![square(0.45, 0.1, 0.55, 0.95)]);
+        let grid = GridGuide::new(&w);
+        let graph = VisibilityGraph::new(&w);
+        let (from, to) = (Point::new(0.2, 0.3), Point::new(0.8, 0.3));
+        let exact = graph.next_waypoint(&from, &to).expect("graph path");
+        let near = grid.next_waypoint(&from, &to).expect("grid path");
+        assert!((exact - Point::new(0.45, 0.1)).norm() < 1e-9, "{exact:?}");
+        assert!(
+            (near - exact).norm() < 3.0 * grid.h,
+            "{near:?} vs {exact:?}"
+        );
+        assert!(near.y <= 0.1, "{near:?}");
+        assert!(grid.geometry.segment_free(&from, &near));
+        // In sight: the target itself; walled off: none.
+        assert_eq!(
+            grid.next_waypoint(&from, &Point::new(0.2, 0.9)),
+            Some(Point::new(0.2, 0.9))
+        );
+        let boxed = ws(vec![square(0.6, 0.0, 0.65, 1.0)]);
+        let g = GridGuide::new(&boxed);
+        assert_eq!(g.next_waypoint(&from, &Point::new(0.8, 0.5)), None);
+    }
+
+    /// Following waypoints from a point reaches the target along a path
+    /// not much longer than the exact shortest path.
+    #[test]
+    fn following_the_grid_guide_is_nearly_shortest() {
+        let w = ws(vec![
+            square(0.2, 0.05, 0.25, 0.7),
+            square(0.45, 0.3, 0.5, 0.95),
+            square(0.7, 0.05, 0.75, 0.7),
+        ]);
+        let grid = GridGuide::new(&w);
+        let graph = VisibilityGraph::new(&w);
+        let (from, to) = (Point::new(0.1, 0.1), Point::new(0.9, 0.1));
+        let exact = VisibilityGraph::path_length(&graph.shortest_path(&from, &to).expect("path"));
+        let mut path = vec![from];
+        let mut at = from;
+        for _ in 0..100 {
+            let next = grid.next_waypoint(&at, &to).expect("waypoint");
+            assert!(grid.geometry.segment_free(&at, &next));
+            path.push(next);
+            if next == to {
+                break;
+            }
+            at = next;
+        }
+        assert_eq!(path.last(), Some(&to));
+        let len = VisibilityGraph::path_length(&path);
+        assert!(len <= exact * 1.05, "{len} against {exact}");
+    }
+}

@@ -1,0 +1,169 @@
+//! `nngtl bench --maps DIR`: real maps benchmarked end to end (tasks placed
+//! by the seed, plans checked, the same rows again, shards that add up),
+//! and the maps that cannot run named in the report while the others run.
+
+use std::path::{Path, PathBuf};
+
+mod common;
+use common::{fails_with, root, succeeded};
+
+use nngtl::bench::csv::parse;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("nngtl-maps-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    d
+}
+
+/// A folder of maps: the shipped office (in a subfolder), a YAML that does
+/// not parse, a map in colour, and a map too small for a region.
+fn map_folder(d: &Path) -> PathBuf {
+    let maps = d.join("maps");
+    let office = maps.join("office");
+    std::fs::create_dir_all(&office).expect("dir");
+    for f in ["office.yaml", "office.pgm"] {
+        std::fs::copy(root().join("maps").join(f), office.join(f)).expect("copy");
+    }
+    std::fs::write(
+        maps.join("broken.yaml"),
+        "image: [unclosed\nresolution: x\n",
+    )
+    .expect("write");
+    image::RgbImage::from_pixel(8, 8, image::Rgb([10, 200, 30]))
+        .save(maps.join("colour.png"))
+        .expect("png");
+    let yaml = |image: &str| {
+        format!(
+            "image: {image}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+        )
+    };
+    std::fs::write(maps.join("colour.yaml"), yaml("colour.png")).expect("write");
+    // 12 x 12 free cells of 5 cm: no room for a 0.6 m region.
+    image::GrayImage::from_pixel(12, 12, image::Luma([254]))
+        .save(maps.join("cupboard.png"))
+        .expect("png");
+    std::fs::write(maps.join("cupboard.yaml"), yaml("cupboard.png")).expect("write");
+    maps
+}
+
+fn bench(maps: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "bench",
+        "--maps",
+        maps.to_str().expect("utf-8"),
+        "--tasks",
+        "2",
+        "--strategies",
+        "uniform,biased",
+        "--max-iterations",
+        "30000",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ];
+    args.extend_from_slice(extra);
+    common::nngtl(&args)
+}
+
+/// The rows of `maps.csv` without the columns that hold seconds.
+fn rows_without_times(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join("maps.csv")).expect("maps.csv");
+    let rows = parse(&text).expect("csv");
+    let head = rows[0].clone();
+    let keep: Vec<usize> = (0..head.len())
+        .filter(|&k| !head[k].ends_with("seconds"))
+        .collect();
+    rows.iter()
+        .map(|r| keep.iter().map(|&k| r[k].clone()).collect())
+        .collect()
+}
+
+#[test]
+fn maps_are_benchmarked_and_the_ones_that_cannot_run_are_named() {
+    let d = tmp("run");
+    let maps = map_folder(&d);
+    let out = d.join("out");
+    let o = bench(&maps, &out, &["--threads", "2"]);
+    succeeded(&o);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    // Three maps fail, each named with why; the office runs.
+    for (file, why) in [
+        ("broken.yaml", "broken.yaml"),
+        ("colour.yaml", "8-bit grey"),
+        ("cupboard.yaml", "no room for the regions"),
+    ] {
+        let line = stdout
+            .lines()
+            .find(|l| l.starts_with("map failed") && l.contains(file))
+            .unwrap_or_else(|| panic!("{file} not reported:\n{stdout}\n{stderr}"));
+        assert!(line.contains(why), "{line}");
+    }
+    assert!(stdout.contains("3 map(s) failed"), "{stdout}");
+    let rows = rows_without_times(&out);
+    let head = &rows[0];
+    let col = |name: &str| head.iter().position(|h| h == name).expect(name);
+    // 1 map x 2 tasks x 2 strategies x 1 repeat.
+    assert_eq!(rows.len() - 1, 4, "{rows:?}");
+    for r in &rows[1..] {
+        assert_eq!(r[col("map")], "office/office");
+        assert_eq!(r[col("found")], "true", "{r:?}");
+        assert_eq!(r[col("valid")], "true", "{r:?}");
+        assert!(
+            !r[col("optimum")].is_empty(),
+            "the office's optimum is affordable"
+        );
+    }
+    // Each task was written as a scenario that plans and checks again, and
+    // that names its map (drawn under the workspace in recordings).
+    let task = out.join("maps/office/office/task-0.toml");
+    let text = std::fs::read_to_string(&task).expect("task scenario");
+    assert!(text.contains("map = "), "{text}");
+    let sc = nngtl::problem::Scenario::load(&task).expect("task loads");
+    let map = sc.map_path().expect("map key");
+    assert!(map.is_file(), "{}", map.display());
+    let plan = d.join("plan.json");
+    succeeded(&common::nngtl([
+        "plan",
+        task.to_str().unwrap(),
+        "--strategy",
+        "biased",
+        "--plan-out",
+        plan.to_str().unwrap(),
+        "--quiet",
+    ]));
+    succeeded(&common::nngtl([
+        "check",
+        task.to_str().unwrap(),
+        plan.to_str().unwrap(),
+    ]));
+    // Same seed, same rows (one thread now); two shards hold them all.
+    let again = d.join("again");
+    succeeded(&bench(&maps, &again, &["--threads", "1"]));
+    assert_eq!(rows_without_times(&again), rows);
+    let mut sharded: Vec<Vec<String>> = Vec::new();
+    for s in ["1/2", "2/2"] {
+        let o = d.join(format!("shard{}", &s[..1]));
+        succeeded(&bench(&maps, &o, &["--shard", s]));
+        sharded.extend(rows_without_times(&o).into_iter().skip(1));
+    }
+    let by_task = |r: &Vec<String>| (r[col("instance")].clone(), r[col("strategy")].clone());
+    sharded.sort_by_key(by_task);
+    let mut all = rows[1..].to_vec();
+    all.sort_by_key(by_task);
+    assert_eq!(sharded, all);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn a_folder_without_maps_is_refused_by_name() {
+    let d = tmp("empty");
+    let o = bench(&d, &d.join("out"), &[]);
+    fails_with(&o, &[d.to_str().unwrap(), "no map YAML files"]);
+    let missing = d.join("nowhere");
+    let o = bench(&missing, &d.join("out"), &[]);
+    fails_with(&o, &["nowhere"]);
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -85,8 +85,8 @@ struct RunArgs {
     #[arg(long, value_enum)]
     neighbours: Option<nngtl::problem::config::Neighbours>,
     /// Where biased (and nn's fallback) finds the next vertex toward a
-    /// target: the exact visibility graph, a grid guide, or auto (the graph
-    /// up to 1,500 obstacle vertices; overrides `[planner] guide`).
+    /// target: the exact visibility graph (the default) or the grid guide
+    /// (a cheaper set-up on large maps; overrides `[planner] guide`).
     #[arg(long, value_enum)]
     guide: Option<nngtl::workspace::GuideMode>,
 }
@@ -437,8 +437,8 @@ struct BenchArgs {
     /// workload: RRT*'s radius (the default, the paper's) or the k nearest.
     #[arg(long, value_enum)]
     neighbours: Option<nngtl::problem::config::Neighbours>,
-    /// `[planner] guide` for every run: the exact visibility graph, the
-    /// grid guide, or auto (the default).
+    /// `[planner] guide` for every run: the exact visibility graph (the
+    /// default) or the grid guide.
     #[arg(long, value_enum)]
     guide: Option<nngtl::workspace::GuideMode>,
     /// Planner seeds per instance and strategy (seed, seed+1, ...).
@@ -744,10 +744,10 @@ fn plan_cmd(a: PlanArgs) -> Result<ExitCode, String> {
     a.run.configure(&mut problem);
     let source = ModelSource::resolve(a.models.models.as_deref());
     let models = models_for(&[a.strategy], &source).map_err(|e| models_error(&e))?;
-    let sampler = a
-        .strategy
-        .sampler(&problem, models.as_ref())
-        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+    let sampler = set_up_note(&problem, a.strategy.name(), || {
+        a.strategy.sampler(&problem, models.as_ref())
+    })
+    .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = a.run.budget(&problem);
     let most = announce(&a.run, budget, &problem, 1);
     let outputs = record::Outputs::open(&a.record, a.png.as_deref(), most, || {
@@ -1266,6 +1266,44 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> 
     text.push('\n');
     write_atomic(path, text.as_bytes())
         .map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
+/// Runs `f`, a strategy's set-up on `problem` (the visibility graph, the
+/// networks' bucket), with a progress line on stderr once it has taken a
+/// second: the strategy and the workspace's size, then the time it took.
+fn set_up_note<T>(problem: &Problem, strategy: &str, f: impl FnOnce() -> T) -> T {
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let vertices: usize = problem
+        .workspace
+        .obstacles
+        .iter()
+        .map(|o| o.vertices.len())
+        .sum();
+    let line = format!(
+        "{strategy}: setting up on {} obstacles ({vertices} vertices; [planner] guide = {})",
+        problem.workspace.obstacles.len(),
+        problem.config.guide.name()
+    );
+    let t0 = std::time::Instant::now();
+    let watcher = std::thread::Builder::new()
+        .name("nngtl-setup-note".into())
+        .spawn(move || {
+            if rx.recv_timeout(std::time::Duration::from_secs(1)).is_err() {
+                eprintln!("{line} ...");
+                let _ = rx.recv();
+                true
+            } else {
+                false
+            }
+        });
+    let out = f();
+    let _ = tx.send(());
+    if let Ok(h) = watcher
+        && h.join().unwrap_or(false)
+    {
+        eprintln!("{strategy}: set up in {:.1} s", t0.elapsed().as_secs_f64());
+    }
+    out
 }
 
 /// `nngtl import-map`: a ROS occupancy map and a regions file to a scenario.

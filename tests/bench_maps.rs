@@ -167,3 +167,39 @@ fn a_folder_without_maps_is_refused_by_name() {
     fails_with(&o, &["nowhere"]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// The grid guide plans the shipped office validly, the same plan for the
+/// same seed, and `--guide grid` is what the run used (a different plan
+/// from the exact graph's on this map).
+#[test]
+fn the_grid_guide_plans_validly_and_deterministically() {
+    let d = tmp("grid");
+    let plan = |guide: &str, name: &str| {
+        let out = d.join(name);
+        succeeded(&common::nngtl([
+            "plan",
+            "scenarios/office.toml",
+            "--strategy",
+            "biased",
+            "--seed",
+            "4",
+            "--guide",
+            guide,
+            "--plan-out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]));
+        succeeded(&common::nngtl([
+            "check",
+            "scenarios/office.toml",
+            out.to_str().unwrap(),
+        ]));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        (v["prefix"].clone(), v["suffix"].clone())
+    };
+    let a = plan("grid", "a.json");
+    assert_eq!(a, plan("grid", "b.json"), "same seed, same plan");
+    assert_ne!(a, plan("graph", "c.json"), "the grid guide was used");
+    let _ = std::fs::remove_dir_all(&d);
+}

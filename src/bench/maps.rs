@@ -72,7 +72,7 @@ pub struct MapParams {
     pub time_cap_seconds: f64,
     /// The optimum is computed on maps of at most this many traced vertices.
     pub optimum_max_vertices: usize,
-    /// `[planner] guide` for every run (auto: the default).
+    /// `[planner] guide` for every run (graph: the default).
     #[serde(default)]
     pub guide: crate::workspace::GuideMode,
     /// `(file, sha256)` of the models, when a strategy uses them.
@@ -122,8 +122,11 @@ pub struct MapRun {
     /// The run (instance: the task's global index).
     pub run: RunRecord,
     /// Seconds building the problem and the sampler (automaton, visibility
-    /// graph, the networks' bucket on a bucket's first use).
+    /// graph or grid guide, encodings).
     pub setup_seconds: f64,
+    /// Seconds optimising the networks' node bucket (nn strategies; 0 once
+    /// the benchmark's shared models have it).
+    pub model_seconds: f64,
     /// Seconds of the whole run: set-up, planning (both trees), inference
     /// and the check.
     pub wall_seconds: f64,
@@ -488,7 +491,7 @@ pub fn run_map_one(
 ) -> MapRun {
     let seed = params.seed + repeat as u64;
     let t0 = Instant::now();
-    let configured = (!params.guide.is_auto()).then(|| {
+    let configured = (!params.guide.is_default()).then(|| {
         let mut s = task.scenario.clone();
         s.planner.guide = params.guide;
         s
@@ -518,7 +521,7 @@ pub fn run_map_one(
         total_cost: 0.0,
         plan: None,
     };
-    let done = |mut rec: RunRecord, setup: f64| {
+    let done = |mut rec: RunRecord, setup: f64, model_seconds: f64| {
         super::set_optimum(&mut rec, task.optimum);
         rec.plan = None;
         MapRun {
@@ -526,6 +529,7 @@ pub fn run_map_one(
             task: task.task,
             run: rec,
             setup_seconds: setup,
+            model_seconds,
             wall_seconds: t0.elapsed().as_secs_f64(),
         }
     };
@@ -533,17 +537,34 @@ pub fn run_map_one(
         Ok(p) => p,
         Err(e) => {
             rec.error = Some(e.to_string());
-            return done(rec, t0.elapsed().as_secs_f64());
+            return done(rec, t0.elapsed().as_secs_f64(), 0.0);
         }
     };
+    // The networks' bucket, optimised on its first use in the benchmark
+    // (the models are shared): timed apart from the set-up.
+    let mut model_seconds = 0.0;
+    if let (true, Some(m)) = (strategy.needs_models(), models) {
+        let t = Instant::now();
+        #[cfg(feature = "nn")]
+        if let Ok(g) = crate::nn::encode::encode_automaton(&problem) {
+            let _ = m.prepare(g.num_nodes);
+        }
+        #[cfg(not(feature = "nn"))]
+        let _ = m;
+        model_seconds = t.elapsed().as_secs_f64();
+    }
     let sampler = match strategy.sampler(&problem, models) {
         Ok(s) => s,
         Err(e) => {
             rec.error = Some(e.to_string());
-            return done(rec, t0.elapsed().as_secs_f64());
+            return done(
+                rec,
+                t0.elapsed().as_secs_f64() - model_seconds,
+                model_seconds,
+            );
         }
     };
-    let setup = t0.elapsed().as_secs_f64();
+    let setup = t0.elapsed().as_secs_f64() - model_seconds;
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = params.max_iterations;
     let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
@@ -573,7 +594,7 @@ pub fn run_map_one(
             rec.error = Some(e.to_string());
         }
     }
-    done(rec, setup)
+    done(rec, setup, model_seconds)
 }
 
 /// Every run of the benchmark on `tasks`, in a fixed order (task, strategy,
@@ -602,7 +623,7 @@ pub fn run_maps(
 }
 
 /// The columns of `maps.csv`, in order, with their meaning.
-pub const MAP_COLUMNS: [(&str, &str); 21] = [
+pub const MAP_COLUMNS: [(&str, &str); 22] = [
     ("map", "the map's path below the folder, without `.yaml`"),
     ("task", "the task's index on its map"),
     ("instance", "the task's index over all maps"),
@@ -635,11 +656,15 @@ pub const MAP_COLUMNS: [(&str, &str); 21] = [
     ),
     (
         "setup_seconds",
-        "building the problem and the sampler (automaton, visibility graph, the networks' bucket on first use)",
+        "building the problem and the sampler (automaton, visibility graph or grid guide, encodings)",
+    ),
+    (
+        "model_seconds",
+        "optimising the networks' node bucket (nn; 0 once the shared models have it)",
     ),
     (
         "wall_seconds",
-        "the whole run: set-up, both trees, inference, the check",
+        "the whole run: set-up, the networks' bucket, both trees, inference, the check",
     ),
     ("length", "length of the first feasible prefix"),
     (
@@ -675,6 +700,7 @@ pub fn map_csv(runs: &[MapRun]) -> String {
             r.seconds.to_string(),
             r.inference_seconds.to_string(),
             m.setup_seconds.to_string(),
+            m.model_seconds.to_string(),
             m.wall_seconds.to_string(),
             r.length.to_string(),
             opt(r.optimum),

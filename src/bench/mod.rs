@@ -152,8 +152,8 @@ pub struct BenchParams {
     /// `[planner] neighbours` for every run (radius: the paper's algorithm).
     #[serde(default, skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
-    /// `[planner] guide` for every run (auto: the default).
-    #[serde(default, skip_serializing_if = "GuideMode::is_auto")]
+    /// `[planner] guide` for every run (graph: the default).
+    #[serde(default, skip_serializing_if = "GuideMode::is_default")]
     pub guide: GuideMode,
 }
 
@@ -166,7 +166,7 @@ impl BenchParams {
         s.planner.p_region = self.p_region;
         s.planner.heat_power = self.heat_power;
         s.planner.neighbours = self.neighbours;
-        if !self.guide.is_auto() {
+        if !self.guide.is_default() {
             s.planner.guide = self.guide;
         }
         s

@@ -223,7 +223,7 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     let samplers = strategies
         .iter()
-        .map(|s| s.sampler(&problem, models.as_ref()))
+        .map(|s| crate::set_up_note(&problem, s.name(), || s.sampler(&problem, models.as_ref())))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
     let budget = a.run.budget(&problem);

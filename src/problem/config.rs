@@ -55,11 +55,10 @@ pub struct PlannerConfig {
     #[serde(skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
     /// Where the biased steps (S-5, and NN-guided sampling's fallback) find
-    /// the next vertex toward a target: `auto` (the default: the exact
-    /// visibility graph up to 1,500 obstacle vertices, else the grid
-    /// guide), `graph` or `grid` ([`crate::workspace::guide`]). Written to
-    /// scenario files only when set.
-    #[serde(skip_serializing_if = "GuideMode::is_auto")]
+    /// the next vertex toward a target: `graph`, the exact visibility graph
+    /// (the default), or `grid`, the grid guide ([`crate::workspace::guide`]).
+    /// Written to scenario files only when set.
+    #[serde(skip_serializing_if = "GuideMode::is_default")]
     pub guide: GuideMode,
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
@@ -170,7 +169,7 @@ impl Default for PlannerConfig {
             p_region: 0.0,
             heat_power: 1.0,
             neighbours: Neighbours::Radius,
-            guide: GuideMode::Auto,
+            guide: GuideMode::Graph,
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,

@@ -18,10 +18,12 @@
 //!   memory grow with the cells, not the corners: `O(C log C)` per target.
 //!   Its answers are near the graph's, not equal: a waypoint is a cell
 //!   centre beside the corner the exact path turns at.
-//! - [`GuideMode::Auto`] (the default): the graph for workspaces of at most
-//!   [`AUTO_GRAPH_MAX_VERTICES`] obstacle vertices (every generated and
-//!   shipped scenario: their answers and plans are the graph's), the grid
-//!   beyond (traced occupancy maps).
+//!
+//! The graph is the default: measured against it (README "Real maps"),
+//! the grid's set-up is cheaper on large maps and its iterations are about
+//! the same on open floor plans, but on dense clutter (random occupied
+//! cells, passages one map cell wide) its conservative raster closes the
+//! passages the planner can take, and it fails where the graph does not.
 //!
 //! Both answer `next_waypoint(from, to)`: `to` itself when it is in sight,
 //! else the first vertex to head for; `None` when either point is not free
@@ -40,35 +42,27 @@ use super::{Geometry, Point, VisibilityGraph, Workspace};
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum GuideMode {
-    /// The graph up to [`AUTO_GRAPH_MAX_VERTICES`] obstacle vertices, else the grid.
+    /// The exact visibility graph (the default).
     #[default]
-    Auto,
-    /// The exact visibility graph.
     Graph,
     /// The grid guide.
     Grid,
 }
 
 impl GuideMode {
-    /// Whether this is the default, [`GuideMode::Auto`].
-    pub fn is_auto(&self) -> bool {
-        *self == GuideMode::Auto
+    /// Whether this is the default, [`GuideMode::Graph`].
+    pub fn is_default(&self) -> bool {
+        *self == GuideMode::Graph
     }
 
     /// The name in scenario files.
     pub fn name(self) -> &'static str {
         match self {
-            GuideMode::Auto => "auto",
             GuideMode::Graph => "graph",
             GuideMode::Grid => "grid",
         }
     }
 }
-
-/// Up to this many obstacle vertices, [`GuideMode::Auto`] builds the exact
-/// visibility graph (the shipped office map has 154, navigation2's
-/// warehouse 2,016 and depot 2,203).
-pub const AUTO_GRAPH_MAX_VERTICES: usize = 1500;
 
 /// Cells on the longer side of the grid guide's raster, at most.
 pub const GRID_CELLS: usize = 512;
@@ -90,8 +84,8 @@ pub enum Guide {
 }
 
 impl Guide {
-    /// The guide `mode` asks for on `ws` (resolving [`GuideMode::Auto`]),
-    /// with the region centroids as its first targets.
+    /// The guide `mode` asks for on `ws`, with the region centroids as its
+    /// first targets.
     pub fn new(ws: &Workspace, mode: GuideMode) -> Guide {
         let targets: Vec<Point> = ws.regions.iter().map(|r| r.polygon.centroid()).collect();
         Guide::with_targets(ws, mode, &targets)
@@ -101,13 +95,7 @@ impl Guide {
     /// regions a task visits: their trees are made now, side by side, so
     /// that they count as set-up).
     pub fn with_targets(ws: &Workspace, mode: GuideMode, targets: &[Point]) -> Guide {
-        let vertices: usize = ws.obstacles.iter().map(|o| o.vertices.len()).sum();
-        let grid = match mode {
-            GuideMode::Auto => vertices > AUTO_GRAPH_MAX_VERTICES,
-            GuideMode::Graph => false,
-            GuideMode::Grid => true,
-        };
-        if grid {
+        if mode == GuideMode::Grid {
             let mut g = GridGuide::new(ws);
             g.prepare(targets);
             Guide::Grid(g)
@@ -116,7 +104,7 @@ impl Guide {
         }
     }
 
-    /// The mode this guide is (never [`GuideMode::Auto`]).
+    /// The mode this guide is.
     pub fn mode(&self) -> GuideMode {
         match self {
             Guide::Graph(_) => GuideMode::Graph,
@@ -169,6 +157,11 @@ pub struct GridGuide {
     /// Row-major from the bottom: whether a cell's closed square meets an
     /// obstacle's interior, or its centre is out of bounds.
     blocked: Vec<bool>,
+    /// The obstacles' free convex corners by cell (`corner_start[k]..
+    /// corner_start[k + 1]` of `corners`): a pulled waypoint beside one
+    /// snaps to it, where the exact shortest path turns.
+    corner_start: Vec<u32>,
+    corners: Vec<Point>,
     /// Trees toward the targets added or precomputed, then the cache.
     fields: Mutex<Vec<Arc<Field>>>,
     /// How many of `fields` are kept for good (the rest is the cache).
@@ -185,6 +178,8 @@ impl Clone for GridGuide {
             nx: self.nx,
             ny: self.ny,
             blocked: self.blocked.clone(),
+            corner_start: self.corner_start.clone(),
+            corners: self.corners.clone(),
             fields: Mutex::new(lock(&self.fields).clone()),
             kept: Mutex::new(lock(&self.kept).clone()),
             waypoints: Mutex::new(lock(&self.waypoints).clone()),
@@ -229,6 +224,8 @@ impl GridGuide {
             nx,
             ny,
             blocked: vec![false; nx * ny],
+            corner_start: Vec::new(),
+            corners: Vec::new(),
             fields: Mutex::new(Vec::new()),
             kept: Mutex::new(ws.regions.iter().map(|r| r.polygon.centroid()).collect()),
             waypoints: Mutex::new(Waypoints::default()),
@@ -242,7 +239,63 @@ impl GridGuide {
         for o in &ws.obstacles {
             g.block_polygon(&o.vertices);
         }
+        // Free strictly convex corners, bucketed by cell.
+        let mut found: Vec<(u32, Point)> = Vec::new();
+        for sh in g.geometry.obstacle_shapes() {
+            let v = &sh.verts;
+            let n = v.len();
+            if n < 3 {
+                continue;
+            }
+            for i in 0..n {
+                let (u, p, w) = (&v[(i + n - 1) % n], &v[i], &v[(i + 1) % n]);
+                if super::predicates::orient(u, p, w) == Ordering::Greater && g.geometry.is_free(p)
+                {
+                    found.push((g.cell(p) as u32, *p));
+                }
+            }
+        }
+        found.sort_by_key(|c| c.0);
+        let mut start = vec![0u32; nx * ny + 1];
+        for (k, _) in &found {
+            start[*k as usize + 1] += 1;
+        }
+        for k in 0..nx * ny {
+            start[k + 1] += start[k];
+        }
+        g.corner_start = start;
+        g.corners = found.into_iter().map(|c| c.1).collect();
         g
+    }
+
+    /// `p` (a pulled waypoint) moved to the free convex corner within a
+    /// cell and a half of it that `from` sees and that lies nearest to `p`,
+    /// if any: the corner the exact shortest path turns at.
+    fn snap(&self, from: &Point, p: Point) -> Point {
+        let c = self.cell(&p);
+        let (col, row) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        let mut best: Option<(f64, Point)> = None;
+        for dr in -1i64..=1 {
+            for dc in -1i64..=1 {
+                let (r, cc) = (row + dr, col + dc);
+                if r < 0 || cc < 0 || r >= self.ny as i64 || cc >= self.nx as i64 {
+                    continue;
+                }
+                let k = r as usize * self.nx + cc as usize;
+                let range = self.corner_start[k] as usize..self.corner_start[k + 1] as usize;
+                for v in &self.corners[range] {
+                    let d = (v - p).norm();
+                    if d <= 1.5 * self.h
+                        && v != from
+                        && best.is_none_or(|(b, _)| d < b)
+                        && self.geometry.segment_free(from, v)
+                    {
+                        best = Some((d, *v));
+                    }
+                }
+            }
+        }
+        best.map_or(p, |(_, v)| v)
     }
 
     /// The centre of cell `k`.
@@ -367,8 +420,8 @@ impl GridGuide {
         }
     }
 
-    /// Dijkstra from `target` over the unblocked cells (8-connected; a
-    /// diagonal step needs both cells beside it unblocked), started from
+    /// Dijkstra from `target` over the unblocked cells (16-connected, see
+    /// [`GridGuide::neighbours`]), started from
     /// the cells around the target that see it.
     fn field(&self, target: &Point) -> Field {
         let n = self.nx * self.ny;
@@ -420,8 +473,9 @@ impl GridGuide {
         }
     }
 
-    /// Calls `f(k, step)` for the unblocked 8-neighbours `k` of cell `s`
-    /// (a diagonal one only when both cells beside the step are unblocked).
+    /// Calls `f(k, step)` for the unblocked 16-neighbours `k` of cell `s`
+    /// (a diagonal one only when both cells beside the step are unblocked,
+    /// a knight's move only when the two cells its segment crosses are).
     fn neighbours(&self, s: usize, mut f: impl FnMut(usize, f32)) {
         let (col, row) = ((s % self.nx) as i64, (s / self.nx) as i64);
         let (nx, ny) = (self.nx as i64, self.ny as i64);
@@ -440,6 +494,34 @@ impl GridGuide {
                     ((row + dr) * nx + col + dc) as usize,
                     h * std::f32::consts::SQRT_2,
                 );
+            }
+        }
+        // Knight's moves (16-connected): paths at more headings than the
+        // eight, 2.7% over the straight line at worst instead of 8%.
+        let knight = h * 5f32.sqrt();
+        for (dc, dr) in [
+            (1i64, 2i64),
+            (2, 1),
+            (2, -1),
+            (1, -2),
+            (-1, -2),
+            (-2, -1),
+            (-2, 1),
+            (-1, 2),
+        ] {
+            // The two cells the step's segment crosses besides its ends.
+            let (ac, ar) = if dc.abs() == 2 {
+                (dc / 2, 0)
+            } else {
+                (0, dr / 2)
+            };
+            let (bc, br) = if dc.abs() == 2 {
+                (dc / 2, dr)
+            } else {
+                (dc, dr / 2)
+            };
+            if free(col + dc, row + dr) && free(col + ac, row + ar) && free(col + bc, row + br) {
+                f(((row + dr) * nx + col + dc) as usize, knight);
             }
         }
     }
@@ -551,7 +633,7 @@ impl GridGuide {
             Some(if lo == last {
                 *to
             } else {
-                self.centre(chain[lo] as usize)
+                self.snap(from, self.centre(chain[lo] as usize))
             })
         })
     }

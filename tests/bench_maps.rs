@@ -111,6 +111,7 @@ fn maps_are_benchmarked_and_the_ones_that_cannot_run_are_named() {
         assert_eq!(r[col("map")], "office/office");
         assert_eq!(r[col("found")], "true", "{r:?}");
         assert_eq!(r[col("valid")], "true", "{r:?}");
+        assert_eq!(r[col("clear_of_cells")], "true", "{r:?}");
         assert!(
             !r[col("optimum")].is_empty(),
             "the office's optimum is affordable"

@@ -1060,3 +1060,77 @@ fn a_thin_hole_is_filled_within_the_tolerance_and_kept_without() {
     assert!(geo.is_free(&c));
     assert!(!geo.segment_free(&c, &at(&kept.map, 0, 2, 0.5, 0.5)));
 }
+
+/// `OccupancyMap::segment_meets_obstacle_cell` (what `bench --maps` checks
+/// plans with) agrees with the exact geometry of the obstacle cells'
+/// squares on random segments, on segments along cell edges and through
+/// cell corners (which meet no open square), and finds the cell it names.
+#[test]
+fn the_cell_check_agrees_with_the_cells_as_squares() {
+    use rand::{Rng, SeedableRng};
+    let d = dir("cellcheck");
+    let map = OccupancyMap::load(&write_map(&d, ROOM)).unwrap();
+    let ws = cell_squares(&map);
+    let geo = Geometry::new(&ws, Vec::new());
+    let (min, max) = map.bounds();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let res = map.meta.resolution;
+    let (mut hits, mut misses) = (0, 0);
+    for k in 0..20_000 {
+        let pick = |rng: &mut rand_chacha::ChaCha8Rng| {
+            if k % 3 == 0 {
+                // On the grid's lines and corners.
+                Point::new(
+                    min.x + res * rng.random_range(0..=map.width) as f64,
+                    min.y + res * rng.random_range(0..=map.height) as f64,
+                )
+            } else {
+                Point::new(
+                    rng.random_range(min.x..max.x),
+                    rng.random_range(min.y..max.y),
+                )
+            }
+        };
+        let (a, b) = (pick(&mut rng), pick(&mut rng));
+        let exact = !geo.segment_free(&a, &b);
+        let found = map.segment_meets_obstacle_cell(&a, &b, true);
+        if k % 3 == 0 {
+            // Between grid points the two may part on slivers of rounding
+            // (a segment through a corner, 1e-16 inside a square): a hit
+            // found must be a hit, though.
+            assert!(found.is_none() || exact, "{a} -> {b}: {found:?}");
+        } else {
+            assert_eq!(found.is_some(), exact, "{a} -> {b}: {found:?}");
+        }
+        if let Some((r, c)) = found {
+            hits += 1;
+            let one = Workspace {
+                obstacles: vec![map.cell_square(r, c)],
+                ..ws.clone()
+            };
+            assert!(!Geometry::new(&one, Vec::new()).segment_free(&a, &b));
+        } else {
+            misses += 1;
+        }
+    }
+    assert!(hits > 1000 && misses > 1000, "{hits} {misses}");
+    // Along the edges of the outer wall's cells (row 1 is wall, row 2 has
+    // free cells): on an edge, no open square is met.
+    let y = min.y + res * (map.height - 2) as f64;
+    let along = (
+        Point::new(min.x + 2.0 * res, y),
+        Point::new(min.x + 7.0 * res, y),
+    );
+    assert_eq!(
+        map.segment_meets_obstacle_cell(&along.0, &along.1, true),
+        None
+    );
+    let into = (
+        Point::new(min.x + 2.5 * res, y - 0.5 * res),
+        Point::new(min.x + 2.5 * res, y + 0.5 * res),
+    );
+    assert_eq!(
+        map.segment_meets_obstacle_cell(&into.0, &into.1, true),
+        Some((1, 2))
+    );
+}

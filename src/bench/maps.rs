@@ -109,6 +109,8 @@ pub struct MapTask {
     pub vertices: usize,
     /// The optimal prefix length, when affordable.
     pub optimum: Option<f64>,
+    /// The map, for checking plans against its cells.
+    pub grid: std::sync::Arc<OccupancyMap>,
 }
 
 /// One run on a map task: the bench's run record, and the process-level
@@ -130,6 +132,9 @@ pub struct MapRun {
     /// Seconds of the whole run: set-up, planning (both trees), inference
     /// and the check.
     pub wall_seconds: f64,
+    /// Whether every segment of the plan stays off the open squares of the
+    /// map's obstacle cells (occupied and unknown), when a plan was found.
+    pub clear_of_cells: Option<bool>,
 }
 
 /// The YAML files under `dir` (and its subfolders), sorted.
@@ -390,7 +395,7 @@ fn map_tasks_of(
         message,
     };
     let name = map_name(&params.dir, yaml);
-    let map = OccupancyMap::load(yaml).map_err(|e| fail(e.to_string()))?;
+    let map = std::sync::Arc::new(OccupancyMap::load(yaml).map_err(|e| fail(e.to_string()))?);
     let clear = clearance(&map);
     let folder = out.join("maps").join(&name);
     std::fs::create_dir_all(&folder)
@@ -460,6 +465,7 @@ fn map_tasks_of(
             vertices: im.traced.vertices,
             scenario: im.scenario,
             optimum,
+            grid: std::sync::Arc::clone(&map),
         });
     }
     Ok(tasks)
@@ -521,7 +527,8 @@ pub fn run_map_one(
         total_cost: 0.0,
         plan: None,
     };
-    let done = |mut rec: RunRecord, setup: f64, model_seconds: f64| {
+    let mut clear_of_cells = None;
+    let done = |mut rec: RunRecord, setup: f64, model_seconds: f64, clear: Option<bool>| {
         super::set_optimum(&mut rec, task.optimum);
         rec.plan = None;
         MapRun {
@@ -531,13 +538,14 @@ pub fn run_map_one(
             setup_seconds: setup,
             model_seconds,
             wall_seconds: t0.elapsed().as_secs_f64(),
+            clear_of_cells: clear,
         }
     };
     let problem = match problem_of(sc, None) {
         Ok(p) => p,
         Err(e) => {
             rec.error = Some(e.to_string());
-            return done(rec, t0.elapsed().as_secs_f64(), 0.0);
+            return done(rec, t0.elapsed().as_secs_f64(), 0.0, None);
         }
     };
     // The networks' bucket, optimised on its first use in the benchmark
@@ -561,6 +569,7 @@ pub fn run_map_one(
                 rec,
                 t0.elapsed().as_secs_f64() - model_seconds,
                 model_seconds,
+                None,
             );
         }
     };
@@ -587,14 +596,24 @@ pub fn run_map_one(
                 &out.plan,
                 &out.stats,
             );
-            rec.valid = Some(crate::check::check_plan(&sc.workspace, &sc.formula, &file).is_ok());
+            // Valid: `check`, and off every obstacle cell of the map itself.
+            let clear = [&out.plan.prefix, &out.plan.suffix].iter().all(|path| {
+                path.windows(2).all(|w| {
+                    task.grid
+                        .segment_meets_obstacle_cell(&w[0], &w[1], true)
+                        .is_none()
+                })
+            });
+            clear_of_cells = Some(clear);
+            rec.valid =
+                Some(clear && crate::check::check_plan(&sc.workspace, &sc.formula, &file).is_ok());
         }
         Err(e) => {
             rec.stop = super::stop_kind(&e, &mut rec);
             rec.error = Some(e.to_string());
         }
     }
-    done(rec, setup, model_seconds)
+    done(rec, setup, model_seconds, clear_of_cells)
 }
 
 /// Every run of the benchmark on `tasks`, in a fixed order (task, strategy,
@@ -623,7 +642,7 @@ pub fn run_maps(
 }
 
 /// The columns of `maps.csv`, in order, with their meaning.
-pub const MAP_COLUMNS: [(&str, &str); 22] = [
+pub const MAP_COLUMNS: [(&str, &str); 23] = [
     ("map", "the map's path below the folder, without `.yaml`"),
     ("task", "the task's index on its map"),
     ("instance", "the task's index over all maps"),
@@ -638,7 +657,11 @@ pub const MAP_COLUMNS: [(&str, &str); 22] = [
     ("found", "whether a plan was found"),
     (
         "valid",
-        "whether it passes `nngtl check` (empty without a plan)",
+        "whether it passes `nngtl check` and stays off the map's obstacle cells (empty without a plan)",
+    ),
+    (
+        "clear_of_cells",
+        "whether every segment stays off the open squares of the map's occupied and unknown cells (empty without a plan)",
     ),
     ("stop", "`found`, `budget`, `time-cap` or `error`"),
     (
@@ -694,6 +717,7 @@ pub fn map_csv(runs: &[MapRun]) -> String {
             r.seed.to_string(),
             r.found.to_string(),
             r.valid.map(|v| v.to_string()).unwrap_or_default(),
+            m.clear_of_cells.map(|v| v.to_string()).unwrap_or_default(),
             r.stop.name().to_string(),
             r.iterations.to_string(),
             r.nodes.to_string(),

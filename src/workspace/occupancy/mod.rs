@@ -563,6 +563,102 @@ impl OccupancyMap {
         out
     }
 
+    /// The first cell `(row, col)` the segment `[a, b]` meets the open
+    /// square of, among the occupied cells (and the unknown ones when
+    /// `unknown_is_obstacle`), walking from `a`; `None` when it meets none
+    /// (running along a cell's edge or through its corner does not meet
+    /// it). Cells are tested exactly as squares of the map's own corners.
+    pub fn segment_meets_obstacle_cell(
+        &self,
+        a: &Point,
+        b: &Point,
+        unknown_is_obstacle: bool,
+    ) -> Option<(usize, usize)> {
+        let r = self.meta.resolution;
+        let o = self.meta.origin;
+        let (fx0, fx1) = ((a.x - o.x) / r, (b.x - o.x) / r);
+        let (fy0, fy1) = ((a.y - o.y) / r, (b.y - o.y) / r);
+        let blocked = |c: Occupancy| match c {
+            Occupancy::Occupied => true,
+            Occupancy::Unknown => unknown_is_obstacle,
+            Occupancy::Free => false,
+        };
+        // Candidate columns, then rows over each column's part of the
+        // segment, one cell of margin for rounding; exact clipping decides.
+        let c_lo = (fx0.min(fx1).floor() as i64 - 1).max(0);
+        let c_hi = (fx0.max(fx1).floor() as i64 + 1).min(self.width as i64 - 1);
+        let mut c = c_lo;
+        while c <= c_hi {
+            let (s0, s1) = (
+                (c as f64).max(fx0.min(fx1)),
+                (c as f64 + 1.0).min(fx0.max(fx1)),
+            );
+            let y_at = |x: f64| {
+                if fx1 == fx0 {
+                    fy0
+                } else {
+                    fy0 + (fy1 - fy0) * (x - fx0) / (fx1 - fx0)
+                }
+            };
+            let (ya, yb) = if fx1 == fx0 {
+                (fy0.min(fy1), fy0.max(fy1))
+            } else {
+                let (u, v) = (y_at(s0), y_at(s1));
+                (u.min(v), u.max(v))
+            };
+            let r_lo = (ya.floor() as i64 - 1).max(0);
+            let r_hi = (yb.floor() as i64 + 1).min(self.height as i64 - 1);
+            let mut cy = r_lo;
+            while cy <= r_hi {
+                let row = self.height - 1 - cy as usize;
+                let col = c as usize;
+                if blocked(self.cells[row * self.width + col])
+                    && self.meets_open_square(a, b, row, col)
+                {
+                    return Some((row, col));
+                }
+                cy += 1;
+            }
+            c += 1;
+        }
+        None
+    }
+
+    /// Whether `[a, b]` meets the open square of cell `(row, col)`: its part
+    /// inside the closed square has a length and a midpoint off the edges.
+    fn meets_open_square(&self, a: &Point, b: &Point, row: usize, col: usize) -> bool {
+        let cy = (self.height - 1 - row) as i64;
+        let lo = self.point_at_eighths(8 * col as i64, 8 * cy);
+        let hi = self.point_at_eighths(8 * (col as i64 + 1), 8 * (cy + 1));
+        let (dx, dy) = (b.x - a.x, b.y - a.y);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (p, q) in [
+            (-dx, a.x - lo.x),
+            (dx, hi.x - a.x),
+            (-dy, a.y - lo.y),
+            (dy, hi.y - a.y),
+        ] {
+            if p == 0.0 {
+                if q < 0.0 {
+                    return false;
+                }
+            } else {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        if t1 <= t0 {
+            return false;
+        }
+        let tm = 0.5 * (t0 + t1);
+        let (mx, my) = (a.x + dx * tm, a.y + dy * tm);
+        lo.x < mx && mx < hi.x && lo.y < my && my < hi.y
+    }
+
     /// The closed square of cell `(row, col)`, in metres.
     pub fn cell_square(&self, row: usize, col: usize) -> Polygon {
         let cy = (self.height - 1 - row) as i64;

@@ -152,3 +152,122 @@ pub fn generate(
     }
     Ok(out)
 }
+
+/// Most propositions a floor-plan task's formula has.
+pub const FLOOR_PLAN_PROPS: usize = 4;
+
+/// One generated floor plan with a task on it: the map to write (PGM and
+/// YAML, [`crate::workspace::floorplan`]) and a regions file for `nngtl
+/// import-map` (formula, start in a corridor, one square region per
+/// proposition in a room).
+#[derive(Clone, Debug)]
+pub struct FloorPlanTask {
+    /// `floor-<seed>-<k>`.
+    pub name: String,
+    /// The map.
+    pub plan: crate::workspace::floorplan::FloorPlan,
+    /// The regions file's text.
+    pub regions: String,
+}
+
+/// Floor plan `k` of a set seeded `seed`, attempt `attempt` (a new plan and
+/// task per attempt): a formula of the pool with at most
+/// [`FLOOR_PLAN_PROPS`] propositions that [`usable`] accepts, the start on
+/// a corridor's centre line, each region a square of 0.6 to 1 m in a room
+/// (distinct rooms while there are enough), on free cells with 0.3 m to
+/// spare. `None` when no formula of the pool fits or the regions find no
+/// room.
+pub fn floor_plan_task(pool: &str, seed: u64, k: usize, attempt: usize) -> Option<FloorPlanTask> {
+    use crate::workspace::floorplan::{FREE, floor_plan};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(instance_seed(seed, k, attempt));
+    let plan = floor_plan(&mut rng);
+    let formulas: Vec<&str> = pool
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        .collect();
+    let mut formula = None;
+    for _ in 0..1000 {
+        let &f = formulas.get(rng.random_range(0..formulas.len().max(1)))?;
+        let Some(f) = rename_props(f) else { continue };
+        let props = ltl::parse(&f).map(|p| p.props()).unwrap_or_default();
+        if !props.is_empty() && props.len() <= FLOOR_PLAN_PROPS && usable(&f) {
+            formula = Some((f, props));
+            break;
+        }
+    }
+    let (formula, props) = formula?;
+    let mut props: Vec<String> = props.into_iter().collect();
+    props.sort();
+    let clear = |x0: f64, y0: f64, x1: f64, y1: f64| {
+        let r = plan.resolution;
+        let mut y = y0;
+        while y <= y1 {
+            let mut x = x0;
+            while x <= x1 {
+                if plan.at(x, y) != Some(FREE) {
+                    return false;
+                }
+                x += r / 2.0;
+            }
+            y += r / 2.0;
+        }
+        true
+    };
+    let c = plan.corridors[rng.random_range(0..plan.corridors.len())];
+    let cy = (c[1] + c[3]) / 2.0;
+    let mut start = None;
+    for _ in 0..200 {
+        let x = rng.random_range(c[0] + 0.5..c[2] - 0.5);
+        if clear(x - 0.2, cy - 0.2, x + 0.2, cy + 0.2) {
+            start = Some((x, cy));
+            break;
+        }
+    }
+    let (sx, sy) = start?;
+    let mut rooms: Vec<usize> = (0..plan.rooms.len())
+        .filter(|&i| {
+            let r = plan.rooms[i].rect;
+            r[2] - r[0] >= 2.0 && r[3] - r[1] >= 2.0
+        })
+        .collect();
+    if rooms.is_empty() {
+        return None;
+    }
+    for i in (1..rooms.len()).rev() {
+        rooms.swap(i, rng.random_range(0..=i));
+    }
+    let mut text = format!(
+        "# Drawn by `nngtl generate --floorplans` (seed {seed}, plan {k}, attempt {attempt}).\nformula = {formula:?}\n\n[workspace]\nstart = [{sx}, {sy}]\n"
+    );
+    for (n, p) in props.iter().enumerate() {
+        let room = plan.rooms[rooms[n % rooms.len()]].rect;
+        let side = rng.random_range(0.6..1.0f64);
+        let mut placed = None;
+        for _ in 0..100 {
+            let (lo, hi) = (room[0] + 0.5, room[2] - 0.5 - side);
+            let (blo, bhi) = (room[1] + 0.5, room[3] - 0.5 - side);
+            if hi <= lo || bhi <= blo {
+                break;
+            }
+            let (x, y) = (rng.random_range(lo..hi), rng.random_range(blo..bhi));
+            if clear(x - 0.3, y - 0.3, x + side + 0.3, y + side + 0.3) {
+                placed = Some((x, y));
+                break;
+            }
+        }
+        let (x, y) = placed?;
+        text.push_str(&format!(
+            "\n[[workspace.regions]]\nlabel = {p:?}\npolygon = [[{x}, {y}], [{}, {y}], [{}, {}], [{x}, {}]]\n",
+            x + side,
+            x + side,
+            y + side,
+            y + side
+        ));
+    }
+    Some(FloorPlanTask {
+        name: format!("floor-{seed}-{k:04}"),
+        plan,
+        regions: text,
+    })
+}

@@ -407,6 +407,12 @@ struct GenerateArgs {
     /// Formula pool (one formula per line, propositions a..g); default: the shipped corpus.
     #[arg(long)]
     corpus: Option<PathBuf>,
+    /// Draw floor plans instead (rooms, corridors, doors, shelving,
+    /// pillars, sensor noise; 10-100 m at 5-10 cm): per plan a ROS map
+    /// (PGM + YAML), a regions file and the imported scenario, ready for
+    /// `plan` and `bench --maps OUT_DIR`.
+    #[arg(long)]
+    floorplans: bool,
 }
 
 /// `nngtl bench`.
@@ -687,6 +693,7 @@ fn generate_cmd(a: GenerateArgs) -> Result<ExitCode, String> {
         count,
         seed,
         corpus,
+        floorplans,
     } = a;
     let pool = match corpus {
         Some(p) => {
@@ -696,6 +703,9 @@ fn generate_cmd(a: GenerateArgs) -> Result<ExitCode, String> {
     };
     std::fs::create_dir_all(&out_dir)
         .map_err(|e| format!("{}: cannot create: {e}", out_dir.display()))?;
+    if floorplans {
+        return generate_floor_plans(&pool, &out_dir, count, seed);
+    }
     let scenarios = nngtl::generate::generate(&pool, count, seed).map_err(|e| e.to_string())?;
     for (name, sc) in &scenarios {
         let path = out_dir.join(format!("{name}.toml"));
@@ -707,6 +717,76 @@ fn generate_cmd(a: GenerateArgs) -> Result<ExitCode, String> {
         scenarios.len(),
         out_dir.display()
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `nngtl generate --floorplans`: maps, regions files and scenarios.
+fn generate_floor_plans(
+    pool: &str,
+    out: &Path,
+    count: usize,
+    seed: u64,
+) -> Result<ExitCode, String> {
+    use nngtl::problem::import::{ImportOptions, import_map};
+    const ATTEMPTS: usize = 20;
+    let write = |p: &Path, bytes: &[u8]| {
+        write_atomic(p, bytes).map_err(|e| format!("{}: cannot write: {e}", p.display()))
+    };
+    for k in 0..count {
+        let mut last = String::from("no formula of the pool fits a floor plan");
+        let mut done = false;
+        for attempt in 0..ATTEMPTS {
+            let Some(task) = nngtl::generate::floor_plan_task(pool, seed, k, attempt) else {
+                continue;
+            };
+            let (pgm, yaml, regions, toml) = (
+                out.join(format!("{}.pgm", task.name)),
+                out.join(format!("{}.yaml", task.name)),
+                out.join(format!("{}.regions.toml", task.name)),
+                out.join(format!("{}.toml", task.name)),
+            );
+            write(&pgm, &task.plan.to_pgm())?;
+            write(
+                &yaml,
+                task.plan.yaml(&format!("{}.pgm", task.name)).as_bytes(),
+            )?;
+            write(&regions, task.regions.as_bytes())?;
+            let imported = import_map(&yaml, &regions, &ImportOptions::default())
+                .map_err(|e| e.to_string())
+                .and_then(|mut im| {
+                    let p = nngtl::problem::problem_of(&im.scenario, None)
+                        .map_err(|e| e.to_string())?;
+                    p.check_feasible().map_err(|e| e.to_string())?;
+                    im.refer_to_map(format!("{}.yaml", task.name));
+                    Ok(im)
+                });
+            match imported {
+                Ok(im) => {
+                    write(&toml, im.text.as_bytes())?;
+                    out!(
+                        "{}: {} x {} cells of {} m, {} rooms, {} polygons ({} vertices); {}",
+                        task.name,
+                        task.plan.width,
+                        task.plan.height,
+                        task.plan.resolution,
+                        task.plan.rooms.len(),
+                        im.traced.polygons.len(),
+                        im.traced.vertices,
+                        im.scenario.formula
+                    );
+                    done = true;
+                    break;
+                }
+                Err(e) => last = e,
+            }
+        }
+        if !done {
+            return Err(format!(
+                "floor plan {k} of seed {seed}: no task placed in {ATTEMPTS} attempts; the last: {last}"
+            ));
+        }
+    }
+    out!("wrote {count} floor plans to {}", out.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -30,6 +30,7 @@ use nalgebra::Point2;
 use rand::Rng;
 
 mod broad;
+pub mod floorplan;
 pub mod generate;
 pub mod geometry;
 pub mod guide;

@@ -1253,6 +1253,20 @@ fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<Exit
 /// `nngtl bench merge`.
 fn bench_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, String> {
     use nngtl::bench;
+    if dirs.iter().any(|d| bench::maps::is_maps_dir(d)) {
+        let (params, runs, failures, load) =
+            bench::maps::merge_maps(dirs).map_err(|e| e.to_string())?;
+        let table = bench::maps::write_map_outputs(out, &params, &runs, &failures, load)
+            .map_err(|e| e.to_string())?;
+        out!("{}", table.trim_end());
+        out!(
+            "merged {} map shard(s): {} runs; outputs in {}",
+            dirs.len(),
+            runs.len(),
+            out.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     let (params, rows) = bench::merge(dirs).map_err(|e| e.to_string())?;
     let rep = bench::write_outputs(out, &params, None, &rows).map_err(|e| e.to_string())?;
     out!("{}", bench::report::table_text(&rep).trim_end());

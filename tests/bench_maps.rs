@@ -144,17 +144,38 @@ fn maps_are_benchmarked_and_the_ones_that_cannot_run_are_named() {
     let again = d.join("again");
     succeeded(&bench(&maps, &again, &["--threads", "1"]));
     assert_eq!(rows_without_times(&again), rows);
-    let mut sharded: Vec<Vec<String>> = Vec::new();
+    let mut shards = Vec::new();
     for s in ["1/2", "2/2"] {
         let o = d.join(format!("shard{}", &s[..1]));
         succeeded(&bench(&maps, &o, &["--shard", s]));
-        sharded.extend(rows_without_times(&o).into_iter().skip(1));
+        assert!(
+            rows_without_times(&o).len() < rows.len(),
+            "{s} holds a part"
+        );
+        shards.push(o);
     }
-    let by_task = |r: &Vec<String>| (r[col("instance")].clone(), r[col("strategy")].clone());
-    sharded.sort_by_key(by_task);
-    let mut all = rows[1..].to_vec();
-    all.sort_by_key(by_task);
-    assert_eq!(sharded, all);
+    // `bench merge` of the shards gives the unsharded rows, in its order.
+    let merged = d.join("merged");
+    let o = succeeded(&common::nngtl([
+        "bench",
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]));
+    assert!(o.contains("3 map(s) failed"), "{o}");
+    assert_eq!(rows_without_times(&merged), rows);
+    // A shard twice is refused, naming the run.
+    let o = common::nngtl([
+        "bench",
+        "merge",
+        shards[0].to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        "--out",
+        d.join("twice").to_str().unwrap(),
+    ]);
+    fails_with(&o, &["in another shard too"]);
     let _ = std::fs::remove_dir_all(&d);
 }
 

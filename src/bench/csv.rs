@@ -277,7 +277,9 @@ impl Row<'_> {
     }
 }
 
-fn rows_of<'a>(
+/// The data rows of CSV `text` under the header `cols` (from `path`, for
+/// messages), each with its line number.
+pub(crate) fn rows_of<'a>(
     path: &'a Path,
     text: &str,
     cols: &'a [(&'a str, &'a str)],

@@ -109,6 +109,8 @@ pub struct MapTask {
     pub vertices: usize,
     /// The optimal prefix length, when affordable.
     pub optimum: Option<f64>,
+    /// Seconds the optimum took (when computed).
+    pub optimum_seconds: Option<f64>,
     /// The map, for checking plans against its cells.
     pub grid: std::sync::Arc<OccupancyMap>,
 }
@@ -135,6 +137,9 @@ pub struct MapRun {
     /// Whether every segment of the plan stays off the open squares of the
     /// map's obstacle cells (occupied and unknown), when a plan was found.
     pub clear_of_cells: Option<bool>,
+    /// Seconds the task's optimum took, when computed (the same in every
+    /// run of the task).
+    pub optimum_seconds: Option<f64>,
 }
 
 /// The YAML files under `dir` (and its subfolders), sorted.
@@ -446,6 +451,7 @@ fn map_tasks_of(
                 "task {t}: no placement imports in {ATTEMPTS} attempts; the last: {last}"
             )));
         };
+        let t_opt = Instant::now();
         let optimum = if im.traced.vertices <= params.optimum_max_vertices {
             problem_of(&im.scenario, None).ok().and_then(|p| {
                 crate::optimum::optimum(&p, &crate::optimum::OptimumOptions::default())
@@ -455,6 +461,7 @@ fn map_tasks_of(
         } else {
             None
         };
+        let optimum_seconds = optimum.map(|_| t_opt.elapsed().as_secs_f64());
         tasks.push(MapTask {
             index,
             map: name.clone(),
@@ -465,6 +472,7 @@ fn map_tasks_of(
             vertices: im.traced.vertices,
             scenario: im.scenario,
             optimum,
+            optimum_seconds,
             grid: std::sync::Arc::clone(&map),
         });
     }
@@ -539,6 +547,7 @@ pub fn run_map_one(
             model_seconds,
             wall_seconds: t0.elapsed().as_secs_f64(),
             clear_of_cells: clear,
+            optimum_seconds: task.optimum_seconds,
         }
     };
     let problem = match problem_of(sc, None) {
@@ -642,7 +651,7 @@ pub fn run_maps(
 }
 
 /// The columns of `maps.csv`, in order, with their meaning.
-pub const MAP_COLUMNS: [(&str, &str); 23] = [
+pub const MAP_COLUMNS: [(&str, &str); 24] = [
     ("map", "the map's path below the folder, without `.yaml`"),
     ("task", "the task's index on its map"),
     ("instance", "the task's index over all maps"),
@@ -694,6 +703,10 @@ pub const MAP_COLUMNS: [(&str, &str); 23] = [
         "optimum",
         "the task's optimal prefix length, where affordable",
     ),
+    (
+        "optimum_seconds",
+        "seconds `nngtl optimum`'s search took for the task (empty where not run)",
+    ),
     ("length_over_optimum", "length / optimum"),
     ("error", "the planner's message when no plan was found"),
 ];
@@ -728,6 +741,7 @@ pub fn map_csv(runs: &[MapRun]) -> String {
             m.wall_seconds.to_string(),
             r.length.to_string(),
             opt(r.optimum),
+            opt(m.optimum_seconds),
             opt(r.length_over_optimum),
             r.error.clone().unwrap_or_default(),
         ];
@@ -760,6 +774,8 @@ pub struct MapSummary {
     pub wall_seconds: Center,
     /// First prefix over the optimum (found runs with an optimum).
     pub length_over_optimum: Center,
+    /// The optimum's seconds, one per task that has one.
+    pub optimum_seconds: Center,
 }
 
 /// The summary of `runs` per map and over all maps, strategies in `order`.
@@ -791,6 +807,14 @@ pub fn summarize_maps(runs: &[MapRun], order: &[Strategy]) -> Vec<MapSummary> {
                 setup_seconds: c(&|r| Some(r.setup_seconds), &rs),
                 wall_seconds: c(&|r| Some(r.wall_seconds), &rs),
                 length_over_optimum: c(&|r| r.run.length_over_optimum, &found_runs),
+                optimum_seconds: {
+                    let mut v: Vec<f64> = rs
+                        .iter()
+                        .filter(|r| r.run.repeat == 0)
+                        .filter_map(|r| r.optimum_seconds)
+                        .collect();
+                    Center::of(&mut v)
+                },
             });
         }
     }
@@ -826,6 +850,22 @@ pub fn maps_table(
             s.setup_seconds.median * 1e3,
             s.wall_seconds.median * 1e3,
             lo
+        );
+    }
+    // The exact search per map (the same tasks for every strategy).
+    let mut done: Vec<&str> = Vec::new();
+    for s in summary {
+        if s.map == "all" || done.contains(&s.map.as_str()) || s.optimum_seconds.count == 0 {
+            continue;
+        }
+        done.push(&s.map);
+        let _ = writeln!(
+            t,
+            "{:<28} optimum    {:>9} {:>10} {:>11.1} (median ms per task of `nngtl optimum`'s search)",
+            s.map,
+            format!("{} tasks", s.optimum_seconds.count),
+            "-",
+            s.optimum_seconds.median * 1e3,
         );
     }
     if let Some(l) = model_load_seconds {
@@ -895,6 +935,158 @@ pub fn write_map_outputs(
         .as_bytes(),
     )?;
     Ok(table)
+}
+
+/// Reads `maps.csv` text (from `path`, for messages) back into runs.
+pub fn read_map_csv(path: &Path, text: &str) -> Result<Vec<MapRun>, BenchError> {
+    let rows = super::csv::rows_of(path, text, &MAP_COLUMNS)?;
+    let mut out = Vec::new();
+    for (line, r) in rows {
+        let bad = |col: &str| BenchError::Csv {
+            path: path.to_path_buf(),
+            line,
+            message: format!("column {col}: cannot read '{}'", field(&r, col)),
+        };
+        let num = |col: &str| field(&r, col).parse::<f64>().map_err(|_| bad(col));
+        let int = |col: &str| field(&r, col).parse::<u64>().map_err(|_| bad(col));
+        let opt_f = |col: &str| match field(&r, col) {
+            "" => Ok(None),
+            v => v.parse::<f64>().map(Some).map_err(|_| bad(col)),
+        };
+        let opt_b = |col: &str| match field(&r, col) {
+            "" => Ok(None),
+            "true" => Ok(Some(true)),
+            "false" => Ok(Some(false)),
+            _ => Err(bad(col)),
+        };
+        let map = field(&r, "map").to_string();
+        let task = int("task")? as usize;
+        let strategy = Strategy::parse(field(&r, "strategy")).map_err(|_| bad("strategy"))?;
+        let error = field(&r, "error");
+        out.push(MapRun {
+            run: RunRecord {
+                instance: int("instance")? as usize,
+                scenario: format!("{}-t{task}", map.replace('/', "-")),
+                formula: field(&r, "formula").to_string(),
+                instance_seed: int("instance_seed")?,
+                class: super::TaskClass::Unclassified,
+                strategy,
+                repeat: int("repeat")? as usize,
+                seed: int("seed")?,
+                found: opt_b("found")?.ok_or_else(|| bad("found"))?,
+                valid: opt_b("valid")?,
+                stop: StopKind::parse(field(&r, "stop")).ok_or_else(|| bad("stop"))?,
+                error: (!error.is_empty()).then(|| error.to_string()),
+                iterations: int("iterations")?,
+                nodes: int("nodes")? as usize,
+                seconds: num("planner_seconds")?,
+                inference_seconds: num("inference_seconds")?,
+                length: num("length")?,
+                optimum: opt_f("optimum")?,
+                length_over_optimum: opt_f("length_over_optimum")?,
+                suffix_iterations: 0,
+                total_cost: 0.0,
+                plan: None,
+            },
+            map,
+            task,
+            setup_seconds: num("setup_seconds")?,
+            model_seconds: num("model_seconds")?,
+            wall_seconds: num("wall_seconds")?,
+            clear_of_cells: opt_b("clear_of_cells")?,
+            optimum_seconds: opt_f("optimum_seconds")?,
+        });
+    }
+    Ok(out)
+}
+
+/// The value of column `col` in a `maps.csv` row.
+fn field<'a>(r: &'a [String], col: &str) -> &'a str {
+    MAP_COLUMNS
+        .iter()
+        .position(|c| c.0 == col)
+        .and_then(|k| r.get(k))
+        .map_or("", String::as_str)
+}
+
+/// Whether `dir` holds a map benchmark (`maps.json`).
+pub fn is_maps_dir(dir: &Path) -> bool {
+    dir.join("maps.json").is_file()
+}
+
+/// Combines the directories of `bench --maps ... --shard I/N` runs: the same
+/// parameters in each, every row once, in the benchmark's order (task,
+/// strategy, repeat); the maps that failed, once each.
+pub fn merge_maps(
+    dirs: &[PathBuf],
+) -> Result<(MapParams, Vec<MapRun>, Vec<MapFailure>, Option<f64>), BenchError> {
+    let mut params: Option<MapParams> = None;
+    let mut runs: Vec<MapRun> = Vec::new();
+    let mut failures: Vec<MapFailure> = Vec::new();
+    let mut load = None;
+    for dir in dirs {
+        let json = dir.join("maps.json");
+        let text = std::fs::read_to_string(&json).map_err(|source| BenchError::Io {
+            path: json.clone(),
+            source,
+        })?;
+        let file: MapsFile = serde_json::from_str(&text).map_err(|e| BenchError::Dir {
+            path: json.clone(),
+            message: format!("not a map benchmark's maps.json: {e}"),
+        })?;
+        if file.format != MAPS_FORMAT {
+            return Err(BenchError::Dir {
+                path: json,
+                message: format!("format '{}', expected '{MAPS_FORMAT}'", file.format),
+            });
+        }
+        match &params {
+            None => params = Some(file.params.clone()),
+            Some(p) if *p != file.params => {
+                return Err(BenchError::Dir {
+                    path: dir.clone(),
+                    message: format!(
+                        "ran with other parameters than {} (compare their maps.json)",
+                        dirs[0].display()
+                    ),
+                });
+            }
+            Some(_) => {}
+        }
+        load = load.or(file.model_load_seconds);
+        for f in file.failures {
+            if !failures.contains(&f) {
+                failures.push(f);
+            }
+        }
+        let csv = dir.join("maps.csv");
+        let text = std::fs::read_to_string(&csv).map_err(|source| BenchError::Io {
+            path: csv.clone(),
+            source,
+        })?;
+        for run in read_map_csv(&csv, &text)? {
+            let key = |r: &MapRun| (r.run.instance, r.run.strategy, r.run.repeat);
+            if runs.iter().any(|r| key(r) == key(&run)) {
+                return Err(BenchError::Dir {
+                    path: csv.clone(),
+                    message: format!(
+                        "task {} ({} task {}) {} repeat {} is in another shard too",
+                        run.run.instance,
+                        run.map,
+                        run.task,
+                        run.run.strategy.name(),
+                        run.run.repeat
+                    ),
+                });
+            }
+            runs.push(run);
+        }
+    }
+    let params = params.ok_or_else(|| BenchError::Options("no directories to merge".into()))?;
+    let order = |s: Strategy| params.strategies.iter().position(|&x| x == s);
+    runs.sort_by_key(|r| (r.run.instance, order(r.run.strategy), r.run.repeat));
+    failures.sort_by(|a, b| a.map.cmp(&b.map));
+    Ok((params, runs, failures, load))
 }
 
 /// Pretty JSON (of plain data, which cannot fail to serialise).

@@ -1254,10 +1254,18 @@ fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<Exit
 fn bench_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, String> {
     use nngtl::bench;
     if dirs.iter().any(|d| bench::maps::is_maps_dir(d)) {
-        let (params, runs, failures, load) =
-            bench::maps::merge_maps(dirs).map_err(|e| e.to_string())?;
-        let table = bench::maps::write_map_outputs(out, &params, &runs, &failures, load)
-            .map_err(|e| e.to_string())?;
+        let m = bench::maps::merge_maps(dirs).map_err(|e| e.to_string())?;
+        let (runs, table) = (
+            &m.runs,
+            bench::maps::write_map_outputs(
+                out,
+                &m.params,
+                &m.runs,
+                &m.failures,
+                m.model_load_seconds,
+            )
+            .map_err(|e| e.to_string())?,
+        );
         out!("{}", table.trim_end());
         out!(
             "merged {} map shard(s): {} runs; outputs in {}",

@@ -1017,9 +1017,7 @@ pub fn is_maps_dir(dir: &Path) -> bool {
 /// Combines the directories of `bench --maps ... --shard I/N` runs: the same
 /// parameters in each, every row once, in the benchmark's order (task,
 /// strategy, repeat); the maps that failed, once each.
-pub fn merge_maps(
-    dirs: &[PathBuf],
-) -> Result<(MapParams, Vec<MapRun>, Vec<MapFailure>, Option<f64>), BenchError> {
+pub fn merge_maps(dirs: &[PathBuf]) -> Result<MergedMaps, BenchError> {
     let mut params: Option<MapParams> = None;
     let mut runs: Vec<MapRun> = Vec::new();
     let mut failures: Vec<MapFailure> = Vec::new();
@@ -1086,7 +1084,25 @@ pub fn merge_maps(
     let order = |s: Strategy| params.strategies.iter().position(|&x| x == s);
     runs.sort_by_key(|r| (r.run.instance, order(r.run.strategy), r.run.repeat));
     failures.sort_by(|a, b| a.map.cmp(&b.map));
-    Ok((params, runs, failures, load))
+    Ok(MergedMaps {
+        params,
+        runs,
+        failures,
+        model_load_seconds: load,
+    })
+}
+
+/// What [`merge_maps`] combines.
+#[derive(Clone, Debug)]
+pub struct MergedMaps {
+    /// The shards' parameters.
+    pub params: MapParams,
+    /// Every run, in the benchmark's order.
+    pub runs: Vec<MapRun>,
+    /// The maps that failed, once each.
+    pub failures: Vec<MapFailure>,
+    /// The first shard's model load time.
+    pub model_load_seconds: Option<f64>,
 }
 
 /// Pretty JSON (of plain data, which cannot fail to serialise).

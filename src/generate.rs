@@ -162,7 +162,7 @@ pub const FLOOR_PLAN_PROPS: usize = 4;
 /// proposition in a room).
 #[derive(Clone, Debug)]
 pub struct FloorPlanTask {
-    /// `floor-<seed>-<k>`.
+    /// `floor-<seed>-<kkkk>` (`k` in four digits).
     pub name: String,
     /// The map.
     pub plan: crate::workspace::floorplan::FloorPlan,
@@ -175,7 +175,7 @@ pub struct FloorPlanTask {
 /// [`FLOOR_PLAN_PROPS`] propositions that [`usable`] accepts, the start on
 /// a corridor's centre line, each region a square of 0.6 to 1 m in a room
 /// (distinct rooms while there are enough), on free cells with 0.3 m to
-/// spare. `None` when no formula of the pool fits or the regions find no
+/// spare, that the start reaches through free cells. `None` when no formula of the pool fits or the regions find no
 /// room.
 pub fn floor_plan_task(pool: &str, seed: u64, k: usize, attempt: usize) -> Option<FloorPlanTask> {
     use crate::workspace::floorplan::{FREE, floor_plan};
@@ -225,6 +225,41 @@ pub fn floor_plan_task(pool: &str, seed: u64, k: usize, attempt: usize) -> Optio
         }
     }
     let (sx, sy) = start?;
+    // The free cells the start reaches (4-connected): regions go there only.
+    let (w, h, res) = (plan.width, plan.height, plan.resolution);
+    let cell = |x: f64, y: f64| -> Option<usize> {
+        let (c, r) = ((x / res).floor(), (y / res).floor());
+        (c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h)
+            .then(|| (h - 1 - r as usize) * w + c as usize)
+    };
+    let mut reached = vec![false; w * h];
+    let mut queue = std::collections::VecDeque::new();
+    if let Some(k) = cell(sx, sy) {
+        reached[k] = true;
+        queue.push_back(k);
+    }
+    while let Some(k) = queue.pop_front() {
+        let (r, c) = (k / w, k % w);
+        let mut visit = |n: usize| {
+            if !reached[n] && plan.pixels[n] == FREE {
+                reached[n] = true;
+                queue.push_back(n);
+            }
+        };
+        if r > 0 {
+            visit(k - w);
+        }
+        if r + 1 < h {
+            visit(k + w);
+        }
+        if c > 0 {
+            visit(k - 1);
+        }
+        if c + 1 < w {
+            visit(k + 1);
+        }
+    }
+    let reachable = |x: f64, y: f64| cell(x, y).is_some_and(|k| reached[k]);
     let mut rooms: Vec<usize> = (0..plan.rooms.len())
         .filter(|&i| {
             let r = plan.rooms[i].rect;
@@ -251,7 +286,7 @@ pub fn floor_plan_task(pool: &str, seed: u64, k: usize, attempt: usize) -> Optio
                 break;
             }
             let (x, y) = (rng.random_range(lo..hi), rng.random_range(blo..bhi));
-            if clear(x - 0.3, y - 0.3, x + side + 0.3, y + side + 0.3) {
+            if clear(x - 0.3, y - 0.3, x + side + 0.3, y + side + 0.3) && reachable(x, y) {
                 placed = Some((x, y));
                 break;
             }

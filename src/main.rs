@@ -1198,8 +1198,8 @@ fn bench_cmd(a: BenchArgs) -> Result<ExitCode, String> {
 /// `nngtl bench --maps DIR`.
 fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<ExitCode, String> {
     use nngtl::bench::maps::{self, MapParams};
-    if a.tasks == 0 {
-        return Err("--tasks must be at least 1".into());
+    if a.tasks == 0 || a.tasks > 1000 {
+        return Err(format!("--tasks {}: must be from 1 to 1000", a.tasks));
     }
     if !a.tree_sizes.is_empty() {
         return Err("--tree-sizes times generated workloads: run it without --maps".into());
@@ -1234,7 +1234,7 @@ fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<Exit
         bar.finish_and_clear();
         Ok((runs, failures))
     })?;
-    let table = maps::write_map_outputs(&a.out, &params, &runs, &failures, load)
+    let table = maps::write_map_outputs(&a.out, &params, a.shard, &runs, &failures, load)
         .map_err(|e| e.to_string())?;
     out!("{}", table.trim_end());
     out!(
@@ -1260,6 +1260,7 @@ fn bench_merge(dirs: &[PathBuf], out: &Path) -> Result<ExitCode, String> {
             bench::maps::write_map_outputs(
                 out,
                 &m.params,
+                None,
                 &m.runs,
                 &m.failures,
                 m.model_load_seconds,

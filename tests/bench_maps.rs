@@ -175,7 +175,16 @@ fn maps_are_benchmarked_and_the_ones_that_cannot_run_are_named() {
         "--out",
         d.join("twice").to_str().unwrap(),
     ]);
-    fails_with(&o, &["in another shard too"]);
+    fails_with(&o, &["shard 1/2 is in another directory too"]);
+    // A shard missing is refused too.
+    let o = common::nngtl([
+        "bench",
+        "merge",
+        shards[0].to_str().unwrap(),
+        "--out",
+        d.join("half").to_str().unwrap(),
+    ]);
+    fails_with(&o, &["shard 2/2 is missing"]);
     let _ = std::fs::remove_dir_all(&d);
 }
 

@@ -103,7 +103,7 @@ pub struct MapTask {
     pub instance_seed: u64,
     /// The imported scenario.
     pub scenario: Scenario,
-    /// Traced polygons and vertices of the map.
+    /// Traced polygons of the map.
     pub polygons: usize,
     /// Vertices after simplification.
     pub vertices: usize,
@@ -157,7 +157,9 @@ pub fn find_maps(dir: &Path) -> Result<Vec<PathBuf>, BenchError> {
                 source,
             })?;
             let p = e.path();
-            if p.is_dir() {
+            // Folders are entered, symlinked ones not (no cycles).
+            let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+            if is_dir {
                 stack.push(p);
             } else if p
                 .extension()
@@ -191,6 +193,9 @@ pub fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
     let (w, h) = (map.width, map.height);
     let mut dist = vec![u32::MAX; w * h];
     let mut queue = std::collections::VecDeque::new();
+    // Breadth first from the cells that are not free (0), then from the
+    // free cells on the map's edge (1): the queue stays in level order.
+    let mut edges = Vec::new();
     for (k, d) in dist.iter_mut().enumerate() {
         let (r, c) = (k / w, k % w);
         let edge = r == 0 || c == 0 || r + 1 == h || c + 1 == w;
@@ -199,9 +204,10 @@ pub fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
             queue.push_back(k);
         } else if edge {
             *d = 1;
-            queue.push_back(k);
+            edges.push(k);
         }
     }
+    queue.extend(edges);
     while let Some(k) = queue.pop_front() {
         let (r, c) = ((k / w) as i64, (k % w) as i64);
         for dr in -1i64..=1 {
@@ -301,7 +307,7 @@ fn place(
     let half = REGION_SIDE / 2.0;
     // A region's square stays half a cell plus the tracing tolerance (one
     // cell) and a margin clear of every cell that is not free.
-    let need = (half / res).ceil() as u32 + 3;
+    let need = ((half / res).ceil() as u32).saturating_add(3);
     let roomy: Vec<usize> = (0..clear.len())
         .filter(|&k| clear[k].is_some_and(|c| c >= need))
         .collect();
@@ -408,9 +414,9 @@ fn map_tasks_of(
     let mut tasks = Vec::new();
     for t in 0..params.tasks {
         let index = m * params.tasks + t;
-        if shard.is_some_and(|s| !s.owns(index)) {
-            continue;
-        }
+        // Every shard places every task of the map (placement is cheap and
+        // decides whether the map fails), and keeps its own.
+        let owned = shard.is_none_or(|s| s.owns(index));
         let mut last = String::new();
         let mut placed = None;
         for attempt in 0..ATTEMPTS {
@@ -451,6 +457,9 @@ fn map_tasks_of(
                 "task {t}: no placement imports in {ATTEMPTS} attempts; the last: {last}"
             )));
         };
+        if !owned {
+            continue;
+        }
         let t_opt = Instant::now();
         let optimum = if im.traced.vertices <= params.optimum_max_vertices {
             problem_of(&im.scenario, None).ok().and_then(|p| {
@@ -480,18 +489,31 @@ fn map_tasks_of(
 }
 
 /// Whether the first feasible prefix of `problem` is its start (the
-/// planner needs no iteration for it: a task that measures nothing).
+/// prefix tree ends with a goal after no iteration: a task that measures
+/// nothing, whatever its suffix needs).
 fn met_at_start(problem: &crate::problem::Problem) -> bool {
+    /// Notes how the prefix tree ended.
+    struct Prefix(Option<(u64, usize)>);
+    impl crate::planner::Observer for Prefix {
+        fn tree_finished(
+            &mut self,
+            ev: &crate::planner::observer::TreeFinished<'_>,
+        ) -> crate::planner::Flow {
+            if ev.phase == crate::tree::Phase::Prefix && self.0.is_none() {
+                self.0 = Some((ev.iterations, ev.goals));
+            }
+            crate::planner::observer::CONTINUE
+        }
+    }
     let Ok(sampler) = Strategy::Uniform.sampler(problem, None) else {
         return false;
     };
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = 1;
     budget.max_suffix_trees = 1;
-    matches!(
-        Planner::new(problem, sampler, NoopObserver, 0, budget).run(),
-        Ok(out) if out.stats.prefix.iterations == 0
-    )
+    let mut planner = Planner::new(problem, sampler, Prefix(None), 0, budget);
+    let _ = planner.run();
+    matches!(planner.into_observer().0, Some((0, goals)) if goals > 0)
 }
 
 /// Plans `task` with `strategy` and `seed`, timing the set-up and the whole
@@ -503,7 +525,7 @@ pub fn run_map_one(
     params: &MapParams,
     models: Option<&Models>,
 ) -> MapRun {
-    let seed = params.seed + repeat as u64;
+    let seed = params.seed.wrapping_add(repeat as u64);
     let t0 = Instant::now();
     let configured = (!params.guide.is_default()).then(|| {
         let mut s = task.scenario.clone();
@@ -888,6 +910,7 @@ pub fn maps_table(
 pub fn write_map_outputs(
     out: &Path,
     params: &MapParams,
+    shard: Option<Slice>,
     runs: &[MapRun],
     failures: &[MapFailure],
     model_load_seconds: Option<f64>,
@@ -906,6 +929,7 @@ pub fn write_map_outputs(
         params: params.clone(),
         failures: failures.to_vec(),
         model_load_seconds,
+        shard: shard.map(|s| format!("{}/{}", s.index, s.of)),
     };
     io(out.join("maps.json"), json(&file).as_bytes())?;
     io(out.join("maps.csv"), map_csv(runs).as_bytes())?;
@@ -1022,6 +1046,8 @@ pub fn merge_maps(dirs: &[PathBuf]) -> Result<MergedMaps, BenchError> {
     let mut runs: Vec<MapRun> = Vec::new();
     let mut failures: Vec<MapFailure> = Vec::new();
     let mut load = None;
+    let mut shards: Option<(usize, Vec<bool>)> = None;
+    let mut keys = std::collections::HashSet::new();
     for dir in dirs {
         let json = dir.join("maps.json");
         let text = std::fs::read_to_string(&json).map_err(|source| BenchError::Io {
@@ -1053,8 +1079,44 @@ pub fn merge_maps(dirs: &[PathBuf]) -> Result<MergedMaps, BenchError> {
         }
         load = load.or(file.model_load_seconds);
         for f in file.failures {
-            if !failures.contains(&f) {
+            if !failures.iter().any(|g| g.map == f.map) {
                 failures.push(f);
+            }
+        }
+        match (file.shard.as_deref(), &mut shards) {
+            (Some(s), shards) => {
+                let s: Slice = s.parse().map_err(|e: String| BenchError::Dir {
+                    path: json.clone(),
+                    message: e,
+                })?;
+                match shards {
+                    None => *shards = Some((s.of, vec![false; s.of])),
+                    Some((n, _)) if *n != s.of => {
+                        return Err(BenchError::Dir {
+                            path: dir.clone(),
+                            message: format!("a shard of {} where the others are of {n}", s.of),
+                        });
+                    }
+                    Some(_) => {}
+                }
+                if let Some((_, seen)) = shards {
+                    if seen[s.index - 1] {
+                        return Err(BenchError::Dir {
+                            path: dir.clone(),
+                            message: format!(
+                                "shard {}/{} is in another directory too",
+                                s.index, s.of
+                            ),
+                        });
+                    }
+                    seen[s.index - 1] = true;
+                }
+            }
+            (None, _) => {
+                return Err(BenchError::Dir {
+                    path: dir.clone(),
+                    message: "not a shard (maps.json has no shard); merge takes the directories of sharded runs".into(),
+                });
             }
         }
         let csv = dir.join("maps.csv");
@@ -1063,8 +1125,8 @@ pub fn merge_maps(dirs: &[PathBuf]) -> Result<MergedMaps, BenchError> {
             source,
         })?;
         for run in read_map_csv(&csv, &text)? {
-            let key = |r: &MapRun| (r.run.instance, r.run.strategy, r.run.repeat);
-            if runs.iter().any(|r| key(r) == key(&run)) {
+            let key = (run.run.instance, run.run.strategy.name(), run.run.repeat);
+            if !keys.insert(key) {
                 return Err(BenchError::Dir {
                     path: csv.clone(),
                     message: format!(
@@ -1081,6 +1143,23 @@ pub fn merge_maps(dirs: &[PathBuf]) -> Result<MergedMaps, BenchError> {
         }
     }
     let params = params.ok_or_else(|| BenchError::Options("no directories to merge".into()))?;
+    if let Some((n, seen)) = &shards
+        && let Some(k) = seen.iter().position(|s| !s)
+    {
+        return Err(BenchError::Options(format!(
+            "shard {}/{n} is missing: merge takes every shard's directory",
+            k + 1
+        )));
+    }
+    if let Some(r) = runs
+        .iter()
+        .find(|r| !params.strategies.contains(&r.run.strategy))
+    {
+        return Err(BenchError::Options(format!(
+            "a run of {}, which the benchmark's strategies do not list",
+            r.run.strategy.name()
+        )));
+    }
     let order = |s: Strategy| params.strategies.iter().position(|&x| x == s);
     runs.sort_by_key(|r| (r.run.instance, order(r.run.strategy), r.run.repeat));
     failures.sort_by(|a, b| a.map.cmp(&b.map));
@@ -1124,4 +1203,7 @@ pub struct MapsFile {
     pub failures: Vec<MapFailure>,
     /// Seconds the models took to load, once for every run.
     pub model_load_seconds: Option<f64>,
+    /// `I/N` when this directory is one shard of the benchmark.
+    #[serde(default)]
+    pub shard: Option<String>,
 }

@@ -305,7 +305,8 @@ impl Net {
 
     /// Types and optimises the bucket a graph of `nodes` real nodes runs in
     /// (see [`bucket_for`]), so that the first [`Net::run`] does not; a
-    /// no-op when it is ready. Fails when the network cannot run at all.
+    /// no-op when it is ready. Fails when the network cannot run at all
+    /// (tract cannot type or optimise it), or `nodes` is over [`MAX_NODES`].
     pub fn prepare(&self, nodes: usize) -> Result<usize, ModelError> {
         for k in 0..self.plans.len() {
             if self.plans[k].0 >= nodes && self.plan(k).is_some() {

@@ -467,6 +467,11 @@ fn log_map(
     let (cols, rows, grey) = map_texture(map);
     let (lo, hi) = map.bounds();
     let (x0, y0, x1, y1) = (lo.x as f32, lo.y as f32, hi.x as f32, hi.y as f32);
+    // The texture's last column and row may be partly past the map (blocks
+    // of k cells): only the map's share of the texture is drawn.
+    let k = map.width.max(map.height).div_ceil(MAP_TEXELS).max(1);
+    let u = map.width as f32 / (cols * k) as f32;
+    let v = map.height as f32 / (rows * k) as f32;
     let z = Layer::Heatmap.z() - LAYER_STEP;
     let rgb: Vec<u8> = grey.iter().flat_map(|&g| [g, g, g]).collect();
     rec.log_static(
@@ -474,7 +479,7 @@ fn log_map(
         &rerun::Mesh3D::new([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
             .with_triangle_indices([[0, 1, 2], [0, 2, 3]])
             // Image row 0 is the map's top (y max).
-            .with_vertex_texcoords([[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]])
+            .with_vertex_texcoords([[0.0, v], [u, v], [u, 0.0], [0.0, 0.0]])
             .with_albedo_texture(
                 rerun::datatypes::ImageFormat::rgb8([cols as u32, rows as u32]),
                 rgb,

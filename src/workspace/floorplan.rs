@@ -5,9 +5,10 @@
 //! A plan is a building `W x H` metres (each 10 to 100, drawn log-uniform;
 //! cells of 5 cm up to 40 m, else 10 cm) inside a margin of unknown cells,
 //! with outer walls, one horizontal corridor per 18 m of height (1.5 to 3 m
-//! wide), and between the corridors bands of rooms 3 to 9 m wide, walls
-//! 0.15 m thick, each room with a door (0.9 to 1.4 m) onto a corridor and
-//! sometimes one into its neighbour. A room is an office (a few pieces of
+//! wide) and, with two or more, one up the building that joins them (the
+//! rooms it cuts get a door on each side of it); between the corridors,
+//! bands of rooms 3 to 9 m wide, walls 0.15 m thick, each room with a door
+//! (0.9 to 1.4 m) onto a corridor and sometimes one into its neighbour. A room is an office (a few pieces of
 //! furniture), a store (aisles of shelving), a hall (a grid of pillars) or
 //! empty; single occupied cells are strewn over the free space (sensor
 //! noise). Everything comes from the generator given, so a seed gives the
@@ -203,6 +204,25 @@ pub fn floor_plan<R: Rng + ?Sized>(rng: &mut R) -> FloorPlan {
             fp.rooms.push(Room { rect: inner, kind });
             x = rx1;
         }
+    }
+    // A corridor up the building joins the corridors across (the rooms it
+    // cuts get a door on each side of it), so every room is reachable.
+    if n > 1 {
+        let vw = rng.random_range(1.5..2.5f64);
+        let vx = rng.random_range(x0 + 1.0..(x1 - 1.0 - vw).max(x0 + 1.01));
+        fp.fill([vx, y0, vx + vw, y1], FREE);
+        for b in 0..=n {
+            let (b0, b1) = (edges[2 * b], edges[2 * b + 1]);
+            if b1 - b0 < 2.5 {
+                continue;
+            }
+            for wx in [vx - WALL, vx + vw] {
+                fp.fill([wx, b0, wx + WALL, b1], OCCUPIED);
+                let dy = rng.random_range(b0 + 0.3..(b1 - 1.6).max(b0 + 0.31));
+                fp.fill([wx - 0.01, dy, wx + WALL + 0.01, dy + 1.2], FREE);
+            }
+        }
+        fp.corridors.push([vx, y0, vx + vw, y1]);
     }
     // Sensor noise: single occupied cells over the free space.
     let specks = (w * h * 0.02) as usize;

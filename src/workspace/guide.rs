@@ -6,18 +6,19 @@
 //!   grows with the square of the corners (pairs are tested), seconds at
 //!   ten thousand corners and minutes beyond.
 //! - [`GuideMode::Grid`]: a **grid guide** ([`GridGuide`]): the workspace
-//!   rasterised at [`GRID_CELLS`] cells on its longer side (a cell is
-//!   blocked when its closed square meets an obstacle's interior, so a
-//!   line through unblocked cells is free), and per target, on first use,
-//!   an any-angle shortest-path tree over the cells by Lazy Theta* (Nash,
-//!   Koenig and Tovey 2010): each cell's parent is a cell centre (or the
-//!   target) it sees, and following parents gives a path of straight
-//!   segments that bends near the obstacles' corners. The waypoint from a
-//!   point is its cell's parent when the point sees it (checked on the
-//!   exact geometry), else the best neighbouring cell it sees. Set-up and
-//!   memory grow with the cells, not the corners: `O(C log C)` per target.
-//!   Its answers are near the graph's, not equal: a waypoint is a cell
-//!   centre beside the corner the exact path turns at.
+//!   rasterised at most [`GRID_MAX_CELLS`] cells ([`GRID_CELLS`] on its
+//!   longer side; a cell is blocked when its closed square meets an
+//!   obstacle's interior, so a line through unblocked cells is free), and
+//!   per target a 16-connected Dijkstra over the cells from the cells
+//!   around the target that see it (a shortest-path tree of cell parents).
+//!   A query pulls the string: along the parents from the point's cell,
+//!   the farthest one the point sees through unblocked cells (galloping,
+//!   then bisecting, along the chain), moved to the free convex obstacle
+//!   corner within 1.5 cells of it that the point sees, if any; in a
+//!   blocked cell or out of sight of its chain, the best neighbouring cell
+//!   centre it sees. Set-up and memory grow with the cells, not the
+//!   corners: `O(C log C)` per target. Its answers are near the graph's,
+//!   not equal.
 //!
 //! The graph is the default: measured against it (README "Real maps"),
 //! the grid's set-up is cheaper on large maps and its iterations are about
@@ -162,9 +163,10 @@ pub struct GridGuide {
     /// snaps to it, where the exact shortest path turns.
     corner_start: Vec<u32>,
     corners: Vec<Point>,
-    /// Trees toward the targets added or precomputed, then the cache.
+    /// Trees toward targets: those of `kept`, and a cache of the others
+    /// (at most [`CACHE`]; the oldest goes first).
     fields: Mutex<Vec<Arc<Field>>>,
-    /// How many of `fields` are kept for good (the rest is the cache).
+    /// The targets whose trees are kept for the guide's lifetime.
     kept: Mutex<Vec<Point>>,
     waypoints: Mutex<Waypoints>,
 }
@@ -596,7 +598,8 @@ impl GridGuide {
             }
             let sees = |i: usize| {
                 if i == chain.len() {
-                    self.geometry.segment_free(from, to)
+                    // The caller answered `to` already when it is in sight.
+                    false
                 } else {
                     self.clear(from, &self.centre(chain[i] as usize))
                 }

@@ -563,9 +563,10 @@ impl OccupancyMap {
         out
     }
 
-    /// The first cell `(row, col)` the segment `[a, b]` meets the open
-    /// square of, among the occupied cells (and the unknown ones when
-    /// `unknown_is_obstacle`), walking from `a`; `None` when it meets none
+    /// A cell `(row, col)` the segment `[a, b]` meets the open square of,
+    /// among the occupied cells (and the unknown ones when
+    /// `unknown_is_obstacle`), the columns from the left and in each the
+    /// rows from the bottom; `None` when it meets none
     /// (running along a cell's edge or through its corner does not meet
     /// it). Cells are tested exactly as squares of the map's own corners.
     pub fn segment_meets_obstacle_cell(

@@ -86,7 +86,7 @@ struct RunArgs {
     neighbours: Option<nngtl::problem::config::Neighbours>,
     /// Where biased (and nn's fallback) finds the next vertex toward a
     /// target: the exact visibility graph (the default) or the grid guide
-    /// (a cheaper set-up on large maps; overrides `[planner] guide`).
+    /// (a cheaper set-up on maps of many thousand obstacle vertices, not exact; overrides `[planner] guide`).
     #[arg(long, value_enum)]
     guide: Option<nngtl::workspace::GuideMode>,
 }

@@ -232,34 +232,11 @@ pub fn floor_plan_task(pool: &str, seed: u64, k: usize, attempt: usize) -> Optio
         (c >= 0.0 && r >= 0.0 && (c as usize) < w && (r as usize) < h)
             .then(|| (h - 1 - r as usize) * w + c as usize)
     };
-    let mut reached = vec![false; w * h];
-    let mut queue = std::collections::VecDeque::new();
-    if let Some(k) = cell(sx, sy) {
-        reached[k] = true;
-        queue.push_back(k);
-    }
-    while let Some(k) = queue.pop_front() {
-        let (r, c) = (k / w, k % w);
-        let mut visit = |n: usize| {
-            if !reached[n] && plan.pixels[n] == FREE {
-                reached[n] = true;
-                queue.push_back(n);
-            }
-        };
-        if r > 0 {
-            visit(k - w);
-        }
-        if r + 1 < h {
-            visit(k + w);
-        }
-        if c > 0 {
-            visit(k - 1);
-        }
-        if c + 1 < w {
-            visit(k + 1);
-        }
-    }
-    let reachable = |x: f64, y: f64| cell(x, y).is_some_and(|k| reached[k]);
+    let labels = crate::workspace::occupancy::components4(w, h, |k| plan.pixels[k] == FREE);
+    let home = cell(sx, sy).map(|k| labels[k]);
+    let reachable = |x: f64, y: f64| {
+        cell(x, y).is_some_and(|k| Some(labels[k]) == home && labels[k] != u32::MAX)
+    };
     let mut rooms: Vec<usize> = (0..plan.rooms.len())
         .filter(|&i| {
             let r = plan.rooms[i].rect;

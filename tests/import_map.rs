@@ -837,86 +837,12 @@ fn the_shipped_office_map_imports_to_the_shipped_scenario_and_its_plan_is_clear(
 
 // ------------------------------------------------------------ public maps (not shipped)
 
-/// Free cells of the largest 4-connected free area, with their clearance
-/// (cells to the nearest obstacle cell, 8-connected steps).
-fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
-    let (w, h) = (map.width, map.height);
-    let mut dist = vec![u32::MAX; w * h];
-    let mut queue = std::collections::VecDeque::new();
-    for (k, d) in dist.iter_mut().enumerate() {
-        if obstacle_cell(map, k / w, k % w) {
-            *d = 0;
-            queue.push_back(k);
-        }
-    }
-    while let Some(k) = queue.pop_front() {
-        let (r, c) = ((k / w) as i64, (k % w) as i64);
-        for (dr, dc) in [
-            (-1i64, -1i64),
-            (-1, 0),
-            (-1, 1),
-            (0, -1),
-            (0, 1),
-            (1, -1),
-            (1, 0),
-            (1, 1),
-        ] {
-            let (nr, nc) = (r + dr, c + dc);
-            if nr >= 0 && nc >= 0 && (nr as usize) < h && (nc as usize) < w {
-                let n = nr as usize * w + nc as usize;
-                if dist[n] == u32::MAX {
-                    dist[n] = dist[k] + 1;
-                    queue.push_back(n);
-                }
-            }
-        }
-    }
-    // The largest free area.
-    let mut label = vec![usize::MAX; w * h];
-    let mut best = (0, 0);
-    for start in 0..w * h {
-        if dist[start] == 0 || label[start] != usize::MAX {
-            continue;
-        }
-        let mut size = 0;
-        label[start] = start;
-        queue.push_back(start);
-        while let Some(k) = queue.pop_front() {
-            size += 1;
-            let (r, c) = (k / w, k % w);
-            let mut visit = |n: usize| {
-                if dist[n] > 0 && label[n] == usize::MAX {
-                    label[n] = start;
-                    queue.push_back(n);
-                }
-            };
-            if r > 0 {
-                visit(k - w);
-            }
-            if r + 1 < h {
-                visit(k + w);
-            }
-            if c > 0 {
-                visit(k - 1);
-            }
-            if c + 1 < w {
-                visit(k + 1);
-            }
-        }
-        if size > best.0 {
-            best = (size, start);
-        }
-    }
-    (0..w * h)
-        .map(|k| (label[k] == best.1 && dist[k] > 0).then_some(dist[k]))
-        .collect()
-}
-
 /// A start and three regions in the largest free area of `map`, far from
 /// its walls and from each other (farthest-point picks among well-cleared
 /// cells), written as a regions file.
 fn regions_for(map: &OccupancyMap, d: &Path) -> PathBuf {
-    let clear = clearance(map);
+    // The benchmark's own clearance (`bench --maps` places its tasks so).
+    let clear = nngtl::bench::maps::clearance(map);
     let w = map.width;
     let res = map.meta.resolution;
     let good: Vec<usize> = (0..clear.len())

@@ -36,7 +36,6 @@ use super::report::Center;
 use super::{BenchError, RunRecord, StopKind, cap_of};
 use crate::generate::{SHIPPED_CORPUS, instance_seed, rename_props, usable};
 use crate::nn::Models;
-use crate::plan::PlanFile;
 use crate::planner::{Budget, NoopObserver, Planner, Termination};
 use crate::problem::import::{ImportOptions, import_map};
 use crate::problem::{Scenario, problem_of};
@@ -224,43 +223,21 @@ pub fn clearance(map: &OccupancyMap) -> Vec<Option<u32>> {
             }
         }
     }
-    let mut label = vec![usize::MAX; w * h];
-    let mut best = (0usize, usize::MAX);
-    for start in 0..w * h {
-        if dist[start] == 0 || label[start] != usize::MAX {
-            continue;
+    // The largest 4-connected free area (the first of the largest).
+    let label = crate::workspace::occupancy::components4(w, h, |k| dist[k] > 0);
+    let mut sizes: Vec<usize> = Vec::new();
+    for &l in label
+        .iter()
+        .filter(|&&l| l != crate::workspace::occupancy::NO_COMPONENT)
+    {
+        if sizes.len() <= l as usize {
+            sizes.resize(l as usize + 1, 0);
         }
-        let mut size = 0;
-        label[start] = start;
-        queue.push_back(start);
-        while let Some(k) = queue.pop_front() {
-            size += 1;
-            let (r, c) = (k / w, k % w);
-            let mut visit = |n: usize| {
-                if dist[n] > 0 && label[n] == usize::MAX {
-                    label[n] = start;
-                    queue.push_back(n);
-                }
-            };
-            if r > 0 {
-                visit(k - w);
-            }
-            if r + 1 < h {
-                visit(k + w);
-            }
-            if c > 0 {
-                visit(k - 1);
-            }
-            if c + 1 < w {
-                visit(k + 1);
-            }
-        }
-        if size > best.0 {
-            best = (size, start);
-        }
+        sizes[l as usize] += 1;
     }
+    let best = (0..sizes.len()).max_by_key(|&l| (sizes[l], std::cmp::Reverse(l)));
     (0..w * h)
-        .map(|k| (label[k] == best.1 && dist[k] > 0).then_some(dist[k]))
+        .map(|k| (Some(label[k] as usize) == best && dist[k] > 0).then_some(dist[k]))
         .collect()
 }
 
@@ -533,30 +510,10 @@ pub fn run_map_one(
         s
     });
     let sc = configured.as_ref().unwrap_or(&task.scenario);
-    let mut rec = RunRecord {
-        instance: task.index,
-        scenario: sc.name.clone(),
-        formula: sc.formula.clone(),
-        instance_seed: task.instance_seed,
-        class: super::TaskClass::Unclassified,
-        strategy,
-        repeat,
-        seed,
-        found: false,
-        valid: None,
-        stop: StopKind::Error,
-        error: None,
-        iterations: 0,
-        nodes: 0,
-        seconds: 0.0,
-        inference_seconds: 0.0,
-        length: 0.0,
-        optimum: None,
-        length_over_optimum: None,
-        suffix_iterations: 0,
-        total_cost: 0.0,
-        plan: None,
-    };
+    let mut rec = RunRecord::empty(sc, strategy, seed);
+    rec.instance = task.index;
+    rec.instance_seed = task.instance_seed;
+    rec.repeat = repeat;
     let mut clear_of_cells = None;
     let done = |mut rec: RunRecord, setup: f64, model_seconds: f64, clear: Option<bool>| {
         super::set_optimum(&mut rec, task.optimum);
@@ -608,41 +565,19 @@ pub fn run_map_one(
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = params.max_iterations;
     let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
-    match Planner::new(&problem, sampler, NoopObserver, seed, until).run() {
-        Ok(out) => {
-            rec.found = true;
-            rec.stop = StopKind::Found;
-            rec.iterations = out.stats.prefix.iterations;
-            rec.nodes = out.stats.prefix.nodes;
-            rec.seconds = out.stats.prefix.seconds;
-            rec.length = out.plan.prefix_cost;
-            rec.suffix_iterations = out.stats.suffix.iterations;
-            rec.total_cost = out.plan.total;
-            rec.inference_seconds = out.stats.prefix_inference_seconds;
-            let file = PlanFile::new(
-                &sc.name,
-                &sc.formula,
-                strategy.name(),
-                seed,
-                &out.plan,
-                &out.stats,
-            );
-            // Valid: `check`, and off every obstacle cell of the map itself.
-            let clear = [&out.plan.prefix, &out.plan.suffix].iter().all(|path| {
-                path.windows(2).all(|w| {
-                    task.grid
-                        .segment_meets_obstacle_cell(&w[0], &w[1], true)
-                        .is_none()
-                })
-            });
-            clear_of_cells = Some(clear);
-            rec.valid =
-                Some(clear && crate::check::check_plan(&sc.workspace, &sc.formula, &file).is_ok());
-        }
-        Err(e) => {
-            rec.stop = super::stop_kind(&e, &mut rec);
-            rec.error = Some(e.to_string());
-        }
+    let result = Planner::new(&problem, sampler, NoopObserver, seed, until).run();
+    rec.record(sc, &result);
+    if let Ok(out) = &result {
+        // Valid: `check`, and off every obstacle cell of the map itself.
+        let clear = [&out.plan.prefix, &out.plan.suffix].iter().all(|path| {
+            path.windows(2).all(|w| {
+                task.grid
+                    .segment_meets_obstacle_cell(&w[0], &w[1], true)
+                    .is_none()
+            })
+        });
+        clear_of_cells = Some(clear);
+        rec.valid = rec.valid.map(|v| v && clear);
     }
     done(rec, setup, model_seconds, clear_of_cells)
 }

@@ -403,30 +403,7 @@ pub fn run_one(
     time_cap_seconds: f64,
     models: Option<&Models>,
 ) -> RunRecord {
-    let mut rec = RunRecord {
-        instance: 0,
-        scenario: scenario.name.clone(),
-        formula: scenario.formula.clone(),
-        instance_seed: 0,
-        class: TaskClass::Unclassified,
-        strategy,
-        repeat: 0,
-        seed,
-        found: false,
-        valid: None,
-        stop: StopKind::Error,
-        error: None,
-        iterations: 0,
-        nodes: 0,
-        seconds: 0.0,
-        inference_seconds: 0.0,
-        length: 0.0,
-        optimum: None,
-        length_over_optimum: None,
-        suffix_iterations: 0,
-        total_cost: 0.0,
-        plan: None,
-    };
+    let mut rec = RunRecord::empty(scenario, strategy, seed);
     let problem = match problem_of(scenario, None) {
         Ok(p) => p,
         Err(e) => {
@@ -445,36 +422,80 @@ pub fn run_one(
     };
     let until = Termination::from(budget).with_time_cap(cap_of(time_cap_seconds));
     let mut planner = Planner::new(&problem, sampler, NoopObserver, seed, until);
-    match planner.run() {
-        Ok(out) => {
-            rec.found = true;
-            rec.stop = StopKind::Found;
-            rec.iterations = out.stats.prefix.iterations;
-            rec.nodes = out.stats.prefix.nodes;
-            rec.seconds = out.stats.prefix.seconds;
-            rec.length = out.plan.prefix_cost;
-            rec.suffix_iterations = out.stats.suffix.iterations;
-            rec.total_cost = out.plan.total;
-            rec.inference_seconds = out.stats.prefix_inference_seconds;
-            let file = PlanFile::new(
-                &scenario.name,
-                &scenario.formula,
-                strategy.name(),
-                seed,
-                &out.plan,
-                &out.stats,
-            );
-            rec.valid = Some(
-                crate::check::check_plan(&scenario.workspace, &scenario.formula, &file).is_ok(),
-            );
-            rec.plan = Some(file);
-        }
-        Err(e) => {
-            rec.stop = stop_kind(&e, &mut rec);
-            rec.error = Some(e.to_string());
+    let result = planner.run();
+    rec.record(scenario, &result);
+    rec
+}
+
+impl RunRecord {
+    /// A run of `strategy` with `seed` on `scenario` that has not ended:
+    /// no plan, stopped by an error, the instance fields left for the
+    /// caller (index 0, unclassified).
+    pub fn empty(scenario: &Scenario, strategy: Strategy, seed: u64) -> RunRecord {
+        RunRecord {
+            instance: 0,
+            scenario: scenario.name.clone(),
+            formula: scenario.formula.clone(),
+            instance_seed: 0,
+            class: TaskClass::Unclassified,
+            strategy,
+            repeat: 0,
+            seed,
+            found: false,
+            valid: None,
+            stop: StopKind::Error,
+            error: None,
+            iterations: 0,
+            nodes: 0,
+            seconds: 0.0,
+            inference_seconds: 0.0,
+            length: 0.0,
+            optimum: None,
+            length_over_optimum: None,
+            suffix_iterations: 0,
+            total_cost: 0.0,
+            plan: None,
         }
     }
-    rec
+
+    /// Fills in what the planner's `result` on `scenario` says: the first
+    /// prefix's figures, the plan file and whether it passes `check`, or
+    /// how the run stopped and why.
+    pub fn record(
+        &mut self,
+        scenario: &Scenario,
+        result: &Result<crate::planner::Outcome, PlanError>,
+    ) {
+        match result {
+            Ok(out) => {
+                self.found = true;
+                self.stop = StopKind::Found;
+                self.iterations = out.stats.prefix.iterations;
+                self.nodes = out.stats.prefix.nodes;
+                self.seconds = out.stats.prefix.seconds;
+                self.length = out.plan.prefix_cost;
+                self.suffix_iterations = out.stats.suffix.iterations;
+                self.total_cost = out.plan.total;
+                self.inference_seconds = out.stats.prefix_inference_seconds;
+                let file = PlanFile::new(
+                    &scenario.name,
+                    &scenario.formula,
+                    self.strategy.name(),
+                    self.seed,
+                    &out.plan,
+                    &out.stats,
+                );
+                self.valid = Some(
+                    crate::check::check_plan(&scenario.workspace, &scenario.formula, &file).is_ok(),
+                );
+                self.plan = Some(file);
+            }
+            Err(e) => {
+                self.stop = stop_kind(e, self);
+                self.error = Some(e.to_string());
+            }
+        }
+    }
 }
 
 /// How a failed run ended (a prefix budget's iterations and nodes go into `rec`).

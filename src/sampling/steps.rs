@@ -376,24 +376,9 @@ pub fn exit_target(problem: &Problem, x: &Point, r: usize) -> Option<Target> {
     })
 }
 
-/// S-4 and S-5: the target `point` `x^L` (with its letter, region and steps)
-/// and `x^target`, the next vertex of the visibility-graph shortest path
-/// from `x_closest` to it (`point` itself when the graph has no path).
-pub fn aim(
-    visibility: &Guide,
-    x_closest: &Point,
-    letter: Option<Letter>,
-    region: Option<usize>,
-    steps: u32,
-    point: Point,
-) -> Target {
-    let mut t = unresolved(letter, region, steps, point);
-    (t.waypoint, t.path) = waypoint(visibility, x_closest, &point);
-    t
-}
-
-/// The target of [`aim`] with its waypoint not looked up yet: `x^L` itself,
-/// `path` false (see [`waypoint`]).
+/// S-4's target `point` `x^L` (with its letter, region and steps), its S-5
+/// waypoint not looked up yet: `x^L` itself, `path` false (see
+/// [`waypoint`], which the sampler calls when a draw or an observer needs it).
 pub fn unresolved(
     letter: Option<Letter>,
     region: Option<usize>,

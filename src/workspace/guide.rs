@@ -36,7 +36,7 @@ use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
-use super::visibility::Waypoints;
+use super::visibility::{Key, Waypoints};
 use super::{Geometry, Point, VisibilityGraph, Workspace};
 
 /// Which guide the biased steps use (`[planner] guide`).
@@ -102,14 +102,6 @@ impl Guide {
             Guide::Grid(g)
         } else {
             Guide::Graph(VisibilityGraph::with_targets(ws, targets))
-        }
-    }
-
-    /// The mode this guide is.
-    pub fn mode(&self) -> GuideMode {
-        match self {
-            Guide::Graph(_) => GuideMode::Graph,
-            Guide::Grid(_) => GuideMode::Grid,
         }
     }
 
@@ -194,21 +186,6 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-/// An `f32` ordered for the heap.
-#[derive(Clone, Copy, PartialEq)]
-struct Key(f32);
-impl Eq for Key {}
-impl PartialOrd for Key {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-impl Ord for Key {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.0.total_cmp(&other.0)
-    }
-}
-
 impl GridGuide {
     /// Rasterises `ws`; the trees toward the region centroids are made on
     /// their first use.
@@ -274,26 +251,17 @@ impl GridGuide {
     /// cell and a half of it that `from` sees and that lies nearest to `p`,
     /// if any: the corner the exact shortest path turns at.
     fn snap(&self, from: &Point, p: Point) -> Point {
-        let c = self.cell(&p);
-        let (col, row) = ((c % self.nx) as i64, (c / self.nx) as i64);
         let mut best: Option<(f64, Point)> = None;
-        for dr in -1i64..=1 {
-            for dc in -1i64..=1 {
-                let (r, cc) = (row + dr, col + dc);
-                if r < 0 || cc < 0 || r >= self.ny as i64 || cc >= self.nx as i64 {
-                    continue;
-                }
-                let k = r as usize * self.nx + cc as usize;
-                let range = self.corner_start[k] as usize..self.corner_start[k + 1] as usize;
-                for v in &self.corners[range] {
-                    let d = (v - p).norm();
-                    if d <= 1.5 * self.h
-                        && v != from
-                        && best.is_none_or(|(b, _)| d < b)
-                        && self.geometry.segment_free(from, v)
-                    {
-                        best = Some((d, *v));
-                    }
+        for k in self.around(self.cell(&p), 1) {
+            let range = self.corner_start[k] as usize..self.corner_start[k + 1] as usize;
+            for v in &self.corners[range] {
+                let d = (v - p).norm();
+                if d <= 1.5 * self.h
+                    && v != from
+                    && best.is_none_or(|(b, _)| d < b)
+                    && self.geometry.segment_free(from, v)
+                {
+                    best = Some((d, *v));
                 }
             }
         }
@@ -307,6 +275,16 @@ impl GridGuide {
             self.min.x + (col as f64 + 0.5) * self.h,
             self.min.y + (row as f64 + 0.5) * self.h,
         )
+    }
+
+    /// The cells within `r` cells of cell `c` (a square window, clipped to
+    /// the grid), row by row.
+    fn around(&self, c: usize, r: i64) -> impl Iterator<Item = usize> + '_ {
+        let (col, row) = ((c % self.nx) as i64, (c / self.nx) as i64);
+        (row - r..=row + r)
+            .flat_map(move |y| (col - r..=col + r).map(move |x| (x, y)))
+            .filter(|&(x, y)| x >= 0 && y >= 0 && x < self.nx as i64 && y < self.ny as i64)
+            .map(|(x, y)| y as usize * self.nx + x as usize)
     }
 
     /// The cell holding `p`, clamped to the grid.
@@ -433,28 +411,22 @@ impl GridGuide {
         let mut heap: BinaryHeap<Reverse<(Key, u32)>> = BinaryHeap::new();
         if self.geometry.is_free(target) {
             let t = self.cell(target);
-            let (tc, tr) = ((t % self.nx) as i64, (t / self.nx) as i64);
-            for dr in -2i64..=2 {
-                for dc in -2i64..=2 {
-                    let (r, c) = (tr + dr, tc + dc);
-                    if r < 0 || c < 0 || r >= self.ny as i64 || c >= self.nx as i64 {
-                        continue;
-                    }
-                    let k = r as usize * self.nx + c as usize;
-                    let p = self.centre(k);
-                    if !self.blocked[k] && self.geometry.segment_free(&p, target) {
-                        let d = (p - target).norm() as f32;
-                        if d < g[k] {
-                            g[k] = d;
-                            parent[k] = at_target;
-                            heap.push(Reverse((Key(d), k as u32)));
-                        }
+            for k in self.around(t, 2) {
+                let p = self.centre(k);
+                if !self.blocked[k] && self.geometry.segment_free(&p, target) {
+                    let d = (p - target).norm() as f32;
+                    if d < g[k] {
+                        g[k] = d;
+                        parent[k] = at_target;
+                        heap.push(Reverse((Key(f64::from(d)), k as u32)));
                     }
                 }
             }
         }
         while let Some(Reverse((Key(d), s))) = heap.pop() {
             let s = s as usize;
+            // Keys are the f32 distances widened: exact comparisons hold.
+            let d = d as f32;
             if d > g[s] {
                 continue;
             }
@@ -463,7 +435,7 @@ impl GridGuide {
                 if c < g[k] {
                     g[k] = c;
                     parent[k] = s as u32;
-                    heap.push(Reverse((Key(c), k as u32)));
+                    heap.push(Reverse((Key(f64::from(c)), k as u32)));
                 }
             });
         }
@@ -557,23 +529,15 @@ impl GridGuide {
         // The point sits where its cell's parent is out of its sight (or in
         // a blocked cell beside an obstacle): the best cell around it that
         // it sees, by the path length through it.
-        let (col, row) = ((c % self.nx) as i64, (c / self.nx) as i64);
         let mut best: Option<(f64, Point)> = None;
-        for dr in -1i64..=1 {
-            for dc in -1i64..=1 {
-                let (r, cc) = (row + dr, col + dc);
-                if r < 0 || cc < 0 || r >= self.ny as i64 || cc >= self.nx as i64 {
-                    continue;
-                }
-                let k = r as usize * self.nx + cc as usize;
-                if self.blocked[k] || !f.g[k].is_finite() {
-                    continue;
-                }
-                let p = self.centre(k);
-                let cost = (p - from).norm() + f64::from(f.g[k]);
-                if best.is_none_or(|(b, _)| cost < b) && self.geometry.segment_free(from, &p) {
-                    best = Some((cost, p));
-                }
+        for k in self.around(c, 1) {
+            if self.blocked[k] || !f.g[k].is_finite() {
+                continue;
+            }
+            let p = self.centre(k);
+            let cost = (p - from).norm() + f64::from(f.g[k]);
+            if best.is_none_or(|(b, _)| cost < b) && self.geometry.segment_free(from, &p) {
+                best = Some((cost, p));
             }
         }
         best.map(|(_, p)| p)

@@ -367,8 +367,9 @@ struct Scratch {
 }
 
 /// An `f64` heap key (finite, non-negative).
+/// A distance ordered for the heaps (total order; the grid guide's too).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Key(f64);
+pub(super) struct Key(pub(super) f64);
 
 impl Eq for Key {}
 

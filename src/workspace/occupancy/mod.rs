@@ -683,6 +683,47 @@ impl OccupancyMap {
         c
     }
 }
+/// The 4-connected components of the cells where `passable(k)` holds, in
+/// a `width x height` row-major grid: each cell's component, numbered from
+/// 0 in the order of their first cell; [`NO_COMPONENT`] elsewhere.
+pub fn components4(width: usize, height: usize, passable: impl Fn(usize) -> bool) -> Vec<u32> {
+    let mut label = vec![NO_COMPONENT; width * height];
+    let mut queue = std::collections::VecDeque::new();
+    let mut next = 0u32;
+    for start in 0..width * height {
+        if label[start] != NO_COMPONENT || !passable(start) {
+            continue;
+        }
+        label[start] = next;
+        queue.push_back(start);
+        while let Some(k) = queue.pop_front() {
+            let (r, c) = (k / width, k % width);
+            let mut visit = |n: usize| {
+                if label[n] == NO_COMPONENT && passable(n) {
+                    label[n] = next;
+                    queue.push_back(n);
+                }
+            };
+            if r > 0 {
+                visit(k - width);
+            }
+            if r + 1 < height {
+                visit(k + width);
+            }
+            if c > 0 {
+                visit(k - 1);
+            }
+            if c + 1 < width {
+                visit(k + 1);
+            }
+        }
+        next += 1;
+    }
+    label
+}
+
+/// The label of cells in no component ([`components4`]).
+pub const NO_COMPONENT: u32 = u32::MAX;
 
 /// How [`trace`] reads and simplifies a map.
 #[derive(Clone, Copy, Debug, PartialEq)]

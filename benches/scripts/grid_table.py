@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Per-iteration time, set-up and whole-plan time of `nngtl plan` (biased,
 seed 1) on the stress grids, for one or more binaries run alternately, best
-of 5 runs per cell; the README's "Many obstacles" table."""
+of 5 runs per cell; the "Many obstacles" tables of
+docs/performance.md."""
 import json,subprocess,time,sys
 
 # usage: grid_table.py NAME=BIN [NAME=BIN ...]; the grids first made by

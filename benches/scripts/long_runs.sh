@@ -1,6 +1,6 @@
 #!/bin/bash
 # usage: benches/scripts/long_runs.sh BEFORE_BIN AFTER_BIN
-# The README's "Long runs" table: patrol with one suffix tree (`--refine`
+# The long-runs table of docs/long-runs.md: patrol with one suffix tree (`--refine`
 # 2500 and 20000, both builds alternately, 3 runs each), then the AFTER build
 # on the default patrol at `--refine` 2500, 10000 and 50000, unrecorded and
 # recorded (wall s, peak RSS KB, file bytes). Prints one line per run.

@@ -1,6 +1,6 @@
 #!/bin/bash
 # usage: benches/scripts/neighbours.sh BIN [ROUNDS]
-# The README's radius against k-nearest rows ("Long runs"): patrol with one
+# The radius against k-nearest rows of docs/long-runs.md ("The k-nearest rule"): patrol with one
 # suffix tree at `--refine` 2500 and 20000, and the default patrol at 50000,
 # both rules alternately, ROUNDS (3) rounds; then the default patrol at 2500
 # and 10000, recorded and not, once per rule; then the timing bench's four

@@ -1,6 +1,7 @@
 #!/bin/bash
 # usage: benches/scripts/record_overhead.sh BEFORE_BIN AFTER_BIN [ROUNDS] [PLAN OPTIONS...]
-# The README's recording overhead: the default patrol, biased, seed 1, at
+# The recording overhead of docs/recording.md ("Recording overhead on long
+# runs"): the default patrol, biased, seed 1, at
 # `--refine` 2500 and 10000; each round runs AFTER unrecorded, BEFORE
 # recorded and AFTER recorded, one after the other (ROUNDS rounds, default
 # 5), so that the three see the machine in the same state. Prints every run

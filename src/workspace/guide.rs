@@ -20,7 +20,7 @@
 //!   corners: `O(C log C)` per target. Its answers are near the graph's,
 //!   not equal.
 //!
-//! The graph is the default: measured against it (README "Real maps"),
+//! The graph is the default: measured against it (`docs/real-maps.md`, "The grid guide"),
 //! the grid's set-up is cheaper on large maps and its iterations are about
 //! the same on open floor plans, but on dense clutter (random occupied
 //! cells, passages one map cell wide) its conservative raster closes the

@@ -101,6 +101,7 @@ fn hoa_label(g: &Guard) -> String {
         .join(" | ")
 }
 
+/// A token of a HOA text.
 #[derive(Clone, Debug, PartialEq)]
 enum Tok {
     /// A header name with its colon, e.g. `States:`.
@@ -115,120 +116,182 @@ enum Tok {
     Abort,
 }
 
+/// The lexer's state: the text, the position in it and the current line.
+struct Lexer<'a> {
+    text: &'a str,
+    b: &'a [u8],
+    i: usize,
+    /// 1-based line of `b[i]`.
+    line: usize,
+}
+
+/// Splits a HOA text into tokens, each with the (1-based) line it starts on;
+/// comments (`/* ... */`, nesting) and whitespace separate them.
 fn lex(text: &str) -> Result<Vec<(Tok, usize)>, HoaError> {
-    let b = text.as_bytes();
+    let mut lx = Lexer {
+        text,
+        b: text.as_bytes(),
+        i: 0,
+        line: 1,
+    };
     let mut out = Vec::new();
-    let mut i = 0;
-    let mut line = 1;
-    let err = |line: usize, m: String| HoaError { line, message: m };
-    while i < b.len() {
-        let c = b[i];
-        if c == b'\n' {
-            line += 1;
-            i += 1;
-        } else if c.is_ascii_whitespace() {
-            i += 1;
-        } else if c == b'/' && b.get(i + 1) == Some(&b'*') {
-            // Comments nest in HOA.
-            let start = line;
-            let mut depth = 0;
-            loop {
-                if i + 1 >= b.len() {
-                    return Err(err(start, "unterminated comment".into()));
-                }
-                if b[i] == b'/' && b[i + 1] == b'*' {
-                    depth += 1;
-                    i += 2;
-                } else if b[i] == b'*' && b[i + 1] == b'/' {
-                    depth -= 1;
-                    i += 2;
-                    if depth == 0 {
-                        break;
-                    }
-                } else {
-                    if b[i] == b'\n' {
-                        line += 1;
-                    }
-                    i += 1;
-                }
-            }
-        } else if c == b'"' {
-            let start = line;
-            let mut s = Vec::new();
-            i += 1;
-            loop {
-                match b.get(i) {
-                    None => return Err(err(start, "unterminated string".into())),
-                    Some(b'"') => {
-                        i += 1;
-                        break;
-                    }
-                    Some(b'\\') => {
-                        if let Some(&n) = b.get(i + 1) {
-                            s.push(n);
-                            if n == b'\n' {
-                                line += 1;
-                            }
-                        }
-                        i += 2;
-                    }
-                    Some(&ch) => {
-                        if ch == b'\n' {
-                            line += 1;
-                        }
-                        s.push(ch);
-                        i += 1;
-                    }
-                }
-            }
-            out.push((Tok::Str(String::from_utf8_lossy(&s).into_owned()), start));
-        } else if c.is_ascii_digit() {
-            let st = i;
-            while i < b.len() && b[i].is_ascii_digit() {
-                i += 1;
-            }
-            let s = &text[st..i];
-            let v = s
-                .parse::<u64>()
-                .map_err(|_| err(line, format!("number {s} is too large")))?;
-            out.push((Tok::Int(v), line));
-        } else if c == b'-' && text[i..].starts_with("--") {
-            let rest = &text[i..];
-            let (tok, len) = if rest.starts_with("--BODY--") {
-                (Tok::Body, 8)
-            } else if rest.starts_with("--END--") {
-                (Tok::End, 7)
-            } else if rest.starts_with("--ABORT--") {
-                (Tok::Abort, 9)
-            } else {
-                return Err(err(line, "unexpected `--`".into()));
-            };
-            out.push((tok, line));
-            i += len;
-        } else if c.is_ascii_alphabetic() || c == b'_' || c == b'@' {
-            let st = i;
-            i += 1;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_' || b[i] == b'-') {
-                i += 1;
-            }
-            let word = &text[st..i];
-            if c == b'@' {
-                out.push((Tok::Alias(word[1..].to_string()), line));
-            } else if b.get(i) == Some(&b':') {
-                i += 1;
-                out.push((Tok::Header(word.to_string()), line));
-            } else {
-                out.push((Tok::Ident(word.to_string()), line));
-            }
-        } else if b"!&|()[]{}".contains(&c) {
-            out.push((Tok::Sym(c as char), line));
-            i += 1;
-        } else {
-            let ch = text[i..].chars().next().unwrap_or('?');
-            return Err(err(line, format!("unexpected character `{ch}`")));
+    while lx.i < lx.b.len() {
+        let start = lx.line;
+        if let Some(tok) = lx.token()? {
+            out.push((tok, start));
         }
     }
     Ok(out)
+}
+
+impl Lexer<'_> {
+    /// An error on `line`.
+    fn err(line: usize, message: String) -> HoaError {
+        HoaError { line, message }
+    }
+
+    /// Reads what starts at `b[i]`: a token, or `None` for whitespace and
+    /// comments.
+    fn token(&mut self) -> Result<Option<Tok>, HoaError> {
+        let (b, i) = (self.b, self.i);
+        let c = b[i];
+        if c == b'\n' {
+            self.line += 1;
+            self.i += 1;
+        } else if c.is_ascii_whitespace() {
+            self.i += 1;
+        } else if c == b'/' && b.get(i + 1) == Some(&b'*') {
+            self.comment()?;
+        } else if c == b'"' {
+            return self.string().map(Some);
+        } else if c.is_ascii_digit() {
+            return self.number().map(Some);
+        } else if c == b'-' && self.text[i..].starts_with("--") {
+            return self.dashes().map(Some);
+        } else if c.is_ascii_alphabetic() || c == b'_' || c == b'@' {
+            return Ok(Some(self.word()));
+        } else if b"!&|()[]{}".contains(&c) {
+            self.i += 1;
+            return Ok(Some(Tok::Sym(c as char)));
+        } else {
+            let ch = self.text[i..].chars().next().unwrap_or('?');
+            return Err(Self::err(self.line, format!("unexpected character `{ch}`")));
+        }
+        Ok(None)
+    }
+
+    /// A comment, from its `/*` to the matching `*/` (comments nest in HOA).
+    fn comment(&mut self) -> Result<(), HoaError> {
+        let b = self.b;
+        let start = self.line;
+        let mut depth = 0;
+        loop {
+            let i = self.i;
+            if i + 1 >= b.len() {
+                return Err(Self::err(start, "unterminated comment".into()));
+            }
+            if b[i] == b'/' && b[i + 1] == b'*' {
+                depth += 1;
+                self.i += 2;
+            } else if b[i] == b'*' && b[i + 1] == b'/' {
+                depth -= 1;
+                self.i += 2;
+                if depth == 0 {
+                    return Ok(());
+                }
+            } else {
+                if b[i] == b'\n' {
+                    self.line += 1;
+                }
+                self.i += 1;
+            }
+        }
+    }
+
+    /// A double-quoted string; a backslash takes the next byte as it is.
+    fn string(&mut self) -> Result<Tok, HoaError> {
+        let b = self.b;
+        let start = self.line;
+        let mut s = Vec::new();
+        self.i += 1;
+        loop {
+            match b.get(self.i) {
+                None => return Err(Self::err(start, "unterminated string".into())),
+                Some(b'"') => {
+                    self.i += 1;
+                    break;
+                }
+                Some(b'\\') => {
+                    if let Some(&n) = b.get(self.i + 1) {
+                        s.push(n);
+                        if n == b'\n' {
+                            self.line += 1;
+                        }
+                    }
+                    self.i += 2;
+                }
+                Some(&ch) => {
+                    if ch == b'\n' {
+                        self.line += 1;
+                    }
+                    s.push(ch);
+                    self.i += 1;
+                }
+            }
+        }
+        Ok(Tok::Str(String::from_utf8_lossy(&s).into_owned()))
+    }
+
+    /// A decimal number (refused beyond `u64`).
+    fn number(&mut self) -> Result<Tok, HoaError> {
+        let (b, st) = (self.b, self.i);
+        while self.i < b.len() && b[self.i].is_ascii_digit() {
+            self.i += 1;
+        }
+        let s = &self.text[st..self.i];
+        let v = s
+            .parse::<u64>()
+            .map_err(|_| Self::err(self.line, format!("number {s} is too large")))?;
+        Ok(Tok::Int(v))
+    }
+
+    /// `--BODY--`, `--END--` or `--ABORT--`.
+    fn dashes(&mut self) -> Result<Tok, HoaError> {
+        let rest = &self.text[self.i..];
+        let (tok, len) = if rest.starts_with("--BODY--") {
+            (Tok::Body, 8)
+        } else if rest.starts_with("--END--") {
+            (Tok::End, 7)
+        } else if rest.starts_with("--ABORT--") {
+            (Tok::Abort, 9)
+        } else {
+            return Err(Self::err(self.line, "unexpected `--`".into()));
+        };
+        self.i += len;
+        Ok(tok)
+    }
+
+    /// A word (letters, digits, `_` and `-`): an `@alias`, a header name
+    /// when a colon follows (taken with it), else an identifier.
+    fn word(&mut self) -> Tok {
+        let b = self.b;
+        let st = self.i;
+        self.i += 1;
+        while self.i < b.len()
+            && (b[self.i].is_ascii_alphanumeric() || b[self.i] == b'_' || b[self.i] == b'-')
+        {
+            self.i += 1;
+        }
+        let word = &self.text[st..self.i];
+        if b[st] == b'@' {
+            Tok::Alias(word[1..].to_string())
+        } else if b.get(self.i) == Some(&b':') {
+            self.i += 1;
+            Tok::Header(word.to_string())
+        } else {
+            Tok::Ident(word.to_string())
+        }
+    }
 }
 
 /// A label expression, parsed.
@@ -243,6 +306,8 @@ enum Expr {
     Or(Box<Expr>, Box<Expr>),
 }
 
+/// The tokens being parsed, the position in them, and the text's last line
+/// (for errors at its end).
 struct Parser {
     toks: Vec<(Tok, usize)>,
     pos: usize,
@@ -349,6 +414,8 @@ impl Parser {
     }
 }
 
+/// The BDD of the label expression `e` over `num_ap` propositions, aliases
+/// expanded (at most 400 deep); `line` names the label in errors.
 fn eval_expr(
     e: &Expr,
     bdd: &mut Bdd,
@@ -409,13 +476,39 @@ enum Acc {
     None,
 }
 
+/// A state of the body as written: its line, name, state label (with its
+/// line), whether it is marked, and its edges.
 struct RawState {
     line: usize,
     name: Option<String>,
     label: Option<(Expr, usize)>,
     marked: bool,
-    /// (label, target, marked, line)
-    edges: Vec<(Option<Expr>, u64, bool, usize)>,
+    edges: Vec<RawEdge>,
+}
+
+/// An edge of the body as written: `(label, target, marked, line)`.
+type RawEdge = (Option<Expr>, u64, bool, usize);
+
+/// What the header says (the items this reader uses).
+#[derive(Default)]
+struct Header {
+    /// `States:`, if given.
+    num_states: Option<u64>,
+    /// Each `Start:` state, with its line.
+    starts: Vec<(u64, usize)>,
+    /// The `AP:` names, if given.
+    aps: Option<Vec<String>>,
+    /// `Acceptance:`, if given.
+    acc: Option<Acc>,
+    /// Each `Alias:`'s expression, by name.
+    aliases: FxMap<String, Expr>,
+}
+
+/// The body's states by id, and their ids in the order given.
+#[derive(Default)]
+struct Body {
+    states: FxMap<u64, RawState>,
+    order: Vec<u64>,
 }
 
 /// Reads a HOA v1 automaton with Büchi acceptance (state- or transition-based)
@@ -436,6 +529,10 @@ pub const READER_MAX_STATES: usize = 10_000_000;
 
 /// [`parse`], refusing more than `max_states` states (from the `States:`
 /// header or the state ids used) before anything per state is allocated.
+///
+/// The productions in order: `HOA: v1`, the header items up to `--BODY--`,
+/// the body's states and edges up to `--END--`; then the states are
+/// numbered, the labels evaluated and the automaton built.
 pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
     let max_states = max_states.min(READER_MAX_STATES);
     let toks = lex(text)?;
@@ -445,279 +542,341 @@ pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
         pos: 0,
         last_line,
     };
-    // Header.
-    match p.next() {
-        Some(Tok::Header(h)) if h == "HOA" => {}
-        _ => {
-            p.pos = p.pos.saturating_sub(1);
-            return p.err("expected `HOA: v1` first");
-        }
-    }
-    match p.next() {
-        Some(Tok::Ident(v)) if v == "v1" || v.starts_with("v1") => {}
-        _ => {
-            p.pos = p.pos.saturating_sub(1);
-            return p.err("only HOA version v1 is supported");
-        }
-    }
-    let mut num_states: Option<u64> = None;
-    let mut starts: Vec<(u64, usize)> = Vec::new();
-    let mut aps: Option<Vec<String>> = None;
-    let mut acc: Option<Acc> = None;
-    let mut aliases: FxMap<String, Expr> = FxMap::default();
-    loop {
-        let line = p.line();
-        match p.next() {
-            Some(Tok::Body) => break,
-            Some(Tok::Header(h)) => match h.as_str() {
-                "States" => {
-                    let n = p.int("a number of states")?;
-                    if n > max_states as u64 {
-                        return Err(HoaError {
-                            line,
-                            message: format!(
-                                "States: {n} is more than the {max_states} states accepted here"
-                            ),
-                        });
-                    }
-                    num_states = Some(n);
-                }
-                "Start" => {
-                    let s = p.int("a start state")?;
-                    if let Some(Tok::Sym('&')) = p.peek() {
-                        return p.err(
-                            "a conjunction of start states (alternating automaton) is not supported",
-                        );
-                    }
-                    starts.push((s, line));
-                }
-                "AP" => {
-                    let n = p.int("the number of atomic propositions")?;
-                    if n > 64 {
-                        return Err(HoaError {
-                            line,
-                            message: format!("{n} atomic propositions; at most 64 are supported"),
-                        });
-                    }
-                    let mut names = Vec::new();
-                    for _ in 0..n {
-                        match p.next() {
-                            Some(Tok::Str(s)) => names.push(s),
-                            _ => {
-                                p.pos = p.pos.saturating_sub(1);
-                                return p.err(format!(
-                                    "AP: announces {n} propositions but fewer names follow"
-                                ));
-                            }
-                        }
-                    }
-                    if let Some(Tok::Str(_)) = p.peek() {
-                        return p.err(format!(
-                            "AP: announces {n} propositions but more names follow"
-                        ));
-                    }
-                    aps = Some(names);
-                }
-                "Alias" => {
-                    let name = match p.next() {
-                        Some(Tok::Alias(a)) => a,
-                        _ => {
-                            p.pos = p.pos.saturating_sub(1);
-                            return p.err("expected an @alias name");
-                        }
-                    };
-                    let e = p.expr(0)?;
-                    aliases.insert(name, e);
-                }
-                "Acceptance" => {
-                    let n = p.int("the number of acceptance sets")?;
-                    let cond_line = p.line();
-                    let mut cond = String::new();
-                    // The condition runs to the next header or --BODY--.
-                    while let Some(t) = p.peek() {
-                        match t {
-                            Tok::Header(_) | Tok::Body => break,
-                            Tok::Ident(w) => cond.push_str(w),
-                            Tok::Int(v) => cond.push_str(&v.to_string()),
-                            Tok::Sym(c) => cond.push(*c),
-                            _ => cond.push('?'),
-                        }
-                        p.pos += 1;
-                    }
-                    acc = Some(match (n, cond.as_str()) {
-                        (1, "Inf(0)") => Acc::Buchi,
-                        (_, "t") => Acc::All,
-                        (_, "f") => Acc::None,
-                        _ => {
-                            return Err(HoaError {
-                                line: cond_line,
-                                message: format!(
-                                    "acceptance `{n} {cond}` is not Büchi; only `1 Inf(0)` (state- or transition-based Büchi) is supported"
-                                ),
-                            });
-                        }
-                    });
-                }
-                "acc-name" | "tool" | "name" | "properties" => {
-                    // Informative only: skip to the next header.
-                    while let Some(t) = p.peek() {
-                        if matches!(t, Tok::Header(_) | Tok::Body) {
-                            break;
-                        }
-                        p.pos += 1;
-                    }
-                }
-                other => {
-                    if other.starts_with(|c: char| c.is_ascii_uppercase()) {
-                        return Err(HoaError {
-                            line,
-                            message: format!("unsupported header `{other}:`"),
-                        });
-                    }
-                    while let Some(t) = p.peek() {
-                        if matches!(t, Tok::Header(_) | Tok::Body) {
-                            break;
-                        }
-                        p.pos += 1;
-                    }
-                }
-            },
-            Some(Tok::Abort) => return p.err("the automaton was aborted (--ABORT--)"),
-            None => return p.err("missing --BODY--"),
-            Some(_) => {
-                p.pos -= 1;
-                return p.err("expected a header such as `States:` or `--BODY--`");
-            }
-        }
-    }
-    let aps = aps.unwrap_or_default();
-    let acc = match acc {
-        Some(a) => a,
-        None => return p.err("missing `Acceptance:` header"),
+    p.format_version()?;
+    let header = p.header(max_states)?;
+    let aps = header.aps.clone().unwrap_or_default();
+    let Some(acc) = header.acc else {
+        return p.err("missing `Acceptance:` header");
     };
-    // Body.
-    let mut states: FxMap<u64, RawState> = FxMap::default();
-    let mut order: Vec<u64> = Vec::new();
-    let mut current: Option<u64> = None;
-    loop {
-        let line = p.line();
-        match p.peek() {
-            Some(Tok::End) => {
-                p.pos += 1;
-                break;
-            }
-            Some(Tok::Abort) => return p.err("the automaton was aborted (--ABORT--)"),
-            None => return p.err("missing --END--"),
-            Some(Tok::Header(h)) if h == "State" => {
-                p.pos += 1;
-                let label = if let Some(Tok::Sym('[')) = p.peek() {
-                    p.pos += 1;
-                    let l = p.line();
-                    let e = p.expr(0)?;
-                    p.expect_sym(']')?;
-                    Some((e, l))
-                } else {
-                    None
-                };
-                let id = p.int("a state number")?;
-                if let Some(n) = num_states
-                    && id >= n
-                {
-                    return Err(HoaError {
-                        line,
-                        message: format!("state {id} is out of range (States: {n})"),
-                    });
-                }
-                if id > 10_000_000 {
-                    return Err(HoaError {
-                        line,
-                        message: format!("state number {id} is too large"),
-                    });
-                }
-                let name = if let Some(Tok::Str(s)) = p.peek() {
-                    let s = s.clone();
-                    p.pos += 1;
-                    Some(s)
-                } else {
-                    None
-                };
-                let marked = read_marks(&mut p)?;
-                if states.contains_key(&id) {
-                    return Err(HoaError {
-                        line,
-                        message: format!("state {id} is defined twice"),
-                    });
-                }
-                states.insert(
-                    id,
-                    RawState {
-                        line,
-                        name,
-                        label,
-                        marked,
-                        edges: Vec::new(),
-                    },
-                );
-                order.push(id);
-                current = Some(id);
-            }
-            Some(_) => {
-                let Some(cur) = current else {
-                    return p.err("an edge before any `State:`");
-                };
-                let label = if let Some(Tok::Sym('[')) = p.peek() {
-                    p.pos += 1;
-                    let e = p.expr(0)?;
-                    p.expect_sym(']')?;
-                    Some(e)
-                } else {
-                    None
-                };
-                let to = p.int("a target state")?;
-                if let Some(Tok::Sym('&')) = p.peek() {
-                    return p.err(
-                        "a conjunction of target states (alternating automaton) is not supported",
-                    );
-                }
-                if let Some(n) = num_states
-                    && to >= n
-                {
-                    return Err(HoaError {
-                        line,
-                        message: format!("target state {to} is out of range (States: {n})"),
-                    });
-                }
-                if to > 10_000_000 {
-                    return Err(HoaError {
-                        line,
-                        message: format!("state number {to} is too large"),
-                    });
-                }
-                let marked = read_marks(&mut p)?;
-                if let Some(st) = states.get_mut(&cur) {
-                    st.edges.push((label, to, marked, line));
-                }
-            }
-        }
-    }
+    let body = p.body(header.num_states)?;
     if p.pos < p.toks.len() {
         return p.err("text after --END-- (only one automaton is read)");
     }
-    // Number the states: ids as given, up to the largest mentioned.
+    let n = number_states(&header, &body, max_states, last_line)?;
+    let mut bdd = Bdd::new();
+    let mut labels = Labels {
+        bdd: &mut bdd,
+        aliases: &header.aliases,
+        num_ap: aps.len(),
+    };
+    let states = States::resolve(n, &body, &mut labels)?;
+    Ok(build(&header.starts, states, acc, &mut bdd, aps))
+}
+
+impl Parser {
+    /// `HOA: v1` (or a later v1 revision), first.
+    fn format_version(&mut self) -> Result<(), HoaError> {
+        match self.next() {
+            Some(Tok::Header(h)) if h == "HOA" => {}
+            _ => {
+                self.pos = self.pos.saturating_sub(1);
+                return self.err("expected `HOA: v1` first");
+            }
+        }
+        match self.next() {
+            Some(Tok::Ident(v)) if v == "v1" || v.starts_with("v1") => Ok(()),
+            _ => {
+                self.pos = self.pos.saturating_sub(1);
+                self.err("only HOA version v1 is supported")
+            }
+        }
+    }
+
+    /// The header items, up to and with `--BODY--`.
+    fn header(&mut self, max_states: usize) -> Result<Header, HoaError> {
+        let mut header = Header::default();
+        loop {
+            let line = self.line();
+            match self.next() {
+                Some(Tok::Body) => return Ok(header),
+                Some(Tok::Header(h)) => self.header_item(&h, line, max_states, &mut header)?,
+                Some(Tok::Abort) => return self.err("the automaton was aborted (--ABORT--)"),
+                None => return self.err("missing --BODY--"),
+                Some(_) => {
+                    self.pos -= 1;
+                    return self.err("expected a header such as `States:` or `--BODY--`");
+                }
+            }
+        }
+    }
+
+    /// The header item `name:` (read), on `line`, into `header`.
+    fn header_item(
+        &mut self,
+        name: &str,
+        line: usize,
+        max_states: usize,
+        header: &mut Header,
+    ) -> Result<(), HoaError> {
+        match name {
+            "States" => header.num_states = Some(self.states_item(line, max_states)?),
+            "Start" => header.starts.push((self.start_item()?, line)),
+            "AP" => header.aps = Some(self.ap_item(line)?),
+            "Alias" => {
+                let (name, e) = self.alias_item()?;
+                header.aliases.insert(name, e);
+            }
+            "Acceptance" => header.acc = Some(self.acceptance_item()?),
+            // Informative only.
+            "acc-name" | "tool" | "name" | "properties" => self.skip_item(),
+            other => {
+                if other.starts_with(|c: char| c.is_ascii_uppercase()) {
+                    return Err(HoaError {
+                        line,
+                        message: format!("unsupported header `{other}:`"),
+                    });
+                }
+                self.skip_item();
+            }
+        }
+        Ok(())
+    }
+
+    /// Skips an item's values, to the next header or `--BODY--`.
+    fn skip_item(&mut self) {
+        while let Some(t) = self.peek() {
+            if matches!(t, Tok::Header(_) | Tok::Body) {
+                break;
+            }
+            self.pos += 1;
+        }
+    }
+
+    /// `States: n`, at most `max_states`.
+    fn states_item(&mut self, line: usize, max_states: usize) -> Result<u64, HoaError> {
+        let n = self.int("a number of states")?;
+        if n > max_states as u64 {
+            return Err(HoaError {
+                line,
+                message: format!("States: {n} is more than the {max_states} states accepted here"),
+            });
+        }
+        Ok(n)
+    }
+
+    /// `Start: s`, one state (no conjunction).
+    fn start_item(&mut self) -> Result<u64, HoaError> {
+        let s = self.int("a start state")?;
+        if let Some(Tok::Sym('&')) = self.peek() {
+            return self
+                .err("a conjunction of start states (alternating automaton) is not supported");
+        }
+        Ok(s)
+    }
+
+    /// `AP: n "name" ...`: at most 64, with exactly `n` names.
+    fn ap_item(&mut self, line: usize) -> Result<Vec<String>, HoaError> {
+        let n = self.int("the number of atomic propositions")?;
+        if n > 64 {
+            return Err(HoaError {
+                line,
+                message: format!("{n} atomic propositions; at most 64 are supported"),
+            });
+        }
+        let mut names = Vec::new();
+        for _ in 0..n {
+            match self.next() {
+                Some(Tok::Str(s)) => names.push(s),
+                _ => {
+                    self.pos = self.pos.saturating_sub(1);
+                    return self.err(format!(
+                        "AP: announces {n} propositions but fewer names follow"
+                    ));
+                }
+            }
+        }
+        if let Some(Tok::Str(_)) = self.peek() {
+            return self.err(format!(
+                "AP: announces {n} propositions but more names follow"
+            ));
+        }
+        Ok(names)
+    }
+
+    /// `Alias: @name expression`.
+    fn alias_item(&mut self) -> Result<(String, Expr), HoaError> {
+        let name = match self.next() {
+            Some(Tok::Alias(a)) => a,
+            _ => {
+                self.pos = self.pos.saturating_sub(1);
+                return self.err("expected an @alias name");
+            }
+        };
+        Ok((name, self.expr(0)?))
+    }
+
+    /// `Acceptance: n condition`, the condition running to the next header
+    /// or `--BODY--`: `1 Inf(0)`, `t` or `f`.
+    fn acceptance_item(&mut self) -> Result<Acc, HoaError> {
+        let n = self.int("the number of acceptance sets")?;
+        let cond_line = self.line();
+        let mut cond = String::new();
+        while let Some(t) = self.peek() {
+            match t {
+                Tok::Header(_) | Tok::Body => break,
+                Tok::Ident(w) => cond.push_str(w),
+                Tok::Int(v) => cond.push_str(&v.to_string()),
+                Tok::Sym(c) => cond.push(*c),
+                _ => cond.push('?'),
+            }
+            self.pos += 1;
+        }
+        match (n, cond.as_str()) {
+            (1, "Inf(0)") => Ok(Acc::Buchi),
+            (_, "t") => Ok(Acc::All),
+            (_, "f") => Ok(Acc::None),
+            _ => Err(HoaError {
+                line: cond_line,
+                message: format!(
+                    "acceptance `{n} {cond}` is not Büchi; only `1 Inf(0)` (state- or transition-based Büchi) is supported"
+                ),
+            }),
+        }
+    }
+
+    /// The body's states and edges, up to and with `--END--`; ids checked
+    /// against `States:` (`num_states`) where it was given.
+    fn body(&mut self, num_states: Option<u64>) -> Result<Body, HoaError> {
+        let mut body = Body::default();
+        let mut current: Option<u64> = None;
+        loop {
+            let line = self.line();
+            match self.peek() {
+                Some(Tok::End) => {
+                    self.pos += 1;
+                    return Ok(body);
+                }
+                Some(Tok::Abort) => return self.err("the automaton was aborted (--ABORT--)"),
+                None => return self.err("missing --END--"),
+                Some(Tok::Header(h)) if h == "State" => {
+                    self.pos += 1;
+                    let (id, st) = self.state_line(line, num_states)?;
+                    if body.states.contains_key(&id) {
+                        return Err(HoaError {
+                            line,
+                            message: format!("state {id} is defined twice"),
+                        });
+                    }
+                    body.states.insert(id, st);
+                    body.order.push(id);
+                    current = Some(id);
+                }
+                Some(_) => {
+                    let Some(cur) = current else {
+                        return self.err("an edge before any `State:`");
+                    };
+                    let edge = self.edge_line(line, num_states)?;
+                    if let Some(st) = body.states.get_mut(&cur) {
+                        st.edges.push(edge);
+                    }
+                }
+            }
+        }
+    }
+
+    /// An optional label `[expression]`, with the line it starts on.
+    fn label(&mut self) -> Result<Option<(Expr, usize)>, HoaError> {
+        if let Some(Tok::Sym('[')) = self.peek() {
+            self.pos += 1;
+            let l = self.line();
+            let e = self.expr(0)?;
+            self.expect_sym(']')?;
+            Ok(Some((e, l)))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// After `State:` on `line`: `[label]? id "name"? {marks}?`.
+    fn state_line(
+        &mut self,
+        line: usize,
+        num_states: Option<u64>,
+    ) -> Result<(u64, RawState), HoaError> {
+        let label = self.label()?;
+        let id = self.int("a state number")?;
+        state_in_range("state", id, line, num_states)?;
+        let name = if let Some(Tok::Str(s)) = self.peek() {
+            let s = s.clone();
+            self.pos += 1;
+            Some(s)
+        } else {
+            None
+        };
+        let marked = read_marks(self)?;
+        let st = RawState {
+            line,
+            name,
+            label,
+            marked,
+            edges: Vec::new(),
+        };
+        Ok((id, st))
+    }
+
+    /// An edge on `line`: `[label]? target {marks}?` (one target, no
+    /// conjunction).
+    fn edge_line(&mut self, line: usize, num_states: Option<u64>) -> Result<RawEdge, HoaError> {
+        let label = self.label()?.map(|(e, _)| e);
+        let to = self.int("a target state")?;
+        if let Some(Tok::Sym('&')) = self.peek() {
+            return self
+                .err("a conjunction of target states (alternating automaton) is not supported");
+        }
+        state_in_range("target state", to, line, num_states)?;
+        let marked = read_marks(self)?;
+        Ok((label, to, marked, line))
+    }
+}
+
+/// Refuses the state `id` (named `what` in the message) at or beyond
+/// `States:` where it was given, and beyond ten million.
+fn state_in_range(
+    what: &str,
+    id: u64,
+    line: usize,
+    num_states: Option<u64>,
+) -> Result<(), HoaError> {
+    if let Some(n) = num_states
+        && id >= n
+    {
+        return Err(HoaError {
+            line,
+            message: format!("{what} {id} is out of range (States: {n})"),
+        });
+    }
+    if id > 10_000_000 {
+        return Err(HoaError {
+            line,
+            message: format!("state number {id} is too large"),
+        });
+    }
+    Ok(())
+}
+
+/// The number of states: `States:` where given, else the largest id
+/// mentioned (by a state, an edge or `Start:`) plus one, at most
+/// `max_states`; every start state must be below it.
+fn number_states(
+    header: &Header,
+    body: &Body,
+    max_states: usize,
+    last_line: usize,
+) -> Result<usize, HoaError> {
     let mut max_id = 0u64;
-    for (&id, st) in &states {
+    for (&id, st) in &body.states {
         max_id = max_id.max(id);
         for e in &st.edges {
             max_id = max_id.max(e.1);
         }
     }
-    for &(s, _) in &starts {
+    for &(s, _) in &header.starts {
         max_id = max_id.max(s);
     }
-    let n = match num_states {
+    let n = match header.num_states {
         Some(n) => n as usize,
         None => {
-            if states.is_empty() && starts.is_empty() {
+            if body.states.is_empty() && header.starts.is_empty() {
                 0
             } else {
                 if max_id >= max_states as u64 {
@@ -732,7 +891,7 @@ pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
             }
         }
     };
-    for &(s, line) in &starts {
+    for &(s, line) in &header.starts {
         if s as usize >= n {
             return Err(HoaError {
                 line,
@@ -740,49 +899,78 @@ pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
             });
         }
     }
-    let mut bdd = Bdd::new();
-    let num_ap = aps.len();
-    // Per state: edges (target, guard, marked) and whether the state is marked.
-    let mut st_edges: Vec<Vec<(usize, BddRef, bool)>> = vec![Vec::new(); n];
-    let mut st_marked = vec![false; n];
-    let mut names: Vec<String> = (0..n).map(|q| format!("q{q}")).collect();
-    let mut edge_marks = false;
-    for id in &order {
-        let st = &states[id];
-        let q = *id as usize;
-        st_marked[q] = st.marked;
+    Ok(n)
+}
+
+/// What label expressions are evaluated with: the BDD they are built in,
+/// the header's aliases and the number of propositions.
+struct Labels<'a> {
+    bdd: &'a mut Bdd,
+    aliases: &'a FxMap<String, Expr>,
+    num_ap: usize,
+}
+
+impl Labels<'_> {
+    /// The expression `e` (on `line`) as a BDD.
+    fn eval(&mut self, e: &Expr, line: usize) -> Result<BddRef, HoaError> {
+        eval_expr(e, self.bdd, self.aliases, self.num_ap, line, 0)
+    }
+
+    /// The implicit label of a state's `k`-th edge: the `k`-th letter, AP 0
+    /// as the lowest bit.
+    fn letter(&mut self, k: usize) -> BddRef {
+        let mut c = Cube::TRUE;
+        for i in 0..self.num_ap {
+            if (k >> i) & 1 == 1 {
+                c.pos |= 1u64 << i;
+            } else {
+                c.neg |= 1u64 << i;
+            }
+        }
+        self.bdd.cube(c)
+    }
+}
+
+/// The states numbered `0..n`, with their edges' guards evaluated.
+struct States {
+    /// Per state: edges `(target, guard, marked)`.
+    edges: Vec<Vec<(usize, BddRef, bool)>>,
+    /// Per state: whether it is marked.
+    marked: Vec<bool>,
+    /// Per state: its name (`q<id>` where none is given).
+    names: Vec<String>,
+    /// Whether some edge is marked (transition-based acceptance).
+    edge_marks: bool,
+}
+
+impl States {
+    /// The `n` states of `body`, each given state's guards evaluated in the
+    /// order the states were given.
+    fn resolve(n: usize, body: &Body, labels: &mut Labels<'_>) -> Result<States, HoaError> {
+        let mut out = States {
+            edges: vec![Vec::new(); n],
+            marked: vec![false; n],
+            names: (0..n).map(|q| format!("q{q}")).collect(),
+            edge_marks: false,
+        };
+        for id in &body.order {
+            out.add(*id as usize, &body.states[id], labels)?;
+        }
+        Ok(out)
+    }
+
+    /// State `q` as written in `st`: its mark, name and edges, each edge's
+    /// guard its own label, the state's label, or the implicit one.
+    fn add(&mut self, q: usize, st: &RawState, labels: &mut Labels<'_>) -> Result<(), HoaError> {
+        self.marked[q] = st.marked;
         if let Some(nm) = &st.name {
-            names[q] = nm.clone();
+            self.names[q] = nm.clone();
         }
         let state_label = match &st.label {
-            Some((e, l)) => Some(eval_expr(e, &mut bdd, &aliases, num_ap, *l, 0)?),
+            Some((e, l)) => Some(labels.eval(e, *l)?),
             None => None,
         };
-        let implicit = st.edges.iter().filter(|e| e.0.is_none()).count();
-        if implicit > 0 && implicit < st.edges.len() {
-            return Err(HoaError {
-                line: st.line,
-                message: "state mixes labelled and unlabelled edges".into(),
-            });
-        }
-        if implicit > 0 && state_label.is_none() {
-            if num_ap > 16 {
-                return Err(HoaError {
-                    line: st.line,
-                    message: "implicit labels with more than 16 propositions are not supported"
-                        .into(),
-                });
-            }
-            let letters = 1usize << num_ap;
-            if implicit != letters {
-                return Err(HoaError {
-                    line: st.line,
-                    message: format!(
-                        "implicit labels need one edge per letter ({letters}), found {implicit}"
-                    ),
-                });
-            }
-        }
+        check_implicit(st, state_label.is_some(), labels.num_ap)?;
         for (k, (label, to, marked, line)) in st.edges.iter().enumerate() {
             let g = match (label, state_label) {
                 (Some(_), Some(_)) => {
@@ -791,33 +979,51 @@ pub fn parse_limited(text: &str, max_states: usize) -> Result<Buchi, HoaError> {
                         message: "an edge label on a state that has a label".into(),
                     });
                 }
-                (Some(e), None) => eval_expr(e, &mut bdd, &aliases, num_ap, *line, 0)?,
+                (Some(e), None) => labels.eval(e, *line)?,
                 (None, Some(sl)) => sl,
-                (None, None) => {
-                    // Implicit label: the k-th letter, AP 0 as the lowest bit.
-                    let mut c = Cube::TRUE;
-                    for i in 0..num_ap {
-                        if (k >> i) & 1 == 1 {
-                            c.pos |= 1u64 << i;
-                        } else {
-                            c.neg |= 1u64 << i;
-                        }
-                    }
-                    bdd.cube(c)
-                }
+                (None, None) => labels.letter(k),
             };
             if *marked {
-                edge_marks = true;
+                self.edge_marks = true;
             }
-            st_edges[q].push((*to as usize, g, *marked));
+            self.edges[q].push((*to as usize, g, *marked));
         }
+        Ok(())
     }
-    let buchi = build(
-        n, &starts, st_edges, st_marked, edge_marks, acc, names, &mut bdd, aps,
-    );
-    Ok(buchi)
 }
 
+/// A state's unlabelled edges: all its edges or none, and, without a state
+/// label, one per letter (at most 16 propositions).
+fn check_implicit(st: &RawState, state_labelled: bool, num_ap: usize) -> Result<(), HoaError> {
+    let implicit = st.edges.iter().filter(|e| e.0.is_none()).count();
+    if implicit > 0 && implicit < st.edges.len() {
+        return Err(HoaError {
+            line: st.line,
+            message: "state mixes labelled and unlabelled edges".into(),
+        });
+    }
+    if implicit > 0 && !state_labelled {
+        if num_ap > 16 {
+            return Err(HoaError {
+                line: st.line,
+                message: "implicit labels with more than 16 propositions are not supported".into(),
+            });
+        }
+        let letters = 1usize << num_ap;
+        if implicit != letters {
+            return Err(HoaError {
+                line: st.line,
+                message: format!(
+                    "implicit labels need one edge per letter ({letters}), found {implicit}"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Optional acceptance marks `{0 ...}`: whether set 0 is named (the only
+/// set there is).
 fn read_marks(p: &mut Parser) -> Result<bool, HoaError> {
     let mut marked = false;
     if let Some(Tok::Sym('{')) = p.peek() {
@@ -840,18 +1046,24 @@ fn read_marks(p: &mut Parser) -> Result<bool, HoaError> {
     Ok(marked)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The automaton of the `states` (state-based acceptance, one initial
+/// state): under transition-based Büchi acceptance each state gets an
+/// accepting copy entered through marked edges; several `starts` get a
+/// fresh initial state with all their edges, none an empty language.
 fn build(
-    n: usize,
     starts: &[(u64, usize)],
-    st_edges: Vec<Vec<(usize, BddRef, bool)>>,
-    st_marked: Vec<bool>,
-    edge_marks: bool,
+    states: States,
     acc: Acc,
-    names: Vec<String>,
     bdd: &mut Bdd,
     aps: Vec<String>,
 ) -> Buchi {
+    let States {
+        edges: st_edges,
+        marked: st_marked,
+        names,
+        edge_marks,
+    } = states;
+    let n = st_edges.len();
     // State-based acceptance over `m` states.
     type Parts = (Vec<bool>, Vec<Vec<(usize, BddRef)>>, Vec<String>);
     let (mut acc_v, mut edges, mut nm): Parts = match acc {

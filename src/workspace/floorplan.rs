@@ -116,55 +116,128 @@ impl FloorPlan {
     }
 }
 
-/// Draws a floor plan from `rng` (see the module docs).
+/// The building's free rectangle `[x0, x1] x [y0, y1]`, in metres from the
+/// map's lower-left corner, and its drawn size `w x h`.
+#[derive(Clone, Copy, Debug)]
+struct Building {
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+    w: f64,
+    h: f64,
+}
+
+/// A band of rooms between `y = b0` and `y = b1`, and whether a corridor
+/// runs below it and above it.
+#[derive(Clone, Copy, Debug)]
+struct Band {
+    b0: f64,
+    b1: f64,
+    below: bool,
+    above: bool,
+}
+
+/// The `y` edges of the bands and corridors, bottom to top: `[y0, c0_0,
+/// c1_0, c0_1, c1_1, ..., y1]`, band `b` being `(edges[2b], edges[2b + 1])`.
+type Edges = Vec<f64>;
+
+/// Draws a floor plan from `rng` (see the module docs): the building's
+/// size, its outer walls, the corridors across, the bands of rooms between
+/// them, the corridor up the building, then the sensor noise.
 pub fn floor_plan<R: Rng + ?Sized>(rng: &mut R) -> FloorPlan {
     let side = |rng: &mut R| (rng.random_range(10f64.ln()..100f64.ln())).exp();
     let (w, h) = (side(rng), side(rng));
-    let resolution = if w.max(h) <= 40.0 { 0.05 } else { 0.1 };
-    let (width, height) = (
-        ((w + 2.0 * MARGIN) / resolution).ceil() as usize,
-        ((h + 2.0 * MARGIN) / resolution).ceil() as usize,
-    );
-    let mut fp = FloorPlan {
-        width,
-        height,
-        resolution,
-        pixels: vec![UNKNOWN; width * height],
-        rooms: Vec::new(),
-        corridors: Vec::new(),
+    let mut fp = FloorPlan::blank(w, h);
+    let bld = Building {
+        x0: MARGIN,
+        y0: MARGIN,
+        x1: MARGIN + w,
+        y1: MARGIN + h,
+        w,
+        h,
     };
-    let (x0, y0, x1, y1) = (MARGIN, MARGIN, MARGIN + w, MARGIN + h);
-    // The building: walls all round, free inside.
-    fp.fill([x0 - WALL, y0 - WALL, x1 + WALL, y1 + WALL], OCCUPIED);
-    fp.fill([x0, y0, x1, y1], FREE);
-    // Corridors across, evenly spread; bands of rooms between them.
+    fp.outer_walls(&bld);
     let n = ((h / 18.0).round() as usize).max(1);
-    let band = h / n as f64;
-    let mut edges = vec![y0];
-    for k in 0..n {
-        let cw = rng.random_range(1.5..3.0f64).min(band * 0.4);
-        let cy = y0 + band * (k as f64 + rng.random_range(0.35..0.65));
-        let (c0, c1) = (cy - cw / 2.0, cy + cw / 2.0);
-        fp.corridors.push([x0, c0, x1, c1]);
-        edges.push(c0);
-        edges.push(c1);
-    }
-    edges.push(y1);
-    // edges: [y0, c0_0, c1_0, c0_1, c1_1, ..., y1]: bands are (edges[2i], edges[2i + 1]).
+    let edges = fp.corridors_across(rng, &bld, n);
     for b in 0..=n {
-        let (b0, b1) = (edges[2 * b], edges[2 * b + 1]);
-        if b1 - b0 < 2.5 {
+        let band = Band {
+            b0: edges[2 * b],
+            b1: edges[2 * b + 1],
+            below: b > 0,
+            above: b < n,
+        };
+        if band.b1 - band.b0 < 2.5 {
             // Too thin for rooms: leave it open to the corridor.
             continue;
         }
-        let below = b > 0; // a corridor below this band
-        let above = b < n; // a corridor above
-        // The band's walls onto the corridors.
-        if below {
-            fp.fill([x0, b0, x1, b0 + WALL], OCCUPIED);
+        fp.band_of_rooms(rng, &bld, &band);
+    }
+    if n > 1 {
+        fp.corridor_up(rng, &bld, &edges, n);
+    }
+    fp.sensor_noise(rng, &bld);
+    fp
+}
+
+impl FloorPlan {
+    /// An unknown map of a `w x h` metre building and its margin: cells of
+    /// 5 cm up to 40 m, else 10 cm.
+    fn blank(w: f64, h: f64) -> FloorPlan {
+        let resolution = if w.max(h) <= 40.0 { 0.05 } else { 0.1 };
+        let (width, height) = (
+            ((w + 2.0 * MARGIN) / resolution).ceil() as usize,
+            ((h + 2.0 * MARGIN) / resolution).ceil() as usize,
+        );
+        FloorPlan {
+            width,
+            height,
+            resolution,
+            pixels: vec![UNKNOWN; width * height],
+            rooms: Vec::new(),
+            corridors: Vec::new(),
         }
-        if above {
-            fp.fill([x0, b1 - WALL, x1, b1], OCCUPIED);
+    }
+
+    /// The building: walls all round, free inside.
+    fn outer_walls(&mut self, bld: &Building) {
+        let (x0, y0, x1, y1) = (bld.x0, bld.y0, bld.x1, bld.y1);
+        self.fill([x0 - WALL, y0 - WALL, x1 + WALL, y1 + WALL], OCCUPIED);
+        self.fill([x0, y0, x1, y1], FREE);
+    }
+
+    /// `n` corridors across (1.5 to 3 m wide, at most 0.4 of a band),
+    /// evenly spread, one in each of `n` equal bands of the height; returns
+    /// the [`Edges`] of the bands of rooms between them.
+    fn corridors_across<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        bld: &Building,
+        n: usize,
+    ) -> Edges {
+        let band = bld.h / n as f64;
+        let mut edges = vec![bld.y0];
+        for k in 0..n {
+            let cw = rng.random_range(1.5..3.0f64).min(band * 0.4);
+            let cy = bld.y0 + band * (k as f64 + rng.random_range(0.35..0.65));
+            let (c0, c1) = (cy - cw / 2.0, cy + cw / 2.0);
+            self.corridors.push([bld.x0, c0, bld.x1, c1]);
+            edges.push(c0);
+            edges.push(c1);
+        }
+        edges.push(bld.y1);
+        edges
+    }
+
+    /// A band of rooms: its walls onto the corridors, then rooms 3 to 9 m
+    /// wide from left to right (the last one taking a remainder under 3 m).
+    fn band_of_rooms<R: Rng + ?Sized>(&mut self, rng: &mut R, bld: &Building, band: &Band) {
+        let (x0, x1) = (bld.x0, bld.x1);
+        if band.below {
+            self.fill([x0, band.b0, x1, band.b0 + WALL], OCCUPIED);
+        }
+        if band.above {
+            self.fill([x0, band.b1 - WALL, x1, band.b1], OCCUPIED);
         }
         let mut x = x0;
         while x < x1 - 1e-9 {
@@ -173,68 +246,95 @@ pub fn floor_plan<R: Rng + ?Sized>(rng: &mut R) -> FloorPlan {
                 rw = x1 - x;
             }
             let (rx0, rx1) = (x, (x + rw).min(x1));
-            if rx1 < x1 {
-                fp.fill([rx1 - WALL / 2.0, b0, rx1 + WALL / 2.0, b1], OCCUPIED);
-            }
-            // A door onto a corridor (below or above; one of them).
-            let door = rng.random_range(0.9..1.4f64).min(rx1 - rx0 - 0.6);
-            let dx = rng.random_range(rx0 + 0.3..(rx1 - 0.3 - door).max(rx0 + 0.31));
-            let side_up = match (below, above) {
-                (true, true) => rng.random_bool(0.5),
-                (false, true) => true,
-                _ => false,
-            };
-            if side_up {
-                fp.fill([dx, b1 - WALL - 0.01, dx + door, b1 + 0.01], FREE);
-            } else {
-                fp.fill([dx, b0 - 0.01, dx + door, b0 + WALL + 0.01], FREE);
-            }
-            // Sometimes a door into the next room.
-            if rx1 < x1 && rng.random_bool(0.3) && b1 - b0 > 3.0 {
-                let dy = rng.random_range(b0 + 0.5..b1 - 1.7);
-                fp.fill([rx1 - WALL, dy, rx1 + WALL, dy + 1.0], FREE);
-            }
-            let inner = [
-                rx0 + WALL,
-                b0 + if below { WALL } else { 0.0 },
-                rx1 - WALL,
-                b1 - if above { WALL } else { 0.0 },
-            ];
-            let kind = furnish(&mut fp, inner, rng);
-            fp.rooms.push(Room { rect: inner, kind });
+            self.room(rng, band, [rx0, rx1], x1);
             x = rx1;
         }
     }
-    // A corridor up the building joins the corridors across (the rooms it
-    // cuts get a door on each side of it), so every room is reachable.
-    if n > 1 {
+
+    /// The room of `band` between `x = rx0` and `rx1` (the building ending
+    /// at `x1`): its wall on the right unless it is the last, a door onto a
+    /// corridor (below or above; one of them), sometimes a door into the
+    /// next room, and its furnishing.
+    fn room<R: Rng + ?Sized>(&mut self, rng: &mut R, band: &Band, [rx0, rx1]: [f64; 2], x1: f64) {
+        let Band {
+            b0,
+            b1,
+            below,
+            above,
+        } = *band;
+        if rx1 < x1 {
+            self.fill([rx1 - WALL / 2.0, b0, rx1 + WALL / 2.0, b1], OCCUPIED);
+        }
+        let door = rng.random_range(0.9..1.4f64).min(rx1 - rx0 - 0.6);
+        let dx = rng.random_range(rx0 + 0.3..(rx1 - 0.3 - door).max(rx0 + 0.31));
+        let side_up = match (below, above) {
+            (true, true) => rng.random_bool(0.5),
+            (false, true) => true,
+            _ => false,
+        };
+        if side_up {
+            self.fill([dx, b1 - WALL - 0.01, dx + door, b1 + 0.01], FREE);
+        } else {
+            self.fill([dx, b0 - 0.01, dx + door, b0 + WALL + 0.01], FREE);
+        }
+        if rx1 < x1 && rng.random_bool(0.3) && b1 - b0 > 3.0 {
+            let dy = rng.random_range(b0 + 0.5..b1 - 1.7);
+            self.fill([rx1 - WALL, dy, rx1 + WALL, dy + 1.0], FREE);
+        }
+        let inner = [
+            rx0 + WALL,
+            b0 + if below { WALL } else { 0.0 },
+            rx1 - WALL,
+            b1 - if above { WALL } else { 0.0 },
+        ];
+        let kind = furnish(self, inner, rng);
+        self.rooms.push(Room { rect: inner, kind });
+    }
+
+    /// A corridor up the building (1.5 to 2.5 m wide) that joins the `n`
+    /// corridors across: walled along each band of rooms it cuts, with a
+    /// door on each side, so every room is reachable.
+    fn corridor_up<R: Rng + ?Sized>(
+        &mut self,
+        rng: &mut R,
+        bld: &Building,
+        edges: &Edges,
+        n: usize,
+    ) {
+        let (x0, y0, x1, y1) = (bld.x0, bld.y0, bld.x1, bld.y1);
         let vw = rng.random_range(1.5..2.5f64);
         let vx = rng.random_range(x0 + 1.0..(x1 - 1.0 - vw).max(x0 + 1.01));
-        fp.fill([vx, y0, vx + vw, y1], FREE);
+        self.fill([vx, y0, vx + vw, y1], FREE);
         for b in 0..=n {
             let (b0, b1) = (edges[2 * b], edges[2 * b + 1]);
             if b1 - b0 < 2.5 {
                 continue;
             }
             for wx in [vx - WALL, vx + vw] {
-                fp.fill([wx, b0, wx + WALL, b1], OCCUPIED);
+                self.fill([wx, b0, wx + WALL, b1], OCCUPIED);
                 let dy = rng.random_range(b0 + 0.3..(b1 - 1.6).max(b0 + 0.31));
-                fp.fill([wx - 0.01, dy, wx + WALL + 0.01, dy + 1.2], FREE);
+                self.fill([wx - 0.01, dy, wx + WALL + 0.01, dy + 1.2], FREE);
             }
         }
-        fp.corridors.push([vx, y0, vx + vw, y1]);
+        self.corridors.push([vx, y0, vx + vw, y1]);
     }
-    // Sensor noise: single occupied cells over the free space.
-    let specks = (w * h * 0.02) as usize;
-    for _ in 0..specks {
-        let (x, y) = (rng.random_range(x0..x1), rng.random_range(y0..y1));
-        if fp.at(x, y) == Some(FREE) {
-            let r = fp.resolution;
-            let (cx, cy) = ((x / r).floor() * r, (y / r).floor() * r);
-            fp.fill([cx, cy, cx + r * 0.99, cy + r * 0.99], OCCUPIED);
+
+    /// Sensor noise: single occupied cells over the free space, 0.02 draws
+    /// per square metre of the building.
+    fn sensor_noise<R: Rng + ?Sized>(&mut self, rng: &mut R, bld: &Building) {
+        let specks = (bld.w * bld.h * 0.02) as usize;
+        for _ in 0..specks {
+            let (x, y) = (
+                rng.random_range(bld.x0..bld.x1),
+                rng.random_range(bld.y0..bld.y1),
+            );
+            if self.at(x, y) == Some(FREE) {
+                let r = self.resolution;
+                let (cx, cy) = ((x / r).floor() * r, (y / r).floor() * r);
+                self.fill([cx, cy, cx + r * 0.99, cy + r * 0.99], OCCUPIED);
+            }
         }
     }
-    fp
 }
 
 /// Fills a room's inner rectangle with what its kind holds; returns the kind.

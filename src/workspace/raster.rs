@@ -34,6 +34,7 @@
 use super::predicates::orient;
 use super::{Point, Polygon, Workspace};
 use std::cmp::Ordering;
+use std::ops::Range;
 
 /// The class of one cell.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -114,6 +115,7 @@ const TOL: f64 = 1e-9;
 
 /// One row's view of a polygon: the `x` of the crossings of the centre line
 /// (sorted), and the edges that cross or touch it.
+#[derive(Default)]
 struct Row {
     crossings: Vec<f64>,
     /// `[x0, x1]` of the edges lying on the line or ending on it.
@@ -131,33 +133,88 @@ struct Frame<'a> {
     tol: f64,
 }
 
+/// One polygon being painted: which centres it contains (its interior, or
+/// the closed polygon when `closed`) and the class it gives them.
+struct Brush<'a> {
+    poly: &'a Polygon,
+    closed: bool,
+    class: Cell,
+}
+
 /// Paints the free cells whose centre `poly` contains (its interior, or
-/// the closed polygon when `closed`) with `class`.
+/// the closed polygon when `closed`) with `class`: by scanlines, or centre
+/// by centre where the grid or the polygon is degenerate.
 fn paint(poly: &Polygon, closed: bool, class: Cell, frame: &Frame<'_>, cells: &mut [Cell]) {
-    let Frame {
-        raster,
-        xs,
-        ys,
-        tol,
-    } = *frame;
-    let v = &poly.vertices;
-    let m = v.len();
-    let n = raster.n;
-    if m == 0 || n == 0 {
+    let m = poly.vertices.len();
+    if m == 0 || frame.raster.n == 0 {
         return;
     }
-    let contains = |loc: super::Location| match loc {
-        super::Location::Inside => true,
-        super::Location::Boundary => closed,
-        super::Location::Outside => false,
+    let brush = Brush {
+        poly,
+        closed,
+        class,
     };
-    let dx = (raster.max.x - raster.min.x) / n as f64;
-    let dy = (raster.max.y - raster.min.y) / n as f64;
-    let bb = poly.aabb();
-    if !(dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()) || m < 3 {
-        // Degenerate grid or polygon: every centre in the box, exactly.
-        for (row, &y) in ys.iter().enumerate() {
-            for (col, &x) in xs.iter().enumerate() {
+    match frame.spacing() {
+        Some((dx, dy)) if m >= 3 => brush.paint_rows(frame, dx, dy, cells),
+        _ => brush.paint_each_centre(frame, cells),
+    }
+}
+
+impl Frame<'_> {
+    /// The cells' size `(dx, dy)`, `None` when the grid is degenerate (not
+    /// both positive and finite).
+    fn spacing(&self) -> Option<(f64, f64)> {
+        let r = self.raster;
+        let dx = (r.max.x - r.min.x) / r.n as f64;
+        let dy = (r.max.y - r.min.y) / r.n as f64;
+        (dx > 0.0 && dy > 0.0 && dx.is_finite() && dy.is_finite()).then_some((dx, dy))
+    }
+
+    /// The rows whose centre `y` lies in `[lo, hi]` (a superset, clamped).
+    fn rows_within(&self, lo: f64, hi: f64, dy: f64) -> Range<usize> {
+        let max_y = self.raster.max.y;
+        centres_within(max_y - hi, max_y - lo, dy, self.raster.n)
+    }
+
+    /// The columns whose centre `x` lies in `[lo, hi]` (a superset, clamped).
+    fn cols_within(&self, lo: f64, hi: f64, dx: f64) -> Range<usize> {
+        let min_x = self.raster.min.x;
+        centres_within(lo - min_x, hi - min_x, dx, self.raster.n)
+    }
+}
+
+/// The indices `k` in `0..n` of the centres at `(k + 0.5) d` that may lie
+/// in `[from, to]` (offsets from the grid's first edge), with a margin of
+/// one on each side.
+fn centres_within(from: f64, to: f64, d: f64, n: usize) -> Range<usize> {
+    let first = (from / d - 0.5).floor() - 1.0;
+    let last = (to / d - 0.5).ceil() + 1.0;
+    let first = first.max(0.0) as usize;
+    let last = last.min(n as f64 - 1.0);
+    if last < 0.0 || first as f64 > last {
+        0..0
+    } else {
+        first..last as usize + 1
+    }
+}
+
+impl Brush<'_> {
+    /// Whether a centre located at `loc` takes the brush's class.
+    fn contains(&self, loc: super::Location) -> bool {
+        match loc {
+            super::Location::Inside => true,
+            super::Location::Boundary => self.closed,
+            super::Location::Outside => false,
+        }
+    }
+
+    /// Degenerate grid or polygon: every free centre in the polygon's box
+    /// (widened by the tolerance), located exactly.
+    fn paint_each_centre(&self, frame: &Frame<'_>, cells: &mut [Cell]) {
+        let (n, tol) = (frame.raster.n, frame.tol);
+        let bb = self.poly.aabb();
+        for (row, &y) in frame.ys.iter().enumerate() {
+            for (col, &x) in frame.xs.iter().enumerate() {
                 let k = row * n + col;
                 let c = Point::new(x, y);
                 if cells[k] == Cell::Free
@@ -165,106 +222,124 @@ fn paint(poly: &Polygon, closed: bool, class: Cell, frame: &Frame<'_>, cells: &m
                     && c.x <= bb.max.x + tol
                     && bb.min.y - tol <= c.y
                     && c.y <= bb.max.y + tol
-                    && contains(poly.locate(&c))
+                    && self.contains(self.poly.locate(&c))
                 {
-                    cells[k] = class;
+                    cells[k] = self.class;
                 }
             }
         }
-        return;
     }
-    // Rows whose centre y lies in [lo, hi] (a superset, clamped).
-    let rows_of = |lo: f64, hi: f64| {
-        let first = ((raster.max.y - hi) / dy - 0.5).floor() - 1.0;
-        let last = ((raster.max.y - lo) / dy - 0.5).ceil() + 1.0;
-        let first = first.max(0.0) as usize;
-        let last = last.min(n as f64 - 1.0);
-        if last < 0.0 || first as f64 > last {
-            0..0
-        } else {
-            first..last as usize + 1
+
+    /// By scanlines: the polygon's edges sorted into rows, then each row
+    /// that an edge reaches painted across the columns of the polygon's box.
+    fn paint_rows(&self, frame: &Frame<'_>, dx: f64, dy: f64, cells: &mut [Cell]) {
+        let bb = self.poly.aabb();
+        let cols = frame.cols_within(bb.min.x - frame.tol, bb.max.x + frame.tol, dx);
+        let by_row = self.edges_by_row(frame, dy);
+        let mut row_data = Row::default();
+        for group in by_row.chunk_by(|a, b| a.0 == b.0) {
+            let row = group[0].0;
+            row_data.read(
+                &self.poly.vertices,
+                group.iter().map(|&(_, i)| i),
+                frame.ys[row],
+            );
+            row_data.paint(self, frame, row, cols.clone(), cells);
         }
-    };
-    let cols = {
-        let first = ((bb.min.x - tol - raster.min.x) / dx - 0.5).floor() - 1.0;
-        let last = ((bb.max.x + tol - raster.min.x) / dx - 0.5).ceil() + 1.0;
-        let first = first.max(0.0) as usize;
-        let last = last.min(n as f64 - 1.0);
-        if last < 0.0 || first as f64 > last {
-            0..0
-        } else {
-            first..last as usize + 1
-        }
-    };
-    // Each edge in the rows it crosses or touches.
-    let mut by_row: Vec<(usize, usize)> = Vec::with_capacity(2 * m);
-    for i in 0..m {
-        let (a, b) = (&v[i], &v[(i + 1) % m]);
-        let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
-        for row in rows_of(lo, hi) {
-            let y = ys[row];
-            if (a.y > y) != (b.y > y) || (lo <= y && y <= hi) {
-                by_row.push((row, i));
+    }
+
+    /// Each edge `i` (from vertex `i` to the next) in the rows whose centre
+    /// line it crosses or touches, as `(row, i)` sorted.
+    fn edges_by_row(&self, frame: &Frame<'_>, dy: f64) -> Vec<(usize, usize)> {
+        let v = &self.poly.vertices;
+        let m = v.len();
+        let mut by_row: Vec<(usize, usize)> = Vec::with_capacity(2 * m);
+        for i in 0..m {
+            let (a, b) = (&v[i], &v[(i + 1) % m]);
+            let (lo, hi) = (a.y.min(b.y), a.y.max(b.y));
+            for row in frame.rows_within(lo, hi, dy) {
+                let y = frame.ys[row];
+                if (a.y > y) != (b.y > y) || (lo <= y && y <= hi) {
+                    by_row.push((row, i));
+                }
             }
         }
+        by_row.sort_unstable();
+        by_row
     }
-    by_row.sort_unstable();
-    let mut k = 0;
-    let mut row_data = Row {
-        crossings: Vec::new(),
-        touches: Vec::new(),
-        edges: Vec::new(),
-    };
-    while k < by_row.len() {
-        let row = by_row[k].0;
-        let y = ys[row];
-        row_data.crossings.clear();
-        row_data.touches.clear();
-        row_data.edges.clear();
-        while k < by_row.len() && by_row[k].0 == row {
-            let i = by_row[k].1;
-            k += 1;
+}
+
+impl Row {
+    /// Reads the row whose centre line is at `y` from the polygon `v`'s
+    /// `edges` that cross or touch it: the crossings' `x` (sorted), and the
+    /// spans of the edges on the line or ending on it.
+    fn read(&mut self, v: &[Point], edges: impl Iterator<Item = usize>, y: f64) {
+        let m = v.len();
+        self.crossings.clear();
+        self.touches.clear();
+        self.edges.clear();
+        for i in edges {
             let (a, b) = (&v[i], &v[(i + 1) % m]);
-            row_data.edges.push(i);
+            self.edges.push(i);
             if (a.y > y) != (b.y > y) {
-                row_data
-                    .crossings
+                self.crossings
                     .push(a.x + (y - a.y) * ((b.x - a.x) / (b.y - a.y)));
             } else if a.y == y && b.y == y {
-                row_data.touches.push((a.x.min(b.x), a.x.max(b.x)));
+                self.touches.push((a.x.min(b.x), a.x.max(b.x)));
             } else {
                 let x = if a.y == y { a.x } else { b.x };
-                row_data.touches.push((x, x));
+                self.touches.push((x, x));
             }
         }
-        row_data.crossings.sort_by(f64::total_cmp);
-        let total = row_data.crossings.len();
+        self.crossings.sort_by(f64::total_cmp);
+    }
+
+    /// Paints the free centres of row `row`, columns `cols`, that the brush
+    /// contains, counting the crossings left of each centre on the way.
+    fn paint(
+        &self,
+        brush: &Brush<'_>,
+        frame: &Frame<'_>,
+        row: usize,
+        cols: Range<usize>,
+        cells: &mut [Cell],
+    ) {
+        let (n, y) = (frame.raster.n, frame.ys[row]);
+        let total = self.crossings.len();
         let mut left = 0; // crossings at or left of the centre
-        for col in cols.clone() {
+        for col in cols {
             let cell = row * n + col;
-            let x = xs[col];
-            while left < total && row_data.crossings[left] <= x {
+            let x = frame.xs[col];
+            while left < total && self.crossings[left] <= x {
                 left += 1;
             }
             if cells[cell] != Cell::Free {
                 continue;
             }
-            let near = (left > 0 && x - row_data.crossings[left - 1] <= tol)
-                || (left < total && row_data.crossings[left] - x <= tol)
-                || row_data
-                    .touches
-                    .iter()
-                    .any(|&(x0, x1)| x0 - tol <= x && x <= x1 + tol);
-            let loc = if near {
-                exact(v, &row_data.edges, &Point::new(x, y))
-            } else if (total - left) % 2 == 1 {
-                super::Location::Inside
-            } else {
-                super::Location::Outside
-            };
-            if contains(loc) {
-                cells[cell] = class;
+            let loc = self.locate(&brush.poly.vertices, &Point::new(x, y), left, frame.tol);
+            if brush.contains(loc) {
+                cells[cell] = brush.class;
             }
+        }
+    }
+
+    /// Where the centre `p` of this row lies, `left` crossings being at or
+    /// left of it: by the parity of the crossings to its right, or exactly
+    /// ([`exact`]) within `tol` of a crossing or of an edge on the line.
+    fn locate(&self, v: &[Point], p: &Point, left: usize, tol: f64) -> super::Location {
+        let (x, total) = (p.x, self.crossings.len());
+        let near = (left > 0 && x - self.crossings[left - 1] <= tol)
+            || (left < total && self.crossings[left] - x <= tol)
+            || self
+                .touches
+                .iter()
+                .any(|&(x0, x1)| x0 - tol <= x && x <= x1 + tol);
+        if near {
+            exact(v, &self.edges, p)
+        } else if (total - left) % 2 == 1 {
+            super::Location::Inside
+        } else {
+            super::Location::Outside
         }
     }
 }

@@ -308,8 +308,29 @@ pub fn closed_meets_open(closed: &Polygon, open: &Polygon) -> bool {
     region_meets_obstacle_interior(&Shape::new(closed), &Shape::new(open))
 }
 
-/// Checks the workspace rules (see the module documentation).
+/// Checks the workspace rules (see the module documentation), in order:
+/// the bounds and start coordinates, each polygon, the labels, the regions
+/// against each other and against the obstacles, then the start.
 pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
+    check_bounds(ws)?;
+    let bounds = Aabb {
+        min: ws.min,
+        max: ws.max,
+    };
+    check_polygons(ws, &bounds)?;
+    check_labels(ws)?;
+    // The obstacles' broad phase: each region meets only the obstacles near
+    // its box (in index order, as a scan of every pair would find them).
+    let geometry = Geometry::new(ws, Vec::new());
+    let regions: Vec<Shape> = ws.regions.iter().map(|r| Shape::new(&r.polygon)).collect();
+    check_regions_disjoint(ws, &regions)?;
+    check_regions_clear(ws, &geometry, &regions)?;
+    check_start(ws, &bounds, &geometry)
+}
+
+/// The bounds and the start have finite coordinates, and the bounds are
+/// well-formed (`min < max` on both axes).
+fn check_bounds(ws: &Workspace) -> Result<(), Violation> {
     for (name, p) in [
         ("bounds", &ws.min),
         ("bounds", &ws.max),
@@ -330,10 +351,12 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             format!("min {} and max {}", fmt_point(&ws.min), fmt_point(&ws.max)),
         ));
     }
-    let bounds = Aabb {
-        min: ws.min,
-        max: ws.max,
-    };
+    Ok(())
+}
+
+/// Every obstacle, then every region, is simple ([`check_simple`]) and lies
+/// in `bounds`.
+fn check_polygons(ws: &Workspace, bounds: &Aabb) -> Result<(), Violation> {
     let polys = ws
         .obstacles
         .iter()
@@ -360,6 +383,12 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Each region's label is an identifier ([`is_identifier`]) that no earlier
+/// region has.
+fn check_labels(ws: &Workspace) -> Result<(), Violation> {
     for (i, r) in ws.regions.iter().enumerate() {
         if !is_identifier(&r.label) {
             return Err(violation(
@@ -380,11 +409,12 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             ));
         }
     }
-    // The obstacles' broad phase: each region meets only the obstacles near
-    // its box (in index order, as a scan of every pair would find them).
-    let geometry = Geometry::new(ws, Vec::new());
-    let obstacles = geometry.obstacle_shapes();
-    let regions: Vec<Shape> = ws.regions.iter().map(|r| Shape::new(&r.polygon)).collect();
+    Ok(())
+}
+
+/// No two closed `regions` (the workspace's, as shapes) share a point: the
+/// first pair `(i, j)`, `i < j`, that does is reported.
+fn check_regions_disjoint(ws: &Workspace, regions: &[Shape]) -> Result<(), Violation> {
     for i in 0..regions.len() {
         for j in (i + 1)..regions.len() {
             if closed_polygons_meet(&regions[i], &regions[j]) {
@@ -396,6 +426,17 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             }
         }
     }
+    Ok(())
+}
+
+/// No region meets an obstacle's interior, testing only the obstacles near
+/// each region's box.
+fn check_regions_clear(
+    ws: &Workspace,
+    geometry: &Geometry,
+    regions: &[Shape],
+) -> Result<(), Violation> {
+    let obstacles = geometry.obstacle_shapes();
     for (i, r) in regions.iter().enumerate() {
         for j in geometry.obstacles_near(&r.aabb) {
             if region_meets_obstacle_interior(r, &obstacles[j]) {
@@ -407,6 +448,11 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
             }
         }
     }
+    Ok(())
+}
+
+/// The start lies in `bounds` and in no obstacle's interior.
+fn check_start(ws: &Workspace, bounds: &Aabb, geometry: &Geometry) -> Result<(), Violation> {
     if !bounds.contains(&ws.start) {
         return Err(violation(
             Rule::StartInBounds,
@@ -423,6 +469,7 @@ pub fn validate_workspace(ws: &Workspace) -> Result<(), Violation> {
         min: ws.start,
         max: ws.start,
     };
+    let obstacles = geometry.obstacle_shapes();
     if let Some(j) = geometry
         .obstacles_near(&at_start)
         .into_iter()

@@ -397,18 +397,18 @@ fn box_distance(p: &Point, b: &Aabb) -> f64 {
     (dx * dx + dy * dy).sqrt()
 }
 
-impl VisibilityGraph {
-    /// Builds the graph of `ws` and precomputes the trees towards every
-    /// region's centroid.
-    pub fn new(ws: &Workspace) -> VisibilityGraph {
-        let targets: Vec<Point> = ws.regions.iter().map(|r| r.polygon.centroid()).collect();
-        VisibilityGraph::with_targets(ws, &targets)
-    }
+/// The graph's nodes while it is built: the free strictly convex corners
+/// of the obstacles, deduplicated by position, and the corners at each.
+struct Nodes {
+    points: Vec<Point>,
+    /// Node `k`'s convex corners (several where obstacles share a vertex).
+    corners: Vec<Vec<Corner>>,
+}
 
-    /// Builds the graph of `ws` and precomputes trees towards `targets`.
-    pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
-        let geometry = Geometry::new(ws, Vec::new());
-        // Nodes: free strictly convex corners, deduplicated by position.
+impl Nodes {
+    /// The free strictly convex corners of `geometry`'s obstacles, in
+    /// obstacle and vertex order, one node per position (found by hashing).
+    fn of(geometry: &Geometry) -> Nodes {
         let mut points: Vec<Point> = Vec::new();
         let mut corners: Vec<Vec<Corner>> = Vec::new();
         let mut by_point: HashMap<(u64, u64), usize> = HashMap::new();
@@ -436,20 +436,30 @@ impl VisibilityGraph {
                 corners[k].push((*u, *w));
             }
         }
-        let n = points.len();
-        // Edges: tangent at both ends, not in a near obstacle's shadow, then
-        // visible; each node's partners in parallel.
-        let shadows: Vec<Vec<Shadow>> = if n > SCAN {
+        Nodes { points, corners }
+    }
+
+    /// Each node's shadows ([`shadows_of`]), in parallel; none (nothing
+    /// to prune) when there are at most [`SCAN`] nodes.
+    fn shadows(&self, geometry: &Geometry, ws: &Workspace) -> Vec<Vec<Shadow>> {
+        let n = self.points.len();
+        if n > SCAN {
             (0..n)
                 .into_par_iter()
-                .map(|i| shadows_of(&geometry, shadow_radius(ws), &points[i]))
+                .map(|i| shadows_of(geometry, shadow_radius(ws), &self.points[i]))
                 .collect()
         } else {
             vec![Vec::new(); n]
-        };
-        // Pairs on one horizontal or vertical line (many, where corners line
-        // up): a pair sees itself iff every hop between consecutive nodes of
-        // the line between them is free (the nodes between are free points).
+        }
+    }
+
+    /// The edges between nodes on one horizontal or vertical line (many,
+    /// where corners line up), as `(i, j)` with `i < j`, per line: a pair
+    /// sees itself iff every hop between consecutive nodes of the line
+    /// between them is free (the nodes between are free points), and it is
+    /// an edge if it is also tangent at both ends.
+    fn axis_pairs(&self, geometry: &Geometry) -> Vec<Vec<(u32, u32)>> {
+        let points = &self.points;
         let mut lines: HashMap<(bool, u64), Vec<usize>> = HashMap::new();
         for (k, p) in points.iter().enumerate() {
             lines
@@ -467,38 +477,50 @@ impl VisibilityGraph {
             .map(|((vertical, _), v)| (vertical, v))
             .collect();
         lines.sort_by_key(|(vertical, v)| (*vertical, v[0]));
-        let axis: Vec<Vec<(u32, u32)>> = lines
+        lines
             .into_par_iter()
             .map(|(vertical, mut v)| {
                 let along = |k: &usize| if vertical { points[*k].y } else { points[*k].x };
                 v.sort_by(|a, b| along(a).total_cmp(&along(b)));
-                // run[m]: the last node reached from node m by free hops.
-                let mut run = vec![0usize; v.len()];
-                let mut last = v.len() - 1;
-                run[last] = last;
-                for m in (0..v.len() - 1).rev() {
-                    if !geometry.segment_clear(&points[v[m]], &points[v[m + 1]]) {
-                        last = m;
-                    }
-                    run[m] = last;
-                }
-                let mut out = Vec::new();
-                for m in 0..v.len() {
-                    for q in m + 1..=run[m] {
-                        let (i, j) = (v[m].min(v[q]), v[m].max(v[q]));
-                        let (a, b) = (&points[i], &points[j]);
-                        if tangent(a, &corners[i], b) && tangent(b, &corners[j], a) {
-                            out.push((i as u32, j as u32));
-                        }
-                    }
-                }
-                out
+                self.line_edges(geometry, &v)
             })
-            .collect();
-        // The two edges of a node's one convex corner, for the fast tangency
-        // test (nodes at several corners take the exact one).
-        let fast: Vec<Option<[f64; 4]>> = (0..n)
-            .map(|k| match corners[k].as_slice() {
+            .collect()
+    }
+
+    /// The edges among the nodes `v` of one line, sorted along it: `run[m]`
+    /// is the last node reached from node `m` by free hops, and each pair
+    /// within a run that is tangent at both ends is an edge.
+    fn line_edges(&self, geometry: &Geometry, v: &[usize]) -> Vec<(u32, u32)> {
+        let (points, corners) = (&self.points, &self.corners);
+        let mut run = vec![0usize; v.len()];
+        let mut last = v.len() - 1;
+        run[last] = last;
+        for m in (0..v.len() - 1).rev() {
+            if !geometry.segment_clear(&points[v[m]], &points[v[m + 1]]) {
+                last = m;
+            }
+            run[m] = last;
+        }
+        let mut out = Vec::new();
+        for m in 0..v.len() {
+            for q in m + 1..=run[m] {
+                let (i, j) = (v[m].min(v[q]), v[m].max(v[q]));
+                let (a, b) = (&points[i], &points[j]);
+                if tangent(a, &corners[i], b) && tangent(b, &corners[j], a) {
+                    out.push((i as u32, j as u32));
+                }
+            }
+        }
+        out
+    }
+
+    /// The two edges of a node's one convex corner, relative to the node,
+    /// for the fast tangency test ([`fast_tangent`]; nodes at several
+    /// corners take the exact one).
+    fn fast_edges(&self) -> Vec<Option<[f64; 4]>> {
+        let points = &self.points;
+        (0..points.len())
+            .map(|k| match self.corners[k].as_slice() {
                 [(p, q)] => Some([
                     p.x - points[k].x,
                     p.y - points[k].y,
@@ -507,22 +529,22 @@ impl VisibilityGraph {
                 ]),
                 _ => None,
             })
-            .collect();
-        #[inline(always)]
-        fn tangent_at(
-            fast: &Option<[f64; 4]>,
-            u: &Point,
-            corners: &[Corner],
-            dx: f64,
-            dy: f64,
-            other: &Point,
-        ) -> bool {
-            match fast.as_ref().and_then(|e| fast_tangent(e, dx, dy)) {
-                Some(t) => t,
-                None => tangent(u, corners, other),
-            }
-        }
-        let partners: Vec<Vec<(u32, f64)>> = (0..n)
+            .collect()
+    }
+
+    /// The edges between nodes on no common axis line: for each node `i`,
+    /// its partners `j > i` with the edge's length, in increasing `j`.
+    /// Tested cheapest first, each node's partners in parallel: tangent at
+    /// both ends, not in a near obstacle's shadow, then visible.
+    fn oblique_partners(
+        &self,
+        geometry: &Geometry,
+        shadows: &[Vec<Shadow>],
+    ) -> Vec<Vec<(u32, f64)>> {
+        let (points, corners) = (&self.points, &self.corners);
+        let fast = self.fast_edges();
+        let n = points.len();
+        (0..n)
             .into_par_iter()
             .map(|i| {
                 let a = &points[i];
@@ -531,7 +553,7 @@ impl VisibilityGraph {
                     let b = &points[j];
                     let (dx, dy) = (b.x - a.x, b.y - a.y);
                     if dx == 0.0 || dy == 0.0 {
-                        continue; // on one horizontal or vertical line: above
+                        continue; // on one horizontal or vertical line: `axis_pairs`
                     }
                     if !tangent_at(&fast[i], a, &corners[i], dx, dy, b)
                         || !tangent_at(&fast[j], b, &corners[j], -dx, -dy, a)
@@ -550,12 +572,52 @@ impl VisibilityGraph {
                 }
                 out
             })
-            .collect();
+            .collect()
+    }
+}
+
+/// [`tangent`] at `u` towards `other` (`(dx, dy)` = `other - u`): the fast
+/// test on the node's one convex corner's edges `fast` where it is
+/// certain, else the exact one.
+#[inline(always)]
+fn tangent_at(
+    fast: &Option<[f64; 4]>,
+    u: &Point,
+    corners: &[Corner],
+    dx: f64,
+    dy: f64,
+    other: &Point,
+) -> bool {
+    match fast.as_ref().and_then(|e| fast_tangent(e, dx, dy)) {
+        Some(t) => t,
+        None => tangent(u, corners, other),
+    }
+}
+
+/// The graph's edges, in both forms the queries read.
+struct Edges {
+    graph: UnGraph<Point, f64>,
+    /// Node `i`'s `(neighbour, length)` in `adj[start[i]..start[i + 1]]`,
+    /// as the graph keeps them.
+    start: Vec<usize>,
+    adj: Vec<(u32, f64)>,
+}
+
+impl Edges {
+    /// The petgraph graph over `points` and the adjacency lists, from each
+    /// node's oblique `partners` and the `axis` pairs: a node's partners
+    /// are added in increasing index order, and each adjacency list holds
+    /// its neighbours in decreasing index order.
+    fn join(
+        points: &[Point],
+        mut partners: Vec<Vec<(u32, f64)>>,
+        axis: Vec<Vec<(u32, u32)>>,
+    ) -> Edges {
+        let n = points.len();
         let mut graph = UnGraph::<Point, f64>::with_capacity(n, 0);
-        for p in &points {
+        for p in points {
             graph.add_node(*p);
         }
-        let mut partners = partners;
         for (i, j) in axis.into_iter().flatten() {
             let w = (points[j as usize] - points[i as usize]).norm();
             partners[i as usize].push((j, w));
@@ -577,9 +639,16 @@ impl VisibilityGraph {
             adj.extend(l);
             start.push(adj.len());
         }
-        // About 16 nodes a cell: few cells for the search to order.
-        let grid = CellGrid::new(ws.min, ws.max, (n / 16).max(1));
-        let cells = NodeGrid {
+        Edges { graph, start, adj }
+    }
+}
+
+impl NodeGrid {
+    /// The grid of `points` over `ws`'s bounds: about 16 nodes a cell, few
+    /// cells for the search to order.
+    fn new(ws: &Workspace, points: &[Point]) -> NodeGrid {
+        let grid = CellGrid::new(ws.min, ws.max, (points.len() / 16).max(1));
+        NodeGrid {
             boxes: (0..grid.len())
                 .map(|c| grid.cell_box(c % grid.nx, c / grid.nx))
                 .collect(),
@@ -592,13 +661,35 @@ impl VisibilityGraph {
                     .collect(),
             ),
             grid,
-        };
+        }
+    }
+}
+
+impl VisibilityGraph {
+    /// Builds the graph of `ws` and precomputes the trees towards every
+    /// region's centroid.
+    pub fn new(ws: &Workspace) -> VisibilityGraph {
+        let targets: Vec<Point> = ws.regions.iter().map(|r| r.polygon.centroid()).collect();
+        VisibilityGraph::with_targets(ws, &targets)
+    }
+
+    /// Builds the graph of `ws` and precomputes trees towards `targets`:
+    /// the nodes, their edges (pairs on one axis line, then the other
+    /// pairs), the adjacency and the grid of the nodes, then the trees.
+    pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
+        let geometry = Geometry::new(ws, Vec::new());
+        let nodes = Nodes::of(&geometry);
+        let shadows = nodes.shadows(&geometry, ws);
+        let axis = nodes.axis_pairs(&geometry);
+        let partners = nodes.oblique_partners(&geometry, &shadows);
+        let edges = Edges::join(&nodes.points, partners, axis);
+        let cells = NodeGrid::new(ws, &nodes.points);
         let mut vg = VisibilityGraph {
             geometry,
-            graph,
-            points,
-            start,
-            adj,
+            graph: edges.graph,
+            points: nodes.points,
+            start: edges.start,
+            adj: edges.adj,
             cells,
             shadow_r: shadow_radius(ws),
             trees: Vec::new(),

@@ -226,36 +226,58 @@ fn scalar<'a>(path: &Path, e: &'a yaml::Entry) -> Result<&'a yaml::Scalar, MapEr
     }
 }
 
-impl MapMeta {
-    /// Reads the keys of a map YAML file's text; `path` names it in
-    /// messages and resolves `image`.
-    pub fn parse(text: &str, path: &Path) -> Result<MapMeta, MapError> {
-        let entries = yaml::parse(text).map_err(|e| MapError::Yaml {
-            path: path.to_path_buf(),
-            line: e.line,
-            message: e.message,
-        })?;
-        let get = |key: &'static str| entries.iter().find(|e| e.key == key);
-        let need = |key: &'static str| {
-            get(key).ok_or(MapError::MissingKey {
-                path: path.to_path_buf(),
-                key,
-            })
-        };
-        let e = need("image")?;
+/// The keys a map YAML file may give; others are listed in [`MapMeta::ignored`].
+const KNOWN_KEYS: &[&str] = &[
+    "image",
+    "resolution",
+    "origin",
+    "negate",
+    "occupied_thresh",
+    "free_thresh",
+    "mode",
+];
+
+/// A map YAML file's entries, read key by key: each method reads one key's
+/// value, or says what is wrong with it (naming the file, line and key).
+struct Keys<'a> {
+    entries: &'a [yaml::Entry],
+    path: &'a Path,
+}
+
+impl<'a> Keys<'a> {
+    /// The entry of `key`, if the file gives it.
+    fn get(&self, key: &'static str) -> Option<&'a yaml::Entry> {
+        self.entries.iter().find(|e| e.key == key)
+    }
+
+    /// The entry of `key`, which the file must give.
+    fn need(&self, key: &'static str) -> Result<&'a yaml::Entry, MapError> {
+        self.get(key).ok_or(MapError::MissingKey {
+            path: self.path.to_path_buf(),
+            key,
+        })
+    }
+
+    /// `image`: a non-empty path, relative to the YAML file's folder (or absolute).
+    fn image(&self) -> Result<PathBuf, MapError> {
+        let path = self.path;
+        let e = self.need("image")?;
         let s = scalar(path, e)?;
         if s.text.is_empty() {
             return Err(bad(path, e.line, "image", "the image path is empty"));
         }
-        let image = {
-            let p = Path::new(&s.text);
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                path.parent().unwrap_or(Path::new("")).join(p)
-            }
-        };
-        let e = need("resolution")?;
+        let p = Path::new(&s.text);
+        Ok(if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            path.parent().unwrap_or(Path::new("")).join(p)
+        })
+    }
+
+    /// `resolution`: metres per cell, finite and > 0.
+    fn resolution(&self) -> Result<f64, MapError> {
+        let path = self.path;
+        let e = self.need("resolution")?;
         let resolution = number(path, e, scalar(path, e)?)?;
         if !(resolution.is_finite() && resolution > 0.0) {
             return Err(bad(
@@ -265,8 +287,14 @@ impl MapMeta {
                 format!("must be a finite number > 0 (metres per cell), found {resolution}"),
             ));
         }
-        let e = need("origin")?;
-        let origin = match &e.value {
+        Ok(resolution)
+    }
+
+    /// `origin`: `[x, y, yaw]`, finite, with a zero yaw.
+    fn origin(&self) -> Result<Point, MapError> {
+        let path = self.path;
+        let e = self.need("origin")?;
+        match &e.value {
             yaml::Value::Seq(items) if items.len() == 3 => {
                 let mut v = [0.0; 3];
                 for (k, s) in items.iter().enumerate() {
@@ -286,91 +314,118 @@ impl MapMeta {
                         ),
                     ));
                 }
-                Point::new(v[0], v[1])
+                Ok(Point::new(v[0], v[1]))
             }
-            other => {
-                return Err(bad(
-                    path,
-                    e.line,
-                    "origin",
-                    format!("expected three numbers [x, y, yaw], found {other}"),
-                ));
-            }
-        };
-        let e = need("negate")?;
+            other => Err(bad(
+                path,
+                e.line,
+                "origin",
+                format!("expected three numbers [x, y, yaw], found {other}"),
+            )),
+        }
+    }
+
+    /// `negate`: `0` / `1` (or `false` / `true`), unquoted.
+    fn negate(&self) -> Result<bool, MapError> {
+        let path = self.path;
+        let e = self.need("negate")?;
         let s = scalar(path, e)?;
-        let negate = match (s.quoted, s.text.as_str()) {
-            (false, "0" | "false" | "False" | "FALSE") => false,
-            (false, "1" | "true" | "True" | "TRUE") => true,
-            _ => {
-                return Err(bad(
-                    path,
-                    e.line,
-                    "negate",
-                    format!("expected 0 or 1 (or false / true), found {}", e.value),
-                ));
-            }
-        };
-        let thresh = |key: &'static str| -> Result<(f64, usize), MapError> {
-            let e = need(key)?;
-            let v = number(path, e, scalar(path, e)?)?;
-            if !(0.0..=1.0).contains(&v) {
-                return Err(bad(
-                    path,
-                    e.line,
-                    key,
-                    format!("must lie in [0, 1], found {v}"),
-                ));
-            }
-            Ok((v, e.line))
-        };
-        let (occupied_thresh, _) = thresh("occupied_thresh")?;
-        let (free_thresh, free_line) = thresh("free_thresh")?;
-        if free_thresh >= occupied_thresh {
+        match (s.quoted, s.text.as_str()) {
+            (false, "0" | "false" | "False" | "FALSE") => Ok(false),
+            (false, "1" | "true" | "True" | "TRUE") => Ok(true),
+            _ => Err(bad(
+                path,
+                e.line,
+                "negate",
+                format!("expected 0 or 1 (or false / true), found {}", e.value),
+            )),
+        }
+    }
+
+    /// A threshold `key` in `[0, 1]`, with its line.
+    fn thresh(&self, key: &'static str) -> Result<(f64, usize), MapError> {
+        let path = self.path;
+        let e = self.need(key)?;
+        let v = number(path, e, scalar(path, e)?)?;
+        if !(0.0..=1.0).contains(&v) {
             return Err(bad(
                 path,
+                e.line,
+                key,
+                format!("must lie in [0, 1], found {v}"),
+            ));
+        }
+        Ok((v, e.line))
+    }
+
+    /// `(occupied_thresh, free_thresh)`, the free one below the occupied one.
+    fn thresholds(&self) -> Result<(f64, f64), MapError> {
+        let (occupied_thresh, _) = self.thresh("occupied_thresh")?;
+        let (free_thresh, free_line) = self.thresh("free_thresh")?;
+        if free_thresh >= occupied_thresh {
+            return Err(bad(
+                self.path,
                 free_line,
                 "free_thresh",
                 format!("must be below occupied_thresh ({occupied_thresh}), found {free_thresh}"),
             ));
         }
-        let mode = match get("mode") {
-            None => MapMode::Trinary,
-            Some(e) => match scalar(path, e)?.text.as_str() {
-                "trinary" => MapMode::Trinary,
-                "scale" => MapMode::Scale,
-                "raw" => {
-                    return Err(bad(
-                        path,
-                        e.line,
-                        "mode",
-                        "`raw` (cell values as costs) is not supported: use trinary",
-                    ));
-                }
-                other => {
-                    return Err(bad(
-                        path,
-                        e.line,
-                        "mode",
-                        format!("unknown mode `{other}` (trinary, scale or raw)"),
-                    ));
-                }
-            },
+        Ok((occupied_thresh, free_thresh))
+    }
+
+    /// `mode`, optional: `trinary` (the default) or `scale`; `raw` is refused.
+    fn mode(&self) -> Result<MapMode, MapError> {
+        let path = self.path;
+        let Some(e) = self.get("mode") else {
+            return Ok(MapMode::Trinary);
         };
-        const KNOWN: &[&str] = &[
-            "image",
-            "resolution",
-            "origin",
-            "negate",
-            "occupied_thresh",
-            "free_thresh",
-            "mode",
-        ];
-        let ignored = entries
+        match scalar(path, e)?.text.as_str() {
+            "trinary" => Ok(MapMode::Trinary),
+            "scale" => Ok(MapMode::Scale),
+            "raw" => Err(bad(
+                path,
+                e.line,
+                "mode",
+                "`raw` (cell values as costs) is not supported: use trinary",
+            )),
+            other => Err(bad(
+                path,
+                e.line,
+                "mode",
+                format!("unknown mode `{other}` (trinary, scale or raw)"),
+            )),
+        }
+    }
+
+    /// The keys not in [`KNOWN_KEYS`], with their lines, in file order.
+    fn ignored(&self) -> Vec<(String, usize)> {
+        self.entries
             .iter()
-            .filter(|e| !KNOWN.contains(&e.key.as_str()))
+            .filter(|e| !KNOWN_KEYS.contains(&e.key.as_str()))
             .map(|e| (e.key.clone(), e.line))
-            .collect();
+            .collect()
+    }
+}
+
+impl MapMeta {
+    /// Reads the keys of a map YAML file's text; `path` names it in
+    /// messages and resolves `image`.
+    pub fn parse(text: &str, path: &Path) -> Result<MapMeta, MapError> {
+        let entries = yaml::parse(text).map_err(|e| MapError::Yaml {
+            path: path.to_path_buf(),
+            line: e.line,
+            message: e.message,
+        })?;
+        let keys = Keys {
+            entries: &entries,
+            path,
+        };
+        let image = keys.image()?;
+        let resolution = keys.resolution()?;
+        let origin = keys.origin()?;
+        let negate = keys.negate()?;
+        let (occupied_thresh, free_thresh) = keys.thresholds()?;
+        let mode = keys.mode()?;
         Ok(MapMeta {
             image,
             resolution,
@@ -379,7 +434,7 @@ impl MapMeta {
             occupied_thresh,
             free_thresh,
             mode,
-            ignored,
+            ignored: keys.ignored(),
         })
     }
 

@@ -1,33 +1,83 @@
-//! A strategy that is not in the crate, plugged into the planner and the
-//! recorder as they are: goal-biased uniform sampling, the classic RRT*
-//! baseline. With probability `GOAL_BIAS` a draw lands inside one of the
-//! task's regions (uniform over its free part), else uniform over the free
-//! space. The file is the whole strategy: a [`Sampler`], its [`Decision`]
-//! (which explains and draws itself), and a `main` that plans and records
-//! a run; the planner, the observer trait and the recorder are untouched.
+//! A strategy that is not in the crate, with the whole `nngtl` command line
+//! around it: goal-biased uniform sampling, the classic RRT* baseline. With
+//! probability `goal_bias` a draw lands inside one of the task's regions
+//! (uniform over its free part), else uniform over the free space. The file
+//! is the whole strategy: its settings (`[sampler.goal-biased]`), a
+//! [`Sampler`], its [`Decision`] (which explains and draws itself), and one
+//! registration; the planner, the observer trait, the recorder and every
+//! harness are untouched.
 //!
 //! ```text
-//! cargo run --example goal_biased -- [SCENARIO] [--seed N] [--record FILE.rrd]
+//! cargo run --example goal_biased -- plan scenarios/case_study.toml --strategy goal-biased
+//! cargo run --example goal_biased -- compare scenarios/case_study.toml \
+//!     --strategies goal-biased,biased,nn --record side_by_side.rrd
+//! cargo run --example goal_biased -- bench --strategies uniform,goal-biased,biased --out bench-gb
+//! cargo run --example goal_biased -- reproduce side_by_side.rrd
+//! cargo run --example goal_biased -- plan scenarios/case_study.toml \
+//!     --strategy goal-biased --set goal-biased.goal_bias=0.3
 //! ```
-//!
-//! Defaults: `scenarios/case_study.toml`, seed 1, no recording.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use rand::Rng;
+use serde::{Deserialize, Serialize};
 
-use nngtl::planner::{Budget, Planner};
-use nngtl::problem::{Problem, load_problem};
-use nngtl::recording::{Recording, RecordingHeader, RunSpec};
+use nngtl::problem::Problem;
 use nngtl::sampling::sketch::{Frame, Role, Sketch};
-use nngtl::sampling::{Decision, Names, PlannerRng, SampleContext, Sampler};
+use nngtl::sampling::{
+    Decision, Names, PlannerRng, Registry, SampleContext, Sampler, Settings, StrategyDef,
+};
 use nngtl::workspace::Point;
 
-/// The probability that a draw aims at one of the task's regions.
-const GOAL_BIAS: f64 = 0.1;
-/// Draws inside a region's bounding box before giving up on it.
-const TRIES: usize = 64;
+/// `[sampler.goal-biased]`: the strategy's own settings, with defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct GoalBiasedSettings {
+    /// The probability that a draw aims at one of the task's regions.
+    goal_bias: f64,
+    /// Draws inside a region's bounding box before giving up on it.
+    tries: usize,
+}
+
+impl Default for GoalBiasedSettings {
+    fn default() -> Self {
+        GoalBiasedSettings {
+            goal_bias: 0.1,
+            tries: 64,
+        }
+    }
+}
+
+impl Settings for GoalBiasedSettings {
+    fn validate(&self) -> Result<(), (&'static str, String)> {
+        if !(0.0..=1.0).contains(&self.goal_bias) {
+            return Err(("goal_bias", format!("{} is not in [0, 1]", self.goal_bias)));
+        }
+        if self.tries == 0 {
+            return Err(("tries", "must be at least 1".to_string()));
+        }
+        Ok(())
+    }
+}
+
+/// The registration: a name, a line of help, a colour and how to build the
+/// sampler from the problem and the resolved settings.
+const GOAL_BIASED: StrategyDef<GoalBiasedSettings> = StrategyDef::new(
+    "goal-biased",
+    "goal-biased uniform sampling (RRT*'s classic baseline; examples/goal_biased.rs)",
+    |problem, settings, _resources| Ok(Box::new(GoalBiasedSampler::new(problem, settings))),
+)
+.color([255, 127, 14]);
+
+fn main() -> ExitCode {
+    match Registry::builtin().register(GOAL_BIASED) {
+        Ok(registry) => nngtl::cli::main_with(registry),
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
 
 /// Why a goal-biased sample was drawn.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -38,6 +88,9 @@ struct GoalBiasedDecision {
     centre: Option<Point>,
     /// The coin chose a region, but no free point of it was found.
     missed: bool,
+    /// The settings it was drawn with (for its account).
+    goal_bias: f64,
+    tries: usize,
 }
 
 impl Decision for GoalBiasedDecision {
@@ -54,16 +107,19 @@ impl Decision for GoalBiasedDecision {
     fn details(&self, _names: &Names<'_>, out: &mut String) {
         let line = match (&self.region, self.missed) {
             (Some((_, label)), false) => format!(
-                "- **Goal bias.** With probability {GOAL_BIAS} a draw lands in one of the \
-                 task's regions: `{label}`, uniform over its free part.\n"
+                "- **Goal bias.** With probability {} a draw lands in one of the \
+                 task's regions: `{label}`, uniform over its free part.\n",
+                self.goal_bias
             ),
             (Some((_, label)), true) => format!(
-                "- **Goal bias.** The coin chose `{label}`, but {TRIES} draws in its box found \
-                 no free point of it: uniform over the free space.\n"
+                "- **Goal bias.** The coin chose `{label}`, but {} draws in its box found \
+                 no free point of it: uniform over the free space.\n",
+                self.tries
             ),
             (None, _) => format!(
-                "- **Uniform.** The goal-bias coin (p = {GOAL_BIAS}) said no: uniform over the \
-                 free space.\n"
+                "- **Uniform.** The goal-bias coin (p = {}) said no: uniform over the \
+                 free space.\n",
+                self.goal_bias
             ),
         };
         out.push_str(&line);
@@ -81,16 +137,18 @@ impl Decision for GoalBiasedDecision {
 struct GoalBiasedSampler {
     /// The regions whose label the formula reads.
     regions: Vec<usize>,
+    settings: GoalBiasedSettings,
     last: GoalBiasedDecision,
 }
 
 impl GoalBiasedSampler {
-    fn new(problem: &Problem) -> GoalBiasedSampler {
+    fn new(problem: &Problem, settings: &GoalBiasedSettings) -> GoalBiasedSampler {
         let regions = (0..problem.workspace.regions.len())
             .filter(|&r| problem.region_letter(r) != 0)
             .collect();
         GoalBiasedSampler {
             regions,
+            settings: settings.clone(),
             last: GoalBiasedDecision::default(),
         }
     }
@@ -107,14 +165,19 @@ impl Sampler for GoalBiasedSampler {
 
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {
         let problem = ctx.problem;
-        self.last = GoalBiasedDecision::default();
-        if !self.regions.is_empty() && rng.random_bool(GOAL_BIAS) {
+        let GoalBiasedSettings { goal_bias, tries } = self.settings;
+        self.last = GoalBiasedDecision {
+            goal_bias,
+            tries,
+            ..GoalBiasedDecision::default()
+        };
+        if !self.regions.is_empty() && rng.random_bool(goal_bias) {
             let r = self.regions[rng.random_range(0..self.regions.len())];
             let region = &problem.workspace.regions[r];
             let b = region.polygon.aabb();
             self.last.region = Some((r, region.label.clone()));
             self.last.centre = Some(region.polygon.centroid());
-            for _ in 0..TRIES {
+            for _ in 0..tries {
                 let p = Point::new(
                     b.min.x + rng.random::<f64>() * (b.max.x - b.min.x),
                     b.min.y + rng.random::<f64>() * (b.max.y - b.min.y),
@@ -127,76 +190,4 @@ impl Sampler for GoalBiasedSampler {
         }
         problem.workspace.sample_free(rng)
     }
-}
-
-/// The command line: `[SCENARIO] [--seed N] [--record FILE.rrd]`.
-fn args() -> Result<(PathBuf, u64, Option<PathBuf>), String> {
-    let mut scenario = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/case_study.toml"
-    ));
-    let (mut seed, mut record) = (1, None);
-    let mut it = std::env::args().skip(1);
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--seed" => {
-                let v = it.next().ok_or("--seed needs a number")?;
-                seed = v.parse().map_err(|_| format!("--seed {v}: not a number"))?;
-            }
-            "--record" => record = Some(PathBuf::from(it.next().ok_or("--record needs a file")?)),
-            other if other.starts_with("--") => return Err(format!("unknown option {other}")),
-            other => scenario = PathBuf::from(other),
-        }
-    }
-    Ok((scenario, seed, record))
-}
-
-fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
-}
-
-fn run() -> Result<(), String> {
-    let (path, seed, record) = args()?;
-    let (sc, problem) = load_problem(&path, None).map_err(|e| e.to_string())?;
-    let sampler = GoalBiasedSampler::new(&problem);
-    let budget = Budget::from_config(&problem.config);
-    let name = sampler.name();
-    let rec = record
-        .as_deref()
-        .map(|p| {
-            let header = RecordingHeader::new(sc.name.clone(), sc.source.clone(), [name]);
-            Recording::save(p, header).map_err(|e| e.to_string())
-        })
-        .transpose()?;
-    let recorder = rec.as_ref().map(|r| {
-        r.recorder(RunSpec {
-            strategy: name.to_string(),
-            seed,
-            budget,
-            command_line: Some(std::env::args().collect::<Vec<_>>().join(" ")),
-        })
-    });
-    let outcome = Planner::new(&problem, sampler, recorder, seed, budget).run();
-    if let Some(rec) = rec {
-        let done = rec.finish().map_err(|e| e.to_string())?;
-        if let Some(p) = done.path {
-            println!("recording written to {}", p.display());
-        }
-    }
-    let o = outcome.map_err(|e| format!("{}: {e}", sc.origin))?;
-    println!(
-        "{}: {name} plan in {} prefix iterations ({} nodes), {} suffix iterations, cost {:.4}",
-        sc.name,
-        o.stats.prefix.iterations,
-        o.stats.prefix.nodes,
-        o.stats.suffix.iterations,
-        o.plan.total
-    );
-    Ok(())
 }

@@ -66,7 +66,7 @@ fn main() {
         for (k, out) in [(0u64, &mut first), (refine, &mut refined)] {
             let mut budget = Budget::from_config(&p.config);
             budget.refine = k;
-            let Ok(s) = Strategy::Biased.sampler(&p, None) else {
+            let Ok(s) = Strategy::BIASED.sampler(&p, None) else {
                 continue;
             };
             if let Ok(o) = Planner::new(&p, s, NoopObserver, seed, budget).run() {

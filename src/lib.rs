@@ -26,6 +26,7 @@
 pub mod bench;
 pub mod buchi;
 pub mod check;
+pub mod cli;
 pub mod generate;
 pub mod ltl;
 pub mod nn;

@@ -28,6 +28,87 @@ pub struct Plan {
     pub total: f64,
 }
 
+/// Why a run stopped before the planner was done with it: one enum that
+/// the plan file (`stats.stopped`), the recording and the benchmark's
+/// outcome classes all read.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum StopReason {
+    /// A tree used up its iteration budget without what it grew for
+    /// (no prefix goal, or no suffix cycle).
+    IterationBudget {
+        /// The budget of each tree (`max_iterations`, plus `--refine`).
+        iterations: u64,
+    },
+    /// The wall-clock cap (`bench --time-cap`, `Termination::with_time_cap`).
+    TimeCap {
+        /// The cap, in seconds.
+        seconds: f64,
+    },
+    /// The cap on the whole run's iterations (`--max-total-iterations`).
+    TotalIterations {
+        /// The cap.
+        cap: u64,
+    },
+    /// An observer asked to stop (an interrupt, a debugger, a benchmark's timer).
+    Observer {
+        /// The observer's words.
+        reason: String,
+    },
+    /// A condition of the caller's (`Termination::or`), with its text.
+    Condition {
+        /// The condition's words.
+        reason: String,
+    },
+}
+
+impl StopReason {
+    /// The kind's name, as `stats.stopped.kind` and the benchmark write it.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            StopReason::IterationBudget { .. } => "iteration-budget",
+            StopReason::TimeCap { .. } => "time-cap",
+            StopReason::TotalIterations { .. } => "total-iterations",
+            StopReason::Observer { .. } => "observer",
+            StopReason::Condition { .. } => "condition",
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::IterationBudget { iterations } => {
+                write!(f, "the iteration budget of {iterations} per tree used up")
+            }
+            StopReason::TimeCap { seconds } => write!(f, "time cap of {seconds} s reached"),
+            StopReason::TotalIterations { cap } => write!(
+                f,
+                "the run's cap of {cap} iterations reached (--max-total-iterations)"
+            ),
+            StopReason::Observer { reason } | StopReason::Condition { reason } => {
+                f.write_str(reason)
+            }
+        }
+    }
+}
+
+/// Reads `stats.stopped` as written now (an object with its `kind`) or as
+/// plan files before the typed reasons wrote it (a sentence, read as a
+/// [`StopReason::Condition`] with that text).
+fn stop_reason<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<StopReason>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Typed(StopReason),
+        Text(String),
+    }
+    Ok(Option::<Either>::deserialize(d)?.map(|e| match e {
+        Either::Typed(r) => r,
+        Either::Text(reason) => StopReason::Condition { reason },
+    }))
+}
+
 /// Figures of one tree at its first goal (the paper's n, m, T).
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 pub struct TreeStats {
@@ -58,7 +139,7 @@ pub struct PlanStats {
     /// Why the run ended before its budget when a termination condition (a
     /// time cap, `--max-total-iterations`) stopped it after a plan was
     /// found: the plan is then the cheapest found by then.
-    pub stopped: Option<String>,
+    pub stopped: Option<StopReason>,
 }
 
 /// The JSON plan file (`--plan-out`), as in `shared/contracts.md`.
@@ -114,8 +195,12 @@ pub struct PlanFileStats {
     pub inference_seconds: Option<f64>,
     /// Why the run stopped before its budget, the plan being the cheapest
     /// found by then (absent when it ran its budget).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub stopped: Option<String>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "stop_reason"
+    )]
+    pub stopped: Option<StopReason>,
 }
 
 impl PlanFile {

@@ -143,7 +143,7 @@ fn a_net_optimises_only_the_bucket_it_needs_when_it_needs_it() {
         nodes <= 32,
         "the case study fits the smallest bucket ({nodes})"
     );
-    let s = Strategy::Nn.sampler(&p, Some(&m)).expect("sampler");
+    let s = Strategy::NN.sampler(&p, Some(&m)).expect("sampler");
     assert_eq!(m.pathnet.prepared(), vec![32], "set-up prepared the bucket");
     assert_eq!(m.statenet.prepared(), vec![32]);
     Planner::new(&p, s, NoopObserver, 1, Budget::from_config(&p.config))
@@ -224,7 +224,7 @@ fn nn_strategy_plans_validly_and_deterministically() {
         let sc = Scenario::load(&root().join("scenarios").join(name)).expect("scenario");
         let p = problem_of(&sc, None).expect("problem");
         let run = || {
-            let s = Strategy::Nn.sampler(&p, Some(&m)).expect("sampler");
+            let s = Strategy::NN.sampler(&p, Some(&m)).expect("sampler");
             Planner::new(&p, s, NoopObserver, 5, Budget::from_config(&p.config))
                 .run()
                 .unwrap_or_else(|e| panic!("{name}: {e}"))
@@ -242,7 +242,7 @@ fn a_problem_over_the_maxima_is_refused_by_the_nn_strategy() {
     let text = "formula = \"<> p1 && <> p2 && <> p3 && <> p4 && <> p5 && <> p6 && <> p7 && <> p8\"\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.5, 0.5]\n[planner]\nallow_unbacked = true\n";
     let sc = Scenario::from_toml_str(text, "eight.toml").expect("scenario");
     let p = problem_of(&sc, None).expect("problem");
-    let e = Strategy::Nn
+    let e = Strategy::NN
         .sampler(&p, Some(&models()))
         .err()
         .expect("refused");
@@ -403,19 +403,19 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         check_plan(&sc.workspace, &sc.formula, &file).unwrap_or_else(|e| panic!("{s}: {e}"));
         (out, planner.into_observer())
     };
-    let (full, g_full) = run(Strategy::Nn, &p);
+    let (full, g_full) = run(Strategy::NN, &p);
     assert!(g_full.sources[0].starts_with("PathNet"));
     // nn-flat: one constant heatmap.
-    let (_, g) = run(Strategy::NnFlat, &p);
+    let (_, g) = run(Strategy::NN_FLAT, &p);
     assert!(g.heatmaps.iter().all(|h| h.iter().all(|&v| v == 1.0)));
     // nn-regions: the hand prior, hot on the regions, not PathNet's.
-    let (_, g) = run(Strategy::NnRegions, &p);
+    let (_, g) = run(Strategy::NN_REGIONS, &p);
     assert_eq!(g.heatmaps[0], nngtl::sampling::ablation::region_prior(&p));
     assert_ne!(g.heatmaps[0], g_full.heatmaps[0]);
     let prior = g.heatmaps[0].clone();
     // nn-weighted: the prior's blobs scaled by PathNet's heat in each
     // region: the same shape, the hottest region at 1, another lower.
-    let (_, g) = run(Strategy::NnWeighted, &p);
+    let (_, g) = run(Strategy::NN_WEIGHTED, &p);
     let blobs = nngtl::sampling::ablation::RegionBlobs::of(&p);
     assert_eq!(g.heatmaps[0], blobs.weighted(&g_full.heatmaps[0]));
     assert!(g.heatmaps[0].iter().zip(&prior).all(|(w, r)| w <= r));
@@ -425,7 +425,7 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         "PathNet weighs the case study's regions unequally"
     );
     // nn-oracle: the optimal prefix's cells at 1, the rest at the floor.
-    let (_, g) = run(Strategy::NnOracle, &p);
+    let (_, g) = run(Strategy::NN_ORACLE, &p);
     let h = &g.heatmaps[0];
     assert!(
         h.iter()
@@ -436,7 +436,7 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         "a path of cells"
     );
     // nn-nostate: PathNet's heatmap, StateNet never weighs a choice.
-    let (nostate, g) = run(Strategy::NnNostate, &p);
+    let (nostate, g) = run(Strategy::NN_NOSTATE, &p);
     assert_eq!(g.heatmaps[0], g_full.heatmaps[0]);
     assert_ne!(
         (nostate.stats.prefix.iterations, nostate.plan.prefix_cost),
@@ -470,7 +470,7 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
             .unwrap_or_else(|e| panic!("{s}: {e}"));
         planner.into_observer()
     };
-    let (reuse, rerun) = (probe(Strategy::NnReuse), probe(Strategy::Nn));
+    let (reuse, rerun) = (probe(Strategy::NN_REUSE), probe(Strategy::NN));
     assert!(reuse.heatmaps.len() >= 2, "a suffix tree");
     assert!(reuse.heatmaps.iter().all(|h| h == &rerun.heatmaps[0]));
     assert!(reuse.sources[1..].iter().all(|s| s.contains("not rerun")));
@@ -481,9 +481,15 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
     // p_region: 0 by default (no draw inside a region); at 0.5 about half
     // the draws that aim at a region land inside it.
     assert_eq!(g_full.in_region, 0);
-    let mut p1 = problem_of(&sc, None).expect("problem");
-    p1.config.p_region = 0.5;
-    let (_, g) = run(Strategy::Nn, &p1);
+    let with = |set: &str| {
+        let mut sc = sc.clone();
+        let a: nngtl::sampling::Assignment = set.parse().expect("an assignment");
+        a.apply(&mut sc, &nngtl::sampling::Registry::builtin())
+            .expect("a valid setting");
+        problem_of(&sc, None).expect("problem")
+    };
+    let p1 = with("nn.p_region=0.5");
+    let (_, g) = run(Strategy::NN, &p1);
     assert!(
         g.in_region > 0 && g.in_region <= g.draws,
         "{} of {}",
@@ -493,9 +499,8 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
     // heat_power: 1 by default (PathNet's heatmap as it is); at 2, C-2 draws
     // from its square, for PathNet's heatmap and a stand-in's alike, and
     // the draws change.
-    let mut p2 = problem_of(&sc, None).expect("problem");
-    p2.config.heat_power = 2.0;
-    let (sharp, g2) = run(Strategy::Nn, &p2);
+    let p2 = with("nn.heat_power=2");
+    let (sharp, g2) = run(Strategy::NN, &p2);
     let squared: Vec<f32> = g_full.heatmaps[0].iter().map(|v| v * v).collect();
     assert_eq!(g2.heatmaps[0].len(), squared.len());
     assert!(
@@ -510,7 +515,7 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         (full.stats.prefix.iterations, full.plan.prefix_cost),
         "the sharper heatmap changes the draws"
     );
-    let (_, g3) = run(Strategy::NnRegions, &p2);
+    let (_, g3) = run(Strategy::NN_REGIONS, &p2);
     let prior = nngtl::sampling::ablation::region_prior(&p2);
     assert!(
         g3.heatmaps[0]

@@ -218,7 +218,7 @@ fn optimum_is_below_every_refined_biased_plan() {
         let p = problem_of(sc, None).expect("problem");
         let mut budget = Budget::from_config(&p.config);
         budget.refine = 2000;
-        let sampler = Strategy::Biased.sampler(&p, None).expect("sampler");
+        let sampler = Strategy::BIASED.sampler(&p, None).expect("sampler");
         let planned = Planner::new(&p, sampler, NoopObserver, 2024, budget).run();
         let opt = match (optimum(&p, &OptimumOptions::default()), &planned) {
             (Ok(o), _) => o,

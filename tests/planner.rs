@@ -173,8 +173,8 @@ fn generated_scenarios_every_plan_passes_check() {
             );
         }
     }
-    let uniform = summarize(&records, Strategy::Uniform, None);
-    let biased = summarize(&records, Strategy::Biased, None);
+    let uniform = summarize(&records, Strategy::UNIFORM, None);
+    let biased = summarize(&records, Strategy::BIASED, None);
     // Biased sampling exists to find plans faster: it must do at least as well.
     assert!(
         biased.found >= uniform.found,
@@ -225,7 +225,7 @@ fn shipped_scenarios_plan_and_check() {
 #[test]
 fn patrol_needs_a_real_suffix_cycle() {
     let sc = shipped("patrol.toml");
-    let plan = plan_file(&sc, Strategy::Biased, 5, 20_000, 0);
+    let plan = plan_file(&sc, Strategy::BIASED, 5, 20_000, 0);
     assert!(
         plan.suffix.len() >= 3,
         "a cycle through l1 and l2: {:?}",
@@ -241,7 +241,7 @@ fn patrol_needs_a_real_suffix_cycle() {
 #[test]
 fn case_study_refinement_prefers_l2_then_l3() {
     let sc = shipped("case_study.toml");
-    let plan = plan_file(&sc, Strategy::Biased, 3, 20_000, 2000);
+    let plan = plan_file(&sc, Strategy::BIASED, 3, 20_000, 2000);
     // The order in which the prefix first enters l2 and l3.
     let ws = &sc.workspace;
     let first = |label: &str| {
@@ -375,13 +375,15 @@ fn cli_a_cap_after_a_plan_returns_it() {
     let file: PlanFile =
         serde_json::from_str(&std::fs::read_to_string(&plan).expect("plan")).expect("json");
     assert_eq!(file.stats.total_iterations, 2200);
-    assert!(
-        file.stats
-            .stopped
-            .as_deref()
-            .is_some_and(|s| s.contains("cap of 2200 iterations")),
-        "{:?}",
-        file.stats.stopped
+    assert_eq!(
+        file.stats.stopped,
+        Some(nngtl::planner::StopReason::TotalIterations { cap: 2200 })
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&plan).expect("plan")).expect("json");
+    assert_eq!(
+        json["stats"]["stopped"]["kind"], "total-iterations",
+        "{json}"
     );
     succeeded(
         &nngtl()
@@ -649,14 +651,10 @@ fn cli_nba_formats_and_errors() {
 #[test]
 fn planner_parameters_out_of_range_are_refused() {
     let base = std::fs::read_to_string(root().join("scenarios/case_study.toml")).expect("read");
+    // The planner's own keys: refused when the scenario is read.
     for (line, key) in [
-        ("p_closest = 1.5", "planner.p_closest"),
         ("lambda = -0.1", "planner.lambda"),
         ("step_size = 0.0", "planner.step_size"),
-        ("y_rand = nan", "planner.y_rand"),
-        ("distance_sd = inf", "planner.distance_sd"),
-        ("heat_power = 0.0", "planner.heat_power"),
-        ("heat_power = 17.0", "planner.heat_power"),
     ] {
         let text = format!("{base}\n[planner]\n{line}\n");
         let err = Scenario::from_toml_str(&text, "bad.toml").expect_err(line);
@@ -666,12 +664,82 @@ fn planner_parameters_out_of_range_are_refused() {
             "{line}: {msg}"
         );
     }
+    // A strategy's keys: refused by the command line before it plans,
+    // whether in their own table or (deprecated) in [planner], naming the
+    // file, the table and the key, whichever strategy runs.
+    for (table, line, key, needle) in [
+        (
+            "sampler.biased",
+            "p_closest = 1.5",
+            "[sampler.biased] p_closest",
+            "not in [0, 1]",
+        ),
+        (
+            "planner",
+            "p_closest = 1.5",
+            "[sampler.biased] p_closest",
+            "not in [0, 1]",
+        ),
+        (
+            "planner",
+            "y_rand = nan",
+            "[sampler.biased] y_rand",
+            "not in [0, 1]",
+        ),
+        (
+            "sampler.biased",
+            "distance_sd = inf",
+            "[sampler.biased] distance_sd",
+            "finite",
+        ),
+        (
+            "sampler.nn",
+            "heat_power = 0.0",
+            "[sampler.nn] heat_power",
+            "(0, 16]",
+        ),
+        (
+            "planner",
+            "heat_power = 17.0",
+            "[sampler.nn] heat_power",
+            "(0, 16]",
+        ),
+        (
+            "sampler.nn",
+            "alpah = 0.5",
+            "[sampler.nn]",
+            "unknown field `alpah`",
+        ),
+        (
+            "sampler.biasd",
+            "p_closest = 0.5",
+            "[sampler.biasd]",
+            "no strategy reads",
+        ),
+    ] {
+        let path = tmp(&format!(
+            "bad-{}.toml",
+            line.split(' ').next().unwrap_or("x")
+        ));
+        std::fs::write(&path, format!("{base}\n[{table}]\n{line}\n")).expect("write");
+        let out = nngtl()
+            .args([
+                "plan",
+                path.to_str().expect("utf-8"),
+                "--strategy",
+                "uniform",
+            ])
+            .output()
+            .expect("run");
+        let p = path.display().to_string();
+        fails_with(&out, &[&p, key, needle]);
+    }
 }
 
 #[test]
 fn check_refuses_bad_lambda_and_missing_stats_is_fine() {
     let sc = shipped("case_study.toml");
-    let mut plan = plan_file(&sc, Strategy::Biased, 1, 20_000, 0);
+    let mut plan = plan_file(&sc, Strategy::BIASED, 1, 20_000, 0);
     let mut json: serde_json::Value = serde_json::to_value(&plan).expect("json");
     json.as_object_mut().expect("object").remove("stats");
     let reread: PlanFile = serde_json::from_value(json).expect("stats are optional");
@@ -749,7 +817,7 @@ fn unbacked_propositions_are_refused_unless_allowed() {
     );
     let text = format!("{text}\n[planner]\nallow_unbacked = true\n");
     let sc = Scenario::from_toml_str(&text, "allowed.toml").expect("valid file");
-    let plan = plan_file(&sc, Strategy::Biased, 1, 20_000, 0);
+    let plan = plan_file(&sc, Strategy::BIASED, 1, 20_000, 0);
     check_plan(&sc.workspace, &sc.formula, &plan).expect("l9 is never true: the plan is valid");
 }
 
@@ -1211,7 +1279,7 @@ fn failed_suffixes_resume_the_prefix_tree() {
             refine: 0,
             max_suffix_trees: 0,
         };
-        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let sampler = Strategy::UNIFORM.sampler(&problem, None).expect("sampler");
         let mut planner = Planner::new(&problem, sampler, ResumeProbe::default(), seed, budget);
         let out = planner.run();
         let probe = planner.into_observer();
@@ -1268,7 +1336,7 @@ fn each_biased_step_does_what_the_paper_says() {
             refine: 0,
             max_suffix_trees: 1,
         };
-        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let sampler = Strategy::UNIFORM.sampler(&problem, None).expect("sampler");
         let mut planner = Planner::new(&problem, sampler, TreeAt { at: 60, tree: None }, 1, budget);
         let _ = planner.run();
         let Some(tree) = planner.into_observer().tree else {
@@ -1376,7 +1444,7 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
     let problem = problem_of(&sc, None).expect("problem");
     let budget = Budget::from_config(&problem.config);
     // run() twice on one planner: the same plan and the same counters.
-    let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+    let sampler = Strategy::BIASED.sampler(&problem, None).expect("sampler");
     let mut planner = Planner::new(&problem, sampler, NoopObserver, 3, budget);
     let a = planner.run().expect("plan");
     let b = planner.run().expect("plan again");
@@ -1386,7 +1454,7 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
     // An observer's stop from `sampled` ends the run after that iteration:
     // the error names the reason, or the observer's typed error.
     for fail in [false, true] {
-        let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+        let sampler = Strategy::BIASED.sampler(&problem, None).expect("sampler");
         let obs = StopAt {
             at: 5,
             fail,
@@ -1402,7 +1470,10 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
                 },
                 false,
             ) => {
-                assert_eq!((reason.as_str(), *iteration), ("enough", 5));
+                let want = nngtl::planner::StopReason::Observer {
+                    reason: "enough".to_string(),
+                };
+                assert_eq!((reason, *iteration), (&want, 5));
             }
             (
                 nngtl::planner::PlanError::Observer {
@@ -1420,13 +1491,13 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
         assert_eq!(planner.into_observer().samples_after, 0);
     }
     // The termination: a cap on the whole run, and a condition of the caller's.
-    let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+    let sampler = Strategy::UNIFORM.sampler(&problem, None).expect("sampler");
     let until = nngtl::planner::Termination::from(budget).with_max_total_iterations(7);
     let e = Planner::new(&problem, sampler, NoopObserver, 1, until)
         .run()
         .expect_err("capped");
     assert!(e.to_string().contains("cap of 7 iterations"), "{e}");
-    let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+    let sampler = Strategy::UNIFORM.sampler(&problem, None).expect("sampler");
     let until = nngtl::planner::Termination::from(budget)
         .or(|p| (p.tree_iterations >= 3).then(|| "three is plenty".to_string()));
     let e = Planner::new(&problem, sampler, NoopObserver, 1, until)
@@ -1436,7 +1507,10 @@ fn a_planner_runs_again_from_scratch_and_any_event_can_stop_it() {
         nngtl::planner::PlanError::Stopped {
             reason, iteration, ..
         } => {
-            assert_eq!((reason.as_str(), iteration), ("three is plenty", 3));
+            let want = nngtl::planner::StopReason::Condition {
+                reason: "three is plenty".to_string(),
+            };
+            assert_eq!((reason, iteration), (want, 3));
         }
         e => panic!("unexpected: {e}"),
     }
@@ -1658,14 +1732,14 @@ fn an_observer_on_its_own_thread_sees_the_same_events_and_trees() {
         max_suffix_trees: 0,
     };
     let mut runs = vec![(
-        Strategy::Biased,
+        Strategy::BIASED,
         2,
         Budget {
             refine: 300,
             ..Budget::from_config(&problem.config)
         },
     )];
-    runs.extend((0..6).map(|seed| (Strategy::Uniform, seed, short)));
+    runs.extend((0..6).map(|seed| (Strategy::UNIFORM, seed, short)));
     let mut resumed = false;
     for (strategy, seed, budget) in runs {
         let sampler = strategy.sampler(&problem, None).expect("sampler");
@@ -1698,7 +1772,7 @@ fn an_observer_on_its_own_thread_sees_the_same_events_and_trees() {
     assert!(resumed, "no run resumed its prefix tree");
     // A stop the observer asks for on its thread still ends the run, with
     // the observer's error; the observer comes back either way.
-    let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+    let sampler = Strategy::BIASED.sampler(&problem, None).expect("sampler");
     let stop = StopAt {
         at: 5,
         fail: true,
@@ -1712,4 +1786,64 @@ fn an_observer_on_its_own_thread_sees_the_same_events_and_trees() {
     assert!(e.to_string().contains("disk full"), "{e}");
     let back = planner.into_observer().into_inner().expect("observer");
     assert!(back.stopped);
+}
+
+/// Stop reasons are typed: each names its kind, reads back from the plan
+/// file, and a plan file written before they were typed (a sentence) still
+/// reads; the benchmark's outcome classes follow the reason, so that a run
+/// an observer stopped is not counted as a time cap.
+#[test]
+fn stop_reasons_are_typed_in_plan_files_and_benchmark_classes() {
+    use nngtl::bench::StopKind;
+    use nngtl::planner::StopReason;
+    let reasons = [
+        (StopReason::IterationBudget { iterations: 9 }, "budget"),
+        (StopReason::TimeCap { seconds: 2.5 }, "time-cap"),
+        (StopReason::TotalIterations { cap: 7 }, "total-iterations"),
+        (
+            StopReason::Observer {
+                reason: "interrupted".into(),
+            },
+            "stopped",
+        ),
+        (
+            StopReason::Condition {
+                reason: "enough".into(),
+            },
+            "stopped",
+        ),
+    ];
+    for (reason, class) in reasons {
+        assert_eq!(StopKind::of(&reason).name(), class, "{reason:?}");
+        assert_eq!(StopKind::parse(class), Some(StopKind::of(&reason)));
+        let mut file: PlanFile = serde_json::from_str(
+            r#"{"scenario":"s","formula":"<> a","strategy":"biased","seed":1,
+                "prefix":[[0,0]],"suffix":[[0,0]],
+                "cost":{"prefix":0,"suffix":0,"lambda":0.2,"total":0},
+                "stats":{"prefix":{"iterations":1,"nodes":1,"seconds":0},
+                         "suffix":{"iterations":1,"nodes":1,"seconds":0}}}"#,
+        )
+        .expect("plan file");
+        file.stats.stopped = Some(reason.clone());
+        let text = serde_json::to_string(&file).expect("json");
+        assert!(
+            text.contains(&format!("\"kind\":\"{}\"", reason.kind())),
+            "{text}"
+        );
+        let back: PlanFile = serde_json::from_str(&text).expect("back");
+        assert_eq!(back.stats.stopped, Some(reason));
+    }
+    let old = r#"{"scenario":"s","formula":"<> a","strategy":"biased","seed":1,
+        "prefix":[[0,0]],"suffix":[[0,0]],
+        "cost":{"prefix":0,"suffix":0,"lambda":0.2,"total":0},
+        "stats":{"prefix":{"iterations":1,"nodes":1,"seconds":0},
+                 "suffix":{"iterations":1,"nodes":1,"seconds":0},
+                 "stopped":"time cap of 2 s reached"}}"#;
+    let file: PlanFile = serde_json::from_str(old).expect("an old plan file");
+    assert_eq!(
+        file.stats.stopped,
+        Some(StopReason::Condition {
+            reason: "time cap of 2 s reached".into()
+        })
+    );
 }

@@ -180,6 +180,7 @@ fn header(strategies: &[&str]) -> RecordingHeader {
 
 fn spec(strategy: &str, seed: u64, budget: Budget) -> RunSpec {
     RunSpec {
+        settings: None,
         strategy: strategy_named(strategy).to_string(),
         seed,
         budget,
@@ -632,7 +633,7 @@ fn recording_reads_back_with_entities_archetypes_timeline_and_tree() {
     let md = read_metadata(&path).expect("metadata");
     assert!(md.complete);
     assert!(
-        md.run(Strategy::Biased)
+        md.run(Strategy::BIASED)
             .unwrap()
             .final_plan()
             .unwrap()
@@ -802,7 +803,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
     assert_eq!(md.rerun_version, "0.36.3");
     assert!(md.model_hashes.is_empty());
     assert_eq!(md.automaton_source, None);
-    let run = md.run(Strategy::Biased).expect("run");
+    let run = md.run(Strategy::BIASED).expect("run");
     assert_eq!(run.seed, 11);
     assert_eq!(run.budget, budget);
     assert_eq!(run.config, scenario().planner, "parameters exactly");
@@ -1147,7 +1148,7 @@ fn synthetic_events_without_a_problem() {
     );
     // The run never finished: no outcome.
     let md = read_metadata(&path).unwrap();
-    assert_eq!(md.run(Strategy::Uniform).unwrap().outcome, None);
+    assert_eq!(md.run(Strategy::UNIFORM).unwrap().outcome, None);
 }
 
 #[test]
@@ -1170,7 +1171,7 @@ fn a_failed_run_is_recorded_as_failed() {
     assert!(outcome.is_err());
     let md = read_metadata(&path).unwrap();
     assert_eq!(
-        md.run(Strategy::Uniform).unwrap().outcome,
+        md.run(Strategy::UNIFORM).unwrap().outcome,
         Some(RunOutcome::Failed)
     );
 }
@@ -1293,7 +1294,7 @@ fn a_killed_run_leaves_a_loadable_partial_recording() {
     let md = read_metadata(&partial).expect("metadata of the partial recording");
     assert!(!md.complete);
     assert_eq!(md.scenario_source, CASE_STUDY);
-    let run = md.run(Strategy::Uniform).unwrap();
+    let run = md.run(Strategy::UNIFORM).unwrap();
     assert_eq!(run.outcome, None, "interrupted");
     assert_eq!(run.checkpoint, Some(checkpoint as u64));
 }
@@ -1572,7 +1573,7 @@ fn no_viewer_listening_does_not_hang_the_run() {
     );
     let md = read_metadata(&path).expect("the file is complete");
     assert!(
-        md.run(Strategy::Biased)
+        md.run(Strategy::BIASED)
             .unwrap()
             .final_plan()
             .unwrap()
@@ -1607,7 +1608,7 @@ fn live_streaming_to_a_rerun_server() {
     assert!(elapsed < Duration::from_secs(30), "{elapsed:?}");
     let md = read_metadata(&path).unwrap();
     assert!(
-        md.run(Strategy::Biased)
+        md.run(Strategy::BIASED)
             .unwrap()
             .final_plan()
             .unwrap()
@@ -2263,4 +2264,46 @@ fn a_run_of_many_trees_sends_few_chunks_per_cell_entity() {
         cells.len(),
         trees.len()
     );
+}
+
+/// A run a cap stopped says why in its recording, typed (`stopped` of the
+/// run's result), and a run that ran its course says nothing there.
+#[test]
+fn a_recording_stores_why_its_run_stopped() {
+    let exe = env!("CARGO_BIN_EXE_nngtl");
+    let run = |cap: &str, path: &Path| {
+        let out = std::process::Command::new(exe)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args([
+                "plan",
+                "scenarios/patrol.toml",
+                "--strategy",
+                "biased",
+                "--seed",
+                "1",
+                "--refine",
+                "2000",
+                "--max-total-iterations",
+                cap,
+                "--quiet",
+                "--record",
+            ])
+            .arg(path)
+            .output()
+            .expect("run");
+        assert!(out.status.success(), "{out:?}");
+    };
+    let capped = tmp("capped.rrd");
+    run("2200", capped.as_ref());
+    let md = read_metadata(capped.as_ref()).expect("metadata");
+    let r = &md.runs[0];
+    assert_eq!(
+        r.stopped,
+        Some(nngtl::planner::StopReason::TotalIterations { cap: 2200 })
+    );
+    assert!(r.final_plan().is_some());
+    let full = tmp("full.rrd");
+    run("1000000", full.as_ref());
+    let md = read_metadata(full.as_ref()).expect("metadata");
+    assert_eq!(md.runs[0].stopped, None);
 }

@@ -169,3 +169,73 @@ fn the_allowed_imports_form_no_cycle() {
         }
     }
 }
+
+/// The functions of `dir` (under `src/`, tests aside) longer than `most`
+/// lines: (lines, file, name). A function runs from its `fn` line to the
+/// first line that closes it at its own indentation (rustfmt's layout).
+fn long_functions(dir: &str, most: usize) -> Vec<(usize, String, String)> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src").join(dir);
+    let mut out = Vec::new();
+    let mut stack = vec![root];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("src readable") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                stack.push(path);
+                continue;
+            }
+            if path.extension().is_none_or(|e| e != "rs") {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).expect("source readable");
+            let code = text.split("\n#[cfg(test)]").next().unwrap_or("");
+            let lines: Vec<&str> = code.lines().collect();
+            for (i, line) in lines.iter().enumerate() {
+                let trimmed = line.trim_start();
+                let indent = &line[..line.len() - trimmed.len()];
+                let rest = ["pub(crate) ", "pub(super) ", "pub ", "const ", "unsafe "]
+                    .iter()
+                    .fold(trimmed, |t, p| t.strip_prefix(p).unwrap_or(t));
+                let Some(sig) = rest.strip_prefix("fn ") else {
+                    continue;
+                };
+                // A declaration without a body (a trait's) ends with `;`
+                // before any line opens a body.
+                let opens = lines[i..]
+                    .iter()
+                    .map(|l| l.trim_end())
+                    .find(|l| l.ends_with('{') || l.ends_with(';'));
+                // A one-line function closes on its own line.
+                if opens.is_none_or(|l| l.ends_with(';')) || line.trim_end().ends_with('}') {
+                    continue;
+                }
+                let name: String = sig
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                let close = format!("{indent}}}");
+                if let Some(end) = lines[i..].iter().position(|l| l.trim_end() == close) {
+                    let n = end + 1;
+                    if n > most {
+                        out.push((n, path.display().to_string(), name));
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn no_function_in_the_planner_sampling_or_workspace_is_over_100_lines() {
+    let long: Vec<_> = ["planner", "sampling", "workspace"]
+        .iter()
+        .flat_map(|d| long_functions(d, 100))
+        .collect();
+    assert!(
+        long.is_empty(),
+        "functions over 100 lines (split them into their named steps): {long:?}"
+    );
+    // The count itself works: the workspace has functions, some over 30 lines.
+    assert!(!long_functions("workspace", 30).is_empty());
+}

@@ -25,7 +25,10 @@ pub const RUN_COLUMNS: [(&str, &str); 21] = [
         "class",
         "`simple` or `complex` by the uniform strategy's iterations (`-` when uniform did not run)",
     ),
-    ("strategy", "`uniform`, `biased` or `nn`"),
+    (
+        "strategy",
+        "the strategy's name: `uniform`, `biased`, `nn`, an ablation arm, or a strategy a program registered",
+    ),
     ("repeat", "repeat index, from 0 (`--repeats`)"),
     (
         "seed",
@@ -41,7 +44,7 @@ pub const RUN_COLUMNS: [(&str, &str); 21] = [
     ),
     (
         "stop",
-        "how the run ended: `found`, `budget` (iteration budget used up), `time-cap` or `error`",
+        "how the run ended: `found`, `budget` (iteration budget used up), `time-cap`, `total-iterations` (the run's iteration cap), `stopped` (an observer or a condition) or `error`",
     ),
     ("error", "the planner's message when no plan was found"),
     (

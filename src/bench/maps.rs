@@ -482,7 +482,7 @@ fn met_at_start(problem: &crate::problem::Problem) -> bool {
             crate::planner::observer::CONTINUE
         }
     }
-    let Ok(sampler) = Strategy::Uniform.sampler(problem, None) else {
+    let Ok(sampler) = Strategy::UNIFORM.sampler(problem, None) else {
         return false;
     };
     let mut budget = Budget::from_config(&problem.config);
@@ -506,7 +506,12 @@ pub fn run_map_one(
     let t0 = Instant::now();
     let configured = (!params.guide.is_default()).then(|| {
         let mut s = task.scenario.clone();
-        s.planner.guide = params.guide;
+        for table in ["biased", "nn"] {
+            s.samplers
+                .entry(table.to_string())
+                .or_default()
+                .insert("guide".into(), params.guide.name().into());
+        }
         s
     });
     let sc = configured.as_ref().unwrap_or(&task.scenario);
@@ -629,7 +634,10 @@ pub const MAP_COLUMNS: [(&str, &str); 24] = [
         "clear_of_cells",
         "whether every segment stays off the open squares of the map's occupied and unknown cells (empty without a plan)",
     ),
-    ("stop", "`found`, `budget`, `time-cap` or `error`"),
+    (
+        "stop",
+        "`found`, `budget`, `time-cap`, `total-iterations`, `stopped` or `error`",
+    ),
     (
         "iterations",
         "prefix iterations to the first feasible prefix",

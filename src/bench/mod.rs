@@ -37,11 +37,14 @@ use crate::generate::{self, instance_seed};
 use crate::nn::{ModelSource, Models};
 use crate::plan::PlanFile;
 use crate::planner::observer::{CONTINUE, Flow, IterationDone};
-use crate::planner::{Budget, NoopObserver, Observer, PlanError, Planner, Stop, Termination};
+use crate::planner::{
+    Budget, NoopObserver, Observer, PlanError, Planner, Stop, StopReason, Termination,
+};
 use crate::problem::Scenario;
 use crate::problem::config::Neighbours;
 use crate::problem::problem_of;
 use crate::sampling::Strategy;
+use crate::sampling::{Assignment, Registry, apply_all};
 use crate::tree::Phase;
 use crate::util::{Slice, write_atomic};
 use crate::workspace::GuideMode;
@@ -155,21 +158,46 @@ pub struct BenchParams {
     /// `[planner] guide` for every run (graph: the default).
     #[serde(default, skip_serializing_if = "GuideMode::is_default")]
     pub guide: GuideMode,
+    /// `--set TARGET.KEY=VALUE` for every run, in order, after the three
+    /// deprecated flags above (`--p-region`, `--heat-power`, `--guide`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<Assignment>,
 }
 
 impl BenchParams {
-    /// `scenario` with the `[planner]` keys every run of the benchmark sets
-    /// (`p_region`, `heat_power`, `neighbours`): the runs and the anytime
-    /// runs alike.
-    pub fn configure(&self, scenario: &Scenario) -> Scenario {
-        let mut s = scenario.clone();
-        s.planner.p_region = self.p_region;
-        s.planner.heat_power = self.heat_power;
-        s.planner.neighbours = self.neighbours;
-        if !self.guide.is_default() {
-            s.planner.guide = self.guide;
+    /// Every setting the benchmark makes in each run's scenario: the
+    /// deprecated flags' (where not at their defaults) as the tables they
+    /// moved to, then `--set`'s.
+    pub fn assignments(&self) -> Vec<Assignment> {
+        let mut out = Vec::new();
+        let mut push = |text: String| {
+            if let Ok(a) = text.parse() {
+                out.push(a);
+            }
+        };
+        if self.p_region != 0.0 {
+            push(format!("biased.p_region={}", self.p_region));
+            push(format!("nn.p_region={}", self.p_region));
         }
-        s
+        if self.heat_power != 1.0 {
+            push(format!("nn.heat_power={}", self.heat_power));
+        }
+        if !self.guide.is_default() {
+            push(format!("biased.guide=\"{}\"", self.guide.name()));
+            push(format!("nn.guide=\"{}\"", self.guide.name()));
+        }
+        out.extend(self.set.iter().cloned());
+        out
+    }
+
+    /// `scenario` as every run of the benchmark plans it: `neighbours` and
+    /// [`BenchParams::assignments`] set (the runs and the anytime runs
+    /// alike); what is wrong with a setting, naming it.
+    pub fn configure(&self, scenario: &Scenario) -> Result<Scenario, String> {
+        let mut s = scenario.clone();
+        s.planner.neighbours = self.neighbours;
+        apply_all(&self.assignments(), &mut s, &Registry::current())?;
+        Ok(s)
     }
 }
 
@@ -188,6 +216,10 @@ pub enum StopKind {
     Budget,
     /// The time cap stopped it.
     TimeCap,
+    /// The cap on the run's iterations (`--max-total-iterations`) stopped it.
+    TotalIterations,
+    /// An observer or a caller's condition stopped it.
+    Stopped,
     /// Anything else (the message is in `error`).
     Error,
 }
@@ -199,6 +231,8 @@ impl StopKind {
             StopKind::Found => "found",
             StopKind::Budget => "budget",
             StopKind::TimeCap => "time-cap",
+            StopKind::TotalIterations => "total-iterations",
+            StopKind::Stopped => "stopped",
             StopKind::Error => "error",
         }
     }
@@ -209,6 +243,8 @@ impl StopKind {
             StopKind::Found,
             StopKind::Budget,
             StopKind::TimeCap,
+            StopKind::TotalIterations,
+            StopKind::Stopped,
             StopKind::Error,
         ]
         .into_iter()
@@ -506,9 +542,22 @@ fn stop_kind(e: &PlanError, rec: &mut RunRecord) -> StopKind {
             rec.nodes = *nodes;
             StopKind::Budget
         }
-        PlanError::SuffixBudget { .. } => StopKind::Budget,
-        PlanError::Stopped { .. } => StopKind::TimeCap,
-        _ => StopKind::Error,
+        e => match e.stop_reason() {
+            Some(reason) => StopKind::of(&reason),
+            None => StopKind::Error,
+        },
+    }
+}
+
+impl StopKind {
+    /// The outcome class of a run that stopped for `reason`.
+    pub fn of(reason: &StopReason) -> StopKind {
+        match reason {
+            StopReason::IterationBudget { .. } => StopKind::Budget,
+            StopReason::TimeCap { .. } => StopKind::TimeCap,
+            StopReason::TotalIterations { .. } => StopKind::TotalIterations,
+            StopReason::Observer { .. } | StopReason::Condition { .. } => StopKind::Stopped,
+        }
     }
 }
 
@@ -559,7 +608,10 @@ pub fn anytime_run(
     models: Option<&Models>,
 ) -> Vec<AnytimeRow> {
     let (seed, iterations) = (params.seed, params.anytime_iterations);
-    let Ok(problem) = problem_of(&params.configure(&inst.scenario), None) else {
+    let Ok(scenario) = params.configure(&inst.scenario) else {
+        return Vec::new();
+    };
+    let Ok(problem) = problem_of(&scenario, None) else {
         return Vec::new();
     };
     let Ok(sampler) = strategy.sampler(&problem, models) else {
@@ -636,14 +688,21 @@ pub fn run(
         .map(|&(k, s, r)| {
             let inst = &instances[k];
             let seed = params.seed.wrapping_add(r as u64);
-            let mut rec = run_one(
-                &params.configure(&inst.scenario),
-                s,
-                seed,
-                params.max_iterations,
-                params.time_cap_seconds,
-                models,
-            );
+            let mut rec = match params.configure(&inst.scenario) {
+                Ok(scenario) => run_one(
+                    &scenario,
+                    s,
+                    seed,
+                    params.max_iterations,
+                    params.time_cap_seconds,
+                    models,
+                ),
+                Err(e) => {
+                    let mut rec = RunRecord::empty(&inst.scenario, s, seed);
+                    rec.error = Some(e);
+                    rec
+                }
+            };
             rec.instance = inst.index;
             rec.instance_seed = inst.seed;
             rec.repeat = r;
@@ -700,7 +759,7 @@ pub fn classify(runs: &mut [RunRecord], threshold: u64) {
             std::collections::BTreeMap::new();
         for r in runs.iter() {
             let v = by_instance.entry(r.instance).or_default();
-            if r.strategy == Strategy::Uniform {
+            if r.strategy == Strategy::UNIFORM {
                 v.push(r);
             }
         }
@@ -800,7 +859,7 @@ pub fn write_outputs(
 
 /// The four plots: n, T, len / optimum per class and strategy; the anytime curve.
 fn plots(params: &BenchParams, runs: &[RunRecord], rep: &Report) -> Vec<(&'static str, String)> {
-    let classes: Vec<TaskClass> = if params.strategies.contains(&Strategy::Uniform) {
+    let classes: Vec<TaskClass> = if params.strategies.contains(&Strategy::UNIFORM) {
         vec![TaskClass::Simple, TaskClass::Complex]
     } else {
         vec![TaskClass::Unclassified]

@@ -387,18 +387,18 @@ mod tests {
         let rows = vec![
             BoxRow {
                 label: "biased".into(),
-                strategy: Strategy::Biased,
+                strategy: Strategy::BIASED,
                 values: vec![1.0, 2.0, 3.0, 4.0],
             },
             BoxRow {
                 label: "uniform".into(),
-                strategy: Strategy::Uniform,
+                strategy: Strategy::UNIFORM,
                 values: vec![],
             },
         ];
         let svg = box_plot("n", "iterations", true, &rows);
         assert_eq!(svg.matches("<rect x=").count(), 1);
         assert!(svg.contains("no runs with a plan"));
-        assert!(svg.contains(&rgb(Strategy::Biased)));
+        assert!(svg.contains(&rgb(Strategy::BIASED)));
     }
 }

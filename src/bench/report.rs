@@ -199,7 +199,7 @@ pub struct PaperRow {
 pub const PAPER_TABLE: [PaperRow; 6] = [
     PaperRow {
         class: "simple",
-        strategy: Strategy::Uniform,
+        strategy: Strategy::UNIFORM,
         seconds: 54.25,
         iterations: 1908.1,
         length: Some(0.788),
@@ -207,7 +207,7 @@ pub const PAPER_TABLE: [PaperRow; 6] = [
     },
     PaperRow {
         class: "simple",
-        strategy: Strategy::Biased,
+        strategy: Strategy::BIASED,
         seconds: 1.033,
         iterations: 101.0,
         length: Some(0.808),
@@ -215,7 +215,7 @@ pub const PAPER_TABLE: [PaperRow; 6] = [
     },
     PaperRow {
         class: "simple",
-        strategy: Strategy::Nn,
+        strategy: Strategy::NN,
         seconds: 0.095,
         iterations: 22.9,
         length: Some(0.905),
@@ -223,7 +223,7 @@ pub const PAPER_TABLE: [PaperRow; 6] = [
     },
     PaperRow {
         class: "complex",
-        strategy: Strategy::Uniform,
+        strategy: Strategy::UNIFORM,
         seconds: 1401.8,
         iterations: 7401.3,
         length: None,
@@ -231,7 +231,7 @@ pub const PAPER_TABLE: [PaperRow; 6] = [
     },
     PaperRow {
         class: "complex",
-        strategy: Strategy::Biased,
+        strategy: Strategy::BIASED,
         seconds: 15.56,
         iterations: 321.6,
         length: Some(1.086),
@@ -239,7 +239,7 @@ pub const PAPER_TABLE: [PaperRow; 6] = [
     },
     PaperRow {
         class: "complex",
-        strategy: Strategy::Nn,
+        strategy: Strategy::NN,
         seconds: 2.195,
         iterations: 44.9,
         length: Some(1.126),
@@ -408,7 +408,7 @@ pub fn report(params: &BenchParams, rows: &[RunRecord], anytime: &[AnytimeRow]) 
         rows.iter().map(|r| (r.instance, r.class)).collect();
     instances.sort_unstable();
     instances.dedup();
-    let classified = params.strategies.contains(&Strategy::Uniform);
+    let classified = params.strategies.contains(&Strategy::UNIFORM);
     let mut classes = vec![None];
     if classified {
         classes.push(Some(TaskClass::Simple));
@@ -428,11 +428,11 @@ pub fn report(params: &BenchParams, rows: &[RunRecord], anytime: &[AnytimeRow]) 
         let mut pairs: Vec<(Strategy, Strategy)> = params
             .strategies
             .iter()
-            .filter(|s| !matches!(s, Strategy::Biased | Strategy::Uniform))
-            .map(|&s| (s, Strategy::Biased))
+            .filter(|&&s| s != Strategy::BIASED && s != Strategy::UNIFORM)
+            .map(|&s| (s, Strategy::BIASED))
             .collect();
-        pairs.push((Strategy::Biased, Strategy::Uniform));
-        pairs.push((Strategy::Nn, Strategy::Uniform));
+        pairs.push((Strategy::BIASED, Strategy::UNIFORM));
+        pairs.push((Strategy::NN, Strategy::UNIFORM));
         for (a, b) in pairs {
             if let (Some(x), Some(y)) = (find(a), find(b)) {
                 let mut q = ratio_of(x, y);

@@ -245,7 +245,7 @@ mod tests {
             refine: 300,
             max_suffix_trees: 1,
         };
-        let sampler = Strategy::Uniform.sampler(&problem, None).expect("sampler");
+        let sampler = Strategy::UNIFORM.sampler(&problem, None).expect("sampler");
         let mut planner = Planner::new(&problem, sampler, crate::planner::NoopObserver, 1, budget);
         let outcome = planner.run().expect("a plan");
         // The prefix tree at its first goal: nodes over iterations.
@@ -256,7 +256,7 @@ mod tests {
         );
         let t = time_per_iteration(
             &sc,
-            Strategy::Uniform,
+            Strategy::UNIFORM,
             &[100, 400],
             20,
             1,
@@ -276,7 +276,7 @@ mod tests {
         let sc = Scenario::from_toml_str(CYCLE_SCENARIO, "<built-in>").expect("scenario");
         let t = time_per_iteration(
             &sc,
-            Strategy::Biased,
+            Strategy::BIASED,
             &[50, 300],
             20,
             1,
@@ -302,7 +302,7 @@ mod tests {
             } else {
                 timer
             };
-            let sampler = Strategy::Biased.sampler(&problem, None).expect("sampler");
+            let sampler = Strategy::BIASED.sampler(&problem, None).expect("sampler");
             let mut planner =
                 Planner::new(&problem, sampler, (timer, Phases::default()), 1, budget);
             let _ = planner.run();

@@ -4,14 +4,14 @@
 use std::path::Path;
 use std::process::ExitCode;
 
-use nngtl::nn::Models;
-use nngtl::plan::Plan;
-use nngtl::planner::{Budget, NoopObserver};
-use nngtl::problem::Scenario;
-use nngtl::sampling::Strategy;
-use nngtl::workspace::Workspace;
+use crate::nn::Models;
+use crate::plan::Plan;
+use crate::planner::{Budget, NoopObserver};
+use crate::problem::Scenario;
+use crate::sampling::{Registry, SettingsTable, Strategy};
+use crate::workspace::Workspace;
 
-use crate::{CompareArgs, RecordArgs, RenderArgs, ReproduceArgs, RunArgs};
+use super::{CompareArgs, RecordArgs, RenderArgs, ReproduceArgs, RunArgs};
 
 /// The message of every command and option this build lacks.
 fn off(what: &str) -> String {
@@ -58,7 +58,13 @@ impl Outputs {
     }
 
     /// No observer.
-    pub fn watch(&self, _strategy: Strategy, _run: &RunArgs, _budget: Budget) -> Watch {
+    pub fn watch(
+        &self,
+        _strategy: Strategy,
+        _settings: &SettingsTable,
+        _run: &RunArgs,
+        _budget: Budget,
+    ) -> Watch {
         NoopObserver
     }
 
@@ -75,7 +81,7 @@ impl Outputs {
 }
 
 /// `nngtl compare`.
-pub fn compare_cmd(_a: CompareArgs) -> Result<ExitCode, String> {
+pub fn compare_cmd(_a: CompareArgs, _registry: &Registry) -> Result<ExitCode, String> {
     Err(off("compare"))
 }
 
@@ -85,6 +91,6 @@ pub fn render_cmd(_a: RenderArgs) -> Result<ExitCode, String> {
 }
 
 /// `nngtl reproduce`.
-pub fn reproduce_cmd(_a: ReproduceArgs) -> Result<ExitCode, String> {
+pub fn reproduce_cmd(_a: ReproduceArgs, _registry: &Registry) -> Result<ExitCode, String> {
     Err(off("reproduce"))
 }

@@ -4,19 +4,19 @@
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use nngtl::nn::{ModelSource, Models};
-use nngtl::plan::Plan;
-use nngtl::planner::{Background, Budget, NoopObserver, Planner};
-use nngtl::problem::{Scenario, load_problem, problem_of, problem_with_hoa};
-use nngtl::recording::png::{self, RenderOptions, TreeCollector};
-use nngtl::recording::{
+use crate::nn::{ModelSource, Models};
+use crate::plan::Plan;
+use crate::planner::{Background, Budget, NoopObserver, Planner};
+use crate::problem::{Scenario, problem_of, problem_with_hoa};
+use crate::recording::png::{self, RenderOptions, TreeCollector};
+use crate::recording::{
     FileIndex, LiveViewer, RecordedRun, Recording, RecordingHeader, RerunRecorder, RunOutcome,
     RunSpec, read_metadata,
 };
-use nngtl::sampling::{Strategy, models_for};
-use nngtl::workspace::Workspace;
+use crate::sampling::{Registry, SettingsTable, Strategy, models_for};
+use crate::workspace::Workspace;
 
-use crate::{
+use super::{
     CompareArgs, INDEX_ITERATIONS, RecordArgs, RecordIndex, RenderArgs, ReproduceArgs, RunArgs,
     models_error, plan_error, strategy_error,
 };
@@ -59,9 +59,9 @@ pub fn header(
 /// cannot be read is a note (the recording hatches the obstacles instead).
 pub fn scenario_map(
     sc: &Scenario,
-) -> Option<std::sync::Arc<nngtl::workspace::occupancy::OccupancyMap>> {
+) -> Option<std::sync::Arc<crate::workspace::occupancy::OccupancyMap>> {
     let path = sc.map_path()?;
-    match nngtl::workspace::occupancy::OccupancyMap::load(&path) {
+    match crate::workspace::occupancy::OccupancyMap::load(&path) {
         Ok(m) => Some(std::sync::Arc::new(m)),
         Err(e) => {
             eprintln!(
@@ -139,10 +139,17 @@ impl Outputs {
     }
 
     /// The observers for one run.
-    pub fn watch(&self, strategy: Strategy, run: &RunArgs, budget: Budget) -> Watch {
+    pub fn watch(
+        &self,
+        strategy: Strategy,
+        settings: &SettingsTable,
+        run: &RunArgs,
+        budget: Budget,
+    ) -> Watch {
         let recorder = recorder_for(
             self.rec.as_ref(),
             strategy.name(),
+            settings,
             run.seed,
             budget,
             self.every,
@@ -168,7 +175,7 @@ impl Outputs {
             let img = png::render(ws, &collector.edges(), plan, &RenderOptions::default());
             png::save(&img, path).map_err(|e| e.to_string())?;
             if !quiet {
-                crate::out!("  picture written to {}", path.display());
+                super::out!("  picture written to {}", path.display());
             }
         }
         Ok(())
@@ -182,7 +189,7 @@ fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
         eprintln!("warning: the live viewer may have missed data: {e}");
     }
     if let (Some(path), false) = (done.path, quiet) {
-        crate::out!(
+        super::out!(
             "  recording written to {} (open it with `rerun {}`)",
             path.display(),
             path.display()
@@ -196,6 +203,7 @@ fn finish_recording(rec: Option<Recording>, quiet: bool) -> Result<(), String> {
 fn recorder_for(
     rec: Option<&Recording>,
     strategy: &str,
+    settings: &SettingsTable,
     seed: u64,
     budget: Budget,
     every: u64,
@@ -206,36 +214,43 @@ fn recorder_for(
             seed,
             budget,
             command_line: Some(std::env::args().collect::<Vec<_>>().join(" ")),
+            settings: Some(settings.clone()),
         })
         .recording_every(every)
     })
 }
 
 /// `nngtl compare`.
-pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
-    let strategies = crate::distinct(&a.strategies)?;
+pub fn compare_cmd(a: CompareArgs, registry: &Registry) -> Result<ExitCode, String> {
+    let strategies = super::distinct(&a.strategies, registry)?;
     if !a.record.wanted() {
         return Err("compare needs --record FILE.rrd, --connect or --spawn".into());
     }
-    let (sc, mut problem) = load_problem(&a.scenario, None).map_err(|e| e.to_string())?;
-    a.run.configure(&mut problem);
+    let sc = a.run.scenario(&a.scenario, registry)?;
+    let problem = problem_of(&sc, None).map_err(|e| e.to_string())?;
     let source = ModelSource::resolve(a.models.as_deref());
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
-    let samplers = strategies
-        .iter()
-        .map(|s| crate::set_up_note(&problem, s.name(), || s.sampler(&problem, models.as_ref())))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+    let strategy_err = |e| format!("{}: {}", sc.origin, strategy_error(&e));
+    let mut runs = Vec::with_capacity(strategies.len());
+    for &s in &strategies {
+        let settings = s.settings(&problem.samplers).map_err(strategy_err)?;
+        let sampler = super::set_up_note(&problem, s, || {
+            s.sampler_with(&problem, &settings, models.as_ref())
+        })
+        .map_err(strategy_err)?;
+        runs.push((s, settings, sampler));
+    }
     let budget = a.run.budget(&problem);
-    let most = crate::announce(&a.run, budget, &problem, strategies.len());
+    let most = super::announce(&a.run, budget, &problem, strategies.len());
     let rec = a.record.open(
         header(&sc, &a.scenario, &strategies, None, models.as_ref())?,
         most,
     )?;
-    for (&strategy, sampler) in strategies.iter().zip(samplers) {
+    for (strategy, settings, sampler) in runs {
         let recorder = recorder_for(
             rec.as_ref(),
             strategy.name(),
+            &settings,
             a.run.seed,
             budget,
             a.record.record_every,
@@ -248,14 +263,14 @@ pub fn compare_cmd(a: CompareArgs) -> Result<ExitCode, String> {
             a.run.termination(budget),
         );
         match planner.run() {
-            Ok(o) => crate::out!(
+            Ok(o) => super::out!(
                 "{strategy}: prefix {} iterations, {} nodes; suffix {} iterations; cost {:.4}",
                 o.stats.prefix.iterations,
                 o.stats.prefix.nodes,
                 o.stats.suffix.iterations,
                 o.plan.total
             ),
-            Err(e) => crate::out!("{strategy}: no plan: {}", plan_error(&e)),
+            Err(e) => super::out!("{strategy}: no plan: {}", plan_error(&e)),
         }
     }
     finish_recording(rec, false)?;
@@ -268,26 +283,21 @@ pub fn render_cmd(a: RenderArgs) -> Result<ExitCode, String> {
         size: a.size,
         ..RenderOptions::default()
     };
-    let strategy = a.strategy.map(Strategy::name);
-    let img = png::render_recording(&a.recording, strategy, &opts).map_err(|e| e.to_string())?;
+    let img = png::render_recording(&a.recording, a.strategy.as_deref(), &opts)
+        .map_err(|e| e.to_string())?;
     png::save(&img, &a.png).map_err(|e| e.to_string())?;
-    crate::out!("picture written to {}", a.png.display());
+    super::out!("picture written to {}", a.png.display());
     Ok(ExitCode::SUCCESS)
 }
 
 /// `nngtl reproduce`: rerun the planner from what a recording holds.
-pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
+pub fn reproduce_cmd(a: ReproduceArgs, registry: &Registry) -> Result<ExitCode, String> {
     let path = a.recording.as_path();
     let md = read_metadata(path).map_err(|e| e.to_string())?;
     let sc = Scenario::from_toml_str(
         &md.scenario_source,
         &format!("{} (embedded scenario)", path.display()),
     )
-    .map_err(|e| e.to_string())?;
-    let mut problem = match &md.automaton_source {
-        Some(hoa) => problem_with_hoa(&sc, hoa, path),
-        None => problem_of(&sc, None),
-    }
     .map_err(|e| e.to_string())?;
     if md.nngtl_version != env!("CARGO_PKG_VERSION") {
         eprintln!(
@@ -296,7 +306,7 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
             env!("CARGO_PKG_VERSION")
         );
     }
-    crate::out!(
+    super::out!(
         "{}: scenario {}, {} run(s)",
         path.display(),
         md.scenario_name,
@@ -305,9 +315,12 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
     let strategies = md
         .runs
         .iter()
-        .map(|r| Strategy::parse(&r.strategy))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| format!("{}: {e}: this nngtl cannot rerun it", path.display()))?;
+        .map(|r| {
+            registry
+                .get(&r.strategy)
+                .map_err(|e| unregistered(path, &r.strategy, &e))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let source = ModelSource::resolve(a.models.as_deref());
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     if let Some(m) = &models {
@@ -316,17 +329,33 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
     }
     let mut all_same = true;
     for (run, &strategy) in md.runs.iter().zip(&strategies) {
-        run.config
+        // The run's problem: the embedded scenario with the recorded
+        // planner settings (keys of older recordings that now belong to a
+        // strategy's table moved there, as when a scenario is loaded).
+        let mut run_sc = sc.clone();
+        run_sc.planner = run.config.clone();
+        run_sc.move_deprecated_keys();
+        run_sc
+            .planner
             .validate()
             .map_err(|(key, e)| format!("{}: recorded planner.{key}: {e}", path.display()))?;
-        problem.config = run.config.clone();
+        let problem = match &md.automaton_source {
+            Some(hoa) => problem_with_hoa(&run_sc, hoa, path),
+            None => problem_of(&run_sc, None),
+        }
+        .map_err(|e| e.to_string())?;
+        let strategy_err = |e| format!("{}: {}", path.display(), strategy_error(&e));
+        let settings = match &run.settings {
+            Some(recorded) => recorded.clone(),
+            None => strategy.settings(&problem.samplers).map_err(strategy_err)?,
+        };
         let sampler = strategy
-            .sampler(&problem, models.as_ref())
-            .map_err(|e| format!("{}: {}", path.display(), strategy_error(&e)))?;
+            .sampler_with(&problem, &settings, models.as_ref())
+            .map_err(strategy_err)?;
         let result = Planner::new(&problem, sampler, NoopObserver, run.seed, run.budget).run();
         let (same, verdict) = verdict(run, &result);
         all_same &= same;
-        crate::out!("  {} seed {}: {verdict}", run.strategy, run.seed);
+        super::out!("  {} seed {}: {verdict}", run.strategy, run.seed);
     }
     Ok(if all_same {
         ExitCode::SUCCESS
@@ -335,10 +364,21 @@ pub fn reproduce_cmd(a: ReproduceArgs) -> Result<ExitCode, String> {
     })
 }
 
+/// The message when a recording's strategy is not in this program's registry.
+fn unregistered(path: &Path, name: &str, e: &crate::sampling::StrategyError) -> String {
+    format!(
+        "{}: recorded with strategy '{name}', which this program's registry lacks ({e}); \
+         rerun it with the program that registers '{name}' (a binary built on \
+         `nngtl::cli::main_with`, e.g. `cargo run --example goal_biased -- reproduce FILE.rrd` \
+         for the goal-biased example)",
+        path.display()
+    )
+}
+
 /// Whether a rerun gave what a run recorded, and the verdict in words.
 fn verdict(
     run: &RecordedRun,
-    result: &Result<nngtl::planner::Outcome, nngtl::planner::PlanError>,
+    result: &Result<crate::planner::Outcome, crate::planner::PlanError>,
 ) -> (bool, String) {
     match (&run.outcome, result) {
         (None, _) => (

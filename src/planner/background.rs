@@ -30,7 +30,7 @@ use super::observer::{
     CONTINUE, Extension, Flow, GoalFound, GuidanceReady, IterationDone, NodeAdded, Observer,
     ObserverError, Rewired, Sampled, Stop, TreeFinished, TreeStarted,
 };
-use crate::plan::Plan;
+use crate::plan::{Plan, StopReason};
 use crate::problem::Problem;
 use crate::sampling::{Decision, Guidance};
 use crate::tree::{Node, NodeId, Phase, Tree};
@@ -93,6 +93,7 @@ enum Msg {
         goals: usize,
     },
     PlanImproved(u64, Box<Plan>),
+    Stopped(u64, StopReason),
     Finished(u64, Option<Box<Plan>>),
     /// Answer (with the first stop so far) once every event before is handled.
     Barrier(SyncSender<Option<Stop>>),
@@ -144,13 +145,30 @@ impl<O: Observer> Worker<O> {
 
     /// Handles one event: updates the replica, tells the observer.
     fn apply(&mut self, msg: Msg) {
+        // Answered even when the events stopped fitting the replica.
+        if let Msg::Barrier(done) = msg {
+            let _ = done.send(self.status.first());
+            return;
+        }
+        if self.broken {
+            return;
+        }
         let flow = match msg {
-            // Answered even when the events stopped fitting the replica.
-            Msg::Barrier(done) => {
-                let _ = done.send(self.status.first());
-                return;
-            }
-            _ if self.broken => return,
+            Msg::TreeStarted { .. } | Msg::NodeAdded { .. } | Msg::Rewired(_) => self.change(msg),
+            _ => self.tell(msg),
+        };
+        match flow {
+            Ok(std::ops::ControlFlow::Break(stop)) => self.status.note(stop),
+            Ok(std::ops::ControlFlow::Continue(())) => {}
+            Err(what) => self.break_off(&what),
+        }
+    }
+
+    /// An event that changes the tree: the replica changes as the
+    /// planner's did (or the events do not fit it: what is wrong), then the
+    /// observer is told.
+    fn change(&mut self, msg: Msg) -> Result<Flow, String> {
+        Ok(match msg {
             Msg::TreeStarted {
                 phase,
                 iteration,
@@ -161,7 +179,7 @@ impl<O: Observer> Worker<O> {
             } => {
                 let tree = &*self.tree.insert(*tree);
                 let Some(root) = tree.nodes().first() else {
-                    return self.break_off("a tree without a root");
+                    return Err("a tree without a root".to_string());
                 };
                 self.inner.tree_started(&TreeStarted {
                     phase,
@@ -173,6 +191,47 @@ impl<O: Observer> Worker<O> {
                     goal_distance,
                 })
             }
+            Msg::NodeAdded {
+                phase,
+                iteration,
+                id,
+                node,
+                parent_point,
+            } => {
+                let fits = self
+                    .tree
+                    .as_ref()
+                    .is_some_and(|t| id == t.len() && node.parent.is_some_and(|p| p < t.len()));
+                match self.tree.as_mut() {
+                    Some(t) if fits => {
+                        t.add(node.clone());
+                    }
+                    _ => return Err(format!("node #{id} added out of order")),
+                }
+                self.inner.node_added(&NodeAdded {
+                    phase,
+                    iteration,
+                    id,
+                    node: &node,
+                    parent_point,
+                })
+            }
+            Msg::Rewired(ev) => {
+                match self.tree.as_mut() {
+                    Some(t) if ev.node < t.len() && ev.new_parent < t.len() => {
+                        t.rewire(ev.node, ev.new_parent, ev.new_cost);
+                    }
+                    _ => return Err(format!("node #{} rewired unknown", ev.node)),
+                }
+                self.inner.rewired(&ev)
+            }
+            _ => CONTINUE,
+        })
+    }
+
+    /// An event that reads the tree (or none): the observer is told.
+    fn tell(&mut self, msg: Msg) -> Result<Flow, String> {
+        Ok(match msg {
             Msg::Guidance {
                 phase,
                 iteration,
@@ -192,7 +251,7 @@ impl<O: Observer> Worker<O> {
                 x_new,
             } => {
                 let Some(tree) = self.tree.as_ref() else {
-                    return self.break_off("a sample before any tree");
+                    return Err("a sample before any tree".to_string());
                 };
                 self.inner.sampled(&Sampled {
                     phase,
@@ -205,40 +264,6 @@ impl<O: Observer> Worker<O> {
                     x_new,
                 })
             }
-            Msg::NodeAdded {
-                phase,
-                iteration,
-                id,
-                node,
-                parent_point,
-            } => {
-                let fits = self
-                    .tree
-                    .as_ref()
-                    .is_some_and(|t| id == t.len() && node.parent.is_some_and(|p| p < t.len()));
-                match self.tree.as_mut() {
-                    Some(t) if fits => {
-                        t.add(node.clone());
-                    }
-                    _ => return self.break_off(&format!("node #{id} added out of order")),
-                }
-                self.inner.node_added(&NodeAdded {
-                    phase,
-                    iteration,
-                    id,
-                    node: &node,
-                    parent_point,
-                })
-            }
-            Msg::Rewired(ev) => {
-                match self.tree.as_mut() {
-                    Some(t) if ev.node < t.len() && ev.new_parent < t.len() => {
-                        t.rewire(ev.node, ev.new_parent, ev.new_cost);
-                    }
-                    _ => return self.break_off(&format!("node #{} rewired unknown", ev.node)),
-                }
-                self.inner.rewired(&ev)
-            }
             Msg::GoalFound(ev) => self.inner.goal_found(&ev),
             Msg::IterationDone {
                 phase,
@@ -250,7 +275,7 @@ impl<O: Observer> Worker<O> {
                 seconds,
             } => {
                 let Some(tree) = self.tree.as_ref() else {
-                    return self.break_off("an iteration before any tree");
+                    return Err("an iteration before any tree".to_string());
                 };
                 self.inner.iteration_done(&IterationDone {
                     phase,
@@ -271,7 +296,7 @@ impl<O: Observer> Worker<O> {
                 goals,
             } => {
                 let Some(tree) = self.tree.as_ref() else {
-                    return self.break_off("a tree finished before it started");
+                    return Err("a tree finished before it started".to_string());
                 };
                 self.inner.tree_finished(&TreeFinished {
                     phase,
@@ -283,11 +308,12 @@ impl<O: Observer> Worker<O> {
                 })
             }
             Msg::PlanImproved(iteration, plan) => self.inner.plan_improved(iteration, &plan),
+            Msg::Stopped(iteration, reason) => self.inner.stopped(iteration, &reason),
             Msg::Finished(iteration, plan) => self.inner.finished(iteration, plan.as_deref()),
-        };
-        if let std::ops::ControlFlow::Break(stop) = flow {
-            self.status.note(stop);
-        }
+            Msg::Barrier(_) | Msg::TreeStarted { .. } | Msg::NodeAdded { .. } | Msg::Rewired(_) => {
+                CONTINUE
+            }
+        })
     }
 }
 
@@ -598,6 +624,10 @@ impl<O: Observer + Send + 'static> Observer for Background<O> {
 
     fn plan_improved(&mut self, iteration: u64, plan: &Plan) -> Flow {
         self.push(Msg::PlanImproved(iteration, Box::new(plan.clone())), false)
+    }
+
+    fn stopped(&mut self, iteration: u64, reason: &StopReason) -> Flow {
+        self.push(Msg::Stopped(iteration, reason.clone()), false)
     }
 
     fn finished(&mut self, iteration: u64, plan: Option<&Plan>) -> Flow {

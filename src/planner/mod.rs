@@ -18,12 +18,14 @@
 //! observers).
 
 mod background;
+mod extend;
+use extend::Scratch;
 pub mod observer;
 mod termination;
 
 pub use background::Background;
 pub use observer::{Flow, NoopObserver, Observer, ObserverError, Stop};
-pub use termination::{Budget, Progress, Termination};
+pub use termination::{Budget, Progress, StopReason, Termination};
 
 use std::ops::ControlFlow;
 use std::time::Instant;
@@ -33,14 +35,11 @@ use thiserror::Error;
 
 use crate::buchi::{Letter, PlanningAutomaton, StateId, UNREACHABLE};
 use crate::plan::{Plan, PlanStats, TreeStats};
-use crate::problem::config::Neighbours;
 use crate::problem::{Problem, ProblemError};
 use crate::sampling::{PlannerRng, SampleContext, Sampler};
-use crate::tree::{Near, NearInfo, Node, NodeId, Phase, Tree};
+use crate::tree::{Node, NodeId, Phase, Tree};
 use crate::workspace::Point;
-use observer::{
-    Extension, GoalFound, IterationDone, NodeAdded, Rewired, Sampled, TreeFinished, TreeStarted,
-};
+use observer::{Extension, GoalFound, IterationDone, Sampled, TreeFinished, TreeStarted};
 use observer::{GuidanceReady, ObserverError as ObsError};
 
 /// Why planning failed.
@@ -75,7 +74,7 @@ pub enum PlanError {
         /// Global iteration counter then.
         iteration: u64,
         /// The reason.
-        reason: String,
+        reason: StopReason,
     },
     /// An observer failed (a recording that cannot be written): the run
     /// ended at once.
@@ -100,6 +99,21 @@ pub enum PlanError {
     },
 }
 
+impl PlanError {
+    /// Why the run stopped, when it stopped on a budget, a cap or a stop
+    /// asked for (not on bad input or a failure).
+    pub fn stop_reason(&self) -> Option<StopReason> {
+        match self {
+            PlanError::PrefixBudget { iterations, .. }
+            | PlanError::SuffixBudget { iterations, .. } => Some(StopReason::IterationBudget {
+                iterations: *iterations,
+            }),
+            PlanError::Stopped { reason, .. } => Some(reason.clone()),
+            _ => None,
+        }
+    }
+}
+
 /// Result of a successful run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
@@ -109,42 +123,14 @@ pub struct Outcome {
     pub stats: PlanStats,
 }
 
-/// Scratch buffers reused across iterations (no allocation in the hot loop).
-#[derive(Default)]
-struct Scratch {
-    /// The near nodes, their distances and the index's copy of their cost,
-    /// state and letter, in the spatial index's order: materialised only to
-    /// say why an iteration added nothing.
-    near: Vec<Near>,
-    /// The segments to the new point checked this iteration, by their far
-    /// end, and whether each is free (checked only when the answer can
-    /// matter: for a node that could be a cheaper parent or be rewired).
-    checked: Vec<(Point, bool)>,
-    /// Rewiring candidates of one new node: id, distance, point; in id order.
-    rewire: Vec<(NodeId, f64, Point)>,
-    /// Per state: the cheapest cost and parent found for a node at the new point.
-    best: Vec<Option<(f64, NodeId)>>,
-    /// Per state: the cost of `best` (infinite for none), for a quick test.
-    best_cost: Vec<f64>,
-    /// Per state: reached by re-reading the new point's label from this
-    /// state's node at the same point (the stutter closure).
-    via: Vec<Option<StateId>>,
-    /// Per state: its node at the new point, once created.
-    id_of: Vec<Option<NodeId>>,
-    /// States with a candidate, not yet settled.
-    open: Vec<StateId>,
-    /// Per state: whether the new node being rewired from moves to it.
-    to: Vec<bool>,
-    /// Per state: the cheapest new node's cost, as created, among those
-    /// that move to it.
-    min_to: Vec<f64>,
-    /// The new nodes' costs as created (by `added`).
-    added_cost: Vec<f64>,
-    /// Near nodes that some new node may rewire: id, distance, point, state.
-    dear: Vec<(NodeId, f64, Point, StateId)>,
-    /// The k smallest squared distances of a k-nearest query.
-    kth: Vec<f64>,
-    added: Vec<NodeId>,
+/// What one suffix tree gave.
+enum SuffixTry {
+    /// The termination stopped it without a goal, and a plan exists: the run ends.
+    Capped,
+    /// No cycle: the next prefix goal is tried.
+    NoCycle,
+    /// A cycle: the plan's total cost, the plan, the suffix tree's figures.
+    Found(f64, Plan, TreeStats),
 }
 
 struct TreeRun {
@@ -286,7 +272,7 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     /// ends once the iteration it came in is complete.
     halt: Option<Stop>,
     /// Why the termination (not an observer) stopped the run, if it did.
-    capped: Option<String>,
+    capped: Option<StopReason>,
 }
 
 /// Keeps the first stop of `flow` in `halt`.
@@ -374,6 +360,14 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             Some(stop) => Err(self.stop_error(Phase::Prefix, stop)),
             None => self.run_inner(),
         };
+        let stopped = match &result {
+            Ok(o) => o.stats.stopped.clone(),
+            Err(e) => e.stop_reason(),
+        };
+        if let Some(reason) = &stopped {
+            // A stop asked now changes nothing: the run has ended.
+            let _ = self.observer.stopped(self.iteration, reason);
+        }
         let flow = self
             .observer
             .finished(self.iteration, result.as_ref().ok().map(|o| &o.plan));
@@ -389,7 +383,10 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             Stop::Requested { reason } => PlanError::Stopped {
                 phase,
                 iteration: self.iteration,
-                reason,
+                reason: self
+                    .capped
+                    .clone()
+                    .unwrap_or(StopReason::Observer { reason }),
             },
             Stop::Failed(source) => PlanError::Observer {
                 phase,
@@ -401,13 +398,11 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
 
     fn run_inner(&mut self) -> Result<Outcome, PlanError> {
         let problem = self.problem;
-        let aut = &problem.automaton;
         problem.check_feasible()?;
-        let ws = &problem.workspace;
-        let x0 = ws.start;
+        let x0 = problem.workspace.start;
         let root = Node {
             point: x0,
-            state: aut.initial(),
+            state: problem.automaton.initial(),
             letter: problem.letter_at(&x0),
             parent: None,
             cost: 0.0,
@@ -420,11 +415,27 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 nodes: prefix.tree.len(),
             });
         };
-        // Every prefix goal is a candidate, cheapest first by `lambda * pre`
-        // plus a lower bound of the suffix's share; at most
-        // `max_suffix_trees` suffix trees (the `[planner]` key; 0: no limit).
-        // When every suffix fails, the prefix tree resumes for another goal.
-        let lambda = problem.config.lambda;
+        let (plan, suffix_first) = self.suffixes(&mut prefix)?;
+        Ok(Outcome {
+            plan,
+            stats: PlanStats {
+                prefix: prefix_first,
+                suffix: suffix_first,
+                total_iterations: self.iteration,
+                inference_seconds: self.inference_seconds,
+                prefix_inference_seconds,
+                refine_iterations: self.refine_iterations,
+                stopped: self.capped.clone(),
+            },
+        })
+    }
+
+    /// The suffix trees of the prefix goals and the cheapest plan through
+    /// them. Every prefix goal is a candidate, cheapest first by `lambda *
+    /// pre` plus a lower bound of the suffix's share; at most
+    /// `max_suffix_trees` suffix trees (the `[planner]` key; 0: no limit).
+    /// When every suffix fails, the prefix tree resumes for another goal.
+    fn suffixes(&mut self, prefix: &mut TreeRun) -> Result<(Plan, TreeStats), PlanError> {
         let limit = match self.budget.max_suffix_trees {
             0 => usize::MAX,
             n => n,
@@ -432,18 +443,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         let mut tried: Vec<NodeId> = Vec::new();
         let mut best: Option<(f64, Plan, TreeStats)> = None;
         loop {
-            let mut candidates: Vec<(NodeId, f64, f64)> = prefix
-                .goals
-                .iter()
-                .filter(|g| !tried.contains(g))
-                .map(|&g| {
-                    let pre = prefix.goal_cost(g);
-                    let lb = self.suffix_lower_bound(prefix.tree.node(g));
-                    (g, pre, lambda * pre + (1.0 - lambda) * lb)
-                })
-                .collect();
-            candidates.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
-            for (g, pre_cost, key) in candidates {
+            for (g, pre_cost, key) in self.suffix_candidates(prefix, &tried) {
                 if tried.len() >= limit
                     || best.as_ref().is_some_and(|(t, _, _)| key >= *t)
                     || (self.budget.refine == 0 && best.is_some())
@@ -452,52 +452,13 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                 }
                 let k = tried.len();
                 tried.push(g);
-                let gnode = prefix.tree.node(g).clone();
-                let root = Node {
-                    parent: None,
-                    cost: 0.0,
-                    ..gnode.clone()
-                };
-                // A suffix tree the termination stopped comes back when it
-                // has a goal; without one the run ends with the plan found
-                // before, if any (an observer's stop is always an error).
-                let suffix =
-                    match self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point))) {
-                        Ok(suffix) => suffix,
-                        Err(_) if self.capped.is_some() && best.is_some() => break,
-                        Err(e) => return Err(e),
+                let (total, plan, first) =
+                    match self.suffix_through(prefix, k, g, pre_cost, best.is_some())? {
+                        SuffixTry::Capped => break,
+                        SuffixTry::NoCycle => continue,
+                        SuffixTry::Found(total, plan, first) => (total, plan, first),
                     };
-                let Some(first) = suffix.first.clone() else {
-                    continue;
-                };
-                let (suffix_points, suffix_states, suf_cost) = if suffix.trivial {
-                    (vec![gnode.point], vec![gnode.state], 0.0)
-                } else {
-                    let Some((sg, c)) = suffix.best_goal() else {
-                        continue;
-                    };
-                    let path = suffix.tree.path_to(sg);
-                    let mut pts: Vec<Point> =
-                        path.iter().map(|&i| suffix.tree.node(i).point).collect();
-                    let mut sts: Vec<StateId> =
-                        path.iter().map(|&i| suffix.tree.node(i).state).collect();
-                    pts.push(gnode.point);
-                    sts.push(gnode.state);
-                    (pts, sts, c)
-                };
-                let total = lambda * pre_cost + (1.0 - lambda) * suf_cost;
                 if best.as_ref().is_none_or(|(t, _, _)| total < *t) {
-                    let path = prefix.tree.path_to(g);
-                    let plan = Plan {
-                        prefix: path.iter().map(|&i| prefix.tree.node(i).point).collect(),
-                        prefix_states: path.iter().map(|&i| prefix.tree.node(i).state).collect(),
-                        suffix: suffix_points,
-                        suffix_states,
-                        prefix_cost: pre_cost,
-                        suffix_cost: suf_cost,
-                        lambda,
-                        total,
-                    };
                     let flow = self.observer.plan_improved(self.iteration, &plan);
                     note(&mut self.halt, flow);
                     best = Some((total, plan, first));
@@ -517,31 +478,93 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             }
             // Every suffix failed for the goals found so far: look for another.
             let before = prefix.goals.len();
-            self.resume(&mut prefix)?;
+            self.resume(prefix)?;
             if prefix.goals.len() == before {
                 break;
             }
         }
-        let goals = tried;
-        let iterations = self.budget.max_iterations;
-        let Some((_, plan, suffix_first)) = best else {
-            return Err(PlanError::SuffixBudget {
-                goals: goals.len(),
-                iterations,
-            });
+        match best {
+            Some((_, plan, suffix_first)) => Ok((plan, suffix_first)),
+            None => Err(PlanError::SuffixBudget {
+                goals: tried.len(),
+                iterations: self.budget.max_iterations,
+            }),
+        }
+    }
+
+    /// The prefix goals not yet `tried`, with their prefix cost and their
+    /// key (`lambda * pre + (1 - lambda) * lower bound of the suffix`),
+    /// cheapest key first (ties: the lower id).
+    fn suffix_candidates(&self, prefix: &TreeRun, tried: &[NodeId]) -> Vec<(NodeId, f64, f64)> {
+        let lambda = self.problem.config.lambda;
+        let mut candidates: Vec<(NodeId, f64, f64)> = prefix
+            .goals
+            .iter()
+            .filter(|g| !tried.contains(g))
+            .map(|&g| {
+                let pre = prefix.goal_cost(g);
+                let lb = self.suffix_lower_bound(prefix.tree.node(g));
+                (g, pre, lambda * pre + (1.0 - lambda) * lb)
+            })
+            .collect();
+        candidates.sort_by(|a, b| a.2.total_cmp(&b.2).then(a.0.cmp(&b.0)));
+        candidates
+    }
+
+    /// Grows the `k`-th suffix tree, from prefix goal `g` (prefix cost
+    /// `pre_cost`), and the plan through its cheapest cycle. A suffix tree
+    /// the termination stopped comes back when it has a goal; without one
+    /// the run ends with the plan found before (`have_best`), if any (an
+    /// observer's stop is always an error).
+    fn suffix_through(
+        &mut self,
+        prefix: &TreeRun,
+        k: usize,
+        g: NodeId,
+        pre_cost: f64,
+        have_best: bool,
+    ) -> Result<SuffixTry, PlanError> {
+        let lambda = self.problem.config.lambda;
+        let gnode = prefix.tree.node(g).clone();
+        let root = Node {
+            parent: None,
+            cost: 0.0,
+            ..gnode.clone()
         };
-        Ok(Outcome {
-            plan,
-            stats: PlanStats {
-                prefix: prefix_first,
-                suffix: suffix_first,
-                total_iterations: self.iteration,
-                inference_seconds: self.inference_seconds,
-                prefix_inference_seconds,
-                refine_iterations: self.refine_iterations,
-                stopped: self.capped.clone(),
-            },
-        })
+        let suffix = match self.grow(Phase::Suffix(k), root, Some((gnode.state, gnode.point))) {
+            Ok(suffix) => suffix,
+            Err(_) if self.capped.is_some() && have_best => return Ok(SuffixTry::Capped),
+            Err(e) => return Err(e),
+        };
+        let Some(first) = suffix.first.clone() else {
+            return Ok(SuffixTry::NoCycle);
+        };
+        let (suffix_points, suffix_states, suf_cost) = if suffix.trivial {
+            (vec![gnode.point], vec![gnode.state], 0.0)
+        } else {
+            let Some((sg, c)) = suffix.best_goal() else {
+                return Ok(SuffixTry::NoCycle);
+            };
+            let path = suffix.tree.path_to(sg);
+            let mut pts: Vec<Point> = path.iter().map(|&i| suffix.tree.node(i).point).collect();
+            let mut sts: Vec<StateId> = path.iter().map(|&i| suffix.tree.node(i).state).collect();
+            pts.push(gnode.point);
+            sts.push(gnode.state);
+            (pts, sts, c)
+        };
+        let total = lambda * pre_cost + (1.0 - lambda) * suf_cost;
+        let path = prefix.tree.path_to(g);
+        let plan = Plan {
+            prefix: path.iter().map(|&i| prefix.tree.node(i).point).collect(),
+            prefix_states: path.iter().map(|&i| prefix.tree.node(i).state).collect(),
+            suffix: suffix_points,
+            suffix_states,
+            prefix_cost: pre_cost,
+            suffix_cost: suf_cost,
+            lambda,
+            total,
+        };
+        Ok(SuffixTry::Found(total, plan, first))
     }
 
     /// Grows one tree until its first goal plus `refine` iterations, or its budget.
@@ -552,7 +575,6 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         cycle: Option<(StateId, Point)>,
     ) -> Result<TreeRun, PlanError> {
         let problem = self.problem;
-        let aut = &problem.automaton;
         let ws = &problem.workspace;
         let tree = Tree::new(root, ws.min, ws.max);
         // Models run once per tree root, outside the tree's clock (their time
@@ -565,25 +587,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             explain: self.observer.reads_decisions(),
         };
         let strategy = self.sampler.name();
-        // A tree done at its root (a trivial suffix, or a first-feasible
-        // prefix whose start is a goal) draws no sample: no guidance.
-        let root_node = tree.node(0);
-        let closure = stutter_states(aut, root_node.state, root_node.letter);
-        let done_at_root = match cycle {
-            None => {
-                self.budget.refine == 0
-                    && (self.is_prefix_goal(root_node)
-                        || closure
-                            .iter()
-                            .any(|&q| problem.is_goal_letter(q, root_node.letter)))
-            }
-            Some((q, _)) => {
-                aut.has_transition(q, root_node.letter, q)
-                    || closure
-                        .iter()
-                        .any(|&p| aut.has_transition(p, root_node.letter, q))
-            }
-        };
+        let done_at_root = self.done_at_root(tree.node(0), cycle);
         let guidance = if done_at_root {
             None
         } else {
@@ -629,14 +633,55 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             });
             note(&mut self.halt, flow);
         }
-        let root = run.tree.node(0);
+        self.close_root(&mut run, started);
+        match self.advance(&mut run, None) {
+            Ok(()) => Ok(run),
+            // The termination stopped the run in a suffix tree that has a
+            // goal: the caller makes a plan of what it has, and ends there.
+            Err(_) if self.capped.is_some() && cycle.is_some() && run.first.is_some() => Ok(run),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// Whether a tree is done at its root (a trivial suffix, or a
+    /// first-feasible prefix whose start is a goal): it draws no sample,
+    /// so it gets no guidance.
+    fn done_at_root(&self, root: &Node, cycle: Option<(StateId, Point)>) -> bool {
+        let problem = self.problem;
+        let aut = &problem.automaton;
+        let closure = stutter_states(aut, root.state, root.letter);
         match cycle {
+            None => {
+                self.budget.refine == 0
+                    && (self.is_prefix_goal(root)
+                        || closure
+                            .iter()
+                            .any(|&q| problem.is_goal_letter(q, root.letter)))
+            }
+            Some((q, _)) => {
+                aut.has_transition(q, root.letter, q)
+                    || closure
+                        .iter()
+                        .any(|&p| aut.has_transition(p, root.letter, q))
+            }
+        }
+    }
+
+    /// A new tree's root: a goal already (a prefix start that meets the
+    /// task, a suffix root on a self-loop: trivial), and its stutter
+    /// closure (where the root already meets more of the task than its own
+    /// state says).
+    fn close_root(&mut self, run: &mut TreeRun, started: Instant) {
+        let problem = self.problem;
+        let aut = &problem.automaton;
+        let root = run.tree.node(0);
+        match run.cycle {
             None if self.is_prefix_goal(root) => {
-                self.goal(&mut run, 0, started);
+                self.goal(run, 0, started);
             }
             Some((q, _)) if aut.has_transition(q, root.letter, q) => {
                 run.trivial = true;
-                self.goal(&mut run, 0, started);
+                self.goal(run, 0, started);
             }
             _ => {}
         }
@@ -647,18 +692,11 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             s.best.clear();
             s.best.resize(aut.num_states(), None);
             let (x, letter) = (run.tree.node(0).point, run.tree.node(0).letter);
-            self.add_closed(&mut run, x, letter, &mut s, Some(0));
+            self.add_closed(run, x, letter, &mut s, Some(0));
             let added = std::mem::take(&mut s.added);
-            self.goals_among(&mut run, &added, started);
+            self.goals_among(run, &added, started);
             s.added = added;
             self.scratch = s;
-        }
-        match self.advance(&mut run, None) {
-            Ok(()) => Ok(run),
-            // The termination stopped the run in a suffix tree that has a
-            // goal: the caller makes a plan of what it has, and ends there.
-            Err(_) if self.capped.is_some() && cycle.is_some() && run.first.is_some() => Ok(run),
-            Err(e) => Err(e),
         }
     }
 
@@ -684,10 +722,10 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
                     elapsed: self.run_started.elapsed(),
                 };
                 if let Some(reason) = self.termination.check(&progress) {
-                    if self.halt.is_none() {
-                        self.capped = Some(reason.clone());
-                    }
-                    self.halt = Some(Stop::Requested { reason });
+                    self.halt = Some(Stop::Requested {
+                        reason: reason.to_string(),
+                    });
+                    self.capped = Some(reason);
                     break;
                 }
             }
@@ -870,303 +908,6 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         note(&mut self.halt, flow);
     }
 
-    /// Adds the nodes at `x_new`, rewires through them and detects goals;
-    /// says what came of it (why nothing, when nothing was added).
-    ///
-    /// The near nodes are read in two passes over the spatial index, never
-    /// copied out: the first picks each state's cheapest parent, the second
-    /// (after the new nodes exist) keeps only the few near nodes that a new
-    /// node may rewire at its cost as created (a new node made cheaper
-    /// during the rewiring, by an earlier one rewiring its parent, has its
-    /// candidates looked up again). Both give what one materialised near
-    /// set gave: the parent choice does not depend on the order the nodes
-    /// come in (ties: the lower id), and each new node's rewiring
-    /// candidates are settled in id order.
-    fn extend(
-        &mut self,
-        run: &mut TreeRun,
-        x_new: Point,
-        nearest: NodeId,
-        started: Instant,
-    ) -> Extension {
-        let problem = self.problem;
-        let aut = &problem.automaton;
-        let letter = problem.letter_at(&x_new);
-        let first_new = run.tree.len();
-        let mut s = std::mem::take(&mut self.scratch);
-        // The near set: every node whose squared distance to the new point
-        // is at most `r2` (the cells read are those within `radius`).
-        let r2 = match problem.config.neighbours {
-            // k-nearest once the tree refines (it has a goal): its first
-            // goal is the radius rule's.
-            Neighbours::KNearest if run.first.is_some() => {
-                let k = problem.near_count(run.tree.len());
-                let kth = run.tree.kth_distance_sq(&x_new, k, &mut s.kth);
-                let step = problem.step();
-                kth.min(step * step)
-            }
-            Neighbours::Radius | Neighbours::KNearest => {
-                let r = problem.near_radius(run.tree.len());
-                r * r
-            }
-        };
-        let radius = r2.sqrt();
-        // The nearest node takes part even when it lies outside the radius.
-        let nearest_point = run.tree.node(nearest).point;
-        let nearest_d = (nearest_point - x_new).norm();
-        let nearest_info = run.tree.near_info(nearest);
-        let nearest_outside = (nearest_point - x_new).norm_squared() > r2;
-        let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
-        // Segments checked this iteration, by their far end: the automaton
-        // copies of one point share it (and are neighbours in the index).
-        s.checked.clear();
-        let free = |checked: &mut Vec<(Point, bool)>, p: &Point, d: f64| -> bool {
-            if d <= 0.0 {
-                return false;
-            }
-            if let Some(&(_, ok)) = checked.iter().rev().find(|(q, _)| q.x == p.x && q.y == p.y) {
-                return ok;
-            }
-            let ok = problem.segment_ok(p, &x_new);
-            checked.push((*p, ok));
-            ok
-        };
-        // Candidate parents: valid segments, the cheapest per reachable
-        // state (ties: the lower id, whatever the order of the near nodes).
-        // A segment is checked only for a node that would improve some state.
-        s.best.clear();
-        s.best.resize(aut.num_states(), None);
-        s.best_cost.clear();
-        s.best_cost.resize(aut.num_states(), f64::INFINITY);
-        {
-            let consider = |s: &mut Scratch, id: NodeId, p: &Point, d: f64, n: &NearInfo| {
-                let c = n.cost + d;
-                let better = |b: Option<(f64, NodeId)>| {
-                    b.is_none_or(|(bc, bid)| c < bc || (c == bc && id < bid))
-                };
-                let succ = aut.successors(n.state as StateId, n.letter as Letter);
-                if d <= 0.0
-                    || !succ.iter().any(|&q| better(s.best[q]))
-                    || !free(&mut s.checked, p, d)
-                {
-                    return;
-                }
-                for &q in succ {
-                    if better(s.best[q]) {
-                        s.best[q] = Some((c, id));
-                        s.best_cost[q] = c;
-                    }
-                }
-            };
-            if nearest_outside {
-                consider(&mut s, nearest, &nearest_point, nearest_d, &nearest_info);
-            }
-            // The near nodes straight from the index's cells. Almost none
-            // can improve a state: a node whose cost plus distance exceeds
-            // the best cost of every state it moves to is passed over on
-            // its successors' bits (`succ_mask`) before anything else.
-            let letters = aut.num_letters();
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    for e in run.tree.bucket(y * side + x) {
-                        let d2 = (e.p - x_new).norm_squared();
-                        if d2 > r2 {
-                            continue;
-                        }
-                        let d = d2.sqrt();
-                        let n = &e.value;
-                        let c = n.cost + d;
-                        let mut reach =
-                            self.succ_mask[n.state as usize * letters + n.letter as usize];
-                        let mut may = reach & mask_bit(63) != 0;
-                        while !may && reach != 0 {
-                            may = c <= s.best_cost[reach.trailing_zeros() as usize];
-                            reach &= reach - 1;
-                        }
-                        if may {
-                            consider(&mut s, e.id as NodeId, &e.p, d, n);
-                        }
-                    }
-                }
-            }
-        }
-        self.add_closed(run, x_new, letter, &mut s, None);
-        if s.added.is_empty() {
-            // Why nothing was added: the near set once more, materialised
-            // (the same nodes: nothing changed).
-            run.tree.near_sq(&x_new, r2, &mut s.near);
-            if nearest_outside {
-                s.near.push((nearest, nearest_d, nearest_info));
-            }
-            let near = s.near.len();
-            let mut checked = std::mem::take(&mut s.checked);
-            let valid = s
-                .near
-                .iter()
-                .filter(|&&(id, d, _)| free(&mut checked, &run.tree.node(id).point, d))
-                .count();
-            s.checked = checked;
-            let outcome = if valid > 0 {
-                Extension::NoTransition { valid }
-            } else if nearest_point == x_new {
-                Extension::Duplicate
-            } else {
-                Extension::NoValidSegment {
-                    near,
-                    nearest: problem.segment_fault(&nearest_point, &x_new),
-                }
-            };
-            self.scratch = s;
-            return outcome;
-        }
-        let mut rewired = 0;
-        // Rewire the near nodes through the new ones where that is cheaper:
-        // new node by new node, each one's candidates in id order. A near
-        // node dearer than no new node that moves to its state (plus its
-        // distance) cannot be rewired by one at its cost as created: those
-        // that can are found in one pass over the index before any rewiring
-        // (which only lowers the near nodes' costs, so none of the others
-        // qualifies later; `x - 1e-9 (1 + |x|)` grows with `x`). A new node
-        // can get cheaper during the loop (an earlier one rewired its
-        // parent); its candidates are then looked for again, at its cost.
-        s.min_to.clear();
-        s.min_to.resize(aut.num_states(), f64::INFINITY);
-        s.added_cost.clear();
-        for &id in &s.added {
-            let n = run.tree.node(id);
-            s.added_cost.push(n.cost);
-            for &q in aut.successors(n.state, letter) {
-                s.min_to[q] = s.min_to[q].min(n.cost);
-            }
-        }
-        s.dear.clear();
-        {
-            let (min_to, checked, dear) = (&s.min_to, &s.checked, &mut s.dear);
-            let mut keep = |id: NodeId, p: &Point, d: f64, n: &NearInfo| {
-                // A segment found blocked in the parent search stays blocked.
-                if n.has_parent
-                    && min_to[n.state as StateId] + d < n.cost - 1e-9 * (1.0 + n.cost.abs())
-                    && !checked
-                        .iter()
-                        .any(|(q, ok)| !ok && q.x == p.x && q.y == p.y)
-                {
-                    dear.push((id, d, *p, n.state as StateId));
-                }
-            };
-            if nearest_outside {
-                keep(nearest, &nearest_point, nearest_d, &nearest_info);
-            }
-            // The same cells (adding may have refined the grid); the new
-            // nodes are not near nodes. Most near nodes' states no new
-            // node moves to (`min_to` infinite): passed over before their
-            // distance is taken.
-            let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    for e in run.tree.bucket(y * side + x) {
-                        let n = &e.value;
-                        if (e.id as NodeId) >= first_new || min_to[n.state as StateId] >= n.cost {
-                            continue;
-                        }
-                        let d2 = (e.p - x_new).norm_squared();
-                        if d2 <= r2 {
-                            keep(e.id as NodeId, &e.p, d2.sqrt(), n);
-                        }
-                    }
-                }
-            }
-        }
-        let mut to = std::mem::take(&mut s.to);
-        for a in 0..s.added.len() {
-            let new_id = s.added[a];
-            let (q_new, new_cost) = {
-                let n = run.tree.node(new_id);
-                (n.state, n.cost)
-            };
-            // The states a node at the new point moves to (on its letter):
-            // looked up once per new node, not per near node.
-            to.clear();
-            to.resize(aut.num_states(), false);
-            for &q in aut.successors(q_new, letter) {
-                to[q] = true;
-            }
-            let to = &to;
-            let cheaper = |n: &crate::tree::Node, d: f64| {
-                let c = new_cost + d;
-                n.parent.is_some()
-                    // A relative margin: rounding drift must never make a
-                    // node its own ancestor's parent.
-                    && c < n.cost - 1e-9 * (1.0 + n.cost.abs())
-                    && to[n.state]
-            };
-            s.rewire.clear();
-            if new_cost < s.added_cost[a] {
-                // Cheaper than when `dear` was gathered: every near node
-                // afresh (rare).
-                let mut offer = |id: NodeId, p: &Point, d: f64| {
-                    if cheaper(run.tree.node(id), d) {
-                        s.rewire.push((id, d, *p));
-                    }
-                };
-                if nearest_outside {
-                    offer(nearest, &nearest_point, nearest_d);
-                }
-                let ([x0, x1, y0, y1], side) = run.tree.near_range(&x_new, radius);
-                for y in y0..=y1 {
-                    for x in x0..=x1 {
-                        for e in run.tree.bucket(y * side + x) {
-                            let d2 = (e.p - x_new).norm_squared();
-                            if (e.id as NodeId) < first_new
-                                && to[e.value.state as StateId]
-                                && d2 <= r2
-                            {
-                                offer(e.id as NodeId, &e.p, d2.sqrt());
-                            }
-                        }
-                    }
-                }
-            } else {
-                for &(id, d, p, q) in &s.dear {
-                    if to[q] && cheaper(run.tree.node(id), d) {
-                        s.rewire.push((id, d, p));
-                    }
-                }
-            }
-            s.rewire.sort_unstable_by_key(|c| c.0);
-            for r in 0..s.rewire.len() {
-                let (id, d, p) = s.rewire[r];
-                let n = run.tree.node(id);
-                let (old_cost, old_parent) = (n.cost, n.parent);
-                let Some(old_parent) = old_parent else {
-                    continue;
-                };
-                if !cheaper(n, d) || !free(&mut s.checked, &p, d) {
-                    continue;
-                }
-                let c = new_cost + d;
-                run.rewire(id, new_id, c);
-                rewired += 1;
-                let point = |n: NodeId| run.tree.node(n).point;
-                let flow = self.observer.rewired(&Rewired {
-                    phase: run.phase,
-                    iteration: self.iteration,
-                    node: id,
-                    old_parent,
-                    new_parent: new_id,
-                    new_cost: c,
-                    old_cost,
-                    points: [point(id), point(old_parent), point(new_id)],
-                });
-                note(&mut self.halt, flow);
-            }
-        }
-        s.to = to;
-        self.goals_among(run, &s.added, started);
-        let nodes = s.added.len();
-        self.scratch = s;
-        Extension::Added { nodes, rewired }
-    }
-
     /// Goal nodes among `ids`: accepting prefix nodes, or nodes that close
     /// the suffix cycle.
     fn goals_among(&mut self, run: &mut TreeRun, ids: &[NodeId], started: Instant) {
@@ -1192,91 +933,6 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             };
             if is_goal {
                 self.goal(run, id, started);
-            }
-        }
-    }
-
-    /// Adds the nodes at `x` (label `letter`): the candidates of `s.best`
-    /// (state -> cheapest cost and parent), closed under stuttering. LTL
-    /// without next is stutter-invariant, so re-reading `x`'s own label is a
-    /// product transition of length 0: every state it reaches from a node at
-    /// `x` gets a node at `x` too, at the same cost, its parent the node it
-    /// was reached from. Goals and trivial suffixes then appear where the
-    /// task is met, not one step past it. `existing` is a node already at
-    /// `x` (a tree's root) to close from. The created ids go to `s.added`.
-    fn add_closed(
-        &mut self,
-        run: &mut TreeRun,
-        x: Point,
-        letter: Letter,
-        s: &mut Scratch,
-        existing: Option<NodeId>,
-    ) {
-        let aut = &self.problem.automaton;
-        let n = aut.num_states();
-        s.via.clear();
-        s.via.resize(n, None);
-        s.id_of.clear();
-        s.id_of.resize(n, None);
-        s.open.clear();
-        s.added.clear();
-        if let Some(id) = existing {
-            let node = run.tree.node(id);
-            s.best[node.state] = Some((node.cost, id));
-            s.id_of[node.state] = Some(id);
-        }
-        s.open.extend((0..n).filter(|&q| s.best[q].is_some()));
-        // Dijkstra over the states at `x`; stutter steps cost 0, so a state
-        // keeps the cost it was reached with and settles in cost order
-        // (ties by state id, for determinism).
-        while !s.open.is_empty() {
-            let mut k = 0;
-            for j in 1..s.open.len() {
-                let (cj, ck) = (s.best[s.open[j]], s.best[s.open[k]]);
-                if let (Some((cj, _)), Some((ck, _))) = (cj, ck)
-                    && (cj < ck || (cj == ck && s.open[j] < s.open[k]))
-                {
-                    k = j;
-                }
-            }
-            let q = s.open.swap_remove(k);
-            let Some((cost, parent)) = s.best[q] else {
-                continue;
-            };
-            if s.id_of[q].is_none() {
-                let parent = match s.via[q] {
-                    Some(p) => s.id_of[p].unwrap_or(parent),
-                    None => parent,
-                };
-                let id = run.tree.add(Node {
-                    point: x,
-                    state: q,
-                    letter,
-                    parent: Some(parent),
-                    cost,
-                });
-                s.id_of[q] = Some(id);
-                s.added.push(id);
-                let flow = self.observer.node_added(&NodeAdded {
-                    phase: run.phase,
-                    iteration: self.iteration,
-                    id,
-                    node: run.tree.node(id),
-                    parent_point: run.tree.node(parent).point,
-                });
-                note(&mut self.halt, flow);
-            }
-            for &q2 in aut.successors(q, letter) {
-                if s.id_of[q2].is_some() {
-                    continue;
-                }
-                if s.best[q2].is_none_or(|(c2, _)| cost < c2) {
-                    if s.best[q2].is_none() {
-                        s.open.push(q2);
-                    }
-                    s.best[q2] = Some((cost, parent));
-                    s.via[q2] = Some(q);
-                }
             }
         }
     }

@@ -8,7 +8,7 @@ use std::ops::ControlFlow;
 
 use thiserror::Error;
 
-use crate::plan::Plan;
+use crate::plan::{Plan, StopReason};
 use crate::problem::Problem;
 use crate::sampling::{Decision, Guidance};
 use crate::tree::{Node, NodeId, Phase, Tree};
@@ -270,6 +270,11 @@ pub trait Observer {
     fn plan_improved(&mut self, _iteration: u64, _plan: &Plan) -> Flow {
         CONTINUE
     }
+    /// The run stopped before the planner was done with it (a budget used
+    /// up, a cap, a stop asked for), just before [`Observer::finished`].
+    fn stopped(&mut self, _iteration: u64, _reason: &StopReason) -> Flow {
+        CONTINUE
+    }
     /// Planning ended, with the final plan when there is one. (A stop it
     /// returns is an error of the observer's own: a recording that could not
     /// be finished.)
@@ -350,5 +355,6 @@ forward! {
     iteration_done(ev: &IterationDone);
     tree_finished(ev: &TreeFinished<'_>);
     plan_improved(it: u64, plan: &Plan);
+    stopped(it: u64, reason: &StopReason);
     finished(it: u64, plan: Option<&Plan>);
 }

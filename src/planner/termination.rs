@@ -7,6 +7,7 @@
 
 use std::time::Duration;
 
+pub use crate::plan::StopReason;
 use crate::problem::PlannerConfig;
 use crate::tree::Phase;
 
@@ -117,19 +118,22 @@ impl Termination {
     }
 
     /// Before an iteration: the reason to stop now, if any.
-    pub fn check(&mut self, p: &Progress) -> Option<String> {
+    pub fn check(&mut self, p: &Progress) -> Option<StopReason> {
         if let Some(cap) = self.time_cap
             && p.elapsed > cap
         {
-            return Some(format!("time cap of {} s reached", cap.as_secs_f64()));
+            return Some(StopReason::TimeCap {
+                seconds: cap.as_secs_f64(),
+            });
         }
-        if let Some(n) = self.max_total_iterations
-            && p.iteration >= n
+        if let Some(cap) = self.max_total_iterations
+            && p.iteration >= cap
         {
-            return Some(format!(
-                "the run's cap of {n} iterations reached (--max-total-iterations)"
-            ));
+            return Some(StopReason::TotalIterations { cap });
         }
-        self.conditions.iter_mut().find_map(|c| c(p))
+        self.conditions
+            .iter_mut()
+            .find_map(|c| c(p))
+            .map(|reason| StopReason::Condition { reason })
     }
 }

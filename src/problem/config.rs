@@ -1,13 +1,16 @@
-//! Planner parameters: the `[planner]` table of a scenario file.
+//! Planner parameters: the `[planner]` table of a scenario file. Each
+//! strategy's own settings are its `[sampler.NAME]` table
+//! ([`crate::sampling::settings`]).
 
 use serde::{Deserialize, Serialize};
 
-use crate::workspace::GuideMode;
-
-/// TL-RRT* and sampler parameters. Every field has the reference default
-/// (`shared/reference-notes.md`); a scenario's `[planner]` table overrides any of them.
+/// TL-RRT*'s parameters. Every field has the reference default
+/// (`shared/reference-notes.md`); a scenario's `[planner]` table overrides
+/// any of them. An unknown key is refused when the table is checked
+/// ([`PlannerConfig::validate`]; the keys that moved to `[sampler.*]` are
+/// kept in [`PlannerConfig::moved`] until loading moves them).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(default)]
 pub struct PlannerConfig {
     /// Weight of the prefix cost: `J = lambda * J_pre + (1 - lambda) * J_suf`.
     pub lambda: f64,
@@ -19,30 +22,6 @@ pub struct PlannerConfig {
     /// Steering step size as a fraction of the workspace's length scale, the
     /// square root of its free area ([`crate::problem::Problem::length_scale`]).
     pub step_size: f64,
-    /// Probability of picking `q_closest` among the tree nodes closest (in the
-    /// automaton) to the chosen accepting state (biased sampling, S-2).
-    pub p_closest: f64,
-    /// Probability of sampling toward the target rather than uniformly (biased, S-6).
-    pub y_rand: f64,
-    /// Probability of following the networks' predictions (NN-guided, C-1).
-    pub alpha: f64,
-    /// Probability that a draw with a target region (S-4) samples inside
-    /// that region's free part instead of S-6 or C-2 (biased and NN-guided
-    /// alike). 0, the paper's algorithm, by default; draws no random number
-    /// when 0. Written to scenario files only when set.
-    #[serde(skip_serializing_if = "is_zero")]
-    pub p_region: f64,
-    /// The power C-2 raises its heatmap to before drawing from it (NN-guided
-    /// and its ablation arms): above 1 it sharpens the heatmap, drawing more
-    /// often from its hot cells. 1, the paper's algorithm (the heatmap as a
-    /// distribution), by default. Written to scenario files only when set.
-    #[serde(skip_serializing_if = "is_one")]
-    pub heat_power: f64,
-    /// Standard deviation of the biased sample's distance, as a fraction of the
-    /// workspace's length scale (the square root of its free area).
-    pub distance_sd: f64,
-    /// Standard deviation of the biased sample's heading, in radians.
-    pub heading_sd: f64,
     /// Suffix trees to grow at most, one per prefix goal in the order of
     /// `lambda * prefix + (1 - lambda) * (a lower bound of the suffix)`;
     /// 0 means every prefix goal.
@@ -54,15 +33,15 @@ pub struct PlannerConfig {
     /// scenario files only when set.
     #[serde(skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
-    /// Where the biased steps (S-5, and NN-guided sampling's fallback) find
-    /// the next vertex toward a target: `graph`, the exact visibility graph
-    /// (the default), or `grid`, the grid guide ([`crate::workspace::guide`]).
-    /// Written to scenario files only when set.
-    #[serde(skip_serializing_if = "GuideMode::is_default")]
-    pub guide: GuideMode,
     /// Accept formula propositions that label no region (they are then never
     /// true) instead of refusing the scenario.
     pub allow_unbacked: bool,
+    /// Keys that moved to the strategies' own tables (`[sampler.biased]`,
+    /// `[sampler.nn]`; see [`MOVED_KEYS`]),
+    /// still read here for old scenario files and recordings: loading moves
+    /// them where they belong, with a deprecation note. Never written.
+    #[serde(flatten, skip_serializing)]
+    pub moved: toml::Table,
 }
 
 /// The near set of an extension: which existing nodes a new node may
@@ -91,38 +70,14 @@ impl Neighbours {
     }
 }
 
-/// Whether `v` is 0 (a key left out of written files at its default).
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
-}
-
-/// Whether `v` is 1 (a key left out of written files at its default).
-fn is_one(v: &f64) -> bool {
-    *v == 1.0
-}
-
-/// The largest `heat_power` accepted: a power of a heatmap in (0, 1] past
-/// this leaves only its hottest cell.
-pub const MAX_HEAT_POWER: f64 = 16.0;
-
 impl PlannerConfig {
     /// Checks every parameter's range; on failure, the key and what is wrong.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        let unit = [
-            ("lambda", self.lambda),
-            ("p_closest", self.p_closest),
-            ("y_rand", self.y_rand),
-            ("alpha", self.alpha),
-            ("p_region", self.p_region),
-        ];
-        for (key, v) in unit {
-            if !(0.0..=1.0).contains(&v) {
-                return Err((key, format!("{v} is not in [0, 1]")));
-            }
+        if !(0.0..=1.0).contains(&self.lambda) {
+            return Err(("lambda", format!("{} is not in [0, 1]", self.lambda)));
         }
         let positive = [
             ("step_size", self.step_size),
-            ("distance_sd", self.distance_sd),
             ("max_seconds", self.max_seconds),
         ];
         for (key, v) in positive {
@@ -130,28 +85,23 @@ impl PlannerConfig {
                 return Err((key, format!("{v} is not a finite number > 0")));
             }
         }
-        if !(self.heading_sd.is_finite() && self.heading_sd >= 0.0) {
-            return Err((
-                "heading_sd",
-                format!("{} is not a finite number >= 0", self.heading_sd),
-            ));
-        }
-        if !(self.heat_power.is_finite()
-            && self.heat_power > 0.0
-            && self.heat_power <= MAX_HEAT_POWER)
-        {
-            return Err((
-                "heat_power",
-                format!(
-                    "{} is not a number in (0, {MAX_HEAT_POWER}]",
-                    self.heat_power
-                ),
-            ));
-        }
         if self.max_iterations == 0 {
             return Err(("max_iterations", "must be at least 1".to_string()));
         }
+        if let Some(key) = self.moved.keys().next() {
+            return Err((
+                "planner",
+                format!(
+                    "unknown key `{key}` (a strategy's key belongs in its [sampler.NAME] table)"
+                ),
+            ));
+        }
         Ok(())
+    }
+
+    /// Takes the keys that moved to the strategies' tables out of this table.
+    pub fn take_moved(&mut self) -> toml::Table {
+        std::mem::take(&mut self.moved)
     }
 }
 
@@ -163,19 +113,26 @@ impl Default for PlannerConfig {
             max_seconds: 200.0,
             max_suffix_trees: 8,
             step_size: 0.8,
-            p_closest: 0.9,
-            y_rand: 0.8,
-            alpha: 0.8,
-            p_region: 0.0,
-            heat_power: 1.0,
             neighbours: Neighbours::Radius,
-            guide: GuideMode::Graph,
-            distance_sd: 1.0 / 3.0,
-            heading_sd: std::f64::consts::PI / 108.0,
             allow_unbacked: false,
+            moved: toml::Table::new(),
         }
     }
 }
+
+/// The `[planner]` keys that moved to the strategies' tables, and which
+/// tables they moved to: a scenario (or a recording) that still sets them
+/// under `[planner]` has them moved there, with a deprecation note.
+pub const MOVED_KEYS: &[(&str, &[&str])] = &[
+    ("p_closest", &["biased", "nn"]),
+    ("y_rand", &["biased", "nn"]),
+    ("distance_sd", &["biased", "nn"]),
+    ("heading_sd", &["biased", "nn"]),
+    ("p_region", &["biased", "nn"]),
+    ("guide", &["biased", "nn"]),
+    ("alpha", &["nn"]),
+    ("heat_power", &["nn"]),
+];
 
 #[cfg(test)]
 mod tests {

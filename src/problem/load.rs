@@ -77,7 +77,8 @@ pub fn problem_with(scenario: &Scenario, buchi: Buchi) -> Result<Problem, LoadEr
         scenario.workspace.clone(),
         buchi,
         scenario.planner.clone(),
-    )?)
+    )?
+    .with_samplers(scenario.samplers.clone()))
 }
 
 fn automaton_of(scenario: &Scenario, hoa: &str, origin: &Path) -> Result<Buchi, LoadError> {

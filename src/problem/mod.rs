@@ -17,6 +17,8 @@ pub use config::PlannerConfig;
 pub use load::{LoadError, load_problem, problem_of, problem_with, problem_with_hoa};
 pub use scenario::{Scenario, ScenarioError};
 
+use std::collections::BTreeMap;
+
 use thiserror::Error;
 
 use crate::buchi::{Buchi, Letter, PlanningAutomaton, StateId, UNREACHABLE};
@@ -58,8 +60,12 @@ pub struct Problem {
     pub workspace: Workspace,
     /// The planning automaton.
     pub automaton: PlanningAutomaton,
-    /// Parameters.
+    /// The planner's parameters (`[planner]`).
     pub config: PlannerConfig,
+    /// The strategies' own tables (`[sampler.NAME]`, as the scenario has
+    /// them): each strategy resolves its own
+    /// ([`crate::sampling::Strategy::settings`]).
+    pub samplers: BTreeMap<String, toml::Table>,
     rule: Geometry,
     region_labels: Vec<String>,
     region_letter: Vec<Letter>,
@@ -160,6 +166,7 @@ impl Problem {
             workspace,
             automaton,
             config,
+            samplers: BTreeMap::new(),
             rule,
             region_labels,
             region_letter,
@@ -171,6 +178,13 @@ impl Problem {
             returns,
             length_scale,
         })
+    }
+
+    /// The problem with these strategy tables (`[sampler.NAME]`): set once,
+    /// as it is built.
+    pub fn with_samplers(mut self, samplers: BTreeMap<String, toml::Table>) -> Problem {
+        self.samplers = samplers;
+        self
     }
 
     /// Number of letters, `0..=num_props`: the stride of the tables of

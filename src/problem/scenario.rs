@@ -25,8 +25,11 @@
 //! schema errors carry the file, line and column.
 
 use crate::problem::PlannerConfig;
+use crate::problem::config::MOVED_KEYS;
 use crate::workspace::validate::{Rule, Violation, validate_workspace};
 use crate::workspace::{Point, Polygon, Region, Workspace};
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -42,6 +45,12 @@ pub struct Scenario {
     pub workspace: Workspace,
     /// The `[planner]` table (defaults for missing keys).
     pub planner: PlannerConfig,
+    /// The strategies' own tables, `[sampler.NAME]`, as written (each
+    /// strategy reads, checks and fills in its own:
+    /// [`crate::sampling::Strategy::settings`]).
+    pub samplers: BTreeMap<String, toml::Table>,
+    /// Notes for the user that do not stop the load (a deprecated key moved).
+    pub notes: Vec<String>,
     /// `[workspace] map`: the ROS map YAML the obstacles were traced from
     /// (`nngtl import-map` writes it), as written: relative to the
     /// scenario file's folder, or absolute. Only drawn (the recording shows
@@ -150,6 +159,8 @@ struct RawScenario {
     workspace: RawWorkspace,
     #[serde(default)]
     planner: PlannerConfig,
+    #[serde(default)]
+    sampler: BTreeMap<String, toml::Table>,
 }
 
 #[derive(Deserialize)]
@@ -184,6 +195,8 @@ struct OutScenario<'a> {
     formula: &'a str,
     workspace: OutWorkspace,
     planner: &'a PlannerConfig,
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    sampler: &'a BTreeMap<String, toml::Table>,
 }
 
 #[derive(Serialize)]
@@ -231,6 +244,36 @@ fn item_line(v: &Violation, obstacle_lines: &[usize], region_lines: &[usize]) ->
 }
 
 impl Scenario {
+    /// Moves the `[planner]` keys that now belong to the strategies' tables
+    /// ([`MOVED_KEYS`]) into those tables (a key a table sets already is
+    /// kept there), with a deprecation note each.
+    pub fn move_deprecated_keys(&mut self) {
+        let moved = self.planner.take_moved();
+        for (key, value) in moved {
+            let Some((_, tables)) = MOVED_KEYS.iter().find(|(k, _)| *k == key) else {
+                // Not a moved key: left for the check to name.
+                self.planner.moved.insert(key, value);
+                continue;
+            };
+            for t in tables.iter() {
+                self.samplers
+                    .entry(t.to_string())
+                    .or_default()
+                    .entry(key.clone())
+                    .or_insert_with(|| value.clone());
+            }
+            let to: Vec<String> = tables
+                .iter()
+                .map(|t| format!("[sampler.{t}] {key}"))
+                .collect();
+            self.notes.push(format!(
+                "{}: [planner] {key} is deprecated: it is now {} (read from there)",
+                self.origin,
+                to.join(" and ")
+            ));
+        }
+    }
+
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let origin = path.display().to_string();
@@ -288,15 +331,18 @@ impl Scenario {
                 .collect(),
         };
         let name = raw.name.unwrap_or_else(|| default_name(origin));
-        let scenario = Scenario {
+        let mut scenario = Scenario {
             name,
             formula: raw.formula,
             workspace,
             planner: raw.planner,
+            samplers: raw.sampler,
+            notes: Vec::new(),
             map,
             source: text.to_string(),
             origin: origin.to_string(),
         };
+        scenario.move_deprecated_keys();
         scenario.check_rules().map_err(|violation| {
             let line = item_line(&violation, &obstacle_lines, &region_lines)
                 .map(|offset| line_column(text, offset).0);
@@ -323,6 +369,8 @@ impl Scenario {
             formula: formula.into(),
             workspace,
             planner,
+            samplers: BTreeMap::new(),
+            notes: Vec::new(),
             map: None,
             source: String::new(),
             origin: "<string>".to_string(),
@@ -402,6 +450,7 @@ impl Scenario {
                     .collect(),
             },
             planner: &self.planner,
+            sampler: &self.samplers,
         };
         // Serialising plain strings, floats and arrays cannot fail.
         toml::to_string(&out).unwrap_or_default()

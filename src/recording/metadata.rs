@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use super::paths::{self, Entities};
 use super::{RERUN_VERSION, RecordingError, RecordingHeader, RunSpec};
-use crate::plan::Plan;
+use crate::plan::{Plan, StopReason};
 use crate::planner::Budget;
 use crate::problem::PlannerConfig;
 use crate::workspace::Point;
@@ -30,6 +30,7 @@ const SCENARIO: &str = "scenario_source";
 const PLANNER: &str = "planner_toml";
 const OUTCOME: &str = "outcome";
 const FINAL_ITERATION: &str = "final_iteration";
+const STOPPED: &str = "stopped";
 const PREFIX_XY: &str = "prefix_xy";
 const SUFFIX_XY: &str = "suffix_xy";
 const PREFIX_STATES: &str = "prefix_states";
@@ -116,10 +117,17 @@ pub struct RecordedRun {
     pub config: PlannerConfig,
     /// The command line that started it, if recorded.
     pub command_line: Option<String>,
+    /// The strategy's resolved settings, when the recording has them
+    /// (recordings made before `[sampler.*]` tables have their `[planner]`
+    /// table's keys instead: [`PlannerConfig::moved`]).
+    pub settings: Option<toml::Table>,
     /// How it ended; `None` when the recording stops before the end (an interrupted run).
     pub outcome: Option<RunOutcome>,
     /// The global iteration counter at the end, when it ended.
     pub final_iteration: Option<u64>,
+    /// Why it stopped before the planner was done with it (a budget, a
+    /// cap, a stop asked for), when it ended so.
+    pub stopped: Option<StopReason>,
     /// The last iteration up to which the file is known to hold everything
     /// (checkpoints are written about every [`super::FLUSH_SECONDS`]); for an
     /// interrupted run, the iteration to look at.
@@ -276,28 +284,36 @@ pub(crate) fn log_run_result(
     strategy: &str,
     iteration: u64,
     outcome: &RunOutcome,
+    stopped: Option<&StopReason>,
 ) -> Result<(), rerun::RecordingStreamError> {
     let path = Entities::of(strategy).result;
     let it = SerializedComponentBatch::new(
         Arc::new(UInt64Array::from(vec![iteration])),
         ComponentDescriptor::partial(FINAL_ITERATION),
     );
-    match outcome {
-        RunOutcome::Failed => rec.log_serialized_batches(path, true, [utf8(OUTCOME, "failed"), it]),
-        RunOutcome::Planned(p) => rec.log_serialized_batches(
-            path,
-            true,
-            [
-                utf8(OUTCOME, "planned"),
-                it,
-                f64s(PREFIX_XY, p.prefix.iter().flatten().copied()),
-                f64s(SUFFIX_XY, p.suffix.iter().flatten().copied()),
-                u32s(PREFIX_STATES, p.prefix_states.iter().map(|&q| q as u32)),
-                u32s(SUFFIX_STATES, p.suffix_states.iter().map(|&q| q as u32)),
-                f64s(COSTS, [p.prefix_cost, p.suffix_cost, p.lambda, p.total]),
-            ],
+    let mut batches = vec![
+        utf8(
+            OUTCOME,
+            match outcome {
+                RunOutcome::Failed => "failed",
+                RunOutcome::Planned(_) => "planned",
+            },
         ),
+        it,
+    ];
+    if let Some(reason) = stopped {
+        batches.push(utf8(STOPPED, &json(reason)?));
     }
+    if let RunOutcome::Planned(p) = outcome {
+        batches.extend([
+            f64s(PREFIX_XY, p.prefix.iter().flatten().copied()),
+            f64s(SUFFIX_XY, p.suffix.iter().flatten().copied()),
+            u32s(PREFIX_STATES, p.prefix_states.iter().map(|&q| q as u32)),
+            u32s(SUFFIX_STATES, p.suffix_states.iter().map(|&q| q as u32)),
+            f64s(COSTS, [p.prefix_cost, p.suffix_cost, p.lambda, p.total]),
+        ]);
+    }
+    rec.log_serialized_batches(path, true, batches)
 }
 
 fn column<'a, T: 'static>(chunk: &'a Chunk, field: &'static str) -> Option<&'a T> {
@@ -330,7 +346,7 @@ fn states(chunk: &Chunk, field: &'static str) -> Vec<usize> {
 struct Found {
     header: Option<(HeaderJson, String)>,
     runs: Vec<(RunSpec, PlannerConfig)>,
-    results: Vec<(String, u64, RunOutcome)>,
+    results: Vec<(String, u64, RunOutcome, Option<StopReason>)>,
     checkpoints: Vec<(String, u64)>,
 }
 
@@ -395,9 +411,16 @@ fn visit(chunk: &Chunk, found: &mut Found, path: &Path) -> Result<(), RecordingE
                 "failed" => RunOutcome::Failed,
                 other => return Err(bad(path, format!("{entity}: unknown outcome '{other}'"))),
             };
+            let stopped = match string(chunk, STOPPED) {
+                Some(j) => Some(
+                    serde_json::from_str(&j)
+                        .map_err(|e| bad(path, format!("{entity}: stopped: {e}")))?,
+                ),
+                None => None,
+            };
             found
                 .results
-                .push((strategy_of(strategy)?, iteration, outcome));
+                .push((strategy_of(strategy)?, iteration, outcome, stopped));
         } else if let (Some(j), Some(planner)) = (string(chunk, JSON), string(chunk, PLANNER)) {
             let run: RunSpec = serde_json::from_str(&j).map_err(|e| bad(path, e.to_string()))?;
             let config: PlannerConfig =
@@ -464,8 +487,10 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
             budget: r.budget,
             config,
             command_line: r.command_line,
+            settings: r.settings,
             outcome: None,
             final_iteration: None,
+            stopped: None,
             checkpoint: None,
         })
         .collect();
@@ -474,10 +499,11 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
             run.checkpoint = Some(run.checkpoint.map_or(it, |c| c.max(it)));
         }
     }
-    for (strategy, iteration, outcome) in found.results {
+    for (strategy, iteration, outcome, stopped) in found.results {
         if let Some(run) = runs.iter_mut().find(|r| r.strategy == strategy) {
             run.outcome = Some(outcome);
             run.final_iteration = Some(iteration);
+            run.stopped = stopped;
         }
     }
     let order = |s: &str| {

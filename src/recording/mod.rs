@@ -282,6 +282,11 @@ pub struct RunSpec {
     pub budget: Budget,
     /// The command line that started the run, for the record.
     pub command_line: Option<String>,
+    /// The strategy's resolved settings (its `[sampler.TABLE]`, defaults
+    /// filled in), which `nngtl reproduce` plans with; absent in recordings
+    /// made before strategies had tables of their own.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<toml::Table>,
 }
 
 /// Where the data goes.

@@ -71,7 +71,7 @@ pub const ROLES: [(&str, [u8; 4]); 17] = [
 /// from the strategies' table).
 pub fn named_colors() -> Vec<(String, [u8; 4])> {
     let roles = ROLES.iter().map(|(n, c)| (n.to_string(), *c));
-    let strategies = Strategy::ALL
+    let strategies = Strategy::BUILTIN
         .iter()
         .map(|&s| (format!("strategy {s}"), strategy_rgba(s)));
     roles.chain(strategies).collect()
@@ -91,7 +91,7 @@ pub const fn role_color(role: Role) -> [u8; 4] {
 
 /// A strategy's colour, the same in compare's plots, the benchmark's plots and
 /// view titles: uniform grey, biased blue, NN-guided purple.
-pub const fn strategy_rgba(s: Strategy) -> [u8; 4] {
+pub fn strategy_rgba(s: Strategy) -> [u8; 4] {
     let [r, g, b] = s.color();
     [r, g, b, 255]
 }
@@ -184,6 +184,6 @@ mod tests {
     #[test]
     fn strategies_have_their_benchmark_colours() {
         assert_eq!(strategy("biased"), [31, 119, 180, 255]);
-        assert_eq!(strategy("nn"), strategy_rgba(Strategy::Nn));
+        assert_eq!(strategy("nn"), strategy_rgba(Strategy::NN));
     }
 }

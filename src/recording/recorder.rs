@@ -22,7 +22,7 @@ use super::series::Series;
 use super::tree_log::{FinishedTrees, Out, Outbox, TreeLayout, TreeLog};
 use super::writer::Writer;
 use super::{RunSpec, Shared};
-use crate::plan::Plan;
+use crate::plan::{Plan, StopReason};
 use crate::planner::Stop;
 use crate::planner::observer::{
     CONTINUE, Flow, GoalFound, GuidanceReady, IterationDone, NodeAdded, Observer, ObserverError,
@@ -99,10 +99,6 @@ struct SceneInfo {
     width: f64,
     min: [f64; 2],
     max: [f64; 2],
-    distance_sd: f64,
-    heading_sd: f64,
-    /// The problem's length scale: S-6's distances are fractions of it.
-    length_scale: f64,
     num_states: usize,
     /// The workspace's own labels (regions, start): anchors and texts.
     static_labels: Vec<([f32; 2], String)>,
@@ -160,6 +156,8 @@ pub struct RerunRecorder {
     begun: bool,
     /// Whether this recorder stopped the run for a logging error already.
     stopped: bool,
+    /// Why the run stopped early, if it did ([`Observer::stopped`]).
+    stopped_for: Option<StopReason>,
     /// The growing tree's rows built and not sent yet.
     outbox: Outbox,
 }
@@ -219,6 +217,7 @@ impl RerunRecorder {
             outbox: Outbox::default(),
             begun: false,
             stopped: false,
+            stopped_for: None,
         }
     }
 
@@ -306,9 +305,6 @@ impl RerunRecorder {
             width: (ws.max.x - ws.min.x).max(ws.max.y - ws.min.y),
             min: [ws.min.x, ws.min.y],
             max: [ws.max.x, ws.max.y],
-            distance_sd: scene.config.distance_sd,
-            heading_sd: scene.config.heading_sd,
-            length_scale: scene.length_scale,
             num_states: scene.automaton.num_states(),
             static_labels: scene::static_labels(ws),
             label_px: blueprint_px(ws, self.w.shared.header.strategies.len()),
@@ -459,8 +455,6 @@ impl RerunRecorder {
                 Point::new(s.min[0], s.min[1]),
                 Point::new(s.max[0], s.max[1]),
             ),
-            distance_sd: s.distance_sd * s.length_scale,
-            heading_sd: s.heading_sd,
         };
         decision.sketch(&frame, &mut OverlaySketch(&mut self.overlay));
         self.data = decision.data();
@@ -717,6 +711,13 @@ impl Observer for RerunRecorder {
         self.flow()
     }
 
+    fn stopped(&mut self, iteration: u64, reason: &StopReason) -> Flow {
+        self.at(iteration);
+        self.log_text(rerun::TextLogLevel::WARN, &format!("stopped: {reason}"));
+        self.stopped_for = Some(reason.clone());
+        self.flow()
+    }
+
     fn finished(&mut self, iteration: u64, plan: Option<&Plan>) -> Flow {
         self.at(iteration);
         if self.finished.pending {
@@ -742,7 +743,13 @@ impl Observer for RerunRecorder {
         };
         self.w
             .log(&self.paths.phase, &rerun::StateChange::single("finished"));
-        let r = metadata::log_run_result(&self.w.rec, &self.spec.strategy, iteration, &outcome);
+        let r = metadata::log_run_result(
+            &self.w.rec,
+            &self.spec.strategy,
+            iteration,
+            &outcome,
+            self.stopped_for.as_ref(),
+        );
         self.w.ok(r);
         self.send_tree();
         self.w.flush();

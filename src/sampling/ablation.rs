@@ -11,28 +11,7 @@ use crate::problem::Problem;
 use crate::tree::Phase;
 use crate::workspace::{Location, Point};
 
-/// Which parts of the NN-guided strategy run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Arm {
-    /// PathNet's heatmap and StateNet's weights (the strategy as published).
-    Full,
-    /// C-2 from a constant heatmap: uniform over the rectangle's free cells.
-    Flat,
-    /// C-2 from a hand prior: Gaussian blobs on the formula's regions.
-    Regions,
-    /// C-2 from the hand prior's blobs, each region's scaled by PathNet's
-    /// mean heat inside it (the hottest region's by 1): the prior's shape,
-    /// PathNet's choice among the regions.
-    Weighted,
-    /// C-2 from the optimal path's cells (`nngtl optimum`): the training
-    /// label itself, the best PathNet could predict.
-    Oracle,
-    /// PathNet's heatmap, StateNet never consulted (alpha = 0).
-    NoState,
-    /// Both networks run once, at the prefix tree's root; every suffix tree
-    /// reuses that prediction instead of running them at its own root.
-    Reuse,
-}
+pub use super::arm::Arm;
 
 /// Standard deviation of a region blob, in cells.
 pub const BLOB_SD_CELLS: f64 = 3.0;

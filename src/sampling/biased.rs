@@ -12,6 +12,7 @@
 
 use rand::Rng;
 
+use super::settings::BiasedSettings;
 use super::steps::{self, ProductIndex};
 use super::{Decision, PlannerRng, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
@@ -76,8 +77,11 @@ pub struct BiasedDecision {
     pub toward_target: bool,
     /// S-6: the distance and heading drawn, when sampling toward the target.
     pub polar: Option<(f64, f64)>,
+    /// S-6's standard deviations: of the distance, in workspace units (the
+    /// setting times the length scale), and of the heading, in radians.
+    pub spread: (f64, f64),
     /// Whether the `p_region` coin placed `x_rand` inside the target region
-    /// (`[planner] p_region`; never with the default 0).
+    /// (`[sampler.biased] p_region`; never with the default 0).
     pub in_region: bool,
     /// Why the draw fell back to uniform sampling, if it did.
     pub fallback: Option<&'static str>,
@@ -98,6 +102,7 @@ impl Default for BiasedDecision {
             target: None,
             toward_target: false,
             polar: None,
+            spread: (0.0, 0.0),
             in_region: false,
             fallback: Some("no draw yet"),
         }
@@ -115,6 +120,8 @@ pub(super) struct Biasing {
     roots: Vec<Point>,
     /// The current tree's nodes by product state (S-2).
     index: ProductIndex,
+    /// The settings of the steps (`[sampler.biased]`, or `[sampler.nn]`'s).
+    pub settings: BiasedSettings,
     /// The last target's S-5 waypoint, not looked up yet: `(x_closest,
     /// x^L)`. A draw that does not sample toward the target (the `y_rand`
     /// coin, a heatmap draw) never needs it; [`Biasing::resolve`] looks it
@@ -133,11 +140,12 @@ pub(super) struct Aimed {
 
 impl Biasing {
     /// Builds the visibility graph and the region centroids once for `problem`.
-    pub fn new(problem: &Problem) -> Biasing {
+    pub fn new(problem: &Problem, settings: &BiasedSettings) -> Biasing {
         Biasing {
+            settings: settings.clone(),
             visibility: Guide::with_targets(
                 &problem.workspace,
-                problem.config.guide,
+                settings.guide,
                 &Biasing::targets(problem),
             ),
             centroids: problem
@@ -189,7 +197,7 @@ impl Biasing {
             &self.index,
             ctx.tree,
             dist,
-            problem.config.p_closest,
+            self.settings.p_closest,
             weights,
             rng,
         );
@@ -205,6 +213,10 @@ impl Biasing {
             target: None,
             toward_target: false,
             polar: None,
+            spread: (
+                self.settings.distance_sd * problem.length_scale(),
+                self.settings.heading_sd,
+            ),
             in_region: false,
             fallback: None,
         };
@@ -242,11 +254,12 @@ impl Biasing {
     /// (by rejection in its box; `None` after 64 misses, or when the coin
     /// says no). No random number is drawn when `p_region` is 0.
     pub fn region_draw(
+        &self,
         problem: &Problem,
         d: &mut BiasedDecision,
         rng: &mut PlannerRng,
     ) -> Option<Point> {
-        let p = problem.config.p_region;
+        let p = self.settings.p_region;
         let r = d.target.as_ref()?.region?;
         if p <= 0.0 || !rng.random_bool(p.min(1.0)) {
             return None;
@@ -277,10 +290,16 @@ pub struct BiasedSampler {
 }
 
 impl BiasedSampler {
-    /// Builds the visibility graph and the region centroids once for `problem`.
+    /// Builds the visibility graph and the region centroids once for
+    /// `problem`, with the default settings.
     pub fn new(problem: &Problem) -> BiasedSampler {
+        BiasedSampler::with_settings(problem, &BiasedSettings::default())
+    }
+
+    /// As [`BiasedSampler::new`], with these settings (`[sampler.biased]`).
+    pub fn with_settings(problem: &Problem, settings: &BiasedSettings) -> BiasedSampler {
         BiasedSampler {
-            biasing: Biasing::new(problem),
+            biasing: Biasing::new(problem, settings),
             last: BiasedDecision::default(),
         }
     }
@@ -413,18 +432,24 @@ impl Sampler for BiasedSampler {
         if ctx.explain {
             self.biasing.resolve(d);
         }
-        if let Some(x) = Biasing::region_draw(problem, d, rng) {
+        if let Some(x) = self.biasing.region_draw(problem, d, rng) {
             return x;
         }
         // S-6: toward the target with probability y_rand.
         if d.target.is_some() {
-            d.toward_target = rng.random_bool(problem.config.y_rand);
+            d.toward_target = rng.random_bool(self.biasing.settings.y_rand);
             if d.toward_target {
                 self.biasing.resolve(d);
                 let Some(t) = &d.target else {
                     return problem.sample_free(rng);
                 };
-                match steps::toward_target(problem, &aimed.x_closest, t, rng) {
+                match steps::toward_target(
+                    problem,
+                    &self.biasing.settings,
+                    &aimed.x_closest,
+                    t,
+                    rng,
+                ) {
                     Some((point, polar)) => {
                         d.polar = Some(polar);
                         return point;

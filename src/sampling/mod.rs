@@ -12,20 +12,29 @@
 
 #[cfg(feature = "nn")]
 pub mod ablation;
+mod arm;
+mod assign;
 mod biased;
 mod explain;
 #[cfg(feature = "nn")]
 mod nn;
+pub mod settings;
 pub mod sketch;
 pub mod steps;
 mod strategy;
 mod uniform;
 
+pub use arm::Arm;
+pub use assign::{Assignment, apply_all, check_tables};
 pub use biased::{BiasedDecision, BiasedSampler, Target};
 pub use explain::Names;
 #[cfg(feature = "nn")]
 pub use nn::{ArmError, NnChoices, NnDecision, NnSampler};
-pub use strategy::{Strategy, StrategyError, models_for};
+pub use settings::{BiasedSettings, NnSettings, NoSettings, Settings};
+pub use strategy::{
+    BuildFn, Registry, Resources, SettingsTable, Strategy, StrategyDef, StrategyError,
+    StrategyFactory, models_for,
+};
 pub use uniform::{UniformDecision, UniformSampler};
 
 use std::any::Any;

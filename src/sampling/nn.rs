@@ -10,6 +10,7 @@ use rand::Rng;
 use super::ablation::{Arm, Stand};
 use super::biased::Biasing;
 use super::explain::Names;
+use super::settings::NnSettings;
 use super::sketch::{Datum, Frame, Role, Sketch};
 use super::steps;
 use super::{
@@ -172,6 +173,8 @@ pub struct NnSampler {
     /// The arm's heatmap in place of PathNet's, if any.
     stand: Stand,
     alpha: f64,
+    /// C-2's heatmap power (`[sampler.nn] heat_power`).
+    heat_power: f64,
     /// Free (non-obstacle) cells of the `GRID x GRID` raster.
     free: Vec<bool>,
     /// The workspace at the networks' grid and the automaton's encoding,
@@ -186,17 +189,28 @@ pub struct NnSampler {
 }
 
 impl NnSampler {
-    /// The NN-guided sampler for `problem` with `models`; fails when the
-    /// problem does not fit the networks.
+    /// The NN-guided sampler for `problem` with `models` and the default
+    /// settings; fails when the problem does not fit the networks.
     pub fn new(problem: &Problem, models: Models) -> Result<NnSampler, ModelError> {
-        NnSampler::build(problem, models, Arm::Full, Stand::PathNet)
+        NnSampler::build(
+            problem,
+            models,
+            Arm::Full,
+            Stand::PathNet,
+            &NnSettings::default(),
+        )
     }
 
-    /// The sampler of an ablation arm (see [`Arm`]).
-    pub fn arm(problem: &Problem, models: Models, arm: Arm) -> Result<NnSampler, ArmError> {
+    /// The sampler of an arm (see [`Arm`]) with these settings (`[sampler.nn]`).
+    pub fn arm(
+        problem: &Problem,
+        models: Models,
+        arm: Arm,
+        settings: &NnSettings,
+    ) -> Result<NnSampler, ArmError> {
         encode::check_fits(problem).map_err(ModelError::from)?;
         let stand = Stand::of(arm, problem).map_err(ArmError::Stand)?;
-        Ok(NnSampler::build(problem, models, arm, stand)?)
+        Ok(NnSampler::build(problem, models, arm, stand, settings)?)
     }
 
     fn build(
@@ -204,6 +218,7 @@ impl NnSampler {
         models: Models,
         arm: Arm,
         stand: Stand,
+        settings: &NnSettings,
     ) -> Result<NnSampler, ModelError> {
         encode::check_fits(problem)?;
         let raster = rasterize(&problem.workspace, GRID);
@@ -211,7 +226,7 @@ impl NnSampler {
         let graph = encode::encode_automaton(problem)?;
         let alpha = match arm {
             Arm::NoState => 0.0,
-            _ => problem.config.alpha,
+            _ => settings.alpha,
         };
         // The networks' bucket is optimised while the visibility graph is
         // built: the two are the sampler's set-up.
@@ -222,7 +237,7 @@ impl NnSampler {
                 .spawn_scoped(s, || models.prepare(real))
             {
                 Ok(h) => {
-                    let b = Biasing::new(problem);
+                    let b = Biasing::new(problem, &settings.biased());
                     let p = h.join().unwrap_or_else(|_| {
                         Err(ModelError::Inference {
                             path: models.pathnet.path.clone(),
@@ -231,7 +246,10 @@ impl NnSampler {
                     });
                     (b, p)
                 }
-                Err(_) => (Biasing::new(problem), models.prepare(real)),
+                Err(_) => (
+                    Biasing::new(problem, &settings.biased()),
+                    models.prepare(real),
+                ),
             }
         });
         prepared?;
@@ -241,6 +259,7 @@ impl NnSampler {
             arm,
             stand,
             alpha,
+            heat_power: settings.heat_power,
             free,
             raster,
             graph,
@@ -289,15 +308,7 @@ pub enum ArmError {
 
 impl Sampler for NnSampler {
     fn name(&self) -> &'static str {
-        match self.arm {
-            Arm::Full => "nn",
-            Arm::Flat => "nn-flat",
-            Arm::Regions => "nn-regions",
-            Arm::Weighted => "nn-weighted",
-            Arm::Oracle => "nn-oracle",
-            Arm::NoState => "nn-nostate",
-            Arm::Reuse => "nn-reuse",
-        }
+        self.arm.name()
     }
 
     fn decision(&self) -> &dyn Decision {
@@ -330,7 +341,7 @@ impl Sampler for NnSampler {
             };
             // `[planner] heat_power`: C-2 draws from the heatmap to that power
             // (the recording shows what it draws from).
-            let power = ctx.problem.config.heat_power;
+            let power = self.heat_power;
             let heat: Vec<f32> = if power == 1.0 {
                 heat
             } else {
@@ -388,13 +399,13 @@ impl Sampler for NnSampler {
             cell: None,
             cell_weight: None,
         });
-        if let Some(x) = Biasing::region_draw(problem, d, rng) {
+        if let Some(x) = self.biasing.region_draw(problem, d, rng) {
             return x;
         }
         let Some(t) = &d.target else {
             return problem.sample_free(rng);
         };
-        d.toward_target = rng.random_bool(problem.config.y_rand);
+        d.toward_target = rng.random_bool(self.biasing.settings.y_rand);
         if !d.toward_target {
             return problem.sample_free(rng);
         }
@@ -417,7 +428,7 @@ impl Sampler for NnSampler {
                 }
                 d.fallback = Some("16 heatmap draws left the free space");
             }
-            None => match steps::toward_target(problem, &x_c, t, rng) {
+            None => match steps::toward_target(problem, &self.biasing.settings, &x_c, t, rng) {
                 Some((point, polar)) => {
                     d.polar = Some(polar);
                     return point;
@@ -451,7 +462,7 @@ mod tests {
             }),
         };
         let point_of = |id: NodeId| NODES.get(id).copied();
-        let frame = unit_frame(&point_of, 0.1);
+        let frame = unit_frame(&point_of);
         let mut probe = Probe::default();
         d.sketch(&frame, &mut probe);
         assert_eq!(probe.lines.len(), 1, "the rectangle replaces S-5 and S-6");

@@ -42,11 +42,6 @@ pub struct Frame<'a> {
     pub point_of: &'a dyn Fn(NodeId) -> Option<Point>,
     /// The workspace's bounds: drawn areas stop there.
     pub bounds: (Point, Point),
-    /// S-6's distance standard deviation in workspace units (the
-    /// configured fraction times the problem's length scale).
-    pub distance_sd: f64,
-    /// S-6's heading standard deviation, in radians.
-    pub heading_sd: f64,
 }
 
 /// One number a draw made, as data beside the text.
@@ -91,7 +86,7 @@ impl BiasedDecision {
         );
         if self.toward_target {
             out.line(
-                &wedge(xc, w, frame),
+                &wedge(xc, w, self.spread, frame),
                 Role::Area,
                 "S-6: sampling region (heading ± 2σ, distance ≤ 2σ, within the workspace)",
             );
@@ -102,10 +97,15 @@ impl BiasedDecision {
 /// S-6's 2-sigma region from `xc` toward `w`: headings `heading0 ± 2 sd_h`,
 /// distances up to `2 sd_d`, cut at the workspace's bounds (samples outside
 /// are not in the free space); a closed polyline of 19 points.
-fn wedge(xc: Point, w: Point, frame: &Frame<'_>) -> [Point; 19] {
+fn wedge(
+    xc: Point,
+    w: Point,
+    (distance_sd, heading_sd): (f64, f64),
+    frame: &Frame<'_>,
+) -> [Point; 19] {
     let heading0 = (w.y - xc.y).atan2(w.x - xc.x);
-    let spread = 2.0 * frame.heading_sd;
-    let reach = 2.0 * frame.distance_sd;
+    let spread = 2.0 * heading_sd;
+    let reach = 2.0 * distance_sd;
     let (lo, hi) = frame.bounds;
     let mut pts = [xc; 19];
     for (i, p) in pts[1..18].iter_mut().enumerate() {
@@ -154,16 +154,11 @@ pub(crate) mod tests {
     /// Two tree nodes: the root and `x_closest` (node 1).
     pub(crate) const NODES: [Point; 2] = [Point::new(0.1, 0.1), Point::new(0.5, 0.5)];
 
-    /// The unit square, S-6's heading sd 0.5 and distance sd `distance_sd`.
-    pub(crate) fn unit_frame<'a>(
-        point_of: &'a dyn Fn(NodeId) -> Option<Point>,
-        distance_sd: f64,
-    ) -> Frame<'a> {
+    /// The unit square.
+    pub(crate) fn unit_frame<'a>(point_of: &'a dyn Fn(NodeId) -> Option<Point>) -> Frame<'a> {
         Frame {
             point_of,
             bounds: (Point::new(0.0, 0.0), Point::new(1.0, 1.0)),
-            distance_sd,
-            heading_sd: 0.5,
         }
     }
 
@@ -187,6 +182,7 @@ pub(crate) mod tests {
             }),
             toward_target: true,
             polar: Some((0.05, 0.3)),
+            spread: (1.0 / 3.0, std::f64::consts::PI / 108.0),
             in_region: false,
             fallback: None,
         }
@@ -196,9 +192,14 @@ pub(crate) mod tests {
     fn a_biased_draw_sketches_its_steps_and_the_wedge_stays_in_bounds() {
         let nodes = NODES;
         let point_of = |id: NodeId| NODES.get(id).copied();
-        let frame = unit_frame(&point_of, 0.4);
+        let frame = unit_frame(&point_of);
         let mut probe = Probe::default();
-        decision().sketch(&frame, &mut probe);
+        // S-6's heading sd 0.5 and distance sd 0.4.
+        let d = BiasedDecision {
+            spread: (0.4, 0.5),
+            ..decision()
+        };
+        d.sketch(&frame, &mut probe);
         let labels: Vec<&str> = probe.points.iter().map(|p| p.2.as_str()).collect();
         assert_eq!(labels, ["q_closest", "x^L", "waypoint"]);
         assert_eq!(probe.points[0].0, nodes[1], "q_closest at x_closest");

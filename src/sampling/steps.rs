@@ -9,6 +9,7 @@
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 
+use super::settings::BiasedSettings;
 use super::{PlannerRng, SampleContext, Target};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::nn::encode::GRID;
@@ -419,11 +420,12 @@ pub fn waypoint(visibility: &Guide, x_closest: &Point, point: &Point) -> (Point,
 /// clear effect; kept for workspaces that are not squares.
 pub fn toward_target(
     problem: &Problem,
+    settings: &BiasedSettings,
     x_closest: &Point,
     target: &Target,
     rng: &mut PlannerRng,
 ) -> Option<(Point, (f64, f64))> {
-    let cfg = &problem.config;
+    let cfg = settings;
     let x_c = *x_closest;
     let dir = if (target.waypoint - x_c).norm() > 1e-12 {
         target.waypoint - x_c

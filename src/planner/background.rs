@@ -18,7 +18,8 @@
 //! bounds the memory the events in flight take. A stop the observer asks
 //! for (a recording that cannot be written) reaches the planner at its next
 //! event; [`Observer::finished`] waits until the thread has handled every
-//! event, so that what the observer says of the run's end is the run's. A
+//! event, so that what the observer says of the run's end is the run's (so
+//! does [`Observer::paused`], a debugger's pause: the batch goes at once). A
 //! thread that cannot start leaves the observer on the planner's thread.
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,7 +29,7 @@ use std::thread::JoinHandle;
 
 use super::observer::{
     CONTINUE, Extension, Flow, GoalFound, GuidanceReady, IterationDone, NodeAdded, Observer,
-    ObserverError, Rewired, Sampled, Stop, TreeFinished, TreeStarted,
+    ObserverError, Paused, Rewired, Sampled, Stop, TreeFinished, TreeStarted,
 };
 use crate::plan::Plan;
 use crate::problem::Problem;
@@ -94,6 +95,8 @@ enum Msg {
     },
     PlanImproved(u64, Box<Plan>),
     Finished(u64, Option<Box<Plan>>),
+    /// A debugger paused the run: the iteration, why.
+    Paused(u64, String),
     /// Answer (with the first stop so far) once every event before is handled.
     Barrier(SyncSender<Option<Stop>>),
 }
@@ -284,6 +287,10 @@ impl<O: Observer> Worker<O> {
             }
             Msg::PlanImproved(iteration, plan) => self.inner.plan_improved(iteration, &plan),
             Msg::Finished(iteration, plan) => self.inner.finished(iteration, plan.as_deref()),
+            Msg::Paused(iteration, reason) => self.inner.paused(&Paused {
+                iteration,
+                reason: &reason,
+            }),
         };
         if let std::ops::ControlFlow::Break(stop) = flow {
             self.status.note(stop);
@@ -604,6 +611,15 @@ impl<O: Observer + Send + 'static> Observer for Background<O> {
         let msg = Msg::Finished(iteration, plan.map(|p| Box::new(p.clone())));
         let _ = self.push(msg, true);
         // What the observer says of the run's end is the run's: wait for it.
+        self.barrier();
+        self.flow()
+    }
+
+    fn paused(&mut self, ev: &Paused<'_>) -> Flow {
+        // The batch goes now, whatever its size, and the debugger's prompt
+        // waits until the observer sent what it holds (a live viewer then
+        // shows everything up to here).
+        let _ = self.push(Msg::Paused(ev.iteration, ev.reason.to_string()), false);
         self.barrier();
         self.flow()
     }

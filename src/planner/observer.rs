@@ -194,6 +194,20 @@ pub struct GuidanceReady<'a> {
     pub guidance: &'a Guidance,
 }
 
+/// A debugger (`nngtl debug`) paused the run here and waits for a command:
+/// what an observer batched should reach its sinks now (a live viewer then
+/// shows everything up to this point), and `reason` says why it stopped.
+/// Not a planner event: the planner never sends it, and a run nobody
+/// pauses sees none.
+#[derive(Clone, Copy, Debug)]
+pub struct Paused<'a> {
+    /// Global iteration counter where the run stands (or, for a point
+    /// replayed from the seed, stood).
+    pub iteration: u64,
+    /// Why it stopped, in words ("paused at 50: sample in l2").
+    pub reason: &'a str,
+}
+
 /// An observer failed and the run cannot go on as asked (e.g. a recording
 /// that cannot be written).
 #[derive(Clone, Debug, Error, PartialEq, Eq)]
@@ -276,6 +290,11 @@ pub trait Observer {
     fn finished(&mut self, _iteration: u64, _plan: Option<&Plan>) -> Flow {
         CONTINUE
     }
+    /// A debugger paused the run (see [`Paused`]): send what is batched.
+    /// Default: nothing to send.
+    fn paused(&mut self, _ev: &Paused<'_>) -> Flow {
+        CONTINUE
+    }
     /// Whether the observer reads the samplers' decisions (the default):
     /// when it does not, a sampler may leave out what its draw did not
     /// need (the biased waypoint of a draw that was not aimed), which
@@ -351,4 +370,5 @@ forward! {
     tree_finished(ev: &TreeFinished<'_>);
     plan_improved(it: u64, plan: &Plan);
     finished(it: u64, plan: Option<&Plan>);
+    paused(ev: &Paused<'_>);
 }

@@ -292,17 +292,30 @@ pub fn blueprint(strategies: &[&str]) -> Blueprint {
 
 /// Sends the blueprint of `strategies` to `rec` (active and default); with the
 /// workspace's `extent`, every workspace view shows the workspace plus
-/// [`VIEW_MARGIN`], whatever is drawn outside it.
+/// [`VIEW_MARGIN`], whatever is drawn outside it. With `follow` (a debugging
+/// session's live viewer) the time panel follows the newest iteration
+/// instead of opening paused.
 pub(crate) fn send(
     rec: &RecordingStream,
     strategies: &[&str],
     extent: Option<&Extent>,
+    follow: bool,
 ) -> RecordingStreamResult<()> {
     let activation = BlueprintActivation {
         make_active: true,
         make_default: true,
     };
     let (bp, props) = build(strategies);
+    let bp = if follow {
+        bp.with_time_panel(
+            TimePanel::new()
+                .with_state(PanelState::Collapsed)
+                .with_timeline(super::TIMELINE)
+                .with_play_state(PlayState::Following),
+        )
+    } else {
+        bp
+    };
     if props.workspaces.is_empty() && props.series.is_empty() {
         return bp.send(rec, activation);
     }

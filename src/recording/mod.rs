@@ -39,6 +39,7 @@
 //! | `<S>/guidance/state_weights` | `BarChart`: the guidance's weight per automaton state (also the graph's state colours) | when a strategy's guidance for a tree has state weights |
 //! | `<S>/<entity>` | `AnyValues`: a draw's numbers (`Decision::data`, e.g. `nn/sample`) | every iteration whose decision has data |
 //! | `<S>/log` | `TextLog`: one headline per iteration (why the sample was drawn, what it added or why nothing) | every iteration, and on events |
+//! | `<S>/log/debug` | `TextLog`: where and why a debugging session (`nngtl debug`) paused | at each pause (a point replayed from the seed: at its iteration) |
 //! | `<S>/why` | `TextDocument` (Markdown): the iteration step by step, with numbers and meanings | every iteration |
 //! | `<S>/phase` | `StateChange`: `prefix`, `suffix_0`, ..., `finished` | at each tree start |
 //! | `<S>/stats/{tree_size,goal_distance}` | `Scalars` (+ static `SeriesLines`): the tree size, its fewest automaton steps to the goal | every iteration, and at each tree start |
@@ -103,7 +104,7 @@ mod columns;
 mod guidance;
 mod labels;
 mod metadata;
-mod narration;
+pub mod narration;
 mod overlay;
 pub mod palette;
 pub mod paths;
@@ -244,6 +245,10 @@ pub struct RecordingHeader {
     /// drawn under the workspace as RViz draws a map; without one the
     /// obstacles are hatched.
     pub map: Option<std::sync::Arc<crate::workspace::occupancy::OccupancyMap>>,
+    /// Whether a live viewer's time panel follows the newest iteration (a
+    /// debugging session, `nngtl debug`) rather than opening paused. Not
+    /// stored in the recording.
+    pub follow_live: bool,
 }
 
 impl RecordingHeader {
@@ -264,6 +269,7 @@ impl RecordingHeader {
             model_hashes: Vec::new(),
             automaton_source: None,
             map: None,
+            follow_live: false,
         }
     }
 }
@@ -326,7 +332,8 @@ impl Shared {
             return;
         }
         let strategies: Vec<&str> = self.header.strategies.iter().map(String::as_str).collect();
-        if let Err(e) = blueprint::send(rec, &strategies, extent) {
+        let follow = self.header.follow_live;
+        if let Err(e) = blueprint::send(rec, &strategies, extent, follow) {
             self.report(e);
         }
     }

@@ -2,6 +2,8 @@
 //! its step-by-step document (`<S>/why`, Markdown: the decision's steps,
 //! Steer, Extend, goals), and the log's lines for the run's events (a tree
 //! starts, finishes, finds a goal; the plan improves; the run ends).
+//! Public so that a debugging session (`nngtl debug`'s `why`) says of an
+//! iteration what the recording's "this iteration" panel says.
 
 use std::fmt::Write as _;
 
@@ -17,7 +19,7 @@ use crate::workspace::SegmentFault;
 
 /// The iteration's text, built as its events come (reused buffers).
 #[derive(Debug, Default)]
-pub(crate) struct Narration {
+pub struct Narration {
     /// The iteration's headline (one log line).
     pub text: String,
     /// The iteration's steps in Markdown.
@@ -36,6 +38,12 @@ fn state<'a>(names: &Names<'a>, q: usize) -> &'a str {
 }
 
 impl Narration {
+    /// The iteration's steps so far, in Markdown (one bullet per step; the
+    /// page is the headline above them).
+    pub fn steps(&self) -> &str {
+        &self.doc
+    }
+
     /// Forgets the iteration's text.
     pub fn clear(&mut self) {
         self.text.clear();
@@ -193,7 +201,7 @@ impl Narration {
 
     /// Logs the iteration: its headline to `log` (a debug line) and its
     /// page to `why`.
-    pub fn log(&self, w: &Writer, log: &EntityPath, why: &EntityPath) {
+    pub(crate) fn log(&self, w: &Writer, log: &EntityPath, why: &EntityPath) {
         log_text(w, log, rerun::TextLogLevel::DEBUG, &self.text);
         // As `rerun::TextDocument::from_markdown` logs it, as columns.
         w.row(why, |r| {
@@ -219,7 +227,7 @@ pub(crate) fn log_text(w: &Writer, log: &EntityPath, level: &str, text: &str) {
 }
 
 /// The log's line for a tree that starts (or resumes).
-pub(crate) fn tree_started(ev: &TreeStarted<'_>, names: &Names<'_>) -> String {
+pub fn tree_started(ev: &TreeStarted<'_>, names: &Names<'_>) -> String {
     let root = ev.root;
     let mut line = format!(
         "{} tree {} at ({:.3}, {:.3}) in state {}",
@@ -240,7 +248,7 @@ pub(crate) fn tree_started(ev: &TreeStarted<'_>, names: &Names<'_>) -> String {
 }
 
 /// The log's line for a goal.
-pub(crate) fn goal_found(ev: &GoalFound) -> String {
+pub fn goal_found(ev: &GoalFound) -> String {
     format!(
         "{}goal in the {} tree: node #{} (cost {:.4})",
         if ev.first { "first " } else { "" },
@@ -251,7 +259,7 @@ pub(crate) fn goal_found(ev: &GoalFound) -> String {
 }
 
 /// The log's line for a tree that stops growing.
-pub(crate) fn tree_finished(ev: &TreeFinished<'_>) -> String {
+pub fn tree_finished(ev: &TreeFinished<'_>) -> String {
     format!(
         "{} tree finished: {} iterations, {} nodes, {} goal(s)",
         phase_name(ev.phase),
@@ -262,7 +270,7 @@ pub(crate) fn tree_finished(ev: &TreeFinished<'_>) -> String {
 }
 
 /// The log's line for a better plan.
-pub(crate) fn plan_improved(plan: &Plan) -> String {
+pub fn plan_improved(plan: &Plan) -> String {
     format!(
         "plan improved: total cost {:.4} (prefix {:.4}, suffix {:.4}, lambda {})",
         plan.total, plan.prefix_cost, plan.suffix_cost, plan.lambda
@@ -270,7 +278,7 @@ pub(crate) fn plan_improved(plan: &Plan) -> String {
 }
 
 /// The log's line for the end of the run with a plan.
-pub(crate) fn finished(plan: &Plan) -> String {
+pub fn finished(plan: &Plan) -> String {
     format!("finished: plan of total cost {:.4}", plan.total)
 }
 

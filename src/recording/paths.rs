@@ -159,6 +159,13 @@ impl Entities {
         }
     }
 
+    /// `<S>/log/debug`: the lines of a debugging session (`nngtl debug`):
+    /// where and why it paused; shown in the log views with the rest of
+    /// `<S>/log`.
+    pub fn debug_log(&self) -> String {
+        format!("{}/debug", self.log)
+    }
+
     /// `<S>/world/tree/<k>`: the growing tree's `k`-th cell entity (in
     /// recordings made before the cells, its `k`-th bucket of 64 ids).
     pub fn tree_cell(&self, k: usize) -> String {

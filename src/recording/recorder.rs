@@ -26,7 +26,7 @@ use crate::plan::Plan;
 use crate::planner::Stop;
 use crate::planner::observer::{
     CONTINUE, Flow, GoalFound, GuidanceReady, IterationDone, NodeAdded, Observer, ObserverError,
-    Rewired, Sampled, TreeFinished, TreeStarted,
+    Paused, Rewired, Sampled, TreeFinished, TreeStarted,
 };
 use crate::problem::Problem;
 use crate::sampling::sketch::{Datum, Frame};
@@ -52,6 +52,8 @@ struct Paths {
     points: EntityPath,
     lines: EntityPath,
     log: EntityPath,
+    /// `<S>/log/debug`: a debugging session's pauses.
+    debug: EntityPath,
     why: EntityPath,
     phase: EntityPath,
     automaton: EntityPath,
@@ -69,6 +71,7 @@ impl Paths {
             points: p(&e.points),
             lines: p(&e.lines),
             log: p(&e.log),
+            debug: EntityPath::from(e.debug_log()),
             why: p(&e.why),
             phase: p(&e.phase),
             automaton: p(&e.automaton),
@@ -749,6 +752,35 @@ impl Observer for RerunRecorder {
         if let Err(e) = self.w.rec.flush_async() {
             self.w.report(e);
         }
+        self.flow()
+    }
+
+    /// A debugger's pause: its line in `<S>/log/debug` at the iteration it
+    /// names (earlier than now for a point replayed from the seed), then
+    /// everything logged so far to the sinks (the growing tree's rows not
+    /// sent yet included), so that a live viewer shows the run up to here.
+    /// The rows are the ones a run without pauses logs; only their chunks
+    /// differ.
+    fn paused(&mut self, ev: &Paused<'_>) -> Flow {
+        let now = self.time;
+        self.w.set_time(ev.iteration);
+        narration::log_text(
+            &self.w,
+            &self.paths.debug,
+            rerun::TextLogLevel::INFO,
+            ev.reason,
+        );
+        if let Some(t) = now {
+            self.w.set_time(t);
+        }
+        self.send_tree();
+        self.w.flush();
+        // Bounded: a viewer that went away must not hang the prompt (what
+        // it missed is reported at the end, as for any run).
+        let _ = self
+            .w
+            .rec
+            .flush_with_timeout(std::time::Duration::from_secs(1));
         self.flow()
     }
 }

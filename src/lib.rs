@@ -26,6 +26,8 @@
 pub mod bench;
 pub mod buchi;
 pub mod check;
+#[cfg(feature = "rerun")]
+pub mod debug;
 pub mod generate;
 pub mod ltl;
 pub mod nn;

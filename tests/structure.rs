@@ -70,6 +70,20 @@ const ALLOWED: &[(&str, &[&str])] = &[
         ],
     ),
     (
+        "debug",
+        &[
+            "util",
+            "buchi",
+            "workspace",
+            "problem",
+            "tree",
+            "plan",
+            "sampling",
+            "planner",
+            "recording",
+        ],
+    ),
+    (
         "bench",
         &[
             "util",

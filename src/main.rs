@@ -24,6 +24,9 @@ mod record;
 #[path = "cli/no_record.rs"]
 mod record;
 
+#[path = "cli/debug.rs"]
+mod debugger;
+
 /// `println!` that treats a closed pipe (e.g. `nngtl nba ... | head`) as the end
 /// of the output rather than a panic, and never stops the command.
 #[macro_export]
@@ -252,6 +255,8 @@ enum Command {
     Nba(NbaArgs),
     /// Plan a path satisfying the scenario's task.
     Plan(PlanArgs),
+    /// Plan under a prompt: break on an event or a condition, step, ask why, go back; a live viewer follows.
+    Debug(debugger::DebugArgs),
     /// Run several strategies on one scenario into one recording, side by side.
     #[cfg_attr(
         not(feature = "rerun"),
@@ -805,6 +810,7 @@ fn run(cli: Cli) -> Result<ExitCode, String> {
     match cli.command {
         Command::Nba(a) => nba_cmd(a),
         Command::Plan(a) => plan_cmd(a),
+        Command::Debug(a) => debugger::debug_cmd(a),
         Command::Compare(a) => record::compare_cmd(a),
         Command::Reproduce(a) => record::reproduce_cmd(a),
         Command::Optimum(a) => optimum_cmd(a),

@@ -1,0 +1,300 @@
+//! `nngtl debug`: the run `nngtl plan` makes with the same arguments, under
+//! a prompt (see the library's `nngtl::debug`, and docs/debug.md). The
+//! problem, the sampler, the recording and the plan file are made by the
+//! functions `plan` uses; the session wraps the recording's observers.
+//! Needs the `rerun` feature (the session's `why` is the recording's
+//! narration).
+
+use std::path::PathBuf;
+
+use crate::PlanArgs;
+
+/// `nngtl debug`: plan under a prompt.
+#[derive(clap::Args, Debug)]
+pub struct DebugArgs {
+    #[command(flatten)]
+    plan: PlanArgs,
+    /// Run the commands of this file first (one a line, `#` starts a
+    /// comment), then those of the standard input; the end of the input
+    /// means `continue`.
+    #[arg(long, value_name = "FILE")]
+    commands: Option<PathBuf>,
+}
+
+/// Without the `rerun` feature: says which feature `debug` needs.
+#[cfg(not(feature = "rerun"))]
+pub fn debug_cmd(_a: DebugArgs) -> Result<std::process::ExitCode, String> {
+    Err("debug needs the `rerun` feature, which this nngtl was built without (build with the default features)".into())
+}
+
+#[cfg(feature = "rerun")]
+pub use session::debug_cmd;
+
+#[cfg(feature = "rerun")]
+mod session {
+    use std::collections::VecDeque;
+    use std::io::{BufRead, IsTerminal, Write};
+    use std::process::ExitCode;
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+    use std::time::Duration;
+
+    use nngtl::check::check_plan;
+    use nngtl::debug::{Console, Debugger, Ending, Input, Poll, Replay};
+    use nngtl::nn::ModelSource;
+    use nngtl::plan::PlanFile;
+    use nngtl::planner::Planner;
+    use nngtl::problem::load_problem;
+    use nngtl::recording::partial_path;
+    use nngtl::sampling::models_for;
+
+    use super::DebugArgs;
+    use crate::{
+        announce, models_error, plan_error, print_summary, record, set_up_note, strategy_error,
+        write_json,
+    };
+
+    /// Ctrl-C presses so far (the signal handler counts them).
+    static INTERRUPTS: AtomicUsize = AtomicUsize::new(0);
+
+    /// Counts Ctrl-C instead of ending the process: the session pauses at
+    /// the first, ends the run at a second (or at one typed at the prompt).
+    #[cfg(unix)]
+    fn catch_interrupts() {
+        unsafe extern "C" {
+            fn signal(signum: i32, handler: extern "C" fn(i32)) -> usize;
+        }
+        extern "C" fn on_interrupt(_signum: i32) {
+            INTERRUPTS.fetch_add(1, Ordering::SeqCst);
+        }
+        const SIGINT: i32 = 2;
+        // SAFETY: the C library's `signal`, with a handler that only adds
+        // to an atomic counter (async-signal-safe); SIGINT is 2 on every
+        // unix.
+        unsafe {
+            signal(SIGINT, on_interrupt);
+        }
+    }
+
+    /// Elsewhere Ctrl-C ends the process, as it would `plan`.
+    #[cfg(not(unix))]
+    fn catch_interrupts() {}
+
+    /// The terminal: the command file's lines, then the standard input's
+    /// (read on a thread of its own, so that `pause` and Ctrl-C reach a
+    /// running session).
+    struct Terminal {
+        file: VecDeque<String>,
+        lines: Receiver<Option<String>>,
+        /// The standard input is a terminal (it echoes what is typed;
+        /// `pause` typed while the run goes stops it).
+        interactive: bool,
+        running: Arc<AtomicBool>,
+        pause: Arc<AtomicBool>,
+        /// The Ctrl-C presses answered so far.
+        seen: usize,
+    }
+
+    impl Terminal {
+        fn start(script: &str) -> Terminal {
+            let interactive = std::io::stdin().is_terminal();
+            let running = Arc::new(AtomicBool::new(false));
+            let pause = Arc::new(AtomicBool::new(false));
+            let (tx, lines) = channel();
+            let (run, stop) = (Arc::clone(&running), Arc::clone(&pause));
+            let reader = std::thread::Builder::new()
+                .name("nngtl debug input".into())
+                .spawn(move || {
+                    let stdin = std::io::stdin();
+                    for line in stdin.lock().lines() {
+                        let Ok(line) = line else { break };
+                        if interactive && run.load(Ordering::SeqCst) {
+                            if line.trim() == "pause" {
+                                stop.store(true, Ordering::SeqCst);
+                                continue;
+                            }
+                            crate::out!(
+                                "(the run goes on: `pause` or Ctrl-C stops it; `{}` waits for the next stop)",
+                                line.trim()
+                            );
+                        }
+                        if tx.send(Some(line)).is_err() {
+                            return;
+                        }
+                    }
+                    let _ = tx.send(None);
+                });
+            if reader.is_err() {
+                eprintln!("warning: cannot read the standard input: only --commands is read");
+            }
+            Terminal {
+                file: script.lines().map(str::to_string).collect(),
+                lines,
+                interactive,
+                running,
+                pause,
+                seen: INTERRUPTS.load(Ordering::SeqCst),
+            }
+        }
+    }
+
+    impl Console for Terminal {
+        fn read(&mut self, prompt: &str) -> Input {
+            {
+                let mut out = std::io::stdout().lock();
+                let _ = write!(out, "{prompt}");
+                let _ = out.flush();
+            }
+            if let Some(line) = self.file.pop_front() {
+                crate::out!("{line}");
+                return Input::Line(line);
+            }
+            loop {
+                let n = INTERRUPTS.load(Ordering::SeqCst);
+                if n > self.seen {
+                    self.seen = n;
+                    crate::out!();
+                    return Input::Quit("interrupted (Ctrl-C at the prompt)".into());
+                }
+                match self.lines.recv_timeout(Duration::from_millis(100)) {
+                    Ok(Some(line)) => {
+                        if !self.interactive {
+                            crate::out!("{line}");
+                        }
+                        return Input::Line(line);
+                    }
+                    Ok(None) | Err(RecvTimeoutError::Disconnected) => {
+                        crate::out!();
+                        return Input::End;
+                    }
+                    Err(RecvTimeoutError::Timeout) => {}
+                }
+            }
+        }
+
+        fn print(&mut self, text: &str) {
+            crate::out!("{text}");
+        }
+
+        fn poll(&mut self) -> Poll {
+            let n = INTERRUPTS.load(Ordering::Relaxed);
+            if n >= self.seen + 2 {
+                self.seen = n;
+                return Poll::Quit("interrupted twice (Ctrl-C)".into());
+            }
+            if n > self.seen {
+                self.seen = n;
+                return Poll::Pause("interrupted (Ctrl-C; a second one ends the run)".into());
+            }
+            if self.pause.swap(false, Ordering::SeqCst) {
+                return Poll::Pause("pause typed".into());
+            }
+            Poll::Run
+        }
+
+        fn running(&mut self, running: bool) {
+            self.running.store(running, Ordering::SeqCst);
+        }
+    }
+
+    /// `nngtl debug`.
+    pub fn debug_cmd(a: DebugArgs) -> Result<ExitCode, String> {
+        let DebugArgs { plan: p, commands } = a;
+        let script = match &commands {
+            Some(path) => std::fs::read_to_string(path)
+                .map_err(|e| format!("{}: cannot read: {e}", path.display()))?,
+            None => String::new(),
+        };
+        // As `plan` makes them: the problem, the sampler, the recording.
+        let (sc, mut problem) =
+            load_problem(&p.scenario, p.automaton.as_deref()).map_err(|e| e.to_string())?;
+        p.run.configure(&mut problem);
+        let problem = problem;
+        let source = ModelSource::resolve(p.models.models.as_deref());
+        let models = models_for(&[p.strategy], &source).map_err(|e| models_error(&e))?;
+        let make = || p.strategy.sampler(&problem, models.as_ref());
+        let sampler = set_up_note(&problem, p.strategy.name(), make)
+            .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+        let budget = p.run.budget(&problem);
+        let most = announce(&p.run, budget, &problem, 1);
+        let outputs = record::Outputs::open(&p.record, p.png.as_deref(), most, || {
+            record::header(
+                &sc,
+                &p.scenario,
+                &[p.strategy],
+                p.automaton.as_deref(),
+                models.as_ref(),
+            )
+            .map(|mut h| {
+                h.follow_live = true;
+                h
+            })
+        })?;
+        let watch = outputs.watch(p.strategy, &p.run, budget);
+        catch_interrupts();
+        let console = Terminal::start(&script);
+        let replay = Replay {
+            sampler: Box::new(|| make().map_err(|e| strategy_error(&e))),
+            termination: Box::new(|| p.run.termination(budget)),
+            seed: p.run.seed,
+        };
+        let debugger = Debugger::new(&problem, watch, console, Some(replay));
+        let seed = p.run.seed;
+        let mut planner =
+            Planner::new(&problem, sampler, debugger, seed, p.run.termination(budget));
+        let t0 = std::time::Instant::now();
+        let outcome = planner.run();
+        let (watch, _console, ending) = planner.into_observer().into_parts();
+        if let Ending::Quit { iteration, .. } = ending {
+            // Not finished: a file keeps its `.partial` name, as the file
+            // of an interrupted run does (readable, `reproduce` says so).
+            drop(watch);
+            drop(outputs);
+            if let Some(path) = &p.record.record {
+                crate::out!(
+                    "  the recording up to iteration {iteration}: {} (an interrupted run's file)",
+                    partial_path(path).display()
+                );
+            }
+            if p.plan_out.is_some() {
+                crate::out!("  no plan file written: the run did not end");
+            }
+            return Ok(ExitCode::SUCCESS);
+        }
+        // As `plan` ends: the summary, the recording and picture, the plan file.
+        let strategy = p.strategy.name();
+        let file = outcome
+            .as_ref()
+            .ok()
+            .map(|o| PlanFile::new(&sc.name, &sc.formula, strategy, seed, &o.plan, &o.stats));
+        if let (Ok(outcome), false) = (&outcome, p.quiet) {
+            print_summary(
+                &sc.name,
+                strategy,
+                outcome,
+                t0.elapsed().as_secs_f64(),
+                budget,
+            );
+        }
+        let plan = outcome.as_ref().ok().map(|o| &o.plan);
+        outputs.finish(watch, &problem.workspace, plan, p.quiet)?;
+        if let (Some(hoa), Some(file)) = (&p.automaton, &file)
+            && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
+        {
+            return Err(format!(
+                "{}: the plan found with the automaton {} does not satisfy the scenario's formula: {e} (no plan file was written)",
+                sc.origin,
+                hoa.display()
+            ));
+        }
+        if let (Some(out), Some(file)) = (&p.plan_out, &file) {
+            write_json(out, file)?;
+            if !p.quiet {
+                crate::out!("  plan written to {}", out.display());
+            }
+        }
+        outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
+        Ok(ExitCode::SUCCESS)
+    }
+}

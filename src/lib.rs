@@ -27,6 +27,8 @@ pub mod bench;
 pub mod buchi;
 pub mod check;
 pub mod cli;
+#[cfg(feature = "rerun")]
+pub mod debug;
 pub mod generate;
 pub mod ltl;
 pub mod nn;

@@ -26,6 +26,8 @@ mod record;
 #[path = "no_record.rs"]
 mod record;
 
+mod debug;
+
 /// `println!` that treats a closed pipe (e.g. `nngtl nba ... | head`) as the end
 /// of the output rather than a panic, and never stops the command.
 macro_rules! out {
@@ -291,6 +293,8 @@ enum Command {
     Nba(NbaArgs),
     /// Plan a path satisfying the scenario's task.
     Plan(PlanArgs),
+    /// Plan under a prompt: break on an event or a condition, step, ask why, go back; a live viewer follows.
+    Debug(debug::DebugArgs),
     /// Run several strategies on one scenario into one recording, side by side.
     #[cfg_attr(
         not(feature = "rerun"),
@@ -883,6 +887,7 @@ fn parse_args(
         ("plan", "strategy"),
         ("compare", "strategies"),
         ("bench", "strategies"),
+        ("debug", "strategy"),
     ] {
         let values = clap::builder::PossibleValuesParser::new(names.clone());
         cmd = cmd.mut_subcommand(sub, |s| s.mut_arg(arg, |a| a.value_parser(values)));
@@ -895,6 +900,7 @@ fn run(cli: Cli, registry: &Registry) -> Result<ExitCode, String> {
     match cli.command {
         Command::Nba(a) => nba_cmd(a),
         Command::Plan(a) => plan_cmd(a, registry),
+        Command::Debug(a) => debug::debug_cmd(a, registry),
         Command::Compare(a) => record::compare_cmd(a, registry),
         Command::Reproduce(a) => record::reproduce_cmd(a, registry),
         Command::Optimum(a) => optimum_cmd(a),

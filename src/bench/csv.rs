@@ -377,6 +377,7 @@ pub fn read_anytime(path: &Path, text: &str) -> Result<Vec<AnytimeRow>, BenchErr
             iteration: r.get("iteration")?,
             best_length: r.get_opt("best_length")?,
             best_over_optimum: r.get_opt("best_over_optimum")?,
+            seconds: None,
         });
     }
     Ok(out)

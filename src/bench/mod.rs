@@ -15,6 +15,7 @@
 
 pub mod csv;
 pub mod maps;
+pub mod ompl;
 pub mod plot;
 pub mod report;
 pub mod timing;
@@ -305,7 +306,7 @@ pub struct RunRecord {
 
 /// One point of an anytime run: the best prefix after `iteration` prefix
 /// iterations of a run refining past its first plan.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct AnytimeRow {
     /// Instance index.
     pub instance: usize,
@@ -317,6 +318,31 @@ pub struct AnytimeRow {
     pub best_length: Option<f64>,
     /// `best_length / optimum`.
     pub best_over_optimum: Option<f64>,
+    /// The planner's seconds to this point (the iterations' own time; the
+    /// networks' apart), for OMPL's progress data (`--ompl-log`). Not in
+    /// `anytime.csv` (a time, where the file is compared byte for byte
+    /// across shards): `None` for rows read back.
+    #[serde(skip)]
+    pub seconds: Option<f64>,
+}
+
+impl PartialEq for AnytimeRow {
+    /// Equal apart from the time.
+    fn eq(&self, o: &AnytimeRow) -> bool {
+        (
+            self.instance,
+            self.strategy,
+            self.iteration,
+            self.best_length,
+            self.best_over_optimum,
+        ) == (
+            o.instance,
+            o.strategy,
+            o.iteration,
+            o.best_length,
+            o.best_over_optimum,
+        )
+    }
 }
 
 /// One generated instance.
@@ -579,7 +605,9 @@ pub fn set_optimum(rec: &mut RunRecord, optimum: Option<f64>) {
 /// run when the prefix tree is done (the suffix is not part of the curve).
 struct Anytime {
     every: u64,
-    points: Vec<(u64, Option<f64>)>,
+    /// (iteration, best cost, planner seconds so far).
+    points: Vec<(u64, Option<f64>, f64)>,
+    seconds: f64,
 }
 
 impl Observer for Anytime {
@@ -589,8 +617,9 @@ impl Observer for Anytime {
                 reason: "the anytime curve needs the prefix tree only".into(),
             });
         }
+        self.seconds += ev.seconds;
         if ev.iteration.is_multiple_of(self.every) {
-            self.points.push((ev.iteration, ev.best_cost));
+            self.points.push((ev.iteration, ev.best_cost, self.seconds));
         }
         CONTINUE
     }
@@ -625,6 +654,7 @@ pub fn anytime_run(
     let obs = Anytime {
         every: (iterations / 50).max(1),
         points: Vec::new(),
+        seconds: 0.0,
     };
     let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
     let mut planner = Planner::new(&problem, sampler, obs, seed, until);
@@ -633,12 +663,13 @@ pub fn anytime_run(
     anytime
         .points
         .into_iter()
-        .map(|(iteration, best)| AnytimeRow {
+        .map(|(iteration, best, seconds)| AnytimeRow {
             instance: inst.index,
             strategy,
             iteration,
             best_length: best,
             best_over_optimum: best.zip(optimum.filter(|o| *o > 1e-6)).map(|(b, o)| b / o),
+            seconds: Some(seconds),
         })
         .collect()
 }

@@ -526,6 +526,11 @@ struct BenchArgs {
     /// Output folder: bench.json, runs.csv, anytime.csv, summary.json, table.txt, plots.
     #[arg(long, default_value = "bench-out")]
     out: PathBuf,
+    /// Also write the benchmark as OMPL's benchmark log (one experiment; a
+    /// planner per strategy, and one per strategy's anytime runs with their
+    /// progress), for `ompl_benchmark_statistics` and Planner Arena.
+    #[arg(long, value_name = "FILE")]
+    ompl_log: Option<PathBuf>,
     /// Benchmark real maps instead of generated instances: every ROS map
     /// YAML file (and its image) in DIR or its subfolders, imported as
     /// `import-map` does, with --tasks tasks placed on each (maps.csv,
@@ -1260,8 +1265,12 @@ fn bench_cmd(a: BenchArgs, registry: &Registry) -> Result<ExitCode, String> {
         ));
     }
     if let Some(dir) = &a.maps {
+        if a.ompl_log.is_some() {
+            return Err("--ompl-log writes the Table I benchmark; run it without --maps".into());
+        }
         return bench_maps(&a, dir, &strategies);
     }
+    let started = (std::time::SystemTime::now(), std::time::Instant::now());
     let source = ModelSource::resolve(a.models.models.as_deref());
     let models = models_for(&strategies, &source).map_err(|e| models_error(&e))?;
     let params = BenchParams {
@@ -1297,6 +1306,13 @@ fn bench_cmd(a: BenchArgs, registry: &Registry) -> Result<ExitCode, String> {
         Ok(rows)
     })?;
     let rep = bench::write_outputs(&a.out, &params, a.shard, &rows).map_err(|e| e.to_string())?;
+    if let Some(path) = &a.ompl_log {
+        let at = bench::ompl::Provenance::here(started.0, started.1.elapsed().as_secs_f64());
+        let log = bench::ompl::ompl_log(&params, &rows.runs, &rows.anytime, &at);
+        write_atomic(path, log.as_bytes())
+            .map_err(|e| format!("{}: cannot write: {e}", path.display()))?;
+        out!("OMPL benchmark log in {}", path.display());
+    }
     out!("{}", bench::report::table_text(&rep).trim_end());
     if !a.tree_sizes.is_empty() {
         bench_timing(&a, &strategies, models.as_ref())?;

@@ -1847,3 +1847,65 @@ fn stop_reasons_are_typed_in_plan_files_and_benchmark_classes() {
         })
     );
 }
+
+/// A uniform sampler that cannot draw its `fail_at`-th point.
+struct FailsAt {
+    fail_at: u64,
+    draws: u64,
+    failed: Option<String>,
+    inner: nngtl::sampling::UniformSampler,
+}
+
+impl nngtl::sampling::Sampler for FailsAt {
+    fn name(&self) -> &'static str {
+        "fails-at"
+    }
+    fn sample(
+        &mut self,
+        ctx: &nngtl::sampling::SampleContext<'_>,
+        rng: &mut nngtl::sampling::PlannerRng,
+    ) -> nngtl::workspace::Point {
+        self.draws += 1;
+        if self.draws == self.fail_at {
+            self.failed = Some("the strategy's code raised".into());
+        }
+        self.inner.sample(ctx, rng)
+    }
+    fn decision(&self) -> &dyn nngtl::sampling::Decision {
+        self.inner.decision()
+    }
+    fn failure(&mut self) -> Option<String> {
+        self.failed.take()
+    }
+}
+
+#[test]
+fn a_sampler_that_cannot_draw_stops_the_run_with_its_message() {
+    let (_, problem) =
+        nngtl::problem::load_problem(&root().join("scenarios/maze.toml"), None).expect("maze");
+    let sampler = FailsAt {
+        fail_at: 5,
+        draws: 0,
+        failed: None,
+        inner: nngtl::sampling::UniformSampler,
+    };
+    let budget = Budget::from_config(&problem.config);
+    let err = Planner::new(&problem, sampler, NoopObserver, 1, budget)
+        .run()
+        .expect_err("the fifth draw failed");
+    assert!(
+        matches!(
+            err,
+            nngtl::planner::PlanError::Sampler {
+                strategy: "fails-at",
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    let msg = err.to_string();
+    assert!(
+        msg.contains("at iteration 5") && msg.contains("the strategy's code raised"),
+        "{msg}"
+    );
+}

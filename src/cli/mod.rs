@@ -878,6 +878,19 @@ pub fn run_with(registry: Registry, args: impl IntoIterator<Item = OsString>) ->
     }
 }
 
+/// As [`run_with`], with the error's message returned instead of printed
+/// (a malformed command line's too): what an embedding program raises (the
+/// Python package does). What a command prints on success still goes to
+/// standard output.
+pub fn try_run_with(
+    registry: Registry,
+    args: impl IntoIterator<Item = OsString>,
+) -> Result<ExitCode, String> {
+    registry.clone().install();
+    let cli = parse_args(&registry, args).map_err(|e| e.to_string().trim_end().to_string())?;
+    run(cli, &registry)
+}
+
 /// Parses `args` with `registry`'s names as the values of every strategy
 /// option that plans (`--strategy`, `--strategies`), so that `--help` lists
 /// them and a wrong name is refused with them (`render --strategy` picks a

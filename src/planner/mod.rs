@@ -273,6 +273,8 @@ pub struct Planner<'p, S: Sampler, O: Observer> {
     halt: Option<Stop>,
     /// Why the termination (not an observer) stopped the run, if it did.
     capped: Option<StopReason>,
+    /// Why the sampler could not draw ([`Sampler::failure`]), if it could not.
+    failure: Option<String>,
 }
 
 /// Keeps the first stop of `flow` in `halt`.
@@ -321,6 +323,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             run_started: Instant::now(),
             halt: None,
             capped: None,
+            failure: None,
         }
     }
 
@@ -335,6 +338,7 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         self.run_started = Instant::now();
         self.halt = None;
         self.capped = None;
+        self.failure = None;
     }
 
     /// The observer, e.g. to finish a recording.
@@ -379,6 +383,12 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
 
     /// The error a stop ends the run with.
     fn stop_error(&self, phase: Phase, stop: Stop) -> PlanError {
+        if let Some(message) = &self.failure {
+            return PlanError::Sampler {
+                strategy: self.sampler.name(),
+                message: format!("at iteration {}: {message}", self.iteration),
+            };
+        }
         match stop {
             Stop::Requested { reason } => PlanError::Stopped {
                 phase,
@@ -875,6 +885,15 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
             explain: self.observer.reads_decisions(),
         };
         let x_rand = self.sampler.sample(&ctx, &mut self.rng);
+        if let Some(message) = self.sampler.failure() {
+            // No point to use: the run ends here, with the sampler's message.
+            self.failure = Some(message.clone());
+            note(
+                &mut self.halt,
+                ControlFlow::Break(Stop::Requested { reason: message }),
+            );
+            return;
+        }
         let nearest = run.tree.nearest(&x_rand);
         let x_near = run.tree.node(nearest).point;
         let x_new = steer(&x_near, &x_rand, problem.step());

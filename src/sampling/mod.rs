@@ -161,6 +161,15 @@ pub trait Sampler {
     ) -> Result<Option<&Guidance>, SamplerError> {
         Ok(None)
     }
+
+    /// Why the last [`Sampler::sample`] could not draw a point, when it
+    /// could not (a strategy outside Rust whose code raised, or returned
+    /// no point in the workspace): the planner then stops the run with
+    /// [`crate::planner::PlanError::Sampler`] before using the point.
+    /// Asked after every draw; default: never.
+    fn failure(&mut self) -> Option<String> {
+        None
+    }
 }
 
 impl<S: Sampler + ?Sized> Sampler for &mut S {
@@ -176,6 +185,9 @@ impl<S: Sampler + ?Sized> Sampler for &mut S {
     fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
         (**self).tree_started(ctx)
     }
+    fn failure(&mut self) -> Option<String> {
+        (**self).failure()
+    }
 }
 
 impl<S: Sampler + ?Sized> Sampler for Box<S> {
@@ -190,5 +202,8 @@ impl<S: Sampler + ?Sized> Sampler for Box<S> {
     }
     fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
         (**self).tree_started(ctx)
+    }
+    fn failure(&mut self) -> Option<String> {
+        (**self).failure()
     }
 }

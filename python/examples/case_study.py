@@ -49,9 +49,9 @@ def main(out: Path) -> None:
     for k, line in nngtl.headlines(out / "side_by_side.rrd", "py-boxes")[:3]:
         print(f"py-boxes #{k}: {line}")
 
-    rows = nngtl.bench([RegionBoxes(), "uniform", "biased"], instances=10, seed=913,
+    rows = nngtl.bench([RegionBoxes(), "biased", "nn"], instances=10, seed=913,
                        max_iterations=3000, out=out / "bench", ompl_log=out / "bench" / "ompl.log")
-    for s in ["py-boxes", "uniform", "biased"]:
+    for s in ["py-boxes", "biased", "nn"]:
         n = sorted(int(r["iterations"]) for r in rows if r["strategy"] == s and r["found"] == "true")
         found = sum(r["strategy"] == s and r["found"] == "true" for r in rows)
         print(f"bench {s:>9}: {found}/10 found, median iterations {n[len(n) // 2] if n else '-'}")

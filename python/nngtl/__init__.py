@@ -47,6 +47,7 @@ from ._nngtl import (
 __version__: str = _nngtl.__version__
 
 __all__ = [
+    "ArgumentError",
     "Automaton",
     "Error",
     "FormulaError",
@@ -70,6 +71,18 @@ __all__ = [
 
 #: What a draw's context is: see ``_nngtl.pyi``.
 SampleContext = _NativeContext
+
+
+class ArgumentError(Error, TypeError):
+    """An argument of the wrong type or out of range (named in the message)."""
+
+
+def _int(v: Any, what: str, least: int = 0) -> int:
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+        raise ArgumentError(f"{what}: expected an integer, got {type(v).__name__} {v!r}")
+    if int(v) < least:
+        raise ArgumentError(f"{what}: must be at least {least}, got {int(v)}")
+    return int(v)
 
 PathLike = Union[str, "os.PathLike[str]"]
 Points = Union[Sequence[Sequence[float]], "np.ndarray"]
@@ -293,8 +306,9 @@ def plan(
     with tempfile.TemporaryDirectory(prefix="nngtl-") as tmp:
         out = Path(tmp) / "plan.json"
         names, extra = _strategies([strategy])
-        args = ["plan", _scenario_file(scenario, tmp), "--strategy", names[0], "--seed", str(seed)]
-        args += ["--refine", str(refine), "--quiet", "--plan-out", str(out)]
+        args = ["plan", _scenario_file(scenario, tmp), "--strategy", names[0]]
+        args += ["--seed", str(_int(seed, "seed")), "--refine", str(_int(refine, "refine"))]
+        args += ["--quiet", "--plan-out", str(out)]
         args += _common(max_iterations, settings, models)
         if record is not None:
             args += ["--record", os.fspath(record)]
@@ -325,7 +339,8 @@ def compare(
     with tempfile.TemporaryDirectory(prefix="nngtl-") as tmp:
         names, extra = _strategies(strategies)
         args = ["compare", _scenario_file(scenario, tmp), "--strategies", ",".join(names)]
-        args += ["--seed", str(seed), "--refine", str(refine), "--record", os.fspath(record)]
+        args += ["--seed", str(_int(seed, "seed")), "--refine", str(_int(refine, "refine"))]
+        args += ["--record", os.fspath(record)]
         args += _common(max_iterations, settings, models)
         _nngtl.run_cli(args, extra)
     return Path(record)
@@ -367,10 +382,13 @@ def bench(
     names, extra = _strategies(strategies)
     with tempfile.TemporaryDirectory(prefix="nngtl-") as tmp:
         folder = Path(out) if out is not None else Path(tmp) / "bench"
-        args = ["bench", "--instances", str(instances), "--seed", str(seed), "--strategies", ",".join(names)]
-        args += ["--repeats", str(repeats), "--max-iterations", str(max_iterations)]
-        args += ["--anytime-instances", str(anytime_instances), "--anytime-iterations", str(anytime_iterations)]
-        args += ["--threads", str(1 if extra else threads), "--out", str(folder)]
+        args = ["bench", "--instances", str(_int(instances, "instances", 1))]
+        args += ["--seed", str(_int(seed, "seed")), "--strategies", ",".join(names)]
+        args += ["--repeats", str(_int(repeats, "repeats", 1))]
+        args += ["--max-iterations", str(_int(max_iterations, "max_iterations", 1))]
+        args += ["--anytime-instances", str(_int(anytime_instances, "anytime_instances"))]
+        args += ["--anytime-iterations", str(_int(anytime_iterations, "anytime_iterations", 1))]
+        args += ["--threads", str(1 if extra else _int(threads, "threads")), "--out", str(folder)]
         if ompl_log is not None:
             args += ["--ompl-log", os.fspath(ompl_log)]
         args += _common(None, settings, models)
@@ -469,8 +487,10 @@ def _common(
 ) -> List[str]:
     args: List[str] = []
     if max_iterations is not None:
-        args += ["--max-iterations", str(int(max_iterations))]
+        args += ["--max-iterations", str(_int(max_iterations, "max_iterations", 1))]
     for key, value in (settings or {}).items():
+        if not isinstance(key, str) or "." not in key:
+            raise ArgumentError(f"settings: {key!r} is not 'STRATEGY.KEY' or 'planner.KEY'")
         args += ["--set", f"{key}={_toml(value)}"]
     if models is not None:
         args += ["--models", os.fspath(models)]

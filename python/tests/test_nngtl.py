@@ -143,10 +143,10 @@ def test_the_reason_is_the_iterations_headline(case, tmp_path):
 
 def test_a_python_strategy_in_the_benchmark(tmp_path):
     log = tmp_path / "ompl.log"
-    rows = nngtl.bench([RegionBoxes(), "uniform", "biased"], instances=3, seed=913,
+    rows = nngtl.bench([RegionBoxes(), "biased", "nn"], instances=3, seed=913,
                        max_iterations=3000, out=tmp_path / "b", ompl_log=log)
     strategies = {r["strategy"] for r in rows}
-    assert strategies == {"py-boxes", "uniform", "biased"}
+    assert strategies == {"py-boxes", "biased", "nn"}
     assert sum(r["strategy"] == "py-boxes" for r in rows) == 3
     assert "py-boxes" in log.read_text()
 
@@ -194,6 +194,16 @@ def test_bad_input_raises_named_errors(case, tmp_path):
     with pytest.raises(nngtl.PlanError, match="no feasible prefix"):
         nngtl.plan(case, "uniform", max_iterations=3)
     assert issubclass(nngtl.PlanError, nngtl.Error)
+    with pytest.raises(nngtl.ArgumentError, match="seed: expected an integer"):
+        nngtl.plan(case, "biased", seed="one")
+    with pytest.raises(TypeError):
+        nngtl.plan(case, "biased", refine=1.5)
+    with pytest.raises(nngtl.ArgumentError, match="instances: must be at least 1"):
+        nngtl.bench(["uniform"], instances=0)
+    with pytest.raises(nngtl.ArgumentError, match="STRATEGY.KEY"):
+        nngtl.plan(case, "biased", settings={"alpha": 0.5})
+    with pytest.raises(nngtl.ScenarioError, match="expected an nngtl.Scenario"):
+        nngtl.plan("scenarios/case_study.toml")
     # The interpreter is still fine.
     assert nngtl.plan(case, "biased", seed=1).prefix.size
 

@@ -499,7 +499,11 @@ fn run_cli(py: Python<'_>, args: Vec<String>, strategies: Vec<PyStrategyArg>) ->
 
 /// The exception class of a command-line message.
 fn classify(message: String) -> PyErr {
-    if message.contains(" sampler failed: ") || message.contains("strateg") {
+    if message.contains(" sampler failed: ")
+        || message.contains("strateg")
+        || message.contains("[sampler.")
+        || message.contains("--set ")
+    {
         StrategyError::new_err(message)
     } else if message.contains("model") && !message.contains("no plan") {
         ModelError::new_err(message)

@@ -93,7 +93,7 @@ def test_a_scenario_from_python_data():
         regions={"a": [[0.5, 0.5], [0.6, 0.5], [0.6, 0.6], [0.5, 0.6]]},
         samplers={"biased": {"y_rand": 3.0}},
     )
-    with pytest.raises(nngtl.Error, match=r"\[sampler.biased\] y_rand"):
+    with pytest.raises(nngtl.StrategyError, match=r"\[sampler.biased\] y_rand"):
         nngtl.plan(bad, "biased")
 
 

@@ -13,7 +13,7 @@
 //! - [`nn`]: the networks' encodings, models (tract-onnx) and training data;
 //! - [`sampling`]: the sampler trait, the strategies and their steps, decisions that explain and draw themselves;
 //! - [`planner`]: TL-RRT* and the observer trait;
-//! - [`progress`], `recording`, [`bench`]: observers and harnesses (progress bar, Rerun recorder, benchmark).
+//! - [`progress`], `recording`, [`bench`](mod@bench): observers and harnesses (progress bar, Rerun recorder, benchmark).
 //!
 //! Features (both default): `rerun` (the [`recording`](crate) module: recordings,
 //! `compare`, `reproduce`, `render`, `plan --png`) and `nn` (the trained networks

@@ -2,7 +2,7 @@
 //!
 //! # The workspace tensor (`map`, `8 x 200 x 200`)
 //! The workspace is rasterised at [`GRID`] x [`GRID`] cells by
-//! [`rasterize`](crate::workspace::raster::rasterize): cell `(row, col)`,
+//! [`crate::workspace::raster::rasterize`]: cell `(row, col)`,
 //! **row 0 at the top** (largest y), **column 0 at the left** (smallest x),
 //! row-major as an image; a cell's class is that of its centre. A point on a
 //! cell boundary belongs to the cell below-right of it, except on the upper

@@ -197,7 +197,7 @@ impl Problem {
     /// `d[q * num_letters + l]`: the fewest waypoint steps from a tree node in
     /// state `q` at a point labelled `l` to a node in `f` at one of its goal
     /// letters ([`Problem::is_goal_letter`]); `0` for such goal nodes,
-    /// [`UNREACHABLE`](UNREACHABLE) when none can be reached.
+    /// [`UNREACHABLE`] when none can be reached.
     ///
     /// Steps are edges of the product of the automaton with the workspace's
     /// label adjacency, over the available letters: `(q, l) -> (q', l')` when

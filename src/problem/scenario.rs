@@ -18,7 +18,7 @@
 //! [planner]                                 # optional, see PlannerConfig
 //! ```
 //!
-//! Unknown keys are refused. Loading checks every rule of [`super::validate`]
+//! Unknown keys are refused. Loading checks every rule of [`crate::workspace::validate`]
 //! and reports the first broken one with the file, the item and (when the
 //! item came from the file) its line: `scenarios/x.toml: obstacle 2 (line
 //! 12): polygon is not simple (edges 1 and 3 intersect)`. TOML syntax and

@@ -285,7 +285,7 @@ fn build(strategies: &[&str]) -> (Blueprint, Properties) {
 /// workspace and tree above its log, its automaton in a tab) above the time
 /// series of tree size, best goal cost and plan cost shared by all strategies,
 /// the phases and the documents. Its workspace views fit their content; the
-/// recording's own blueprint ([`send`]) frames them on the workspace.
+/// recording's own blueprint (`send`) frames them on the workspace.
 pub fn blueprint(strategies: &[&str]) -> Blueprint {
     build(strategies).0
 }

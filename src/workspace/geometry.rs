@@ -27,7 +27,7 @@
 //! - with both endpoints in `P`, the segment lies in `P` iff no contact is
 //!   left towards outside.
 //!
-//! A broad phase ([`super::broad`]) picks what to test: a grid over the
+//! A broad phase (`super::broad`) picks what to test: a grid over the
 //! workspace lists the obstacle edges near each cell and the obstacles whose
 //! box covers it, so a segment query tests only the edges along the segment
 //! (stopping at the first that enters an interior) and a point query only

@@ -336,6 +336,114 @@ fn in_shadow(shadows: &[Shadow], angle: f64, d2: f64) -> bool {
     })
 }
 
+/// Every obstacle edge by the cells of a grid over the workspace it may
+/// touch: `(obstacle, edge)`, edge `i` running from vertex `i` to `i + 1`.
+struct EdgeGrid {
+    grid: CellGrid,
+    edges: Buckets<(u32, u32)>,
+}
+
+impl EdgeGrid {
+    /// About four edges a cell.
+    fn new(geometry: &Geometry, ws: &Workspace) -> EdgeGrid {
+        let shapes = geometry.obstacle_shapes();
+        let total: usize = shapes.iter().map(|s| s.verts.len()).sum();
+        let grid = CellGrid::new(ws.min, ws.max, (total / 4).max(1));
+        let mut pairs = Vec::with_capacity(2 * total);
+        for (k, s) in shapes.iter().enumerate() {
+            let n = s.verts.len();
+            for i in 0..n {
+                grid.segment_cells(&s.verts[i], &s.verts[(i + 1) % n], |c| {
+                    pairs.push((c as u32, (k as u32, i as u32)));
+                    true
+                });
+            }
+        }
+        EdgeGrid {
+            edges: Buckets::new(grid.len(), pairs),
+            grid,
+        }
+    }
+}
+
+/// Pseudo-angle bins of a node's [`Horizon`].
+const HORIZON_BINS: usize = 256;
+
+/// What a node certainly cannot see, by direction: for each of
+/// [`HORIZON_BINS`] equal pseudo-angle bins, the least squared distance
+/// beyond which every direction of the bin is blocked (infinite where
+/// nothing is known). It is made from the node's shadows (the convex
+/// obstacles near it, [`shadows_of`]) and from every obstacle edge near it.
+/// A segment from a free point that crosses an edge's relative interior
+/// transversally enters an obstacle's interior (one side of the edge is
+/// inside), so a direction strictly between the edge's ends, beyond both,
+/// is blocked. A bin counts only where a cone covers all of it, so the
+/// horizon only prunes: every pair it hides fails `segment_clear` too.
+struct Horizon {
+    far2: Box<[f64]>,
+}
+
+impl Horizon {
+    /// The horizon of node `u` from its `shadows` and the obstacle edges of
+    /// `edges` within `r` of it (an edge listed in several cells is
+    /// counted again, which changes nothing).
+    fn of(geometry: &Geometry, edges: &EdgeGrid, r: f64, u: &Point, shadows: &[Shadow]) -> Horizon {
+        let mut h = Horizon {
+            far2: vec![f64::INFINITY; HORIZON_BINS].into_boxed_slice(),
+        };
+        for s in shadows {
+            h.cover(s.a0 + s.lo, s.hi - s.lo, s.far2);
+        }
+        let near = Aabb {
+            min: Point::new(u.x - r, u.y - r),
+            max: Point::new(u.x + r, u.y + r),
+        };
+        let shapes = geometry.obstacle_shapes();
+        edges.grid.box_cells(&near, |c| {
+            for &(k, i) in edges.edges.get(c) {
+                let verts = &shapes[k as usize].verts;
+                let i = i as usize;
+                let (p, q) = (verts[i] - u, verts[(i + 1) % verts.len()] - u);
+                let (p2, q2) = (p.norm_squared(), q.norm_squared());
+                if p2 == 0.0 || q2 == 0.0 {
+                    continue;
+                }
+                let a0 = pseudo_angle(p.x, p.y);
+                let rel = wrap(pseudo_angle(q.x, q.y) - a0);
+                if rel.abs() >= 1.9 || rel.abs() <= 4.0 * SHADOW_MARGIN {
+                    continue;
+                }
+                let (lo, hi) = (rel.min(0.0) + SHADOW_MARGIN, rel.max(0.0) - SHADOW_MARGIN);
+                let far2 = p2.max(q2) * (1.0 + 1e-9) + f64::MIN_POSITIVE;
+                h.cover(a0 + lo, hi - lo, far2);
+            }
+        });
+        h
+    }
+
+    /// Marks the bins wholly inside the open cone from pseudo-angle `start`
+    /// over `width` as blocked beyond `far2`.
+    fn cover(&mut self, start: f64, width: f64, far2: f64) {
+        let bw = 4.0 / HORIZON_BINS as f64;
+        let start = start.rem_euclid(4.0);
+        let first = (start / bw).floor() as i64 + 1;
+        let last = ((start + width) / bw).ceil() as i64 - 2;
+        for k in first..=last {
+            let b = &mut self.far2[k.rem_euclid(HORIZON_BINS as i64) as usize];
+            *b = b.min(far2);
+        }
+    }
+
+    /// Whether a node at squared distance `d2` in pseudo-angle `angle` is
+    /// certainly hidden.
+    #[inline]
+    fn hides(&self, angle: f64, d2: f64) -> bool {
+        let bw = 4.0 / HORIZON_BINS as f64;
+        let k = ((angle.rem_euclid(4.0) / bw) as usize).min(HORIZON_BINS - 1);
+        d2 > self.far2[k]
+    }
+}
+
 /// [`tangent`] for a node with one convex corner, whose edges are `e =
 /// [p - u, q - u]`, towards direction `(dx, dy)` (the other node minus
 /// `u`): the signs of the two cross products when they are far from zero
@@ -439,18 +547,21 @@ impl Nodes {
         Nodes { points, corners }
     }
 
-    /// Each node's shadows ([`shadows_of`]), in parallel; none (nothing
-    /// to prune) when there are at most [`SCAN`] nodes.
-    fn shadows(&self, geometry: &Geometry, ws: &Workspace) -> Vec<Vec<Shadow>> {
+    /// Each node's horizon ([`Horizon`]), in parallel; none (nothing to
+    /// prune) when there are at most [`SCAN`] nodes.
+    fn horizons(&self, geometry: &Geometry, ws: &Workspace) -> Option<Vec<Horizon>> {
         let n = self.points.len();
-        if n > SCAN {
+        let r = shadow_radius(ws);
+        (n > SCAN).then(|| {
+            let edges = EdgeGrid::new(geometry, ws);
             (0..n)
                 .into_par_iter()
-                .map(|i| shadows_of(geometry, shadow_radius(ws), &self.points[i]))
+                .map(|i| {
+                    let u = &self.points[i];
+                    Horizon::of(geometry, &edges, r, u, &shadows_of(geometry, r, u))
+                })
                 .collect()
-        } else {
-            vec![Vec::new(); n]
-        }
+        })
     }
 
     /// The edges between nodes on one horizontal or vertical line (many,
@@ -535,11 +646,11 @@ impl Nodes {
     /// The edges between nodes on no common axis line: for each node `i`,
     /// its partners `j > i` with the edge's length, in increasing `j`.
     /// Tested cheapest first, each node's partners in parallel: tangent at
-    /// both ends, not in a near obstacle's shadow, then visible.
+    /// both ends, beyond neither end's horizon, then visible.
     fn oblique_partners(
         &self,
         geometry: &Geometry,
-        shadows: &[Vec<Shadow>],
+        horizons: Option<&[Horizon]>,
     ) -> Vec<Vec<(u32, f64)>> {
         let (points, corners) = (&self.points, &self.corners);
         let fast = self.fast_edges();
@@ -560,11 +671,13 @@ impl Nodes {
                     {
                         continue;
                     }
-                    let d2 = dx * dx + dy * dy;
-                    if in_shadow(&shadows[i], pseudo_angle(dx, dy), d2)
-                        || in_shadow(&shadows[j], pseudo_angle(-dx, -dy), d2)
-                    {
-                        continue;
+                    if let Some(h) = horizons {
+                        let d2 = dx * dx + dy * dy;
+                        if h[i].hides(pseudo_angle(dx, dy), d2)
+                            || h[j].hides(pseudo_angle(-dx, -dy), d2)
+                        {
+                            continue;
+                        }
                     }
                     if geometry.segment_clear(a, b) {
                         out.push((j as u32, (b - a).norm()));
@@ -679,9 +792,9 @@ impl VisibilityGraph {
     pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
         let geometry = Geometry::new(ws, Vec::new());
         let nodes = Nodes::of(&geometry);
-        let shadows = nodes.shadows(&geometry, ws);
+        let horizons = nodes.horizons(&geometry, ws);
         let axis = nodes.axis_pairs(&geometry);
-        let partners = nodes.oblique_partners(&geometry, &shadows);
+        let partners = nodes.oblique_partners(&geometry, horizons.as_deref());
         let edges = Edges::join(&nodes.points, partners, axis);
         let cells = NodeGrid::new(ws, &nodes.points);
         let mut vg = VisibilityGraph {
@@ -1028,6 +1141,92 @@ mod tests {
     use super::*;
     use crate::workspace::Polygon;
     use rand::{Rng, SeedableRng};
+
+    /// The oblique pairs with and without the horizons: the horizons only
+    /// prune pairs whose segment is blocked, so the edges are the same.
+    /// The edges, and the pairs the horizons hid.
+    fn same_edges_with_horizons(ws: &Workspace) -> (usize, usize) {
+        let geometry = Geometry::new(ws, Vec::new());
+        let nodes = Nodes::of(&geometry);
+        assert!(
+            nodes.points.len() > SCAN,
+            "{} nodes: no horizons",
+            nodes.points.len()
+        );
+        let horizons = nodes.horizons(&geometry, ws).expect("horizons");
+        let with = nodes.oblique_partners(&geometry, Some(&horizons));
+        let without = nodes.oblique_partners(&geometry, None);
+        assert_eq!(with, without);
+        let p = &nodes.points;
+        let hidden = (0..p.len())
+            .flat_map(|i| (i + 1..p.len()).map(move |j| (i, j)))
+            .filter(|&(i, j)| {
+                let d = p[j] - p[i];
+                horizons[i].hides(pseudo_angle(d.x, d.y), d.norm_squared())
+                    || horizons[j].hides(pseudo_angle(-d.x, -d.y), d.norm_squared())
+            })
+            .count();
+        (with.iter().map(Vec::len).sum(), hidden)
+    }
+
+    #[test]
+    fn horizons_prune_only_blocked_pairs_on_traced_maps_and_clutter() {
+        use crate::workspace::occupancy::{OccupancyMap, TraceOptions, trace};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        // Traced public maps: big non-convex walls, where the edges' cones
+        // do the pruning (the convex shadows hardly apply).
+        for map in [
+            "maps/public/aws_small_house/map.yaml",
+            "maps/public/nav2_depot/depot.yaml",
+        ] {
+            let m = OccupancyMap::load(&root.join(map)).expect("a shipped map");
+            let t = trace(&m, &TraceOptions::default()).expect("traced");
+            let (min, max) = m.bounds();
+            let ws = Workspace {
+                min,
+                max,
+                start: min,
+                obstacles: t.polygons,
+                regions: Vec::new(),
+            };
+            let (edges, hidden) = same_edges_with_horizons(&ws);
+            assert!(edges > 100, "{map}: {edges} edges");
+            // They do prune: far more pairs hidden than edges found.
+            assert!(hidden > 10 * edges, "{map}: {hidden} hidden, {edges} edges");
+        }
+        // Random clutter: squares and notched (non-convex) blocks.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut obstacles = Vec::new();
+        for _ in 0..90 {
+            let (x, y) = (rng.random::<f64>() * 0.9, rng.random::<f64>() * 0.9);
+            let s = 0.01 + rng.random::<f64>() * 0.04;
+            if rng.random_bool(0.5) {
+                obstacles.push(Polygon {
+                    vertices: vec![
+                        Point::new(x, y),
+                        Point::new(x + s, y),
+                        Point::new(x + s, y + s),
+                        Point::new(x, y + s),
+                    ],
+                });
+            } else {
+                obstacles.push(Polygon {
+                    vertices: vec![
+                        Point::new(x, y),
+                        Point::new(x + 2.0 * s, y),
+                        Point::new(x + 2.0 * s, y + 2.0 * s),
+                        Point::new(x + 1.5 * s, y + 2.0 * s),
+                        Point::new(x + 1.5 * s, y + 0.5 * s),
+                        Point::new(x + 0.5 * s, y + 0.5 * s),
+                        Point::new(x + 0.5 * s, y + 2.0 * s),
+                        Point::new(x, y + 2.0 * s),
+                    ],
+                });
+            }
+        }
+        let (edges, hidden) = same_edges_with_horizons(&unit_square(obstacles));
+        assert!(hidden > edges, "clutter: {hidden} hidden, {edges} edges");
+    }
 
     /// The unit square with `obstacles`, no regions.
     fn unit_square(obstacles: Vec<Polygon>) -> Workspace {

@@ -366,6 +366,42 @@ impl EdgeGrid {
     }
 }
 
+/// A run of consecutive obstacle edges seen from a node, their angle
+/// turning one way: from pseudo-angle `a0` by `turn` (signed), no vertex
+/// farther than `far2` (squared).
+struct Run {
+    obstacle: u32,
+    /// Its last edge.
+    last: usize,
+    a0: f64,
+    turn: f64,
+    far2: f64,
+}
+
+impl Run {
+    /// Marks the run's open cone as blocked beyond its farthest vertex.
+    fn cover(&self, h: &mut Horizon) {
+        let (lo, hi) = (
+            self.turn.min(0.0) + SHADOW_MARGIN,
+            self.turn.max(0.0) - SHADOW_MARGIN,
+        );
+        if hi > lo {
+            h.cover(
+                self.a0 + lo,
+                hi - lo,
+                self.far2 * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+            );
+        }
+    }
+}
+
+/// The edges that make a node's [`Horizon`] lie within this share of the
+/// shadow radius ([`shadow_radius`]): on the Willow Garage floor (5,907
+/// nodes) the horizons' cost and the segment tests they leave balance
+/// there (one thread: 265 ms at 1, 209 ms at 0.5, 213 ms at 0.25; the
+/// same edges at every share).
+const HORIZON_EDGE_SHARE: f64 = 0.5;
+
 /// Pseudo-angle bins of a node's [`Horizon`].
 const HORIZON_BINS: usize = 256;
 
@@ -373,21 +409,23 @@ const HORIZON_BINS: usize = 256;
 /// [`HORIZON_BINS`] equal pseudo-angle bins, the least squared distance
 /// beyond which every direction of the bin is blocked (infinite where
 /// nothing is known). It is made from the node's shadows (the convex
-/// obstacles near it, [`shadows_of`]) and from every obstacle edge near it.
-/// A segment from a free point that crosses an edge's relative interior
-/// transversally enters an obstacle's interior (one side of the edge is
-/// inside), so a direction strictly between the edge's ends, beyond both,
-/// is blocked. A bin counts only where a cone covers all of it, so the
-/// horizon only prunes: every pair it hides fails `segment_clear` too.
+/// obstacles near it, [`shadows_of`]) and from the obstacle edges near it,
+/// in runs of consecutive edges whose angle turns one way. A segment from a
+/// free point that crosses an obstacle's boundary transversally (inside an
+/// edge, or at a vertex the boundary passes through from one side to the
+/// other) enters the obstacle's interior, so a direction strictly inside a
+/// run's cone, beyond its farthest vertex, is blocked. A bin counts only
+/// where a cone covers all of it, so the horizon only prunes: every pair it
+/// hides fails `segment_clear` too.
 struct Horizon {
     far2: Box<[f64]>,
 }
 
 impl Horizon {
     /// The horizon of node `u` from its `shadows` and the obstacle edges of
-    /// `edges` within `r` of it (an edge listed in several cells is
-    /// counted again, which changes nothing).
+    /// `edges` within `r` of it, taken in runs ([`Run`]).
     fn of(geometry: &Geometry, edges: &EdgeGrid, r: f64, u: &Point, shadows: &[Shadow]) -> Horizon {
+        let r = r * HORIZON_EDGE_SHARE;
         let mut h = Horizon {
             far2: vec![f64::INFINITY; HORIZON_BINS].into_boxed_slice(),
         };
@@ -399,25 +437,66 @@ impl Horizon {
             max: Point::new(u.x + r, u.y + r),
         };
         let shapes = geometry.obstacle_shapes();
-        edges.grid.box_cells(&near, |c| {
-            for &(k, i) in edges.edges.get(c) {
-                let verts = &shapes[k as usize].verts;
-                let i = i as usize;
-                let (p, q) = (verts[i] - u, verts[(i + 1) % verts.len()] - u);
-                let (p2, q2) = (p.norm_squared(), q.norm_squared());
-                if p2 == 0.0 || q2 == 0.0 {
-                    continue;
+        let mut near_edges: Vec<(u32, u32)> = Vec::new();
+        edges
+            .grid
+            .box_cells(&near, |c| near_edges.extend_from_slice(edges.edges.get(c)));
+        near_edges.sort_unstable();
+        near_edges.dedup();
+        // Runs of consecutive edges of one obstacle that turn one way as
+        // seen from `u` (the angle strictly monotone along them): a
+        // direction strictly inside a run's cone crosses the run once,
+        // transversally (inside an edge, or at a vertex the boundary passes
+        // through from one side to the other), so it enters the obstacle
+        // beyond the run's farthest vertex.
+        let mut run: Option<Run> = None;
+        for &(k, i) in &near_edges {
+            let verts = &shapes[k as usize].verts;
+            let i = i as usize;
+            let (p, q) = (verts[i] - u, verts[(i + 1) % verts.len()] - u);
+            let (p2, q2) = (p.norm_squared(), q.norm_squared());
+            let rel = if p2 == 0.0 || q2 == 0.0 {
+                0.0
+            } else {
+                wrap(pseudo_angle(q.x, q.y) - pseudo_angle(p.x, p.y))
+            };
+            if rel.abs() <= 4.0 * SHADOW_MARGIN {
+                if let Some(r) = run.take() {
+                    r.cover(&mut h);
                 }
-                let a0 = pseudo_angle(p.x, p.y);
-                let rel = wrap(pseudo_angle(q.x, q.y) - a0);
-                if rel.abs() >= 1.9 || rel.abs() <= 4.0 * SHADOW_MARGIN {
-                    continue;
-                }
-                let (lo, hi) = (rel.min(0.0) + SHADOW_MARGIN, rel.max(0.0) - SHADOW_MARGIN);
-                let far2 = p2.max(q2) * (1.0 + 1e-9) + f64::MIN_POSITIVE;
-                h.cover(a0 + lo, hi - lo, far2);
+                continue;
             }
-        });
+            let continues = run.as_ref().is_some_and(|r| {
+                r.obstacle == k
+                    && r.last + 1 == i
+                    && (r.turn > 0.0) == (rel > 0.0)
+                    && (r.turn + rel).abs() < 1.9
+            });
+            match run.as_mut() {
+                Some(r) if continues => {
+                    r.turn += rel;
+                    r.last = i;
+                    r.far2 = r.far2.max(q2);
+                }
+                _ => {
+                    if let Some(r) = run.take() {
+                        r.cover(&mut h);
+                    }
+                    if rel.abs() < 1.9 {
+                        run = Some(Run {
+                            obstacle: k,
+                            last: i,
+                            a0: pseudo_angle(p.x, p.y),
+                            turn: rel,
+                            far2: p2.max(q2),
+                        });
+                    }
+                }
+            }
+        }
+        if let Some(r) = run.take() {
+            r.cover(&mut h);
+        }
         h
     }
 

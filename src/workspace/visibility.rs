@@ -402,6 +402,35 @@ impl Run {
 /// same edges at every share).
 const HORIZON_EDGE_SHARE: f64 = 0.5;
 
+/// From this many nodes on, the pairs are pruned by the nodes' horizons
+/// (their obstacle edges pay off); below, by the convex obstacles'
+/// shadows alone, which cost less to make (the public maps of 332 and 449
+/// nodes set up in 5.3 and 7.5 ms with horizons, 4.6 and 5.5 ms without).
+const HORIZON_NODES: usize = 1000;
+
+/// How the oblique pairs are pruned before their segment test.
+enum Prune {
+    /// Not at all (at most [`SCAN`] nodes).
+    Nothing,
+    /// By each node's shadows ([`shadows_of`]).
+    Shadows(Vec<Vec<Shadow>>),
+    /// By each node's horizon.
+    Horizons(Vec<Horizon>),
+}
+
+impl Prune {
+    /// Whether node `i` certainly cannot see a node at squared distance
+    /// `d2` in pseudo-angle `angle`.
+    #[inline]
+    fn hides(&self, i: usize, angle: f64, d2: f64) -> bool {
+        match self {
+            Prune::Nothing => false,
+            Prune::Shadows(s) => in_shadow(&s[i], angle, d2),
+            Prune::Horizons(h) => h[i].hides(angle, d2),
+        }
+    }
+}
+
 /// Pseudo-angle bins of a node's [`Horizon`].
 const HORIZON_BINS: usize = 256;
 
@@ -629,6 +658,7 @@ impl Nodes {
     /// Each node's horizon ([`Horizon`]), in parallel; none (nothing to
     /// prune) when there are at most [`SCAN`] nodes.
     fn horizons(&self, geometry: &Geometry, ws: &Workspace) -> Option<Vec<Horizon>> {
+        // (Callers choose by size: [`Nodes::pruning`].)
         let n = self.points.len();
         let r = shadow_radius(ws);
         (n > SCAN).then(|| {
@@ -641,6 +671,27 @@ impl Nodes {
                 })
                 .collect()
         })
+    }
+
+    /// How to prune the oblique pairs: by horizons from [`HORIZON_NODES`]
+    /// nodes on, by the convex obstacles' shadows above [`SCAN`] nodes.
+    fn pruning(&self, geometry: &Geometry, ws: &Workspace) -> Prune {
+        let n = self.points.len();
+        if n >= HORIZON_NODES {
+            return self
+                .horizons(geometry, ws)
+                .map_or(Prune::Nothing, Prune::Horizons);
+        }
+        if n <= SCAN {
+            return Prune::Nothing;
+        }
+        let r = shadow_radius(ws);
+        Prune::Shadows(
+            (0..n)
+                .into_par_iter()
+                .map(|i| shadows_of(geometry, r, &self.points[i]))
+                .collect(),
+        )
     }
 
     /// The edges between nodes on one horizontal or vertical line (many,
@@ -726,11 +777,7 @@ impl Nodes {
     /// its partners `j > i` with the edge's length, in increasing `j`.
     /// Tested cheapest first, each node's partners in parallel: tangent at
     /// both ends, beyond neither end's horizon, then visible.
-    fn oblique_partners(
-        &self,
-        geometry: &Geometry,
-        horizons: Option<&[Horizon]>,
-    ) -> Vec<Vec<(u32, f64)>> {
+    fn oblique_partners(&self, geometry: &Geometry, prune: &Prune) -> Vec<Vec<(u32, f64)>> {
         let (points, corners) = (&self.points, &self.corners);
         let fast = self.fast_edges();
         let n = points.len();
@@ -750,13 +797,11 @@ impl Nodes {
                     {
                         continue;
                     }
-                    if let Some(h) = horizons {
-                        let d2 = dx * dx + dy * dy;
-                        if h[i].hides(pseudo_angle(dx, dy), d2)
-                            || h[j].hides(pseudo_angle(-dx, -dy), d2)
-                        {
-                            continue;
-                        }
+                    let d2 = dx * dx + dy * dy;
+                    if prune.hides(i, pseudo_angle(dx, dy), d2)
+                        || prune.hides(j, pseudo_angle(-dx, -dy), d2)
+                    {
+                        continue;
                     }
                     if geometry.segment_clear(a, b) {
                         out.push((j as u32, (b - a).norm()));
@@ -871,9 +916,9 @@ impl VisibilityGraph {
     pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
         let geometry = Geometry::new(ws, Vec::new());
         let nodes = Nodes::of(&geometry);
-        let horizons = nodes.horizons(&geometry, ws);
+        let prune = nodes.pruning(&geometry, ws);
         let axis = nodes.axis_pairs(&geometry);
-        let partners = nodes.oblique_partners(&geometry, horizons.as_deref());
+        let partners = nodes.oblique_partners(&geometry, &prune);
         let edges = Edges::join(&nodes.points, partners, axis);
         let cells = NodeGrid::new(ws, &nodes.points);
         let mut vg = VisibilityGraph {
@@ -1233,9 +1278,6 @@ mod tests {
             nodes.points.len()
         );
         let horizons = nodes.horizons(&geometry, ws).expect("horizons");
-        let with = nodes.oblique_partners(&geometry, Some(&horizons));
-        let without = nodes.oblique_partners(&geometry, None);
-        assert_eq!(with, without);
         let p = &nodes.points;
         let hidden = (0..p.len())
             .flat_map(|i| (i + 1..p.len()).map(move |j| (i, j)))
@@ -1245,6 +1287,15 @@ mod tests {
                     || horizons[j].hides(pseudo_angle(-d.x, -d.y), d.norm_squared())
             })
             .count();
+        let without = nodes.oblique_partners(&geometry, &Prune::Nothing);
+        let r = shadow_radius(ws);
+        let shadows: Vec<Vec<Shadow>> = p.iter().map(|u| shadows_of(&geometry, r, u)).collect();
+        assert_eq!(
+            nodes.oblique_partners(&geometry, &Prune::Shadows(shadows)),
+            without
+        );
+        let with = nodes.oblique_partners(&geometry, &Prune::Horizons(horizons));
+        assert_eq!(with, without);
         (with.iter().map(Vec::len).sum(), hidden)
     }
 

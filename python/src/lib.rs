@@ -192,11 +192,42 @@ fn check(scenario: &Scenario, plan_json: &str) -> PyResult<(Vec<String>, Vec<Str
     Ok((v.prefix_trace, v.cycle_trace))
 }
 
-/// A strategy written in Python, registered under `name`.
+/// A strategy written in Python, registered under `name`. A registry's
+/// factories live as long as the program, but the Python object only as
+/// long as the call that registered it: it is held in [`OBJECTS`] at
+/// `slot`, which the call empties when it returns.
 struct PyStrategy {
     name: &'static str,
     color: [u8; 3],
-    obj: Py<PyAny>,
+    slot: usize,
+}
+
+/// The Python strategies' objects of the calls running now, by slot.
+static OBJECTS: std::sync::Mutex<Vec<Option<Py<PyAny>>>> = std::sync::Mutex::new(Vec::new());
+
+/// Holds `obj` in a free slot of [`OBJECTS`]; the slot.
+fn hold(obj: Py<PyAny>) -> usize {
+    let mut slots = OBJECTS.lock().unwrap_or_else(|e| e.into_inner());
+    match slots.iter().position(Option::is_none) {
+        Some(k) => {
+            slots[k] = Some(obj);
+            k
+        }
+        None => {
+            slots.push(Some(obj));
+            slots.len() - 1
+        }
+    }
+}
+
+/// Lets go of the objects in `held` (the Python side frees them).
+fn release(held: &[usize]) {
+    let mut slots = OBJECTS.lock().unwrap_or_else(|e| e.into_inner());
+    for &k in held {
+        if let Some(s) = slots.get_mut(k) {
+            *s = None;
+        }
+    }
 }
 
 impl StrategyFactory for PyStrategy {
@@ -245,7 +276,17 @@ impl StrategyFactory for PyStrategy {
             table: self.name.to_string(),
             message: format!("the strategy's context cannot be made: {e}"),
         })?;
-        let obj = Python::with_gil(|py| self.obj.clone_ref(py));
+        let obj = Python::with_gil(|py| {
+            let slots = OBJECTS.lock().unwrap_or_else(|e| e.into_inner());
+            slots
+                .get(self.slot)
+                .and_then(|o| o.as_ref())
+                .map(|o| o.clone_ref(py))
+        })
+        .ok_or_else(|| CrateStrategyError::Settings {
+            table: self.name.to_string(),
+            message: "the Python strategy's call has returned: pass the object again".into(),
+        })?;
         Ok(Box::new(PySampler {
             name: self.name,
             obj,
@@ -467,27 +508,38 @@ type PyStrategyArg = (String, Py<PyAny>, (u8, u8, u8));
 #[pyfunction]
 #[pyo3(signature = (args, strategies = Vec::new()))]
 fn run_cli(py: Python<'_>, args: Vec<String>, strategies: Vec<PyStrategyArg>) -> PyResult<()> {
-    let mut registry = Registry::builtin();
-    for (name, obj, (r, g, b)) in strategies {
+    for (name, obj, _) in &strategies {
         if !obj.bind(py).hasattr("sample")? {
             return Err(StrategyError::new_err(format!(
                 "strategy '{name}': {} has no sample(context) method",
                 obj.bind(py).repr()?
             )));
         }
+    }
+    let mut registry = Registry::builtin();
+    let mut held = Vec::with_capacity(strategies.len());
+    for (name, obj, (r, g, b)) in strategies {
+        let slot = hold(obj);
+        held.push(slot);
+        // The name lives as long as the registry's factory: the program.
         let name: &'static str = Box::leak(name.into_boxed_str());
-        registry = registry
-            .register(PyStrategy {
-                name,
-                color: [r, g, b],
-                obj,
-            })
-            .map_err(|e| StrategyError::new_err(e.to_string()))?;
+        match registry.register(PyStrategy {
+            name,
+            color: [r, g, b],
+            slot,
+        }) {
+            Ok(r) => registry = r,
+            Err(e) => {
+                release(&held);
+                return Err(StrategyError::new_err(e.to_string()));
+            }
+        }
     }
     let argv: Vec<OsString> = std::iter::once(OsString::from("nngtl"))
         .chain(args.into_iter().map(OsString::from))
         .collect();
     let outcome = py.allow_threads(move || nngtl::cli::try_run_with(registry, argv));
+    release(&held);
     match outcome {
         Ok(code) if code == std::process::ExitCode::SUCCESS => Ok(()),
         Ok(_) => Err(PlanError::new_err(

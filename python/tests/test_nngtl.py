@@ -232,3 +232,15 @@ def test_the_typed_api_ships_its_stubs():
     pkg = Path(nngtl.__file__).parent
     assert (pkg / "py.typed").exists() and (pkg / "_nngtl.pyi").exists()
     assert sys.version_info >= (3, 9)
+
+
+def test_a_python_strategy_is_let_go_after_its_call(case):
+    import gc
+    import weakref
+
+    s = RegionBoxes()
+    alive = weakref.ref(s)
+    nngtl.plan(case, s, seed=1)
+    del s
+    gc.collect()
+    assert alive() is None, "the planner kept the strategy object"

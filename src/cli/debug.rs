@@ -42,19 +42,12 @@ mod session {
     use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
     use std::time::Duration;
 
-    use crate::check::check_plan;
     use crate::debug::{Console, Debugger, Ending, Input, Poll, Replay};
-    use crate::nn::ModelSource;
-    use crate::plan::PlanFile;
     use crate::planner::Planner;
-    use crate::problem::problem_of;
     use crate::recording::partial_path;
-    use crate::sampling::{Registry, models_for};
+    use crate::sampling::Registry;
 
-    use super::super::{
-        announce, models_error, out, plan_error, print_summary, record, set_up_note,
-        strategy_error, write_json,
-    };
+    use super::super::{out, strategy_error};
     use super::DebugArgs;
 
     /// Ctrl-C presses so far (the signal handler counts them).
@@ -209,44 +202,27 @@ mod session {
             None => String::new(),
         };
         // As `plan` makes them: the problem, the sampler, the recording.
-        let strategy = registry.get(&p.strategy).map_err(|e| e.to_string())?;
-        let sc = p.run.scenario(&p.scenario, registry)?;
-        let problem = problem_of(&sc, p.automaton.as_deref()).map_err(|e| e.to_string())?;
-        let source = ModelSource::resolve(p.models.models.as_deref());
-        let models = models_for(&[strategy], &source).map_err(|e| models_error(&e))?;
-        let settings = strategy
-            .settings(&problem.samplers)
-            .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-        let make = || strategy.sampler_with(&problem, &settings, models.as_ref());
-        let sampler = set_up_note(&problem, strategy, make)
-            .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-        let budget = p.run.budget(&problem);
-        let most = announce(&p.run, budget, &problem, 1);
-        let outputs = record::Outputs::open(&p.record, p.png.as_deref(), most, || {
-            record::header(
-                &sc,
-                &p.scenario,
-                &[strategy],
-                p.automaton.as_deref(),
-                models.as_ref(),
-            )
-            .map(|mut h| {
-                h.follow_live = true;
-                h
-            })
-        })?;
-        let watch = outputs.watch(strategy, &settings, &p.run, budget);
+        let run = p.set_up(registry)?;
+        let sampler = run.first_sampler()?;
+        let outputs = run.outputs(&p, true)?;
+        let budget = run.budget;
+        let watch = outputs.watch(run.strategy, &run.settings, &p.run, budget);
         catch_interrupts();
         let console = Terminal::start(&script);
         let replay = Replay {
-            sampler: Box::new(|| make().map_err(|e| strategy_error(&e))),
+            sampler: Box::new(|| run.sampler().map_err(|e| strategy_error(&e))),
             termination: Box::new(|| p.run.termination(budget)),
             seed: p.run.seed,
         };
-        let debugger = Debugger::new(&problem, watch, console, Some(replay));
+        let debugger = Debugger::new(&run.problem, watch, console, Some(replay));
         let seed = p.run.seed;
-        let mut planner =
-            Planner::new(&problem, sampler, debugger, seed, p.run.termination(budget));
+        let mut planner = Planner::new(
+            &run.problem,
+            sampler,
+            debugger,
+            seed,
+            p.run.termination(budget),
+        );
         let t0 = std::time::Instant::now();
         let outcome = planner.run();
         let (watch, _console, ending) = planner.into_observer().into_parts();
@@ -267,38 +243,6 @@ mod session {
             return Ok(ExitCode::SUCCESS);
         }
         // As `plan` ends: the summary, the recording and picture, the plan file.
-        let strategy = strategy.name();
-        let file = outcome
-            .as_ref()
-            .ok()
-            .map(|o| PlanFile::new(&sc.name, &sc.formula, strategy, seed, &o.plan, &o.stats));
-        if let (Ok(outcome), false) = (&outcome, p.quiet) {
-            print_summary(
-                &sc.name,
-                strategy,
-                outcome,
-                t0.elapsed().as_secs_f64(),
-                budget,
-            );
-        }
-        let plan = outcome.as_ref().ok().map(|o| &o.plan);
-        outputs.finish(watch, &problem.workspace, plan, p.quiet)?;
-        if let (Some(hoa), Some(file)) = (&p.automaton, &file)
-            && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
-        {
-            return Err(format!(
-                "{}: the plan found with the automaton {} does not satisfy the scenario's formula: {e} (no plan file was written)",
-                sc.origin,
-                hoa.display()
-            ));
-        }
-        if let (Some(out), Some(file)) = (&p.plan_out, &file) {
-            write_json(out, file)?;
-            if !p.quiet {
-                out!("  plan written to {}", out.display());
-            }
-        }
-        outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
-        Ok(ExitCode::SUCCESS)
+        run.finish(&p, outcome, outputs, watch, t0.elapsed().as_secs_f64())
     }
 }

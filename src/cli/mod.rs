@@ -932,79 +932,135 @@ fn run(cli: Cli, registry: &Registry) -> Result<ExitCode, String> {
     }
 }
 
+/// What `plan` and `debug` make before a run: the scenario, the problem,
+/// the strategy with its resolved settings and its models, the sampler,
+/// the budget and the outputs (a recording, a picture).
+struct PlanRun {
+    sc: Scenario,
+    problem: Problem,
+    strategy: Strategy,
+    settings: crate::sampling::SettingsTable,
+    models: Option<crate::nn::Models>,
+    budget: Budget,
+}
+
+impl PlanArgs {
+    /// The run these arguments ask for, set up as far as the sampler.
+    fn set_up(&self, registry: &Registry) -> Result<PlanRun, String> {
+        let strategy = registry.get(&self.strategy).map_err(|e| e.to_string())?;
+        let sc = self.run.scenario(&self.scenario, registry)?;
+        let problem = crate::problem::problem_of(&sc, self.automaton.as_deref())
+            .map_err(|e| e.to_string())?;
+        let source = ModelSource::resolve(self.models.models.as_deref());
+        let models = models_for(&[strategy], &source).map_err(|e| models_error(&e))?;
+        let settings = strategy
+            .settings(&problem.samplers)
+            .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
+        let budget = self.run.budget(&problem);
+        Ok(PlanRun {
+            sc,
+            problem,
+            strategy,
+            settings,
+            models,
+            budget,
+        })
+    }
+}
+
+impl PlanRun {
+    /// A fresh sampler of the run's strategy.
+    fn sampler(&self) -> Result<Box<dyn crate::sampling::Sampler>, StrategyError> {
+        self.strategy
+            .sampler_with(&self.problem, &self.settings, self.models.as_ref())
+    }
+
+    /// The sampler, with the set-up's progress line when it is slow; the
+    /// error names the scenario.
+    fn first_sampler(&self) -> Result<Box<dyn crate::sampling::Sampler>, String> {
+        set_up_note(&self.problem, self.strategy, &self.settings, || {
+            self.sampler()
+        })
+        .map_err(|e| format!("{}: {}", self.sc.origin, strategy_error(&e)))
+    }
+
+    /// The outputs `a` asks for (the run announced first when it may be
+    /// long); `follow_live`: a live viewer follows the newest iteration.
+    fn outputs(&self, a: &PlanArgs, follow_live: bool) -> Result<record::Outputs, String> {
+        let most = announce(&a.run, self.budget, &self.problem, 1);
+        record::Outputs::open(&a.record, a.png.as_deref(), most, || {
+            record::header(
+                &self.sc,
+                &a.scenario,
+                &[self.strategy],
+                a.automaton.as_deref(),
+                self.models.as_ref(),
+            )
+            .map(|h| h.following(follow_live))
+        })
+    }
+
+    /// The end of a run, as `plan` ends one: the summary, the recording
+    /// and picture (whether or not a plan was found), the formula's check
+    /// of a plan found with a given automaton, the plan file.
+    fn finish(
+        &self,
+        a: &PlanArgs,
+        outcome: Result<crate::planner::Outcome, PlanError>,
+        outputs: record::Outputs,
+        watch: record::Watch,
+        seconds: f64,
+    ) -> Result<ExitCode, String> {
+        let (sc, strategy, seed) = (&self.sc, self.strategy.name(), a.run.seed);
+        let file = outcome
+            .as_ref()
+            .ok()
+            .map(|o| PlanFile::new(&sc.name, &sc.formula, strategy, seed, &o.plan, &o.stats));
+        if let (Ok(outcome), false) = (&outcome, a.quiet) {
+            print_summary(&sc.name, strategy, outcome, seconds, self.budget);
+        }
+        // The recording is the bug report: finish it whether or not a plan was found.
+        let plan = outcome.as_ref().ok().map(|o| &o.plan);
+        outputs.finish(watch, &self.problem.workspace, plan, a.quiet)?;
+        // With a given automaton nothing ties it to the formula: the
+        // plan must pass the formula's own check before it counts.
+        if let (Some(hoa), Some(file)) = (&a.automaton, &file)
+            && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
+        {
+            return Err(format!(
+                "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
+                sc.origin,
+                hoa.display(),
+                sc.formula,
+                hoa.display()
+            ));
+        }
+        if let (Some(out), Some(file)) = (&a.plan_out, &file) {
+            write_json(out, file)?;
+            if !a.quiet {
+                out!("  plan written to {}", out.display());
+            }
+        }
+        outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
 fn plan_cmd(a: PlanArgs, registry: &Registry) -> Result<ExitCode, String> {
-    let strategy = registry.get(&a.strategy).map_err(|e| e.to_string())?;
-    let sc = a.run.scenario(&a.scenario, registry)?;
-    let problem =
-        crate::problem::problem_of(&sc, a.automaton.as_deref()).map_err(|e| e.to_string())?;
-    let source = ModelSource::resolve(a.models.models.as_deref());
-    let models = models_for(&[strategy], &source).map_err(|e| models_error(&e))?;
-    let settings = strategy
-        .settings(&problem.samplers)
-        .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-    let sampler = set_up_note(&problem, strategy, || {
-        strategy.sampler_with(&problem, &settings, models.as_ref())
-    })
-    .map_err(|e| format!("{}: {}", sc.origin, strategy_error(&e)))?;
-    let budget = a.run.budget(&problem);
-    let most = announce(&a.run, budget, &problem, 1);
-    let outputs = record::Outputs::open(&a.record, a.png.as_deref(), most, || {
-        record::header(
-            &sc,
-            &a.scenario,
-            &[strategy],
-            a.automaton.as_deref(),
-            models.as_ref(),
-        )
-    })?;
+    let run = a.set_up(registry)?;
+    let sampler = run.first_sampler()?;
+    let outputs = run.outputs(&a, false)?;
     let observer = (
         crate::progress::Progress::new(a.quiet),
-        outputs.watch(strategy, &settings, &a.run, budget),
+        outputs.watch(run.strategy, &run.settings, &a.run, run.budget),
     );
-    let seed = a.run.seed;
-    let mut planner = Planner::new(&problem, sampler, observer, seed, a.run.termination(budget));
+    let termination = a.run.termination(run.budget);
+    let mut planner = Planner::new(&run.problem, sampler, observer, a.run.seed, termination);
     let t0 = std::time::Instant::now();
     let outcome = planner.run();
     let (mut progress, watch) = planner.into_observer();
     progress.finish();
-    let strategy = strategy.name();
-    let file = outcome
-        .as_ref()
-        .ok()
-        .map(|o| PlanFile::new(&sc.name, &sc.formula, strategy, seed, &o.plan, &o.stats));
-    if let (Ok(outcome), false) = (&outcome, a.quiet) {
-        print_summary(
-            &sc.name,
-            strategy,
-            outcome,
-            t0.elapsed().as_secs_f64(),
-            budget,
-        );
-    }
-    // The recording is the bug report: finish it whether or not a plan was found.
-    let plan = outcome.as_ref().ok().map(|o| &o.plan);
-    outputs.finish(watch, &problem.workspace, plan, a.quiet)?;
-    // With a given automaton nothing ties it to the formula: the
-    // plan must pass the formula's own check before it counts.
-    if let (Some(hoa), Some(file)) = (&a.automaton, &file)
-        && let Err(e) = check_plan(&sc.workspace, &sc.formula, file)
-    {
-        return Err(format!(
-            "{}: the plan found with the automaton {} does not satisfy the scenario's formula '{}': {e}\n  (is {} an automaton of this formula? no plan file was written)",
-            sc.origin,
-            hoa.display(),
-            sc.formula,
-            hoa.display()
-        ));
-    }
-    if let (Some(out), Some(file)) = (&a.plan_out, &file) {
-        write_json(out, file)?;
-        if !a.quiet {
-            out!("  plan written to {}", out.display());
-        }
-    }
-    outcome.map_err(|e| format!("{}: {}", sc.origin, plan_error(&e)))?;
-    Ok(ExitCode::SUCCESS)
+    run.finish(&a, outcome, outputs, watch, t0.elapsed().as_secs_f64())
 }
 
 /// What `plan` prints after a plan was found.
@@ -1521,7 +1577,12 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> 
 /// Runs `f`, a strategy's set-up on `problem` (the visibility graph, the
 /// networks' bucket), with a progress line on stderr once it has taken a
 /// second: the strategy and the workspace's size, then the time it took.
-fn set_up_note<T>(problem: &Problem, strategy: Strategy, f: impl FnOnce() -> T) -> T {
+fn set_up_note<T>(
+    problem: &Problem,
+    strategy: Strategy,
+    settings: &crate::sampling::SettingsTable,
+    f: impl FnOnce() -> T,
+) -> T {
     let (tx, rx) = std::sync::mpsc::channel::<()>();
     let vertices: usize = problem
         .workspace
@@ -1529,10 +1590,9 @@ fn set_up_note<T>(problem: &Problem, strategy: Strategy, f: impl FnOnce() -> T) 
         .iter()
         .map(|o| o.vertices.len())
         .sum();
-    let guide = strategy
-        .settings(&problem.samplers)
-        .ok()
-        .and_then(|t| t.get("guide").and_then(|g| g.as_str().map(str::to_string)));
+    let guide = settings
+        .get("guide")
+        .and_then(|g| g.as_str().map(str::to_string));
     let line = format!(
         "{strategy}: setting up on {} obstacles ({vertices} vertices{})",
         problem.workspace.obstacles.len(),

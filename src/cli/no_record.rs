@@ -29,6 +29,13 @@ pub type Watch = NoopObserver;
 /// No recording header without the `rerun` feature.
 pub struct NoHeader;
 
+impl NoHeader {
+    /// Nothing to follow.
+    pub fn following(self, _live: bool) -> NoHeader {
+        self
+    }
+}
+
 /// See the `rerun` build's `header`.
 pub fn header(
     _sc: &Scenario,

@@ -234,7 +234,7 @@ pub fn compare_cmd(a: CompareArgs, registry: &Registry) -> Result<ExitCode, Stri
     let mut runs = Vec::with_capacity(strategies.len());
     for &s in &strategies {
         let settings = s.settings(&problem.samplers).map_err(strategy_err)?;
-        let sampler = super::set_up_note(&problem, s, || {
+        let sampler = super::set_up_note(&problem, s, &settings, || {
             s.sampler_with(&problem, &settings, models.as_ref())
         })
         .map_err(strategy_err)?;

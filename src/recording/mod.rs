@@ -272,6 +272,12 @@ impl RecordingHeader {
             follow_live: false,
         }
     }
+
+    /// With [`RecordingHeader::follow_live`] set to `live`.
+    pub fn following(mut self, live: bool) -> RecordingHeader {
+        self.follow_live = live;
+        self
+    }
 }
 
 /// How one run was started: what `nngtl reproduce` needs besides the

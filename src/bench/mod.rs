@@ -170,23 +170,14 @@ impl BenchParams {
     /// deprecated flags' (where not at their defaults) as the tables they
     /// moved to, then `--set`'s.
     pub fn assignments(&self) -> Vec<Assignment> {
-        let mut out = Vec::new();
-        let mut push = |text: String| {
-            if let Ok(a) = text.parse() {
-                out.push(a);
-            }
-        };
-        if self.p_region != 0.0 {
-            push(format!("biased.p_region={}", self.p_region));
-            push(format!("nn.p_region={}", self.p_region));
-        }
-        if self.heat_power != 1.0 {
-            push(format!("nn.heat_power={}", self.heat_power));
-        }
-        if !self.guide.is_default() {
-            push(format!("biased.guide=\"{}\"", self.guide.name()));
-            push(format!("nn.guide=\"{}\"", self.guide.name()));
-        }
+        let mut out: Vec<Assignment> = crate::sampling::deprecated_flags(
+            (self.p_region != 0.0).then_some(self.p_region),
+            (self.heat_power != 1.0).then_some(self.heat_power),
+            (!self.guide.is_default()).then_some(self.guide),
+        )
+        .into_iter()
+        .flat_map(|(_, sets)| sets)
+        .collect();
         out.extend(self.set.iter().cloned());
         out
     }

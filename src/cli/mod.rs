@@ -133,31 +133,12 @@ impl RunArgs {
     /// with a note saying its `--set` form), then `--set`'s.
     fn assignments(&self) -> Vec<Assignment> {
         let mut out: Vec<Assignment> = Vec::new();
-        let mut deprecated = |flag: String, sets: &[String]| {
-            eprintln!(
-                "note: {flag} is deprecated: it is {}",
-                sets.iter()
-                    .map(|s| format!("--set {s}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            );
-            out.extend(sets.iter().filter_map(|s| s.parse().ok()));
-        };
-        if let Some(p) = self.p_region {
-            deprecated(
-                format!("--p-region {p}"),
-                &[format!("biased.p_region={p}"), format!("nn.p_region={p}")],
-            );
-        }
-        if let Some(p) = self.heat_power {
-            deprecated(format!("--heat-power {p}"), &[format!("nn.heat_power={p}")]);
-        }
-        if let Some(g) = self.guide {
-            let g = g.name();
-            deprecated(
-                format!("--guide {g}"),
-                &[format!("biased.guide={g}"), format!("nn.guide={g}")],
-            );
+        for (flag, sets) in
+            crate::sampling::deprecated_flags(self.p_region, self.heat_power, self.guide)
+        {
+            let forms: Vec<String> = sets.iter().map(|s| format!("--set {s}")).collect();
+            eprintln!("note: {flag} is deprecated: it is {}", forms.join(" "));
+            out.extend(sets);
         }
         out.extend(self.set.iter().cloned());
         out

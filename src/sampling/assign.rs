@@ -105,6 +105,43 @@ impl Assignment {
     }
 }
 
+/// The settings of the deprecated flags `--p-region P`, `--heat-power P`
+/// and `--guide G`: for each flag given, the flag as typed and its `--set`
+/// forms (the strategies' tables that read it).
+pub fn deprecated_flags(
+    p_region: Option<f64>,
+    heat_power: Option<f64>,
+    guide: Option<crate::workspace::GuideMode>,
+) -> Vec<(String, Vec<Assignment>)> {
+    let sets = |texts: Vec<String>| -> Vec<Assignment> {
+        texts.iter().filter_map(|t| t.parse().ok()).collect()
+    };
+    let mut out = Vec::new();
+    if let Some(p) = p_region {
+        out.push((
+            format!("--p-region {p}"),
+            sets(vec![
+                format!("biased.p_region={p}"),
+                format!("nn.p_region={p}"),
+            ]),
+        ));
+    }
+    if let Some(p) = heat_power {
+        out.push((
+            format!("--heat-power {p}"),
+            sets(vec![format!("nn.heat_power={p}")]),
+        ));
+    }
+    if let Some(g) = guide {
+        let g = g.name();
+        out.push((
+            format!("--guide {g}"),
+            sets(vec![format!("biased.guide={g}"), format!("nn.guide={g}")]),
+        ));
+    }
+    out
+}
+
 /// Applies every assignment to `scenario`, in order.
 pub fn apply_all(
     assignments: &[Assignment],

@@ -25,7 +25,7 @@ mod strategy;
 mod uniform;
 
 pub use arm::Arm;
-pub use assign::{Assignment, apply_all, check_tables};
+pub use assign::{Assignment, apply_all, check_tables, deprecated_flags};
 pub use biased::{BiasedDecision, BiasedSampler, Target};
 pub use explain::Names;
 #[cfg(feature = "nn")]

@@ -398,14 +398,15 @@ impl Run {
 /// The edges that make a node's [`Horizon`] lie within this share of the
 /// shadow radius ([`shadow_radius`]): on the Willow Garage floor (5,907
 /// nodes) the horizons' cost and the segment tests they leave balance
-/// there (one thread: 265 ms at 1, 209 ms at 0.5, 213 ms at 0.25; the
-/// same edges at every share).
+/// there (one thread, one run each: 265 ms at 1, 209 ms at 0.5, 213 ms at
+/// 0.25; the same edges at every share).
 const HORIZON_EDGE_SHARE: f64 = 0.5;
 
 /// From this many nodes on, the pairs are pruned by the nodes' horizons
 /// (their obstacle edges pay off); below, by the convex obstacles'
 /// shadows alone, which cost less to make (the public maps of 332 and 449
-/// nodes set up in 5.3 and 7.5 ms with horizons, 4.6 and 5.5 ms without).
+/// nodes set up in 5.3 and 7.5 ms with horizons, 4.6 and 5.5 ms without:
+/// medians of one `bench --maps maps/public` round each, 9 runs a map).
 const HORIZON_NODES: usize = 1000;
 
 /// How the oblique pairs are pruned before their segment test.

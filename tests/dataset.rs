@@ -300,3 +300,85 @@ fn bad_parameters_and_directories_are_refused() {
     assert!(e.join("shard-00000.npz").exists());
     let _ = std::fs::remove_dir_all(&e);
 }
+
+/// `dataset --floorplans`: the same files whatever the threads, frames that
+/// are squares around the bounds with the pad read as obstacle, the label
+/// and the start cell where the expert's points fall in that frame, and the
+/// manifest saying what was drawn.
+#[test]
+fn floor_plan_datasets_are_deterministic_and_framed() {
+    let a = tmp("fa");
+    let b = tmp("fb");
+    for (dir, threads) in [(&a, "1"), (&b, "2")] {
+        let out = nngtl([
+            "dataset",
+            dir.to_str().expect("utf8"),
+            "--count",
+            "4",
+            "--seed",
+            "5",
+            "--per-shard",
+            "2",
+            "--floorplans",
+            "--threads",
+            threads,
+        ]);
+        succeeded(&out);
+    }
+    assert_eq!(read(&a), read(&b));
+    let manifest = std::fs::read_to_string(a.join("manifest.json")).expect("manifest");
+    assert!(manifest.contains("\"floorplans\": true") && manifest.contains("floor plans ("));
+    for k in 0..4 {
+        let inst = read_instance(&a, k).expect("instance");
+        let f = inst["frame"].to_f32();
+        let (w, h) = (f[2] - f[0], f[3] - f[1]);
+        assert!((w - h).abs() < 1e-3 * w, "a square frame: {f:?}");
+        assert!(w >= 10.0, "a building of 10 m or more: {f:?}");
+        let map = inst["map"].to_f32();
+        let mask = inst["path"].to_f32();
+        let xy = inst["expert"].to_f32();
+        let n = inst["expert_points"].to_f32()[0] as usize;
+        let cell = |x: f32, y: f32| {
+            let col = (((x - f[0]) / w * 200.0).floor().max(0.0) as usize).min(199);
+            let row = (((f[3] - y) / h * 200.0).floor().max(0.0) as usize).min(199);
+            row * GRID + col
+        };
+        assert_eq!(
+            map[cell(xy[0], xy[1])],
+            -1.0,
+            "the start cell, instance {k}"
+        );
+        // A waypoint (often an obstacle corner) is on the label, or in an
+        // obstacle cell (the label leaves those out) next to it.
+        let step = w / 200.0;
+        for j in 0..n {
+            let (x, y) = (xy[2 * j], xy[2 * j + 1]);
+            let on = mask[cell(x, y)] > 0.5
+                || (map[cell(x, y)] == 1.0
+                    && [(-step, 0.0), (step, 0.0), (0.0, -step), (0.0, step)]
+                        .iter()
+                        .any(|(dx, dy)| mask[cell(x + dx, y + dy)] > 0.5));
+            assert!(on, "waypoint {j} of instance {k} is on the label");
+        }
+        // The pad: the first or last row (or column) lies outside a
+        // non-square building's bounds and reads as obstacle.
+        let row_blocked = |r: usize| (0..GRID).all(|c| map[r * GRID + c] == 1.0);
+        let col_blocked = |c: usize| (0..GRID).all(|r| map[r * GRID + c] == 1.0);
+        assert!(
+            (row_blocked(0) && row_blocked(199)) || (col_blocked(0) && col_blocked(199)),
+            "instance {k}: the frame's edges are obstacle (the map's unknown margin or the pad)"
+        );
+    }
+    let png = a.join("fp.png");
+    let out = nngtl([
+        "dataset",
+        a.to_str().expect("utf8"),
+        "--show",
+        "1",
+        "--png",
+        png.to_str().expect("utf8"),
+    ]);
+    succeeded(&out);
+    let _ = std::fs::remove_dir_all(&a);
+    let _ = std::fs::remove_dir_all(&b);
+}

@@ -597,6 +597,13 @@ struct DatasetArgs {
     /// Largest roadmap resolution of the optimum.
     #[arg(long, default_value_t = 32)]
     max_resolution: usize,
+    /// Floor plans (as `generate --floorplans` draws them, imported in
+    /// memory) instead of the published generator's unit squares.
+    #[arg(long)]
+    floorplans: bool,
+    /// With --floorplans: a plan whose traced map has more vertices is drawn again.
+    #[arg(long, default_value_t = crate::nn::dataset::DEFAULT_MAX_VERTICES)]
+    max_vertices: usize,
     /// Worker threads (0: every core; the output does not depend on it).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -1192,6 +1199,8 @@ fn dataset_cmd(a: DatasetArgs) -> Result<ExitCode, String> {
         per_shard: a.per_shard,
         min_prefix: a.min_prefix,
         max_resolution: a.max_resolution.max(1),
+        floorplans: a.floorplans,
+        max_vertices: a.max_vertices,
     };
     let total = match a.shard {
         Some(s) => (0..count.div_ceil(a.per_shard.max(1)))

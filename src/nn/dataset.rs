@@ -83,7 +83,23 @@ pub struct DatasetOptions {
     pub min_prefix: f64,
     /// Largest roadmap resolution of the optimum.
     pub max_resolution: usize,
+    /// Draw floor plans ([`crate::generate::floor_plan_task`], imported as
+    /// `import-map` does) instead of the published generator's unit squares.
+    #[serde(default)]
+    pub floorplans: bool,
+    /// Floor plans only: an instance whose traced map has more vertices is
+    /// drawn again (the optimum's time grows with them; a rule on the map,
+    /// so the data set does not depend on the machine).
+    #[serde(default = "default_max_vertices")]
+    pub max_vertices: usize,
 }
+
+fn default_max_vertices() -> usize {
+    DEFAULT_MAX_VERTICES
+}
+
+/// [`DatasetOptions::max_vertices`]' default.
+pub const DEFAULT_MAX_VERTICES: usize = 1500;
 
 impl Default for DatasetOptions {
     fn default() -> Self {
@@ -93,6 +109,8 @@ impl Default for DatasetOptions {
             per_shard: 100,
             min_prefix: 0.5,
             max_resolution: 32,
+            floorplans: false,
+            max_vertices: DEFAULT_MAX_VERTICES,
         }
     }
 }
@@ -119,6 +137,10 @@ pub struct Instance {
     pub expert: Vec<Point>,
     /// Its length.
     pub cost: f64,
+    /// The networks' square frame of the workspace
+    /// ([`encode::frame`]: `[min x, min y, max x, max y]`), where the map's
+    /// cells and the expert's points lie.
+    pub frame: [f64; 4],
 }
 
 /// Draws and encodes instance `k` (see the module docs); `Err` with the reasons
@@ -131,7 +153,12 @@ pub fn make_instance(
     let mut rejected = Vec::new();
     for attempt in 0..max_attempts {
         let s = instance_seed(opts.seed, k, attempt);
-        match try_instance(opts, s) {
+        let made = if opts.floorplans {
+            floor_plan_instance(opts, k, attempt)
+        } else {
+            try_instance(opts, s)
+        };
+        match made {
             Ok(inst) => return Ok((inst, rejected)),
             Err(why) => rejected.push(why),
         }
@@ -150,6 +177,58 @@ fn try_instance(opts: &DatasetOptions, seed: u64) -> Result<Instance, String> {
     let Some((_, sc)) = scenarios.into_iter().next() else {
         return Err("generator: no scenario".into());
     };
+    labelled(opts, sc, seed)
+}
+
+/// Floor plan `k`, attempt `attempt`: [`crate::generate::floor_plan_task`]
+/// of the shipped corpus, its map imported in memory as `import-map` does
+/// (default tolerance, unknown cells as obstacles), then the filters of
+/// [`labelled`].
+fn floor_plan_instance(
+    opts: &DatasetOptions,
+    k: usize,
+    attempt: usize,
+) -> Result<Instance, String> {
+    use crate::problem::import::{ImportOptions, import_from};
+    let task =
+        crate::generate::floor_plan_task(crate::generate::SHIPPED_CORPUS, opts.seed, k, attempt)
+            .ok_or_else(|| "floor plan: no task fits".to_string())?;
+    let map = task
+        .plan
+        .to_map(&task.name)
+        .map_err(|e| format!("floor plan: {e}"))?;
+    let regions = format!("{}.regions.toml", task.name);
+    let imported = import_from(
+        map,
+        Path::new(&format!("{}.yaml", task.name)),
+        &task.regions,
+        Path::new(&regions),
+        &ImportOptions::default(),
+    )
+    .map_err(|e| format!("import: {e}"))?;
+    let vertices = imported
+        .traced
+        .polygons
+        .iter()
+        .map(|p| p.vertices.len())
+        .sum::<usize>();
+    if vertices > opts.max_vertices {
+        return Err(format!("over max_vertices: {vertices} traced vertices"));
+    }
+    labelled(
+        opts,
+        imported.scenario,
+        instance_seed(opts.seed, k, attempt),
+    )
+}
+
+/// The scenario `sc` (drawn from `seed`) as a training instance, its expert
+/// the optimum, if it passes the filters.
+fn labelled(
+    opts: &DatasetOptions,
+    sc: crate::problem::Scenario,
+    seed: u64,
+) -> Result<Instance, String> {
     let problem = crate::problem::problem_of(&sc, None).map_err(|e| format!("problem: {e}"))?;
     encode::check_fits(&problem).map_err(|_| "too large for the networks".to_string())?;
     let opt = optimum(
@@ -184,6 +263,10 @@ fn try_instance(opts: &DatasetOptions, seed: u64) -> Result<Instance, String> {
         states,
         expert: prefix.points.clone(),
         cost: prefix.cost,
+        frame: {
+            let (min, max) = encode::frame(&problem.workspace);
+            [min.x, min.y, max.x, max.y]
+        },
     })
 }
 
@@ -232,6 +315,7 @@ pub fn shard_bytes(instances: &[Instance]) -> Result<Vec<u8>, npy::NpyError> {
         }
     }
     let expert_points: Vec<i32> = instances.iter().map(|i| i.expert.len() as i32).collect();
+    let frame: Vec<f64> = instances.iter().flat_map(|i| i.frame).collect();
     let arrays = [
         ("map", map),
         ("path", path),
@@ -246,7 +330,13 @@ pub fn shard_bytes(instances: &[Instance]) -> Result<Vec<u8>, npy::NpyError> {
         ("expert", Array::f32(vec![n, MAX_EXPERT_POINTS, 2], &expert)),
         ("expert_points", Array::i32(vec![n], &expert_points)),
     ];
-    let members: Vec<(&str, &Array)> = arrays.iter().map(|(k, a)| (*k, a)).collect();
+    let frame = Array::f64(vec![n, 4], &frame);
+    let mut members: Vec<(&str, &Array)> = arrays.iter().map(|(k, a)| (*k, a)).collect();
+    // Only floor plans have frames other than the unit square (a published
+    // data set's shards stay as they were).
+    if instances.iter().any(|i| i.frame != [0.0, 0.0, 1.0, 1.0]) {
+        members.push(("frame", &frame));
+    }
     npy::write_npz(&members)
 }
 
@@ -414,7 +504,7 @@ pub fn write_dataset(
         seed: opts.seed,
         options: opts.clone(),
         instance_seeds: "instance k, attempt a: splitmix64(splitmix64(splitmix64(seed) ^ k) ^ a), the seed of `nngtl generate --count 1`".into(),
-        generator: "the published generator (unit square, two rectangle obstacles, regions l1..l7 of 3x3 cells, start outside obstacles) with formulas from the shipped randltl pool (a..g as l1..l7); kept when a feasible accepting state exists at least 2 transitions from the initial state, the start's label does not rule the task out, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long".into(),
+        generator: if opts.floorplans { "floor plans (`nngtl generate --floorplans`: buildings of 10 to 100 m with corridors, rooms, doors, shelving, pillars and noise, drawn as occupancy grids and imported as `import-map` does) with formulas of at most 4 propositions from the shipped randltl pool, regions of 0.6 to 1 m in rooms; kept when the traced map has at most max_vertices vertices, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long".to_string() } else { "the published generator (unit square, two rectangle obstacles, regions l1..l7 of 3x3 cells, start outside obstacles) with formulas from the shipped randltl pool (a..g as l1..l7); kept when a feasible accepting state exists at least 2 transitions from the initial state, the start's label does not rule the task out, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long".to_string() },
         maxima: maxima(),
         shards,
         rejected,

@@ -1,8 +1,10 @@
 //! The networks' inputs, one code path for training data and inference.
 //!
 //! # The workspace tensor (`map`, `8 x 200 x 200`)
-//! The workspace is rasterised at [`GRID`] x [`GRID`] cells by
-//! [`crate::workspace::raster::rasterize`]: cell `(row, col)`,
+//! The workspace is rasterised at [`GRID`] x [`GRID`] cells over its
+//! [`frame`] (its bounds, the shorter side padded to the longer one's length
+//! on both ends, so that a non-square map keeps its proportions and the pad
+//! reads as obstacle) by [`crate::workspace::raster::rasterize_in`]: cell `(row, col)`,
 //! **row 0 at the top** (largest y), **column 0 at the left** (smallest x),
 //! row-major as an image; a cell's class is that of its centre. A point on a
 //! cell boundary belongs to the cell below-right of it, except on the upper
@@ -41,8 +43,8 @@ use thiserror::Error;
 
 use crate::buchi::UNREACHABLE;
 use crate::problem::Problem;
-use crate::workspace::raster::rasterize;
-use crate::workspace::{Cell, Point};
+use crate::workspace::raster::{Raster, rasterize_in};
+use crate::workspace::{Cell, Point, Workspace};
 
 /// Cells per side of the map tensor.
 pub const GRID: usize = 200;
@@ -94,6 +96,37 @@ pub struct GraphEncoding {
     pub num_nodes: usize,
 }
 
+/// The square the networks see `ws` in, `(min, max)`: the bounds along the
+/// longer side; along the shorter one, the bounds padded by half the
+/// difference on each end. A square workspace's frame is its bounds, bit for
+/// bit (sides equal to 1e-9 relative count as square). Stretching a non-square map into the square instead would distort
+/// its corridors and rooms (a 60 x 15 m floor would have cells four times
+/// as tall as wide), which the networks, trained on squares, never saw.
+pub fn frame(ws: &Workspace) -> (Point, Point) {
+    let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+    // Sides equal but for rounding (2.3 - 0.3 against 2.1 - 0.1) are equal:
+    // such a workspace is square, and its frame its bounds.
+    let pad = |long: f64, short: f64| {
+        if short < long * (1.0 - 1e-9) {
+            (long - short) / 2.0
+        } else {
+            0.0
+        }
+    };
+    let (px, py) = (pad(h, w), pad(w, h));
+    (
+        Point::new(ws.min.x - px, ws.min.y - py),
+        Point::new(ws.max.x + px, ws.max.y + py),
+    )
+}
+
+/// The workspace's raster at [`GRID`] x [`GRID`] cells over its [`frame`]:
+/// the networks' view of the map.
+pub fn raster(ws: &Workspace) -> Raster {
+    let (min, max) = frame(ws);
+    rasterize_in(ws, GRID, min, max)
+}
+
 /// Checks that `problem` fits the networks' inputs.
 pub fn check_fits(problem: &Problem) -> Result<(), EncodeError> {
     let np = problem.automaton.buchi().props.len();
@@ -126,11 +159,11 @@ fn transition_cubes(problem: &Problem) -> usize {
 /// tree's start, or a suffix tree's root), `MAP_CHANNELS x GRID x GRID`
 /// channel-major, values in {-1, 0, 1}.
 pub fn encode_map(problem: &Problem, start: &Point) -> Result<Vec<i8>, EncodeError> {
-    encode_map_from(problem, &rasterize(&problem.workspace, GRID), start)
+    encode_map_from(problem, &raster(&problem.workspace), start)
 }
 
-/// [`encode_map`] from the workspace's raster at [`GRID`] cells (made once
-/// per problem: every tree root of a run shares it).
+/// [`encode_map`] from the workspace's [`raster`] (made once per problem:
+/// every tree root of a run shares it).
 pub fn encode_map_from(
     problem: &Problem,
     raster: &crate::workspace::raster::Raster,
@@ -229,15 +262,15 @@ pub fn encode_automaton(problem: &Problem) -> Result<GraphEncoding, EncodeError>
 /// corners included), then grown by the four neighbours of each, without
 /// obstacle cells: the PathNet label, `GRID x GRID` row-major, 0/1.
 pub fn path_mask(problem: &Problem, path: &[Point]) -> Vec<u8> {
-    let raster = rasterize(&problem.workspace, GRID);
+    let raster = raster(&problem.workspace);
     let mut on = vec![false; GRID * GRID];
-    let ws = &problem.workspace;
-    let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+    let (min, max) = (raster.min, raster.max);
+    let (w, h) = (max.x - min.x, max.y - min.y);
     // Continuous grid coordinates: u along columns, v along rows (down).
     let uv = |p: &Point| {
         (
-            (p.x - ws.min.x) / w * GRID as f64,
-            (ws.max.y - p.y) / h * GRID as f64,
+            (p.x - min.x) / w * GRID as f64,
+            (max.y - p.y) / h * GRID as f64,
         )
     };
     let mut mark = |u: f64, v: f64| {
@@ -297,4 +330,76 @@ pub fn path_mask(problem: &Problem, path: &[Point]) -> Vec<u8> {
         }
     }
     mask
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{Scenario, problem_of};
+
+    fn problem(bounds: [[f64; 2]; 2], start: [f64; 2]) -> Problem {
+        let text = format!(
+            "formula = \"<> l1\"\n[workspace]\nbounds = [[{}, {}], [{}, {}]]\nstart = [{}, {}]\n[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[1.0, 1.0], [1.5, 1.0], [1.5, 1.5], [1.0, 1.5]]\n",
+            bounds[0][0], bounds[0][1], bounds[1][0], bounds[1][1], start[0], start[1]
+        );
+        let sc = Scenario::from_toml_str(&text, "t.toml").expect("scenario");
+        problem_of(&sc, None).expect("problem")
+    }
+
+    #[test]
+    fn a_square_workspace_is_its_own_frame_bit_for_bit() {
+        let p = problem([[0.1, 0.3], [2.1, 2.3]], [0.5, 0.5]);
+        let (min, max) = frame(&p.workspace);
+        assert_eq!((min, max), (p.workspace.min, p.workspace.max));
+        let r = raster(&p.workspace);
+        assert_eq!(
+            r,
+            crate::workspace::raster::rasterize(&p.workspace, GRID),
+            "the same raster as over the bounds"
+        );
+    }
+
+    #[test]
+    fn a_long_workspace_is_padded_not_stretched() {
+        // 8 m x 2 m: the frame is 8 x 8, the bounds in its middle rows.
+        let p = problem([[0.0, 0.0], [8.0, 2.0]], [0.25, 0.25]);
+        let (min, max) = frame(&p.workspace);
+        assert_eq!((min.x, max.x), (0.0, 8.0));
+        assert_eq!((min.y, max.y), (-3.0, 5.0));
+        let r = raster(&p.workspace);
+        // Cells are square (0.04 m), and rows outside y in [0, 2] are
+        // obstacle: rows 0..75 and 125..200.
+        for row in 0..GRID {
+            let blocked = (0..GRID).all(|c| r.cells[row * GRID + c] == Cell::Obstacle);
+            assert_eq!(blocked, !(75..125).contains(&row), "row {row}");
+        }
+        // The region (0.5 m square at (1, 1)) covers 12.5 x 12.5 cells: square.
+        let cells: Vec<(usize, usize)> = (0..GRID * GRID)
+            .filter(|&k| r.cells[k] == Cell::Region(0))
+            .map(|k| (k / GRID, k % GRID))
+            .collect();
+        let rows = cells
+            .iter()
+            .map(|c| c.0)
+            .collect::<std::collections::BTreeSet<_>>();
+        let cols = cells
+            .iter()
+            .map(|c| c.1)
+            .collect::<std::collections::BTreeSet<_>>();
+        // (Stretched, it would span 4 times as many rows as columns.)
+        assert!(
+            rows.len().abs_diff(cols.len()) <= 1,
+            "{} rows, {} columns",
+            rows.len(),
+            cols.len()
+        );
+        let map = encode_map(&p, &p.workspace.start).expect("map");
+        let (row, col) = r.cell_of(&p.workspace.start).expect("start cell");
+        assert_eq!((row, col), (118, 6));
+        assert_eq!(map[row * GRID + col], -1);
+        // The path label follows the frame: a path along y = 0.25 marks row 118.
+        let mask = path_mask(&p, &[Point::new(0.25, 0.25), Point::new(7.0, 0.25)]);
+        assert_eq!(mask[118 * GRID + 100], 1);
+        assert!((0..75).all(|row| (0..GRID).all(|c| mask[row * GRID + c] == 0)));
+    }
 }

@@ -610,7 +610,7 @@ impl Models {
 
     /// Runs both networks for a tree rooted at `root` of `problem`.
     pub fn predict(&self, problem: &Problem, root: &Point) -> Result<Predictions, ModelError> {
-        let raster = crate::workspace::raster::rasterize(&problem.workspace, GRID);
+        let raster = encode::raster(&problem.workspace);
         let graph = encode::encode_automaton(problem)?;
         self.predict_from(problem, &raster, &graph, root)
     }

@@ -135,6 +135,15 @@ impl Array {
         }
     }
 
+    /// An `f64` array.
+    pub fn f64(shape: Vec<usize>, values: &[f64]) -> Array {
+        Array {
+            dtype: Dtype::F64,
+            shape,
+            data: values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        }
+    }
+
     /// Number of elements.
     pub fn len(&self) -> usize {
         self.shape.iter().product()

@@ -71,8 +71,21 @@ pub fn render_instance(dir: &Path, index: usize) -> Result<RgbImage, DatasetErro
             }
         }
     }
-    // Expert path: unit-square coordinates (the generator's workspace) to pixels.
-    let px = |x: f32, y: f32| (x * side as f32, (1.0 - y) * side as f32);
+    // Expert path: workspace coordinates to pixels over the instance's
+    // frame (a floor plan's shards store it; the published generator's is
+    // the unit square).
+    let frame = match arrays.get("frame").map(|f| f.to_f32()) {
+        Some(f) if f.len() == 4 && f[2] > f[0] && f[3] > f[1] => f,
+        _ => vec![0.0, 0.0, 1.0, 1.0],
+    };
+    let (fx, fy) = (frame[0], frame[1]);
+    let (fw, fh) = (frame[2] - frame[0], frame[3] - frame[1]);
+    let px = |x: f32, y: f32| {
+        (
+            (x - fx) / fw * side as f32,
+            (1.0 - (y - fy) / fh) * side as f32,
+        )
+    };
     for j in 0..points.saturating_sub(1) {
         let (x0, y0) = px(expert[2 * j], expert[2 * j + 1]);
         let (x1, y1) = px(expert[2 * j + 2], expert[2 * j + 3]);

@@ -192,6 +192,24 @@ pub fn import_map(
         path: regions_path.to_path_buf(),
         source,
     })?;
+    let map = OccupancyMap::load(map_yaml)?;
+    let mut imported = import_from(map, map_yaml, &text, regions_path, opts)?;
+    imported.seconds = t0.elapsed().as_secs_f64();
+    Ok(imported)
+}
+
+/// [`import_map`] of a map already in memory and a regions file's `text`;
+/// `map_yaml` and `regions_path` name them in messages and in the header
+/// (a generated floor plan is imported so, without files:
+/// `nngtl dataset --floorplans`).
+pub fn import_from(
+    map: OccupancyMap,
+    map_yaml: &Path,
+    text: &str,
+    regions_path: &Path,
+    opts: &ImportOptions,
+) -> Result<Imported, ImportError> {
+    let t0 = Instant::now();
     let raw: RawRegions = toml::from_str(&text).map_err(|e| ImportError::RegionsToml {
         path: regions_path.to_path_buf(),
         line_column: e.span().map(|s| {
@@ -205,7 +223,6 @@ pub fn import_map(
         }),
         message: e.message().trim_end().to_string(),
     })?;
-    let map = OccupancyMap::load(map_yaml)?;
     let blocked = |c: Occupancy| match c {
         Occupancy::Occupied => true,
         Occupancy::Unknown => opts.trace.unknown_is_obstacle,

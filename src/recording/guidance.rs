@@ -10,7 +10,7 @@ use super::scene::Layer;
 use super::writer::Writer;
 use crate::sampling::Guidance;
 
-/// Logs `g`'s heatmap to `heatmap` over the workspace `min`..`max`, and its
+/// Logs `g`'s heatmap to `heatmap` over its frame, and its
 /// state weights to `weights`. Returns the weights' colours (for the
 /// automaton graph) when it has weights. A heatmap whose values do not fill
 /// its grid is reported, not drawn.
@@ -19,13 +19,14 @@ pub(crate) fn log(
     heatmap_path: &EntityPath,
     weights_path: &EntityPath,
     g: &Guidance,
-    min: [f64; 2],
-    max: [f64; 2],
 ) -> Option<Vec<[u8; 4]>> {
     let (cols, rows, heatmap) = g
         .heatmap
         .as_ref()
         .map_or((0, 0, &[][..]), |h| (h.width, h.height, &h.values[..]));
+    let (min, max) = g.heatmap.as_ref().map_or(([0.0; 2], [0.0; 2]), |h| {
+        ([h.frame.0.x, h.frame.0.y], [h.frame.1.x, h.frame.1.y])
+    });
     let weights = g.state_weights.as_deref().unwrap_or(&[]);
     if cols > 0 && rows > 0 && heatmap.len() == cols * rows {
         // Scaled to the heatmap's maximum and see-through where it is

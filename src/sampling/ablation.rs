@@ -110,7 +110,8 @@ impl RegionBlobs {
     /// from cell centres to the polygon, in cells, as [`region_prior`]).
     pub fn of(problem: &Problem) -> RegionBlobs {
         let ws = &problem.workspace;
-        let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
+        let (min, max) = crate::nn::encode::frame(ws);
+        let (w, h) = (max.x - min.x, max.y - min.y);
         let cell = (w / GRID as f64).max(h / GRID as f64);
         let mut regions = Vec::new();
         for r in (0..ws.regions.len()).filter(|&r| problem.region_letter(r) != 0) {
@@ -122,8 +123,8 @@ impl RegionBlobs {
             for row in 0..GRID {
                 for col in 0..GRID {
                     let p = Point::new(
-                        ws.min.x + (col as f64 + 0.5) * w / GRID as f64,
-                        ws.max.y - (row as f64 + 0.5) * h / GRID as f64,
+                        min.x + (col as f64 + 0.5) * w / GRID as f64,
+                        max.y - (row as f64 + 0.5) * h / GRID as f64,
                     );
                     let index = (row * GRID + col) as u32;
                     let d = if poly.locate(&p) == Location::Outside {

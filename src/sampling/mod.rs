@@ -102,9 +102,9 @@ impl<D: Decision + Clone + Send> DecisionCopy for D {
     }
 }
 
-/// A map over the workspace's bounds that a strategy draws from, as
-/// observers show it: row-major, row 0 the top of the workspace (largest
-/// y), column 0 its left (smallest x).
+/// A map over a rectangle that a strategy draws from, as observers show it:
+/// row-major, row 0 the rectangle's top (largest y), column 0 its left
+/// (smallest x).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Heatmap {
     /// Cells across.
@@ -113,6 +113,10 @@ pub struct Heatmap {
     pub height: usize,
     /// `width * height` values, larger where samples are likelier.
     pub values: Vec<f32>,
+    /// The rectangle it covers, `(lower-left, upper-right)`: the workspace's
+    /// bounds, or (for the networks' heatmaps) their square frame around
+    /// them ([`crate::nn::encode::frame`]).
+    pub frame: (Point, Point),
 }
 
 /// What a strategy prepared for one tree before its first iteration (its

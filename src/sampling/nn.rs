@@ -21,7 +21,6 @@ use crate::nn::{ModelError, Models};
 use crate::problem::Problem;
 use crate::tree::Phase;
 use crate::util::Fixed;
-use crate::workspace::raster::rasterize;
 use crate::workspace::{Cell, Point};
 
 /// The choices of an NN-guided draw (C-1 and C-2 of the paper).
@@ -221,7 +220,7 @@ impl NnSampler {
         settings: &NnSettings,
     ) -> Result<NnSampler, ModelError> {
         encode::check_fits(problem)?;
-        let raster = rasterize(&problem.workspace, GRID);
+        let raster = encode::raster(&problem.workspace);
         let free = raster.cells.iter().map(|c| *c != Cell::Obstacle).collect();
         let graph = encode::encode_automaton(problem)?;
         let alpha = match arm {
@@ -354,6 +353,7 @@ impl Sampler for NnSampler {
                     width: GRID,
                     height: GRID,
                     values: heat,
+                    frame: (self.raster.min, self.raster.max),
                 }),
                 state_weights: Some(p.state_prob),
                 seconds: p.seconds,

@@ -496,9 +496,11 @@ pub fn heatmap_draw(
     rng: &mut PlannerRng,
 ) -> HeatmapDraw {
     let ws = &problem.workspace;
-    let (w, h) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
-    let col = |x: f64| (((x - ws.min.x) / w * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
-    let row = |y: f64| (((ws.max.y - y) / h * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
+    // The heatmap covers the networks' square frame around the bounds.
+    let (min, max) = crate::nn::encode::frame(ws);
+    let (w, h) = (max.x - min.x, max.y - min.y);
+    let col = |x: f64| (((x - min.x) / w * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
+    let row = |y: f64| (((max.y - y) / h * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
     let (c0, c1) = (col(a.x).min(col(b.x)), col(a.x).max(col(b.x)));
     let (r0, r1) = (row(a.y).min(row(b.y)), row(a.y).max(row(b.y)));
     let stride = GRID + 1;
@@ -532,12 +534,15 @@ pub fn heatmap_draw(
         (r0 + k / (c1 - c0 + 1), c0 + k % (c1 - c0 + 1))
     };
     let (dx, dy) = (w / GRID as f64, h / GRID as f64);
+    // A cell the bounds cut (only in a non-square frame's padded rows or
+    // columns, and only when no cell of the rectangle has weight) keeps its
+    // point inside the bounds: clamping leaves every inner point as drawn.
     let point = Point::new(
-        ws.min.x + (c as f64 + rng.random::<f64>()) * dx,
-        ws.max.y - (r as f64 + rng.random::<f64>()) * dy,
+        (min.x + (c as f64 + rng.random::<f64>()) * dx).clamp(ws.min.x, ws.max.x),
+        (max.y - (r as f64 + rng.random::<f64>()) * dy).clamp(ws.min.y, ws.max.y),
     );
-    let lo = Point::new(ws.min.x + c0 as f64 * dx, ws.max.y - (r1 + 1) as f64 * dy);
-    let hi = Point::new(ws.min.x + (c1 + 1) as f64 * dx, ws.max.y - r0 as f64 * dy);
+    let lo = Point::new(min.x + c0 as f64 * dx, max.y - (r1 + 1) as f64 * dy);
+    let hi = Point::new(min.x + (c1 + 1) as f64 * dx, max.y - r0 as f64 * dy);
     let cell_w = cum[r * stride + c + 1] - cum[r * stride + c];
     let share = if total > 0.0 {
         cell_w / total
@@ -612,6 +617,35 @@ mod heatmap_tests {
             "spread over the rectangle: {}",
             seen.len()
         );
+    }
+
+    #[test]
+    fn draws_on_a_long_workspace_stay_in_its_bounds() {
+        // 4 x 1: the frame pads 1.5 above and below, and the cells the
+        // bounds cut (rows 75 and 124 are whole here; a 4 x 1.01 map cuts
+        // them) are never drawn outside.
+        let text = "formula = \"<> l1\"\n[workspace]\nbounds = [[0.0, 0.0], [4.0, 1.01]]\nstart = [0.1, 0.1]\n[[workspace.regions]]\nlabel = \"l1\"\npolygon = [[3.0, 0.8], [3.1, 0.8], [3.1, 0.9], [3.0, 0.9]]\n";
+        let sc = Scenario::from_toml_str(text, "t.toml").expect("scenario");
+        let p = crate::problem::problem_of(&sc, None).expect("problem");
+        let r = crate::nn::encode::raster(&p.workspace);
+        let free: Vec<bool> = r
+            .cells
+            .iter()
+            .map(|c| *c != crate::workspace::Cell::Obstacle)
+            .collect();
+        let mut rng = PlannerRng::seed_from_u64(3);
+        for heat in [vec![0.0f32; GRID * GRID], vec![1.0f32; GRID * GRID]] {
+            let cum = row_prefix_sums(&heat, &free);
+            for _ in 0..2000 {
+                let a = Point::new(rng.random::<f64>() * 4.0, rng.random::<f64>() * 1.01);
+                let b = Point::new(rng.random::<f64>() * 4.0, rng.random::<f64>() * 1.01);
+                let d = heatmap_draw(&p, &heat, &cum, &a, &b, &mut rng);
+                assert!(p.workspace.in_bounds(&d.point), "{} from {a} {b}", d.point);
+                if heat[0] > 0.0 {
+                    assert!(free[d.cell.0 * GRID + d.cell.1], "{:?}", d.cell);
+                }
+            }
+        }
     }
 
     #[test]

@@ -17,6 +17,9 @@
 //! May import: nothing of the crate (it is part of `workspace`).
 
 use rand::Rng;
+use std::path::Path;
+
+use super::occupancy::{MapError, MapMeta, OccupancyMap};
 
 /// A free cell's grey value (as `map_server` saves maps).
 pub const FREE: u8 = 254;
@@ -113,6 +116,21 @@ impl FloorPlan {
             "image: {image}\nresolution: {}\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
             self.resolution
         )
+    }
+
+    /// The map as [`OccupancyMap::load`] reads it from [`FloorPlan::to_pgm`]
+    /// and [`FloorPlan::yaml`] written as `name.pgm` and `name.yaml` (no
+    /// file is written: `nngtl dataset --floorplans` imports it so).
+    pub fn to_map(&self, name: &str) -> Result<OccupancyMap, MapError> {
+        let yaml = format!("{name}.yaml");
+        let meta = MapMeta::parse(&self.yaml(&format!("{name}.pgm")), Path::new(&yaml))?;
+        let cells = self.pixels.iter().map(|&v| meta.classify(v)).collect();
+        Ok(OccupancyMap::from_cells(
+            meta,
+            self.width,
+            self.height,
+            cells,
+        ))
     }
 }
 

@@ -378,13 +378,20 @@ fn exact(v: &[Point], edges: &[usize], p: &Point) -> super::Location {
     }
 }
 
-/// Rasterises `ws` at `n x n` cells (see the module docs for the convention
-/// and the method).
+/// Rasterises `ws` at `n x n` cells over its bounds (see the module docs for
+/// the convention and the method).
 pub fn rasterize(ws: &Workspace, n: usize) -> Raster {
+    rasterize_in(ws, n, ws.min, ws.max)
+}
+
+/// Rasterises `ws` at `n x n` cells over the rectangle `min`..`max` (the
+/// networks' square frame, [`crate::nn::encode::frame`]): cells whose
+/// centre lies outside the workspace's bounds are [`Cell::Obstacle`].
+pub fn rasterize_in(ws: &Workspace, n: usize, min: Point, max: Point) -> Raster {
     let mut raster = Raster {
         n,
-        min: ws.min,
-        max: ws.max,
+        min,
+        max,
         cells: Vec::new(),
     };
     // Cell centres, exactly as `Raster::center` computes them.
@@ -396,7 +403,9 @@ pub fn rasterize(ws: &Workspace, n: usize) -> Raster {
         .abs()
         .max(ws.min.y.abs())
         .max(ws.max.x.abs())
-        .max(ws.max.y.abs());
+        .max(ws.max.y.abs())
+        .max(min.x.abs().max(min.y.abs()))
+        .max(max.x.abs().max(max.y.abs()));
     for p in ws
         .obstacles
         .iter()
@@ -406,7 +415,8 @@ pub fn rasterize(ws: &Workspace, n: usize) -> Raster {
         scale = scale.max(p.x.abs()).max(p.y.abs());
     }
     let tol = TOL * scale.max(f64::MIN_POSITIVE);
-    // Centres outside the bounds (only with degenerate bounds) are not free.
+    // Centres outside the bounds (in a frame larger than the bounds, or with
+    // degenerate bounds) are not free.
     let mut cells: Vec<Cell> = (0..n * n)
         .map(|k| {
             if ws.in_bounds(&Point::new(xs[k % n], ys[k / n])) {

@@ -191,6 +191,56 @@ def load_dataset(directory: str, verify: bool = True) -> DatasetArrays:
     )
 
 
+def join_datasets(parts: list) -> tuple:
+    """Several data sets as one, in order, and each one's index range.
+
+    Returns (joined, [(start, end), ...]). The joined set's manifest lists
+    the parts (directory, manifest sha256, count, seed, generator); its
+    `manifest_sha256` is the sha256 of the parts' hashes, one per line. One
+    part is returned as it is.
+    """
+    if len(parts) == 1:
+        return parts[0], [(0, len(parts[0]))]
+    first = parts[0]
+    for p in parts[1:]:
+        if p.maxima != first.maxima:
+            raise DatasetError(
+                f"{p.directory}: its maxima {p.maxima.as_dict()} differ from {first.directory}'s "
+                f"{first.maxima.as_dict()}; the data sets cannot be trained on together")
+    ranges, start = [], 0
+    for p in parts:
+        ranges.append((start, start + len(p)))
+        start += len(p)
+    arrays = {k: np.concatenate([getattr(p, k) for p in parts], axis=0) for k in SHARD_ARRAYS}
+    manifest = {
+        "parts": [{"directory": os.path.abspath(p.directory), "manifest_sha256": p.manifest_sha256,
+                   "count": len(p), "seed": p.manifest.get("seed"),
+                   "options": p.manifest.get("options"), "generator": p.manifest.get("generator")}
+                  for p in parts],
+        "count": start,
+        "seed": [p.manifest.get("seed") for p in parts],
+        "nngtl_version": first.manifest.get("nngtl_version"),
+    }
+    sha = hashlib.sha256("\n".join(p.manifest_sha256 for p in parts).encode()).hexdigest()
+    joined = DatasetArrays(directory=",".join(p.directory for p in parts), manifest=manifest,
+                           manifest_sha256=sha, maxima=first.maxima,
+                           shard_files=[os.path.join(p.directory, f) for p in parts for f in p.shard_files],
+                           **arrays)
+    return joined, ranges
+
+
+def split_ranges(ranges: list, held_out_fraction: float = HELD_OUT_FRACTION) -> tuple:
+    """(train, held_out, per-part held-out) over joined index ranges: each part's
+    held-out set is its own last ceil(f*n) instances (split_indices per part)."""
+    train, held, per_part = [], [], []
+    for start, end in ranges:
+        t, h = split_indices(end - start, held_out_fraction)
+        train.append(t + start)
+        held.append(h + start)
+        per_part.append(h + start)
+    return np.concatenate(train), np.concatenate(held), per_part
+
+
 def split_indices(n: int, held_out_fraction: float = HELD_OUT_FRACTION) -> tuple[np.ndarray, np.ndarray]:
     """(train, held_out) index arrays: the held-out set is the last ceil(f*n) instances."""
     if n < 2:

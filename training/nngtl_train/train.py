@@ -238,7 +238,9 @@ def export_cpu(model, kind, path, data):
 
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(prog="python -m nngtl_train.train", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--data", required=True, help="dataset directory written by `nngtl dataset`")
+    ap.add_argument("--data", required=True, action="append",
+                    help="dataset directory written by `nngtl dataset`; give it again to train on several "
+                         "(each keeps its own last 10%% held out, and metrics.json scores each apart)")
     ap.add_argument("--out", required=True, help="models directory to write")
     ap.add_argument("--epochs-state", type=int, default=DEFAULT_EPOCHS_STATE, help="StateNet epochs (default %(default)s)")
     ap.add_argument("--epochs-path", type=int, default=DEFAULT_EPOCHS_PATH, help="PathNet epochs (default %(default)s)")
@@ -259,6 +261,12 @@ def parse_args(argv=None):
     ap.add_argument("--statenet", metavar="CKPT",
                     help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
                          "instead of training one")
+    ap.add_argument("--init-statenet", metavar="CKPT",
+                    help="start StateNet from this checkpoint's weights (and size) and train it for "
+                         "--epochs-state epochs: fine-tuning")
+    ap.add_argument("--init-pathnet", metavar="CKPT",
+                    help="start PathNet from this checkpoint's weights (and size) and train it for "
+                         "--epochs-path epochs: fine-tuning (its graph layers are not copied from StateNet)")
     ap.add_argument("--pathnet-size", choices=list(NN.SIZES["pathnet"]), default="narrow",
                     help="full: the U-Net at the map's 200 x 200; compact: at 100 x 100 (the map averaged over "
                          "2 x 2 cells), narrower; narrow: the compact net at about half its widths, about 3 ms "
@@ -288,12 +296,13 @@ def main(argv=None) -> int:
     os.makedirs(args.out, exist_ok=True)
 
     t0 = time.perf_counter()
-    data = D.load_dataset(args.data)
-    train_idx, held_idx = D.split_indices(len(data))
+    parts = [D.load_dataset(d) for d in args.data]
+    data, ranges = D.join_datasets(parts)
+    train_idx, held_idx, held_by_part = D.split_ranges(ranges)
     t1 = time.perf_counter()
     D.attach_label(data, args.label)
     log(f"pathnet label: {args.label} ({time.perf_counter() - t1:.1f}s)")
-    log(f"data: {len(data)} instances from {args.data} ({len(data.shard_files)} shards, "
+    log(f"data: {len(data)} instances from {', '.join(args.data)} ({len(data.shard_files)} shards, "
         f"maxima {data.maxima.as_dict()}), train {len(train_idx)} / held-out {len(held_idx)} "
         f"(last {len(held_idx)} by index), loaded in {time.perf_counter() - t0:.1f}s; device {device}")
 
@@ -313,8 +322,15 @@ def main(argv=None) -> int:
             torch.save(ck, out_pt)
         export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
     else:
-        state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
-                            **NN.SIZES["statenet"][args.statenet_size]).to(device)
+        if args.init_statenet:
+            state, ck = E.load_checkpoint(args.init_statenet)
+            state = state.to(device)
+            reused = {"initialised_from": os.path.abspath(args.init_statenet),
+                      "data_manifest_sha256": ck.get("data_manifest_sha256"), "data_count": ck.get("data_count")}
+            log(f"statenet: initialised from {args.init_statenet} (trained on {ck.get('data_count')} instances)")
+        else:
+            state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
+                                **NN.SIZES["statenet"][args.statenet_size]).to(device)
         log(f"statenet ({args.statenet_size}): {NN.count_parameters(state)} parameters, {args.epochs_state} epochs, "
             f"batch {args.batch}")
         t0 = time.perf_counter()
@@ -327,11 +343,20 @@ def main(argv=None) -> int:
 
     # ---- PathNet
     torch.manual_seed(args.seed + 1)
-    path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
-                      grid=data.maxima.grid, **NN.SIZES["pathnet"][args.pathnet_size],
-                      **({"output": "density", "density_floor": L.FLOOR} if args.path_loss == "density" else {})
-                      ).to(device)
-    copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
+    path_init = None
+    if args.init_pathnet:
+        path, ck = E.load_checkpoint(args.init_pathnet)
+        path = path.to(device)
+        path_init = {"from": os.path.abspath(args.init_pathnet), "data_manifest_sha256": ck.get("data_manifest_sha256"),
+                     "data_count": ck.get("data_count"), "epochs": ck.get("epochs")}
+        copied = []
+        log(f"pathnet: initialised from {args.init_pathnet} (trained on {ck.get('data_count')} instances)")
+    else:
+        path = NN.PathNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
+                          grid=data.maxima.grid, **NN.SIZES["pathnet"][args.pathnet_size],
+                          **({"output": "density", "density_floor": L.FLOOR} if args.path_loss == "density" else {})
+                          ).to(device)
+        copied = [] if args.no_init_from_statenet else NN.init_pathnet_from_statenet(path, state)
     pos_frac = D.positive_fraction(data, train_idx)
     loss_kind, pos_weight, reason = choose_path_loss(args.path_loss, pos_frac, args.label)
     log(f"pathnet ({args.pathnet_size}): {NN.count_parameters(path)} parameters, {args.epochs_path} epochs, "
@@ -353,12 +378,19 @@ def main(argv=None) -> int:
     held = E.evaluate(data, held_idx, E.torch_fn(state, device), E.torch_fn(path, device), args.batch)
     log(f"held-out: {json.dumps({k: held[k] for k in ('statenet', 'pathnet')})} "
         f"({time.perf_counter() - t0:.1f}s)")
+    held_by_data = {}
+    if len(parts) > 1:
+        for part, idx in zip(parts, held_by_part):
+            m = E.evaluate(data, idx, E.torch_fn(state, device), E.torch_fn(path, device), args.batch)
+            held_by_data[os.path.abspath(part.directory)] = m
+            log(f"held-out of {part.directory}: {json.dumps({k: m[k] for k in ('statenet', 'pathnet')})}")
 
     files = {n: os.path.join(args.out, n) for n in ("statenet.onnx", "pathnet.onnx", "statenet.pt", "pathnet.pt")}
     seeds = data.seed
     metrics = {
         "held_out": held,
         "held_out_source": "PyTorch checkpoints in eval mode at the end of training",
+        "held_out_by_data": held_by_data,
         "models": {
             "statenet": {"parameters": NN.count_parameters(state), "onnx_bytes": file_size(files["statenet.onnx"]),
                          "pt_bytes": file_size(files["statenet.pt"]), "config": state.config,
@@ -374,21 +406,23 @@ def main(argv=None) -> int:
                         "label_parameters": {"region_sd_cells": L.REGION_SD, "path_sd_cells": L.PATH_SD,
                                              "path_weight": L.PATH_WEIGHT, "floor": L.FLOOR}
                         if args.label in ("target", "sharp") else None,
-                        "initialised_from_statenet": copied},
+                        "initialised_from_statenet": copied, "initialised_from": path_init},
         },
         "batch": args.batch,
         "seed": args.seed,
         "lr_schedule": "Adam, cosine decay per epoch from lr to lr/10",
         "augmentation": "one of 8 dihedral transforms per sample, drawn from numpy default_rng((seed, epoch, index))",
         "data": {
-            "directory": os.path.abspath(args.data),
+            "directory": [os.path.abspath(d) for d in args.data],
+            "parts": data.manifest.get("parts"),
             "manifest_sha256": data.manifest_sha256,
             "count": len(data),
             "maxima": data.maxima.as_dict(),
             "manifest_seed": data.manifest.get("seed"),
             "nngtl_version": data.manifest.get("nngtl_version"),
             "instance_seed_range": [int(seeds.min()), int(seeds.max())] if len(seeds) else None,
-            "split": {"rule": "held-out = last ceil(10%) of instances by index", "train": len(train_idx),
+            "split": {"rule": "held-out = last ceil(10%) of each data set's instances by index",
+                      "train": len(train_idx),
                       "held_out": len(held_idx),
                       "held_out_first_index": int(held_idx[0]) if len(held_idx) else None},
             "train_path_positive_fraction": pos_frac,

@@ -570,3 +570,34 @@ def test_sharp_label_is_the_target_squared():
     assert sharp[0, 11, 11] == 255, "inside the visited region, as the target"
     assert sharp[0, 11, 2] == round(L.PATH_WEIGHT**2 * 255), "the corridor squared"
     assert sharp[0, 41, 41] == round(L.FLOOR**2 * 255), "the floor squared"
+
+
+def test_two_data_sets_train_together_fine_tuned_and_scored_apart(dataset, trained, tmp_path):
+    """--data twice: each keeps its own last 10% held out and metrics.json scores
+    each; --init-statenet / --init-pathnet start from trained weights."""
+    other = str(tmp_path / "other")
+    synthetic.write_dataset(other, 4, states=S, transitions=T, grid=GRID, shard_size=4, seed=9)
+    a, b = D.load_dataset(dataset), D.load_dataset(other)
+    joined, ranges = D.join_datasets([a, b])
+    assert ranges == [(0, COUNT), (COUNT, COUNT + 4)]
+    assert len(joined) == COUNT + 4
+    assert np.array_equal(joined.map[COUNT:], b.map)
+    tr, held, per_part = D.split_ranges(ranges)
+    assert [list(h) for h in per_part] == [[COUNT - 1], [COUNT + 3]]
+    assert sorted(list(tr) + list(held)) == list(range(COUNT + 4))
+    out = str(tmp_path / "tuned")
+    rc = train.main(["--data", dataset, "--data", other, "--out", out, "--epochs-state", "1",
+                     "--epochs-path", "1", "--batch", "2", "--seed", "5", "--threads", "2", "--log-every", "0",
+                     "--init-statenet", os.path.join(trained, "statenet.pt"),
+                     "--init-pathnet", os.path.join(trained, "pathnet.pt")])
+    assert rc == 0
+    with open(os.path.join(out, "metrics.json")) as f:
+        m = json.load(f)
+    assert sorted(m["held_out_by_data"]) == sorted([os.path.abspath(dataset), os.path.abspath(other)])
+    assert m["models"]["pathnet"]["initialised_from"]["from"] == os.path.abspath(os.path.join(trained, "pathnet.pt"))
+    assert [p["count"] for p in m["data"]["parts"]] == [COUNT, 4]
+    # Fine-tuning moved the weights it started from.
+    start = torch.load(os.path.join(trained, "pathnet.pt"), weights_only=False)["state_dict"]
+    tuned = torch.load(os.path.join(out, "pathnet.pt"), weights_only=False)["state_dict"]
+    assert set(start) == set(tuned)
+    assert any(not torch.equal(start[k], tuned[k]) for k in start if start[k].is_floating_point())

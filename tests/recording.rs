@@ -1100,6 +1100,7 @@ fn synthetic_events_without_a_problem() {
                 width: 3,
                 height: 2,
                 values: vec![0.0, 0.5, 1.0, 0.25, 0.75, 0.1],
+                frame: (sc.workspace.min, sc.workspace.max),
             }),
             state_weights: Some(vec![0.1, 0.2, 0.3, 0.2, 0.2]),
             seconds: 0.0,

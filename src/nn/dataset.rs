@@ -85,17 +85,25 @@ pub struct DatasetOptions {
     pub max_resolution: usize,
     /// Draw floor plans ([`crate::generate::floor_plan_task`], imported as
     /// `import-map` does) instead of the published generator's unit squares.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub floorplans: bool,
     /// Floor plans only: an instance whose traced map has more vertices is
     /// drawn again (the optimum's time grows with them; a rule on the map,
     /// so the data set does not depend on the machine).
-    #[serde(default = "default_max_vertices")]
+    #[serde(
+        default = "default_max_vertices",
+        skip_serializing_if = "is_default_max_vertices"
+    )]
     pub max_vertices: usize,
 }
 
+// A published data set's manifest reads as it did before floor plans.
 fn default_max_vertices() -> usize {
     DEFAULT_MAX_VERTICES
+}
+
+fn is_default_max_vertices(v: &usize) -> bool {
+    *v == DEFAULT_MAX_VERTICES
 }
 
 /// [`DatasetOptions::max_vertices`]' default.

@@ -210,10 +210,10 @@ pub fn import_from(
     opts: &ImportOptions,
 ) -> Result<Imported, ImportError> {
     let t0 = Instant::now();
-    let raw: RawRegions = toml::from_str(&text).map_err(|e| ImportError::RegionsToml {
+    let raw: RawRegions = toml::from_str(text).map_err(|e| ImportError::RegionsToml {
         path: regions_path.to_path_buf(),
         line_column: e.span().map(|s| {
-            let line = line_of(&text, s.start);
+            let line = line_of(text, s.start);
             let col = text[..s.start.min(text.len())]
                 .rsplit('\n')
                 .next()
@@ -286,7 +286,7 @@ pub fn import_from(
     }
     let mut regions = Vec::with_capacity(raw.workspace.regions.len());
     for (i, r) in raw.workspace.regions.into_iter().enumerate() {
-        let line = line_of(&text, r.span().start);
+        let line = line_of(text, r.span().start);
         let r = r.into_inner();
         let item = format!("region {i} ({}) (line {line})", r.label);
         let poly = Polygon::from_coords(&r.polygon);

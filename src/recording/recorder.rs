@@ -334,6 +334,8 @@ impl RerunRecorder {
             &self.paths.heatmap,
             &self.paths.state_weights,
             ev.guidance,
+            self.scene.min,
+            self.scene.max,
         );
         if let Some(mut colors) = colors {
             colors.resize(self.scene.num_states, [200, 200, 200, 255]);

@@ -234,3 +234,33 @@ fn the_grid_guide_plans_validly_and_deterministically() {
     assert_ne!(a, plan("graph", "c.json"), "the grid guide was used");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `--set` reaches every run of `bench --maps` (it was once read only by the
+/// Table I benchmark): a setting that changes biased's draws changes its
+/// rows, the same setting twice gives the same rows, and a key no strategy
+/// has is refused by name before any run.
+#[test]
+fn settings_reach_the_map_runs() {
+    let d = tmp("set");
+    let maps = d.join("maps");
+    std::fs::create_dir_all(&maps).expect("dir");
+    for f in ["office.yaml", "office.pgm"] {
+        std::fs::copy(root().join("maps").join(f), maps.join(f)).expect("copy");
+    }
+    let run = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let mut args = vec!["--repeats", "1"];
+        args.extend_from_slice(extra);
+        succeeded(&bench(&maps, &out, &args));
+        rows_without_times(&out)
+    };
+    let plain = run("plain", &[]);
+    let aimed = run("aimed", &["--set", "biased.y_rand=0.2"]);
+    assert_ne!(plain, aimed, "--set biased.y_rand changed the draws");
+    assert_eq!(aimed, run("again", &["--set", "biased.y_rand=0.2"]));
+    let bad = bench(&maps, &d.join("bad"), &["--set", "biased.no_such_key=1"]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("no_such_key"), "{err}");
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -76,6 +76,29 @@ pub struct MapParams {
     pub guide: crate::workspace::GuideMode,
     /// `(file, sha256)` of the models, when a strategy uses them.
     pub models: Vec<(String, String)>,
+    /// `--set TARGET.KEY=VALUE` (and the deprecated `--p-region` and
+    /// `--heat-power` as their `--set` forms) for every run, in order,
+    /// after `guide`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub set: Vec<crate::sampling::Assignment>,
+}
+
+impl MapParams {
+    /// `scenario` as every run plans it: `guide` and then `set` applied;
+    /// what is wrong with a setting, naming it.
+    pub fn configure(&self, scenario: &Scenario) -> Result<Scenario, String> {
+        let mut s = scenario.clone();
+        if !self.guide.is_default() {
+            for table in ["biased", "nn"] {
+                s.samplers
+                    .entry(table.to_string())
+                    .or_default()
+                    .insert("guide".into(), self.guide.name().into());
+            }
+        }
+        crate::sampling::apply_all(&self.set, &mut s, &crate::sampling::Registry::current())?;
+        Ok(s)
+    }
 }
 
 /// A map that could not be benchmarked.
@@ -504,16 +527,28 @@ pub fn run_map_one(
 ) -> MapRun {
     let seed = params.seed.wrapping_add(repeat as u64);
     let t0 = Instant::now();
-    let configured = (!params.guide.is_default()).then(|| {
-        let mut s = task.scenario.clone();
-        for table in ["biased", "nn"] {
-            s.samplers
-                .entry(table.to_string())
-                .or_default()
-                .insert("guide".into(), params.guide.name().into());
+    // Checked before any run (`bench_maps`), so an error here is not
+    // expected; it is the run's error if it comes.
+    let configured = (!params.guide.is_default() || !params.set.is_empty())
+        .then(|| params.configure(&task.scenario));
+    let configured = match configured {
+        Some(Ok(s)) => Some(s),
+        Some(Err(e)) => {
+            let mut rec = RunRecord::empty(&task.scenario, strategy, seed);
+            rec.error = Some(e);
+            return MapRun {
+                map: task.map.clone(),
+                task: task.task,
+                run: rec,
+                setup_seconds: 0.0,
+                model_seconds: 0.0,
+                wall_seconds: t0.elapsed().as_secs_f64(),
+                clear_of_cells: None,
+                optimum_seconds: task.optimum_seconds,
+            };
         }
-        s
-    });
+        None => None,
+    };
     let sc = configured.as_ref().unwrap_or(&task.scenario);
     let mut rec = RunRecord::empty(sc, strategy, seed);
     rec.instance = task.index;

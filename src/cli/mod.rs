@@ -1412,7 +1412,14 @@ fn bench_maps(a: &BenchArgs, dir: &Path, strategies: &[Strategy]) -> Result<Exit
         optimum_max_vertices: a.optimum_max_vertices,
         guide: a.guide.unwrap_or_default(),
         models: models.as_ref().map(|m| m.hashes()).unwrap_or_default(),
+        set: crate::sampling::deprecated_flags(a.p_region, a.heat_power, None)
+            .into_iter()
+            .flat_map(|(_, sets)| sets)
+            .chain(a.set.iter().cloned())
+            .collect(),
     };
+    // The settings are checked once, on the case study, before any run.
+    params.configure(&case_study()?)?;
     let (runs, failures) = pool(a.threads)?.install(|| -> Result<_, String> {
         let (tasks, failures) =
             maps::map_tasks(&params, &a.out, a.shard).map_err(|e| bench_error(&e))?;

@@ -30,7 +30,7 @@ pub use biased::{BiasedDecision, BiasedSampler, Target};
 pub use explain::Names;
 #[cfg(feature = "nn")]
 pub use nn::{ArmError, NnChoices, NnDecision, NnSampler};
-pub use settings::{BiasedSettings, NnSettings, NoSettings, Settings};
+pub use settings::{BiasedSettings, HeatRect, NnSettings, NoSettings, Settings};
 pub use strategy::{
     BuildFn, Registry, Resources, SettingsTable, Strategy, StrategyDef, StrategyError,
     StrategyFactory, models_for,

@@ -174,6 +174,8 @@ pub struct NnSampler {
     alpha: f64,
     /// C-2's heatmap power (`[sampler.nn] heat_power`).
     heat_power: f64,
+    /// C-2's rectangle's far corner (`[sampler.nn] rect`).
+    rect: super::settings::HeatRect,
     /// Free (non-obstacle) cells of the `GRID x GRID` raster.
     free: Vec<bool>,
     /// The workspace at the networks' grid and the automaton's encoding,
@@ -259,6 +261,7 @@ impl NnSampler {
             stand,
             alpha,
             heat_power: settings.heat_power,
+            rect: settings.rect,
             free,
             raster,
             graph,
@@ -382,8 +385,10 @@ impl Sampler for NnSampler {
         let weights = probs.filter(|_| rng.random_bool(self.alpha.clamp(0.0, 1.0)));
         let last = &mut self.last;
         let aimed = self.biasing.aim(ctx, weights, rng, &mut last.steps);
-        if ctx.explain || heatmap.is_none() {
-            // S-5's waypoint: C-2 draws between x_closest and x^L without it.
+        let to_waypoint = self.rect == super::settings::HeatRect::Waypoint;
+        if ctx.explain || heatmap.is_none() || to_waypoint {
+            // S-5's waypoint: C-2 draws between x_closest and x^L without it
+            // (unless `rect = "waypoint"`).
             self.biasing.resolve(&mut last.steps);
         }
         let d = &mut last.steps;
@@ -414,9 +419,10 @@ impl Sampler for NnSampler {
             // C-2: x_rand from the heatmap over the rectangle between x^L
             // and x_closest (S-5 and S-6 replaced).
             Some(h) => {
+                let corner = if to_waypoint { t.waypoint } else { t.point };
                 for _ in 0..steps::REDRAWS {
                     let draw =
-                        steps::heatmap_draw(problem, &h.values, &self.cum, &t.point, &x_c, rng);
+                        steps::heatmap_draw(problem, &h.values, &self.cum, &corner, &x_c, rng);
                     if problem.is_free(&draw.point) {
                         if let Some(nn) = last.nn.as_mut() {
                             nn.rect = Some(draw.rect);

@@ -118,6 +118,23 @@ pub struct NnSettings {
     pub p_region: f64,
     /// As [`BiasedSettings::guide`].
     pub guide: GuideMode,
+    /// The corner of C-2's rectangle opposite `x_closest`: the target point
+    /// `x^L` (the paper's algorithm, the default) or S-5's waypoint toward
+    /// it (the first corner of the shortest path that `x_closest` sees).
+    pub rect: HeatRect,
+}
+
+/// Where C-2's rectangle reaches from `x_closest` (`[sampler.nn] rect`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeatRect {
+    /// The target point `x^L` (the paper's C-2).
+    #[default]
+    Target,
+    /// S-5's waypoint toward `x^L`: on a map of rooms the rectangle then
+    /// spans the route's next leg (through the next door), not the rooms
+    /// between `x_closest` and the target.
+    Waypoint,
 }
 
 impl Default for NnSettings {
@@ -132,6 +149,7 @@ impl Default for NnSettings {
             heading_sd: b.heading_sd,
             p_region: b.p_region,
             guide: b.guide,
+            rect: HeatRect::Target,
         }
     }
 }

@@ -515,6 +515,33 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         (full.stats.prefix.iterations, full.plan.prefix_cost),
         "the sharper heatmap changes the draws"
     );
+    // rect: C-2's rectangle reaches to S-5's waypoint instead of the
+    // target point: other draws; a value that is neither is refused by name.
+    // On the maze (walls between the start and the targets) the paper's
+    // rectangle finds a prefix in 698 iterations at seed 2; the waypoint's
+    // finds none in 1,000 (docs/real-maps.md: worse on every map too).
+    let maze = |extra: &[&str]| {
+        let mut args = vec![
+            "plan",
+            "scenarios/maze.toml",
+            "--strategy",
+            "nn",
+            "--seed",
+            "2",
+            "--max-iterations",
+            "1000",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        nngtl(&args)
+    };
+    succeeded(&maze(&[]));
+    assert!(!maze(&["--set", "nn.rect=waypoint"]).status.success());
+    let bad: nngtl::sampling::Assignment = "nn.rect=door".parse().expect("an assignment");
+    let err = bad
+        .apply(&mut sc.clone(), &nngtl::sampling::Registry::builtin())
+        .expect_err("not a rect");
+    assert!(err.contains("rect"), "{err}");
     let (_, g3) = run(Strategy::NN_REGIONS, &p2);
     let prior = nngtl::sampling::ablation::region_prior(&p2);
     assert!(

@@ -42,6 +42,9 @@ pub struct NnChoices {
     pub cell: Option<(usize, usize)>,
     /// C-2: that cell's heatmap value, and its share of the rectangle's total weight.
     pub cell_weight: Option<(f32, f64)>,
+    /// C-2: whether the rectangle reached to S-5's waypoint rather than to
+    /// `x^L` (`[sampler.nn] rect = "waypoint"`).
+    pub to_waypoint: bool,
 }
 
 /// Every choice an NN-guided draw made: the biased steps, and what the
@@ -125,13 +128,18 @@ impl Decision for NnDecision {
                 let _ = writeln!(
                     out,
                     "- **C-2 · PathNet.** `x_rand` drawn from PathNet's heatmap inside the \
-                     rectangle ({}, {})-({}, {}) between node #{} and x^L: cell \
+                     rectangle ({}, {})-({}, {}) between node #{} and {}: cell \
                      ({r}, {c}), heat {}, {}% of the rectangle's weight.",
                     Fixed(lo.x, 3),
                     Fixed(lo.y, 3),
                     Fixed(hi.x, 3),
                     Fixed(hi.y, 3),
                     d.closest,
+                    if nn.to_waypoint {
+                        "S-5's waypoint toward x^L"
+                    } else {
+                        "x^L"
+                    },
                     Fixed(f64::from(v), 3),
                     Fixed(share * 100.0, 2)
                 );
@@ -403,6 +411,7 @@ impl Sampler for NnSampler {
             rect: None,
             cell: None,
             cell_weight: None,
+            to_waypoint,
         });
         if let Some(x) = self.biasing.region_draw(problem, d, rng) {
             return x;
@@ -465,6 +474,7 @@ mod tests {
                 rect: Some((Point::new(0.2, 0.3), Point::new(0.6, 0.7))),
                 cell: Some((4, 5)),
                 cell_weight: Some((0.75, 0.125)),
+                to_waypoint: false,
             }),
         };
         let point_of = |id: NodeId| NODES.get(id).copied();

@@ -231,6 +231,14 @@ def file_size(path: str) -> int:
     return os.path.getsize(path) if os.path.exists(path) else 0
 
 
+def from_checkpoint(path: str, device) -> tuple:
+    """(model on device, checkpoint, where it came from: path, data hash and count, epochs)."""
+    model, ck = E.load_checkpoint(path)
+    origin = {"from": os.path.abspath(path), "data_manifest_sha256": ck.get("data_manifest_sha256"),
+              "data_count": ck.get("data_count"), "epochs": ck.get("epochs")}
+    return model.to(device), ck, origin
+
+
 def export_cpu(model, kind, path, data):
     X.export_onnx(model, kind, path, data.maxima.as_dict(),
                   {"data_manifest_sha256": data.manifest_sha256, "data_count": len(data)})
@@ -308,12 +316,9 @@ def main(argv=None) -> int:
 
     # ---- StateNet
     torch.manual_seed(args.seed)
-    reused = None
+    reused, state_init = None, None
     if args.statenet:
-        state, ck = E.load_checkpoint(args.statenet)
-        state = state.to(device)
-        reused = {"from": os.path.abspath(args.statenet), "data_manifest_sha256": ck.get("data_manifest_sha256"),
-                  "data_count": ck.get("data_count"), "epochs": ck.get("epochs")}
+        state, ck, reused = from_checkpoint(args.statenet, device)
         log(f"statenet: reused from {args.statenet} ({NN.count_parameters(state)} parameters, "
             f"trained on {ck.get('data_count')} instances)")
         hist_state, wall_state = [], 0.0
@@ -323,10 +328,7 @@ def main(argv=None) -> int:
         export_cpu(state, "statenet", os.path.join(args.out, "statenet.onnx"), data)
     else:
         if args.init_statenet:
-            state, ck = E.load_checkpoint(args.init_statenet)
-            state = state.to(device)
-            reused = {"initialised_from": os.path.abspath(args.init_statenet),
-                      "data_manifest_sha256": ck.get("data_manifest_sha256"), "data_count": ck.get("data_count")}
+            state, ck, state_init = from_checkpoint(args.init_statenet, device)
             log(f"statenet: initialised from {args.init_statenet} (trained on {ck.get('data_count')} instances)")
         else:
             state = NN.StateNet(in_channels=data.maxima.props + 1, node_features=data.maxima.node_features,
@@ -345,10 +347,7 @@ def main(argv=None) -> int:
     torch.manual_seed(args.seed + 1)
     path_init = None
     if args.init_pathnet:
-        path, ck = E.load_checkpoint(args.init_pathnet)
-        path = path.to(device)
-        path_init = {"from": os.path.abspath(args.init_pathnet), "data_manifest_sha256": ck.get("data_manifest_sha256"),
-                     "data_count": ck.get("data_count"), "epochs": ck.get("epochs")}
+        path, ck, path_init = from_checkpoint(args.init_pathnet, device)
         copied = []
         log(f"pathnet: initialised from {args.init_pathnet} (trained on {ck.get('data_count')} instances)")
     else:
@@ -396,7 +395,7 @@ def main(argv=None) -> int:
                          "pt_bytes": file_size(files["statenet.pt"]), "config": state.config,
                          "epochs": args.epochs_state, "lr": args.lr_state, "wall_seconds": wall_state,
                          "history": hist_state, "loss": "cross entropy over real state nodes",
-                         "reused": reused},
+                         "reused": reused, "initialised_from": state_init},
             "pathnet": {"parameters": NN.count_parameters(path), "onnx_bytes": file_size(files["pathnet.onnx"]),
                         "pt_bytes": file_size(files["pathnet.pt"]), "config": path.config,
                         "epochs": args.epochs_path, "lr": args.lr_path, "wall_seconds": wall_path,

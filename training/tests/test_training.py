@@ -595,6 +595,8 @@ def test_two_data_sets_train_together_fine_tuned_and_scored_apart(dataset, train
         m = json.load(f)
     assert sorted(m["held_out_by_data"]) == sorted([os.path.abspath(dataset), os.path.abspath(other)])
     assert m["models"]["pathnet"]["initialised_from"]["from"] == os.path.abspath(os.path.join(trained, "pathnet.pt"))
+    assert m["models"]["statenet"]["initialised_from"]["from"] == os.path.abspath(os.path.join(trained, "statenet.pt"))
+    assert m["models"]["statenet"]["reused"] is None
     assert [p["count"] for p in m["data"]["parts"]] == [COUNT, 4]
     # Fine-tuning moved the weights it started from.
     start = torch.load(os.path.join(trained, "pathnet.pt"), weights_only=False)["state_dict"]

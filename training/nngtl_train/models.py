@@ -75,6 +75,19 @@ class GraphMasks:
             else:
                 t["has"] = types[dst].unsqueeze(2)
             self.types.append(t)
+        # The same, stacked for HeteroGAT's batched form: the four attention
+        # types (the two pool types as dense rows: only the pool node's row
+        # has in-edges, so the dense masked attention over them is the pool
+        # kind's, row for row) and the three self types.
+        dense = []
+        for src, dst, kind in EDGE_TYPES:
+            if kind != "self":
+                dense.append(adj * types[dst].unsqueeze(2) * types[src].unsqueeze(1))
+        m4 = torch.stack(dense, dim=1)  # [B, 4, N, N]
+        self.mask4, self.bias4 = m4, (1.0 - m4) * NEG
+        self.has4 = torch.stack([t["has"] for t in self.types if t["kind"] != "self"], dim=1)  # [B, 4, N, 1]
+        self.has_self = torch.stack([t["has"] for t in self.types if t["kind"] == "self"], dim=1)  # [B, 3, N, 1]
+        self.count = torch.clamp(sum(t["has"] for t in self.types), min=1.0)  # [B, N, 1]
 
 
 class DenseGAT(nn.Module):
@@ -125,17 +138,55 @@ class HeteroGAT(nn.Module):
                 nn.init.xavier_uniform_(self.lin.weight[t * d_out:(t + 1) * d_out])
         self.convs = nn.ModuleList([DenseGAT(d_out, kind) for _, _, kind in EDGE_TYPES])
 
+    def project(self, h, context, split):
+        """W h for every edge type, [B, N, types * d_out] (see forward)."""
+        if context is None:
+            return self.lin(h)
+        w = self.lin.weight
+        return F.linear(h, w[:, :split]) + F.linear(context, w[:, split:]).unsqueeze(1)
+
     def forward(self, h: torch.Tensor, g: GraphMasks, context: torch.Tensor | None = None,
                 split: int = 0) -> torch.Tensor:
         """`context` [B, C]: a per-graph vector appended to every node's features
         (input = [h, context], h holding the first `split` features). Computed as
         W[:, :split] h + W[:, split:] context, which equals W [h; context] without
-        materialising the concatenation or projecting the same vector N times."""
+        materialising the concatenation or projecting the same vector N times.
+
+        The edge types are evaluated together: the four attentions as one
+        masked attention over a [B, 4, N, N] stack, the three self types as
+        one product. The same function as `forward_per_type` (each DenseGAT
+        in turn), with a quarter of the operations in the exported graph
+        (tract's optimisation of a graph costs per operation)."""
+        # [B, 7, N, D]: one product with the projection's weights viewed as
+        # [7, d_in, D] (a constant of the exported graph). A reshape of the
+        # projected features would bake the exported node count in, and the
+        # Rust side types the same graph for fewer nodes (its buckets).
+        w7 = self.lin.weight.reshape(len(EDGE_TYPES), self.d_out, -1).transpose(1, 2)
         if context is None:
-            wh_all = self.lin(h)
+            wh = torch.matmul(h.unsqueeze(1), w7)
         else:
-            w = self.lin.weight
-            wh_all = F.linear(h, w[:, :split]) + F.linear(context, w[:, split:]).unsqueeze(1)
+            wh = (torch.matmul(h.unsqueeze(1), w7[:, :split])
+                  + torch.matmul(context.unsqueeze(1).unsqueeze(1), w7[:, split:]))
+        att = [c for c in self.convs if c.kind != "self"]
+        own = [c for c in self.convs if c.kind == "self"]
+        k = len(att)
+        wa = wh[:, :k]  # [B, 4, N, D]
+        a_src = torch.stack([c.att_src for c in att]).unsqueeze(2)  # [4, D, 1]
+        a_dst = torch.stack([c.att_dst for c in att]).unsqueeze(2)
+        s_dst = torch.matmul(wa, a_dst)  # [B, 4, N, 1]
+        s_src = torch.matmul(wa, a_src).transpose(2, 3)  # [B, 4, 1, N]
+        e = F.leaky_relu(s_dst + s_src, 0.2) + g.bias4
+        alpha = torch.softmax(e, dim=-1) * g.mask4
+        bias4 = torch.stack([c.bias for c in att]).unsqueeze(1)  # [4, 1, D]
+        out = (torch.matmul(alpha, wa) + bias4) * g.has4  # [B, 4, N, D]
+        bias_self = torch.stack([c.bias for c in own]).unsqueeze(1)  # [3, 1, D]
+        total = out.sum(dim=1) + ((wh[:, k:] + bias_self) * g.has_self).sum(dim=1)
+        return total / g.count
+
+    def forward_per_type(self, h: torch.Tensor, g: GraphMasks, context: torch.Tensor | None = None,
+                         split: int = 0) -> torch.Tensor:
+        """forward, one DenseGAT per edge type in turn (the reference)."""
+        wh_all = self.project(h, context, split)
         total = None
         count = None
         # one split (backward: one concatenation) rather than seven slices

@@ -207,6 +207,25 @@ def test_dense_hetero_gat_matches_a_per_node_reference(dataset):
     assert (got[pad] == 0).all()  # padded rows give exactly zero, not NaN
 
 
+def test_batched_edge_types_equal_one_attention_per_type(dataset):
+    """HeteroGAT.forward (the edge types stacked, the exported form) is
+    forward_per_type (one DenseGAT after another), with and without a context
+    vector."""
+    data = D.load_dataset(dataset)
+    torch.manual_seed(1)
+    layer = NN.HeteroGAT(13 + 4, 6)
+    nf = torch.from_numpy(data.node_feat[:3].copy())
+    adj = torch.from_numpy(data.adj[:3].astype(np.float32))
+    g = NN.GraphMasks(nf, adj)
+    ctx = torch.randn(3, 4)
+    with torch.no_grad():
+        for context, split in ((None, 0), (ctx, 13)):
+            h = nf if context is not None else torch.cat([nf, torch.randn(3, nf.shape[1], 4)], dim=2)
+            got = layer(h, g, context, split)
+            want = layer.forward_per_type(h, g, context, split)
+            assert torch.allclose(got, want, atol=1e-6), (got - want).abs().max()
+
+
 def test_context_split_equals_concatenation(dataset):
     data = D.load_dataset(dataset)
     nf = torch.from_numpy(data.node_feat[:2].copy())

@@ -529,25 +529,12 @@ pub fn run_map_one(
     let t0 = Instant::now();
     // Checked before any run (`bench_maps`), so an error here is not
     // expected; it is the run's error if it comes.
-    let configured = (!params.guide.is_default() || !params.set.is_empty())
-        .then(|| params.configure(&task.scenario));
-    let configured = match configured {
-        Some(Ok(s)) => Some(s),
-        Some(Err(e)) => {
-            let mut rec = RunRecord::empty(&task.scenario, strategy, seed);
-            rec.error = Some(e);
-            return MapRun {
-                map: task.map.clone(),
-                task: task.task,
-                run: rec,
-                setup_seconds: 0.0,
-                model_seconds: 0.0,
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                clear_of_cells: None,
-                optimum_seconds: task.optimum_seconds,
-            };
-        }
-        None => None,
+    let (configured, config_error) = match (!params.guide.is_default() || !params.set.is_empty())
+        .then(|| params.configure(&task.scenario))
+        .transpose()
+    {
+        Ok(s) => (s, None),
+        Err(e) => (None, Some(e)),
     };
     let sc = configured.as_ref().unwrap_or(&task.scenario);
     let mut rec = RunRecord::empty(sc, strategy, seed);
@@ -569,6 +556,10 @@ pub fn run_map_one(
             optimum_seconds: task.optimum_seconds,
         }
     };
+    if let Some(e) = config_error {
+        rec.error = Some(e);
+        return done(rec, 0.0, 0.0, None);
+    }
     let problem = match problem_of(sc, None) {
         Ok(p) => p,
         Err(e) => {

@@ -512,7 +512,7 @@ pub fn write_dataset(
         seed: opts.seed,
         options: opts.clone(),
         instance_seeds: "instance k, attempt a: splitmix64(splitmix64(splitmix64(seed) ^ k) ^ a), the seed of `nngtl generate --count 1`".into(),
-        generator: if opts.floorplans { "floor plans (`nngtl generate --floorplans`: buildings of 10 to 100 m with corridors, rooms, doors, shelving, pillars and noise, drawn as occupancy grids and imported as `import-map` does) with formulas of at most 4 propositions from the shipped randltl pool, regions of 0.6 to 1 m in rooms; kept when the traced map has at most max_vertices vertices, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long".to_string() } else { "the published generator (unit square, two rectangle obstacles, regions l1..l7 of 3x3 cells, start outside obstacles) with formulas from the shipped randltl pool (a..g as l1..l7); kept when a feasible accepting state exists at least 2 transitions from the initial state, the start's label does not rule the task out, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long".to_string() },
+        generator: generator_text(opts).into(),
         maxima: maxima(),
         shards,
         rejected,
@@ -523,6 +523,15 @@ pub fn write_dataset(
         .map_err(|e| file_err(&path, format!("cannot write: {e}")))?;
     report.complete = true;
     Ok(report)
+}
+
+/// The manifest's `generator`: what drew the instances and the filters.
+fn generator_text(opts: &DatasetOptions) -> &'static str {
+    if opts.floorplans {
+        "floor plans (`nngtl generate --floorplans`: buildings of 10 to 100 m with corridors, rooms, doors, shelving, pillars and noise, drawn as occupancy grids and imported as `import-map` does) with formulas of at most 4 propositions from the shipped randltl pool, regions of 0.6 to 1 m in rooms; kept when the traced map has at most max_vertices vertices, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long"
+    } else {
+        "the published generator (unit square, two rectangle obstacles, regions l1..l7 of 3x3 cells, start outside obstacles) with formulas from the shipped randltl pool (a..g as l1..l7); kept when a feasible accepting state exists at least 2 transitions from the initial state, the start's label does not rule the task out, the automaton fits the networks, and the optimal prefix (`nngtl optimum`) is at least min_prefix long"
+    }
 }
 
 /// Creates `dir` (its parent must exist), or checks that it holds a data set

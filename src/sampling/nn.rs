@@ -430,8 +430,9 @@ impl Sampler for NnSampler {
             Some(h) => {
                 let corner = if to_waypoint { t.waypoint } else { t.point };
                 for _ in 0..steps::REDRAWS {
-                    let draw =
-                        steps::heatmap_draw(problem, &h.values, &self.cum, &corner, &x_c, rng);
+                    let draw = steps::heatmap_draw(
+                        problem, &h.values, h.frame, &self.cum, &corner, &x_c, rng,
+                    );
                     if problem.is_free(&draw.point) {
                         if let Some(nn) = last.nn.as_mut() {
                             nn.rect = Some(draw.rect);

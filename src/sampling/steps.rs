@@ -486,18 +486,20 @@ pub struct HeatmapDraw {
 /// C-2: a heatmap cell inside the rectangle spanned by `a` and `b` (at least
 /// the cells they lie in), drawn with probability proportional to PathNet's
 /// value among the free cells (uniformly when they are all 0), and a point
-/// uniform in it. `cum` is [`row_prefix_sums`] of `heatmap`.
+/// uniform in it. `cum` is [`row_prefix_sums`] of `heatmap`, which covers
+/// `frame` (lower-left, upper-right: the networks' square frame around the
+/// bounds, [`crate::nn::encode::frame`]).
 pub fn heatmap_draw(
     problem: &Problem,
     heatmap: &[f32],
+    frame: (Point, Point),
     cum: &[f64],
     a: &Point,
     b: &Point,
     rng: &mut PlannerRng,
 ) -> HeatmapDraw {
     let ws = &problem.workspace;
-    // The heatmap covers the networks' square frame around the bounds.
-    let (min, max) = crate::nn::encode::frame(ws);
+    let (min, max) = frame;
     let (w, h) = (max.x - min.x, max.y - min.y);
     let col = |x: f64| (((x - min.x) / w * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
     let row = |y: f64| (((max.y - y) / h * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
@@ -588,7 +590,15 @@ mod heatmap_tests {
                 cell,
                 value: v,
                 share,
-            } = heatmap_draw(&p, &heat, &cum, &a, &b, &mut rng);
+            } = heatmap_draw(
+                &p,
+                &heat,
+                crate::nn::encode::frame(&p.workspace),
+                &cum,
+                &a,
+                &b,
+                &mut rng,
+            );
             assert_eq!(cell, (50, 60));
             assert_eq!(v, 0.9);
             assert!((share - 1.0).abs() < 1e-12);
@@ -605,7 +615,16 @@ mod heatmap_tests {
         let cum = row_prefix_sums(&heat, &blocked);
         let mut seen = std::collections::HashSet::new();
         for _ in 0..200 {
-            let cell = heatmap_draw(&p, &heat, &cum, &a, &b, &mut rng).cell;
+            let cell = heatmap_draw(
+                &p,
+                &heat,
+                crate::nn::encode::frame(&p.workspace),
+                &cum,
+                &a,
+                &b,
+                &mut rng,
+            )
+            .cell;
             assert!(
                 (19..=100).contains(&cell.0) && (20..=100).contains(&cell.1),
                 "{cell:?}"
@@ -639,7 +658,15 @@ mod heatmap_tests {
             for _ in 0..2000 {
                 let a = Point::new(rng.random::<f64>() * 4.0, rng.random::<f64>() * 1.01);
                 let b = Point::new(rng.random::<f64>() * 4.0, rng.random::<f64>() * 1.01);
-                let d = heatmap_draw(&p, &heat, &cum, &a, &b, &mut rng);
+                let d = heatmap_draw(
+                    &p,
+                    &heat,
+                    crate::nn::encode::frame(&p.workspace),
+                    &cum,
+                    &a,
+                    &b,
+                    &mut rng,
+                );
                 assert!(p.workspace.in_bounds(&d.point), "{} from {a} {b}", d.point);
                 if heat[0] > 0.0 {
                     assert!(free[d.cell.0 * GRID + d.cell.1], "{:?}", d.cell);
@@ -659,7 +686,19 @@ mod heatmap_tests {
         let mut rng = PlannerRng::seed_from_u64(7);
         let n = 4000;
         let first = (0..n)
-            .filter(|_| heatmap_draw(&p, &heat, &cum, &a, &b, &mut rng).cell == (10, 10))
+            .filter(|_| {
+                heatmap_draw(
+                    &p,
+                    &heat,
+                    crate::nn::encode::frame(&p.workspace),
+                    &cum,
+                    &a,
+                    &b,
+                    &mut rng,
+                )
+                .cell
+                    == (10, 10)
+            })
             .count();
         let share = first as f64 / n as f64;
         assert!((share - 0.75).abs() < 0.03, "{share}");

@@ -32,6 +32,12 @@ fn main() {
     let t = Instant::now();
     let grid = Guide::new(ws, GuideMode::Grid);
     println!("grid set-up {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
+    if let Guide::Grid(g) = &grid {
+        println!(
+            "grid raster blocks {:.1}% of the free area",
+            100.0 * g.lost_share()
+        );
+    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let targets: Vec<Point> = ws.regions.iter().map(|r| r.polygon.centroid()).collect();
     let geo = nngtl::workspace::Geometry::new(ws, Vec::new());

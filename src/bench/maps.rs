@@ -71,7 +71,7 @@ pub struct MapParams {
     pub time_cap_seconds: f64,
     /// The optimum is computed on maps of at most this many traced vertices.
     pub optimum_max_vertices: usize,
-    /// `[planner] guide` for every run (graph: the default).
+    /// `[sampler.*] guide` for every run (auto: the default).
     #[serde(default)]
     pub guide: crate::workspace::GuideMode,
     /// `(file, sha256)` of the models, when a strategy uses them.

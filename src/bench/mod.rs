@@ -156,7 +156,7 @@ pub struct BenchParams {
     /// `[planner] neighbours` for every run (radius: the paper's algorithm).
     #[serde(default, skip_serializing_if = "Neighbours::is_radius")]
     pub neighbours: Neighbours,
-    /// `[planner] guide` for every run (graph: the default).
+    /// `[sampler.*] guide` for every run (auto: the default).
     #[serde(default, skip_serializing_if = "GuideMode::is_default")]
     pub guide: GuideMode,
     /// `--set TARGET.KEY=VALUE` for every run, in order, after the three

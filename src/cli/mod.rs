@@ -470,7 +470,8 @@ struct BenchArgs {
     #[arg(long, value_enum)]
     neighbours: Option<crate::problem::config::Neighbours>,
     /// Where biased and nn find the next vertex toward a target in every
-    /// run: the exact visibility graph (the default) or the grid guide
+    /// run: `auto` (the default: the exact visibility graph up to 2,500
+    /// obstacle corners, the grid guide on maps of more), `graph` or `grid`
     /// (`--set biased.guide=grid --set nn.guide=grid` for generated instances).
     #[arg(long, value_enum)]
     guide: Option<crate::workspace::GuideMode>,

@@ -18,7 +18,7 @@ use super::{Decision, PlannerRng, SampleContext, Sampler};
 use crate::buchi::{Letter, StateId, UNREACHABLE};
 use crate::problem::Problem;
 use crate::tree::NodeId;
-use crate::workspace::{Guide, Location, Point};
+use crate::workspace::{GuideMode, LazyGuide, Location, Point};
 
 /// Where a biased sample was aimed (steps S-4, S-5).
 #[derive(Clone, Debug, PartialEq)]
@@ -41,6 +41,9 @@ pub struct Target {
     /// `point`; without one (`point` walled off, or inside an obstacle's
     /// shadow the graph cannot see around) the waypoint is `point` itself.
     pub path: bool,
+    /// Whether S-5's guide was the grid guide (`guide = "grid"`, or
+    /// `"auto"` on a map of many corners) rather than the visibility graph.
+    pub grid: bool,
 }
 
 /// Every choice a biased draw made, in the order of steps S-1 to S-6.
@@ -114,7 +117,7 @@ impl Default for BiasedDecision {
 /// the current tree's nodes by product state.
 #[derive(Debug)]
 pub(super) struct Biasing {
-    visibility: Guide,
+    pub(super) visibility: LazyGuide,
     centroids: Vec<Point>,
     /// Suffix roots whose shortest-path tree is already in `visibility`.
     roots: Vec<Point>,
@@ -139,11 +142,20 @@ pub(super) struct Aimed {
 }
 
 impl Biasing {
-    /// Builds the visibility graph and the region centroids once for `problem`.
+    /// Builds the guide (the visibility graph or the grid guide) and the
+    /// region centroids once for `problem`.
     pub fn new(problem: &Problem, settings: &BiasedSettings) -> Biasing {
+        let mut b = Biasing::later(problem, settings);
+        b.visibility = b.visibility.build();
+        b
+    }
+
+    /// As [`Biasing::new`], the guide built when S-5 first needs it (the
+    /// NN-guided sampler's heatmap draws never do).
+    pub fn later(problem: &Problem, settings: &BiasedSettings) -> Biasing {
         Biasing {
             settings: settings.clone(),
-            visibility: Guide::with_targets(
+            visibility: LazyGuide::new(
                 &problem.workspace,
                 settings.guide,
                 &Biasing::targets(problem),
@@ -243,9 +255,11 @@ impl Biasing {
             return;
         };
         if let Some(t) = d.target.as_mut() {
-            let (waypoint, path) = steps::waypoint(&self.visibility, &from, &to);
+            let guide = self.visibility.get();
+            let (waypoint, path) = steps::waypoint(guide, &from, &to);
             t.waypoint = waypoint;
             t.path = path;
+            t.grid = guide.mode() == GuideMode::Grid;
         }
     }
 

@@ -179,8 +179,13 @@ impl BiasedDecision {
             if t.path {
                 let _ = writeln!(
                     out,
-                    "- **S-5 · the way there.** The waypoint, next vertex of the visibility \
-                     graph's shortest path from #{} to x^L: ({}, {}){}.",
+                    "- **S-5 · the way there.** The waypoint, next vertex of the {} \
+                     shortest path from #{} to x^L: ({}, {}){}.",
+                    if t.grid {
+                        "grid guide's"
+                    } else {
+                        "visibility graph's"
+                    },
                     self.closest,
                     Fixed(t.waypoint.x, 3),
                     Fixed(t.waypoint.y, 3),
@@ -191,9 +196,15 @@ impl BiasedDecision {
                     }
                 );
             } else {
-                out.push_str(
-                    "- **S-5 · the way there.** No free path to x^L in the visibility graph: the \
-                     waypoint is x^L.\n",
+                let _ = writeln!(
+                    out,
+                    "- **S-5 · the way there.** No free path to x^L in the {}: the waypoint is \
+                     x^L.",
+                    if t.grid {
+                        "grid guide"
+                    } else {
+                        "visibility graph"
+                    }
                 );
             }
         }
@@ -228,6 +239,49 @@ impl BiasedDecision {
             _ => out.push_str(
                 "- **S-6 · the draw.** The y_rand coin: uniform over the free space (exploring).\n",
             ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::biased::Target;
+    use crate::workspace::Point;
+
+    /// S-5's line names the guide that found the waypoint.
+    #[test]
+    fn the_way_there_names_its_guide() {
+        let names = Names {
+            states: &[],
+            props: &[],
+            regions: &[],
+        };
+        for (grid, path, says) in [
+            (
+                false,
+                true,
+                "next vertex of the visibility graph's shortest path",
+            ),
+            (true, true, "next vertex of the grid guide's shortest path"),
+            (false, false, "No free path to x^L in the visibility graph:"),
+            (true, false, "No free path to x^L in the grid guide:"),
+        ] {
+            let d = BiasedDecision {
+                target: Some(Target {
+                    letter: None,
+                    region: None,
+                    steps: 1,
+                    point: Point::new(0.9, 0.9),
+                    waypoint: Point::new(0.5, 0.5),
+                    path,
+                    grid,
+                }),
+                ..BiasedDecision::default()
+            };
+            let mut out = String::new();
+            d.aim_details(&names, &mut out);
+            assert!(out.contains(says), "grid {grid}, path {path}: {out}");
         }
     }
 }

@@ -237,31 +237,11 @@ impl NnSampler {
             Arm::NoState => 0.0,
             _ => settings.alpha,
         };
-        // The networks' bucket is optimised while the visibility graph is
-        // built: the two are the sampler's set-up.
-        let real = graph.num_nodes;
-        let (biasing, prepared) = std::thread::scope(|s| {
-            match std::thread::Builder::new()
-                .name("nngtl-models".into())
-                .spawn_scoped(s, || models.prepare(real))
-            {
-                Ok(h) => {
-                    let b = Biasing::new(problem, &settings.biased());
-                    let p = h.join().unwrap_or_else(|_| {
-                        Err(ModelError::Inference {
-                            path: models.pathnet.path.clone(),
-                            message: "the optimising thread panicked".into(),
-                        })
-                    });
-                    (b, p)
-                }
-                Err(_) => (
-                    Biasing::new(problem, &settings.biased()),
-                    models.prepare(real),
-                ),
-            }
-        });
-        prepared?;
+        // The guide is built when S-5 first needs it (the heatmap draws
+        // never do, unless `rect = "waypoint"` or the draws are explained),
+        // so the set-up is the networks' bucket, optimised now.
+        let biasing = Biasing::later(problem, &settings.biased());
+        models.prepare(graph.num_nodes)?;
         Ok(NnSampler {
             biasing,
             models,
@@ -461,6 +441,23 @@ mod tests {
     use super::*;
     use crate::sampling::sketch::tests::{NODES, Probe, decision, unit_frame};
     use crate::tree::NodeId;
+
+    /// nn leaves its guide for S-5's first question; biased builds its
+    /// own at set-up.
+    #[test]
+    fn the_nn_sampler_builds_its_guide_only_when_asked() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let (_, problem) =
+            crate::problem::load_problem(&root.join("scenarios/case_study.toml"), None)
+                .expect("the case study");
+        let models = crate::nn::Models::shipped().expect("the shipped models");
+        let nn = NnSampler::new(&problem, models).expect("an nn sampler");
+        assert!(nn.biasing.visibility.built().is_none());
+        nn.biasing.visibility.get();
+        assert!(nn.biasing.visibility.built().is_some());
+        let biased = Biasing::new(&problem, &crate::sampling::BiasedSettings::default());
+        assert!(biased.visibility.built().is_some());
+    }
 
     #[test]
     fn an_nn_draw_sketches_its_rectangle_and_records_its_numbers() {

@@ -48,8 +48,11 @@ pub struct BiasedSettings {
     /// that region's free part instead of S-6 (or C-2). 0, the paper's
     /// algorithm, by default; draws no random number when 0.
     pub p_region: f64,
-    /// Where S-5 finds the next vertex toward a target: `graph`, the exact
-    /// visibility graph (the default), or `grid`, the grid guide
+    /// Where S-5 finds the next vertex toward a target: `auto` (the
+    /// default: the exact visibility graph up to
+    /// [`crate::workspace::guide::AutoLimits::DEFAULT`]'s corners, the grid
+    /// guide on maps of more unless its raster closes the free space),
+    /// `graph` or `grid`
     /// ([`crate::workspace::guide`]).
     pub guide: GuideMode,
 }
@@ -62,7 +65,7 @@ impl Default for BiasedSettings {
             distance_sd: 1.0 / 3.0,
             heading_sd: std::f64::consts::PI / 108.0,
             p_region: 0.0,
-            guide: GuideMode::Graph,
+            guide: GuideMode::Auto,
         }
     }
 }

@@ -179,6 +179,7 @@ pub(crate) mod tests {
                 point: Point::new(0.9, 0.9),
                 waypoint: Point::new(0.5, 0.9),
                 path: true,
+                grid: false,
             }),
             toward_target: true,
             polar: Some((0.05, 0.3)),

@@ -374,6 +374,7 @@ pub fn exit_target(problem: &Problem, x: &Point, r: usize) -> Option<Target> {
         point: exit,
         waypoint: exit,
         path: true,
+        grid: false,
     })
 }
 
@@ -393,6 +394,7 @@ pub fn unresolved(
         point,
         waypoint: point,
         path: false,
+        grid: false,
     }
 }
 

@@ -20,11 +20,17 @@
 //!   corners: `O(C log C)` per target. Its answers are near the graph's,
 //!   not equal.
 //!
-//! The graph is the default: measured against it (`docs/real-maps.md`, "The grid guide"),
-//! the grid's set-up is cheaper on large maps and its iterations are about
-//! the same on open floor plans, but on dense clutter (random occupied
-//! cells, passages one map cell wide) its conservative raster closes the
-//! passages the planner can take, and it fails where the graph does not.
+//! [`GuideMode::Auto`], the default, takes the graph on maps of up to
+//! 2,500 corners (every generated instance and floor plan, every shipped
+//! scenario and map) and the grid above, where the graph's set-up would
+//! pass about 100 ms, except where the grid's raster closes much of the
+//! free space (dense clutter) on a map the graph can still afford
+//! ([`AutoLimits`]; `docs/real-maps.md`, "The automatic guide"). Measured against the graph, the grid's set-up is cheaper on
+//! large maps and its iterations are about the same on open floor plans,
+//! but on dense clutter (random occupied cells, passages one map cell
+//! wide) its conservative raster closes the passages the planner can take,
+//! and it fails where the graph does not (after seconds to minutes of the
+//! graph's set-up): `guide = "graph"` asks for the graph whatever the map.
 //!
 //! Both answer `next_waypoint(from, to)`: `to` itself when it is in sight,
 //! else the first vertex to head for; `None` when either point is not free
@@ -39,30 +45,72 @@ use serde::{Deserialize, Serialize};
 use super::visibility::{Key, Waypoints};
 use super::{Geometry, Point, VisibilityGraph, Workspace};
 
-/// Which guide the biased steps use (`[planner] guide`).
+/// Which guide the biased steps use (`[sampler.biased] guide`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum GuideMode {
-    /// The exact visibility graph (the default).
+    /// The visibility graph up to 2,500 free convex corners, the grid guide
+    /// on maps of more (the default; the graph's set-up grows with the
+    /// square of the corners), the graph again where the grid's raster
+    /// closes much of the free space ([`AutoLimits::DEFAULT`]).
     #[default]
+    Auto,
+    /// The exact visibility graph, whatever the map.
     Graph,
-    /// The grid guide.
+    /// The grid guide, whatever the map.
     Grid,
 }
 
 impl GuideMode {
-    /// Whether this is the default, [`GuideMode::Graph`].
+    /// Whether this is the default, [`GuideMode::Auto`].
     pub fn is_default(&self) -> bool {
-        *self == GuideMode::Graph
+        *self == GuideMode::Auto
     }
 
     /// The name in scenario files.
     pub fn name(self) -> &'static str {
         match self {
+            GuideMode::Auto => "auto",
             GuideMode::Graph => "graph",
             GuideMode::Grid => "grid",
         }
     }
+}
+
+/// How [`GuideMode::Auto`] chooses (see [`AutoLimits::DEFAULT`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AutoLimits {
+    /// Up to this many free convex obstacle corners (the visibility
+    /// graph's nodes), the graph.
+    pub graph_corners: usize,
+    /// Above them, the grid guide, unless its raster blocks more than this
+    /// share of the free area ([`GridGuide::lost_share`]: dense clutter,
+    /// passages closed) ...
+    pub lost_share: f64,
+    /// ... and the map has at most this many corners: then the graph after
+    /// all (seconds of set-up rather than a guide that misleads).
+    pub fallback_corners: usize,
+}
+
+impl AutoLimits {
+    /// The limits of [`GuideMode::Auto`], chosen on this project's own
+    /// maps, never on public ones (one thread, the benchmark build;
+    /// `docs/real-maps.md`, "The automatic guide"):
+    /// - 2,500 corners: the graph's set-up took 36 ms at 1,608 corners (a
+    ///   generated floor plan) and 4.7 s at 23,003 (generated clutter),
+    ///   about `n^1.8` between, so about 80 ms at 2,500. Every generated
+    ///   instance and floor plan and every shipped map has fewer (the nav2
+    ///   depot, the most, 2,203).
+    /// - 15%: the grid's raster blocks 5-8% of the free area of generated
+    ///   floor plans and 30% of generated clutter (20% of its cells
+    ///   occupied), where its headings were 39 degrees off the graph's at
+    ///   the median and it lost plans the graph finds.
+    /// - 25,000 corners: about 5 s of the graph's set-up.
+    pub const DEFAULT: AutoLimits = AutoLimits {
+        graph_corners: 2_500,
+        lost_share: 0.15,
+        fallback_corners: 25_000,
+    };
 }
 
 /// Cells on the longer side of the grid guide's raster, at most.
@@ -96,12 +144,40 @@ impl Guide {
     /// regions a task visits: their trees are made now, side by side, so
     /// that they count as set-up).
     pub fn with_targets(ws: &Workspace, mode: GuideMode, targets: &[Point]) -> Guide {
-        if mode == GuideMode::Grid {
+        let grid = || {
             let mut g = GridGuide::new(ws);
             g.prepare(targets);
             Guide::Grid(g)
-        } else {
-            Guide::Graph(VisibilityGraph::with_targets(ws, targets))
+        };
+        match mode {
+            GuideMode::Grid => grid(),
+            GuideMode::Graph => Guide::Graph(VisibilityGraph::with_targets(ws, targets)),
+            GuideMode::Auto => Guide::auto(ws, targets, &AutoLimits::DEFAULT),
+        }
+    }
+
+    /// [`GuideMode::Auto`]'s choice under `limits`: the graph on maps of
+    /// few corners, else the grid guide, unless its raster closes too much
+    /// of the free space on a map where the graph is still affordable.
+    pub fn auto(ws: &Workspace, targets: &[Point], limits: &AutoLimits) -> Guide {
+        let corners = match VisibilityGraph::within(ws, targets, limits.graph_corners) {
+            Ok(g) => return Guide::Graph(g),
+            Err(corners) => corners,
+        };
+        let mut grid = GridGuide::new(ws);
+        if grid.lost_share() > limits.lost_share && corners <= limits.fallback_corners {
+            return Guide::Graph(VisibilityGraph::with_targets(ws, targets));
+        }
+        grid.prepare(targets);
+        Guide::Grid(grid)
+    }
+
+    /// Which guide this is: [`GuideMode::Graph`] or [`GuideMode::Grid`]
+    /// (what [`GuideMode::Auto`] chose).
+    pub fn mode(&self) -> GuideMode {
+        match self {
+            Guide::Graph(_) => GuideMode::Graph,
+            Guide::Grid(_) => GuideMode::Grid,
         }
     }
 
@@ -119,6 +195,57 @@ impl Guide {
         match self {
             Guide::Graph(g) => g.add_target(target),
             Guide::Grid(g) => g.add_target(target),
+        }
+    }
+}
+
+/// A guide made on its first question, or at once: the NN-guided sampler
+/// draws from its heatmap without S-5's waypoint (unless it explains its
+/// draws or `rect = "waypoint"`), so on most runs it never needs one and
+/// does not pay for it. The answers are the same either way.
+#[derive(Debug)]
+pub struct LazyGuide {
+    ws: Workspace,
+    mode: GuideMode,
+    /// Its targets so far (the trees it makes when built).
+    targets: Vec<Point>,
+    guide: std::sync::OnceLock<Guide>,
+}
+
+impl LazyGuide {
+    /// The guide `mode` asks for on `ws`, built on the first
+    /// [`LazyGuide::get`] (or now, by [`LazyGuide::build`]).
+    pub fn new(ws: &Workspace, mode: GuideMode, targets: &[Point]) -> LazyGuide {
+        LazyGuide {
+            ws: ws.clone(),
+            mode,
+            targets: targets.to_vec(),
+            guide: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// Builds the guide now (so that it counts as set-up), if it was not yet.
+    pub fn build(self) -> LazyGuide {
+        self.get();
+        self
+    }
+
+    /// The guide, built now if it was not yet ([`Guide::with_targets`]).
+    pub fn get(&self) -> &Guide {
+        self.guide
+            .get_or_init(|| Guide::with_targets(&self.ws, self.mode, &self.targets))
+    }
+
+    /// The guide if it has been built.
+    pub fn built(&self) -> Option<&Guide> {
+        self.guide.get()
+    }
+
+    /// [`Guide::add_target`], now or when the guide is built.
+    pub fn add_target(&mut self, target: &Point) {
+        match self.guide.get_mut() {
+            Some(g) => g.add_target(target),
+            None => self.targets.push(*target),
         }
     }
 }
@@ -155,6 +282,8 @@ pub struct GridGuide {
     /// snaps to it, where the exact shortest path turns.
     corner_start: Vec<u32>,
     corners: Vec<Point>,
+    /// See [`GridGuide::lost_share`].
+    lost: f64,
     /// Trees toward targets: those of `kept`, and a cache of the others
     /// (at most [`CACHE`]; the oldest goes first).
     fields: Mutex<Vec<Arc<Field>>>,
@@ -174,6 +303,7 @@ impl Clone for GridGuide {
             blocked: self.blocked.clone(),
             corner_start: self.corner_start.clone(),
             corners: self.corners.clone(),
+            lost: self.lost,
             fields: Mutex::new(lock(&self.fields).clone()),
             kept: Mutex::new(lock(&self.kept).clone()),
             waypoints: Mutex::new(lock(&self.waypoints).clone()),
@@ -205,19 +335,33 @@ impl GridGuide {
             blocked: vec![false; nx * ny],
             corner_start: Vec::new(),
             corners: Vec::new(),
+            lost: 0.0,
             fields: Mutex::new(Vec::new()),
             kept: Mutex::new(ws.regions.iter().map(|r| r.polygon.centroid()).collect()),
             waypoints: Mutex::new(Waypoints::default()),
         };
+        let mut outside = 0usize;
         for k in 0..nx * ny {
             let c = g.centre(k);
             if !g.geometry.in_bounds(&c) {
                 g.blocked[k] = true;
+                outside += 1;
             }
         }
         for o in &ws.obstacles {
             g.block_polygon(&o.vertices);
         }
+        // The free area the raster blocks: blocked cells in the bounds less
+        // the obstacles' area (traced and generated obstacles do not overlap;
+        // where they do, the share only comes out smaller).
+        let obstacles: f64 = ws.obstacles.iter().map(|o| o.signed_area().abs()).sum();
+        let free = w * hh - obstacles;
+        let blocked = (g.blocked.iter().filter(|b| **b).count() - outside) as f64 * h * h;
+        g.lost = if free > 0.0 {
+            ((blocked - obstacles) / free).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         // Free strictly convex corners, bucketed by cell.
         let mut found: Vec<(u32, Point)> = Vec::new();
         for sh in g.geometry.obstacle_shapes() {
@@ -245,6 +389,14 @@ impl GridGuide {
         g.corner_start = start;
         g.corners = found.into_iter().map(|c| c.1).collect();
         g
+    }
+
+    /// The share of the free area that the raster blocks: its blocked
+    /// cells' area less the obstacles', over the free area (0 to 1). Where
+    /// it is large (dense clutter) the raster has closed passages the
+    /// planner can take.
+    pub fn lost_share(&self) -> f64 {
+        self.lost
     }
 
     /// `p` (a pulled waypoint) moved to the free convex corner within a
@@ -671,6 +823,128 @@ mod tests {
             start: Point::new(0.05, 0.05),
             obstacles,
             regions: Vec::new(),
+        }
+    }
+
+    /// `auto` takes the graph up to [`AutoLimits::DEFAULT`]'s corners and
+    /// the grid above; `graph` and `grid` take theirs whatever the map; each
+    /// answers as the guide it chose does.
+    #[test]
+    fn auto_takes_the_graph_on_small_maps_and_the_grid_on_large_ones() {
+        // `k` x `k` small squares: 4 k^2 free convex corners.
+        let squares = |k: usize| {
+            let h = 1.0 / k as f64;
+            let mut out = Vec::new();
+            for i in 0..k {
+                for j in 0..k {
+                    let (x, y) = (i as f64 * h, j as f64 * h);
+                    out.push(square(x + 0.3 * h, y + 0.3 * h, x + 0.6 * h, y + 0.6 * h));
+                }
+            }
+            ws(out)
+        };
+        let targets = [Point::new(0.95, 0.95)];
+        let small = squares(20); // 1,600 corners
+        let large = squares(26); // 2,704 corners
+        let limit = AutoLimits::DEFAULT.graph_corners;
+        assert!((4 * 20 * 20..4 * 26 * 26).contains(&limit));
+        let mode = |w: &Workspace, m: GuideMode| Guide::with_targets(w, m, &targets).mode();
+        assert_eq!(mode(&small, GuideMode::Auto), GuideMode::Graph);
+        assert_eq!(mode(&large, GuideMode::Auto), GuideMode::Grid);
+        assert_eq!(mode(&large, GuideMode::Graph), GuideMode::Graph);
+        assert_eq!(mode(&small, GuideMode::Grid), GuideMode::Grid);
+        let (from, to) = (Point::new(0.01, 0.02), targets[0]);
+        for (w, chosen) in [(&small, GuideMode::Graph), (&large, GuideMode::Grid)] {
+            let auto = Guide::with_targets(w, GuideMode::Auto, &targets);
+            let same = Guide::with_targets(w, chosen, &targets);
+            let wp = auto.next_waypoint(&from, &to);
+            assert!(wp.is_some(), "{chosen:?}: a waypoint");
+            assert_eq!(wp, same.next_waypoint(&from, &to));
+        }
+        assert_eq!(GuideMode::default(), GuideMode::Auto);
+        assert!(GuideMode::Auto.is_default() && !GuideMode::Graph.is_default());
+    }
+
+    /// Under its limits, `auto` falls back from the grid to the graph where
+    /// the raster closes more than the limit's share of the free space and
+    /// the graph is affordable, and only then.
+    #[test]
+    fn auto_falls_back_to_the_graph_where_the_raster_closes_the_free_space() {
+        let w = ws(vec![square(0.3, 0.2, 0.5, 0.7), square(0.6, 0.5, 0.8, 0.9)]);
+        let targets = [Point::new(0.9, 0.1)];
+        let lost = GridGuide::new(&w).lost_share();
+        assert!(lost > 0.0 && lost < 0.05, "two boxes: {lost}");
+        let limits = |lost_share: f64, fallback_corners: usize| AutoLimits {
+            graph_corners: 4, // the boxes have 8 corners: never the graph at first
+            lost_share,
+            fallback_corners,
+        };
+        let mode = |l: AutoLimits| Guide::auto(&w, &targets, &l).mode();
+        assert_eq!(mode(limits(0.5, 100)), GuideMode::Grid, "little lost");
+        assert_eq!(
+            mode(limits(lost / 2.0, 100)),
+            GuideMode::Graph,
+            "too much lost"
+        );
+        assert_eq!(
+            mode(limits(lost / 2.0, 7)),
+            GuideMode::Grid,
+            "graph too big"
+        );
+        let a = AutoLimits::DEFAULT;
+        assert!(a.graph_corners < a.fallback_corners && a.lost_share < 1.0);
+    }
+
+    /// The raster of dense clutter blocks far more of the free area than
+    /// that of a few walls (the share `auto` reads).
+    #[test]
+    fn the_raster_of_clutter_blocks_more_of_the_free_space() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        // One small square (about a raster cell) at random in each cell of
+        // a 90 x 90 lattice: none overlap.
+        let (k, s) = (90, 0.003);
+        let h = 1.0 / k as f64;
+        let mut clutter = Vec::new();
+        for i in 0..k {
+            for j in 0..k {
+                let x = i as f64 * h + rng.random::<f64>() * (h - s);
+                let y = j as f64 * h + rng.random::<f64>() * (h - s);
+                clutter.push(square(x, y, x + s, y + s));
+            }
+        }
+        let walls = vec![square(0.2, 0.0, 0.25, 0.8), square(0.6, 0.2, 0.65, 1.0)];
+        let (c, r) = (
+            GridGuide::new(&ws(clutter)).lost_share(),
+            GridGuide::new(&ws(walls)).lost_share(),
+        );
+        assert!(c > 0.15 && r < 0.05, "clutter {c}, walls {r}");
+    }
+
+    /// A lazy guide is not built until asked, then answers as one built at
+    /// once, targets added before it was built included.
+    #[test]
+    fn a_lazy_guide_is_built_on_its_first_question_and_answers_the_same() {
+        let w = ws(vec![square(0.3, 0.2, 0.5, 0.7), square(0.6, 0.5, 0.8, 0.9)]);
+        let first = [Point::new(0.9, 0.1)];
+        let root = Point::new(0.55, 0.95);
+        for mode in [GuideMode::Graph, GuideMode::Grid] {
+            let mut lazy = LazyGuide::new(&w, mode, &first);
+            lazy.add_target(&root);
+            assert!(lazy.built().is_none(), "{mode:?}: built before a question");
+            let mut now = Guide::with_targets(&w, mode, &first);
+            now.add_target(&root);
+            for from in [Point::new(0.1, 0.5), Point::new(0.95, 0.5)] {
+                for to in [first[0], root] {
+                    assert_eq!(
+                        lazy.get().next_waypoint(&from, &to),
+                        now.next_waypoint(&from, &to)
+                    );
+                }
+            }
+            assert!(lazy.built().is_some());
+            let built = LazyGuide::new(&w, mode, &first).build();
+            assert!(built.built().is_some(), "{mode:?}: `build` builds");
         }
     }
 

@@ -42,7 +42,7 @@ pub mod validate;
 pub mod visibility;
 
 pub use geometry::{Geometry, SegmentFault};
-pub use guide::{Guide, GuideMode};
+pub use guide::{Guide, GuideMode, LazyGuide};
 
 /// The planner's name for [`Geometry`]: the paper's transition rule.
 pub type TransitionRule = Geometry;

@@ -917,6 +917,32 @@ impl VisibilityGraph {
     pub fn with_targets(ws: &Workspace, targets: &[Point]) -> VisibilityGraph {
         let geometry = Geometry::new(ws, Vec::new());
         let nodes = Nodes::of(&geometry);
+        VisibilityGraph::build(ws, geometry, nodes, targets)
+    }
+
+    /// [`VisibilityGraph::with_targets`] where `ws` has at most `max_nodes`
+    /// free convex corners (the graph's nodes), else their number (found
+    /// before any pair is tested).
+    pub fn within(
+        ws: &Workspace,
+        targets: &[Point],
+        max_nodes: usize,
+    ) -> Result<VisibilityGraph, usize> {
+        let geometry = Geometry::new(ws, Vec::new());
+        let nodes = Nodes::of(&geometry);
+        match nodes.points.len() {
+            n if n <= max_nodes => Ok(VisibilityGraph::build(ws, geometry, nodes, targets)),
+            n => Err(n),
+        }
+    }
+
+    /// The graph of `nodes`, the corners of `geometry` (made from `ws`).
+    fn build(
+        ws: &Workspace,
+        geometry: Geometry,
+        nodes: Nodes,
+        targets: &[Point],
+    ) -> VisibilityGraph {
         let prune = nodes.pruning(&geometry, ws);
         let axis = nodes.axis_pairs(&geometry);
         let partners = nodes.oblique_partners(&geometry, &prune);

@@ -116,6 +116,14 @@ fn maps_are_benchmarked_and_the_ones_that_cannot_run_are_named() {
             !r[col("optimum")].is_empty(),
             "the office's optimum is affordable"
         );
+        // The guide `auto` chose: the graph on a map of few corners; none
+        // for uniform.
+        let guide = if r[col("strategy")] == "biased" {
+            "graph"
+        } else {
+            ""
+        };
+        assert_eq!(r[col("guide")], guide, "{r:?}");
     }
     // Each task was written as a scenario that plans and checks again, and
     // that names its map (drawn under the workspace in recordings).
@@ -258,6 +266,17 @@ fn settings_reach_the_map_runs() {
     let aimed = run("aimed", &["--set", "biased.y_rand=0.2"]);
     assert_ne!(plain, aimed, "--set biased.y_rand changed the draws");
     assert_eq!(aimed, run("again", &["--set", "biased.y_rand=0.2"]));
+    // The guide asked for is the guide the rows say was used.
+    let grid = run("grid", &["--set", "biased.guide=grid"]);
+    let col = grid[0].iter().position(|h| h == "guide").expect("guide");
+    let strategy = grid[0]
+        .iter()
+        .position(|h| h == "strategy")
+        .expect("strategy");
+    for r in &grid[1..] {
+        let want = if r[strategy] == "biased" { "grid" } else { "" };
+        assert_eq!(r[col], want, "{r:?}");
+    }
     let bad = bench(&maps, &d.join("bad"), &["--set", "biased.no_such_key=1"]);
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);

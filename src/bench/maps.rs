@@ -156,6 +156,9 @@ pub struct MapRun {
     /// Seconds of the whole run: set-up, planning (both trees), inference
     /// and the check.
     pub wall_seconds: f64,
+    /// The guide S-5 used ([`crate::sampling::Sampler::guide`]: what
+    /// `guide = "auto"` chose), where one was built.
+    pub guide: Option<crate::workspace::GuideMode>,
     /// Whether every segment of the plan stays off the open squares of the
     /// map's obstacle cells (occupied and unknown), when a plan was found.
     pub clear_of_cells: Option<bool>,
@@ -552,6 +555,7 @@ pub fn run_map_one(
             setup_seconds: setup,
             model_seconds,
             wall_seconds: t0.elapsed().as_secs_f64(),
+            guide: None,
             clear_of_cells: clear,
             optimum_seconds: task.optimum_seconds,
         }
@@ -596,7 +600,9 @@ pub fn run_map_one(
     let mut budget = Budget::from_config(&problem.config);
     budget.max_iterations = params.max_iterations;
     let until = Termination::from(budget).with_time_cap(cap_of(params.time_cap_seconds));
-    let result = Planner::new(&problem, sampler, NoopObserver, seed, until).run();
+    let mut planner = Planner::new(&problem, sampler, NoopObserver, seed, until);
+    let result = planner.run();
+    let guide = planner.sampler().guide();
     rec.record(sc, &result);
     if let Ok(out) = &result {
         // Valid: `check`, and off every obstacle cell of the map itself.
@@ -610,7 +616,10 @@ pub fn run_map_one(
         clear_of_cells = Some(clear);
         rec.valid = rec.valid.map(|v| v && clear);
     }
-    done(rec, setup, model_seconds, clear_of_cells)
+    MapRun {
+        guide,
+        ..done(rec, setup, model_seconds, clear_of_cells)
+    }
 }
 
 /// Every run of the benchmark on `tasks`, in a fixed order (task, strategy,
@@ -639,7 +648,7 @@ pub fn run_maps(
 }
 
 /// The columns of `maps.csv`, in order, with their meaning.
-pub const MAP_COLUMNS: [(&str, &str); 24] = [
+pub const MAP_COLUMNS: [(&str, &str); 25] = [
     ("map", "the map's path below the folder, without `.yaml`"),
     ("task", "the task's index on its map"),
     ("instance", "the task's index over all maps"),
@@ -689,6 +698,10 @@ pub const MAP_COLUMNS: [(&str, &str); 24] = [
         "wall_seconds",
         "the whole run: set-up, the networks' bucket, both trees, inference, the check",
     ),
+    (
+        "guide",
+        "the guide S-5 used, graph or grid (what guide = \"auto\" chose); empty where none was built (uniform; nn before a waypoint)",
+    ),
     ("length", "length of the first feasible prefix"),
     (
         "optimum",
@@ -730,6 +743,7 @@ pub fn map_csv(runs: &[MapRun]) -> String {
             m.setup_seconds.to_string(),
             m.model_seconds.to_string(),
             m.wall_seconds.to_string(),
+            m.guide.map(|g| g.name().to_string()).unwrap_or_default(),
             r.length.to_string(),
             opt(r.optimum),
             opt(m.optimum_seconds),
@@ -986,6 +1000,12 @@ pub fn read_map_csv(path: &Path, text: &str) -> Result<Vec<MapRun>, BenchError> 
             setup_seconds: num("setup_seconds")?,
             model_seconds: num("model_seconds")?,
             wall_seconds: num("wall_seconds")?,
+            guide: match field(&r, "guide") {
+                "" => None,
+                "graph" => Some(crate::workspace::GuideMode::Graph),
+                "grid" => Some(crate::workspace::GuideMode::Grid),
+                _ => return Err(bad("guide")),
+            },
             clear_of_cells: opt_b("clear_of_cells")?,
             optimum_seconds: opt_f("optimum_seconds")?,
         });

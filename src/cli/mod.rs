@@ -1575,12 +1575,12 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(), String> 
 /// Runs `f`, a strategy's set-up on `problem` (the visibility graph, the
 /// networks' bucket), with a progress line on stderr once it has taken a
 /// second: the strategy and the workspace's size, then the time it took.
-fn set_up_note<T>(
+fn set_up_note(
     problem: &Problem,
     strategy: Strategy,
     settings: &crate::sampling::SettingsTable,
-    f: impl FnOnce() -> T,
-) -> T {
+    f: impl FnOnce() -> Result<Box<dyn crate::sampling::Sampler>, StrategyError>,
+) -> Result<Box<dyn crate::sampling::Sampler>, StrategyError> {
     let (tx, rx) = std::sync::mpsc::channel::<()>();
     let vertices: usize = problem
         .workspace
@@ -1613,7 +1613,16 @@ fn set_up_note<T>(
     if let Ok(h) = watcher
         && h.join().unwrap_or(false)
     {
-        eprintln!("{strategy}: set up in {:.1} s", t0.elapsed().as_secs_f64());
+        // Which guide `auto` chose, where the strategy built one.
+        let chose = match out.as_ref().ok().and_then(|s| s.guide()) {
+            Some(crate::workspace::GuideMode::Grid) => " (S-5's guide: the grid guide)",
+            Some(_) => " (S-5's guide: the visibility graph)",
+            None => "",
+        };
+        eprintln!(
+            "{strategy}: set up in {:.1} s{chose}",
+            t0.elapsed().as_secs_f64()
+        );
     }
     out
 }

@@ -346,6 +346,11 @@ impl<'p, S: Sampler, O: Observer> Planner<'p, S, O> {
         &mut self.observer
     }
 
+    /// The sampler, e.g. to ask which guide it used ([`Sampler::guide`]).
+    pub fn sampler(&self) -> &S {
+        &self.sampler
+    }
+
     /// Gives the observer back.
     pub fn into_observer(self) -> O {
         self.observer

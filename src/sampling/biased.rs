@@ -246,6 +246,11 @@ impl Biasing {
         }
     }
 
+    /// Which guide S-5 has: the graph or the grid, once built.
+    pub fn guide(&self) -> Option<GuideMode> {
+        self.visibility.built().map(|g| g.mode())
+    }
+
     /// S-5's waypoint into `d`'s target, if it was left for later (see
     /// `pending`): the second vertex of the visibility graph's shortest
     /// path from `x_closest` to `x^L` (`x^L` itself, with `path` false,
@@ -430,6 +435,10 @@ impl Sampler for BiasedSampler {
 
     fn decision(&self) -> &dyn Decision {
         &self.last
+    }
+
+    fn guide(&self) -> Option<GuideMode> {
+        self.biasing.guide()
     }
 
     fn sample(&mut self, ctx: &SampleContext<'_>, rng: &mut PlannerRng) -> Point {

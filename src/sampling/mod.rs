@@ -174,6 +174,14 @@ pub trait Sampler {
     fn failure(&mut self) -> Option<String> {
         None
     }
+
+    /// The guide S-5 has used, for a strategy with one: the visibility
+    /// graph or the grid guide (what `guide = "auto"` chose on this map);
+    /// `None` where none was built (a strategy without S-5, or nn before
+    /// its first waypoint). Default: none.
+    fn guide(&self) -> Option<crate::workspace::GuideMode> {
+        None
+    }
 }
 
 impl<S: Sampler + ?Sized> Sampler for &mut S {
@@ -192,6 +200,9 @@ impl<S: Sampler + ?Sized> Sampler for &mut S {
     fn failure(&mut self) -> Option<String> {
         (**self).failure()
     }
+    fn guide(&self) -> Option<crate::workspace::GuideMode> {
+        (**self).guide()
+    }
 }
 
 impl<S: Sampler + ?Sized> Sampler for Box<S> {
@@ -209,5 +220,8 @@ impl<S: Sampler + ?Sized> Sampler for Box<S> {
     }
     fn failure(&mut self) -> Option<String> {
         (**self).failure()
+    }
+    fn guide(&self) -> Option<crate::workspace::GuideMode> {
+        (**self).guide()
     }
 }

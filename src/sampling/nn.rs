@@ -305,6 +305,10 @@ impl Sampler for NnSampler {
         &self.last
     }
 
+    fn guide(&self) -> Option<crate::workspace::GuideMode> {
+        self.biasing.guide()
+    }
+
     fn tree_started(&mut self, ctx: &SampleContext<'_>) -> Result<Option<&Guidance>, SamplerError> {
         let root = ctx.tree.node(0).point;
         let key = (ctx.phase, root);

@@ -552,3 +552,46 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
         "the stand-in's heatmap is squared too"
     );
 }
+
+/// `[sampler.nn] out_of_sight` below 1: where x^L is behind walls, some
+/// draws head for S-5's waypoint instead of C-2's rectangle. On the office
+/// the plan checks, is the same for the same seed and differs from the
+/// paper's C-2; a value out of [0, 1] is refused by name.
+#[test]
+fn c2_out_of_sight_plans_validly_and_deterministically() {
+    let d = std::env::temp_dir().join(format!("nngtl-oos-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("temp dir");
+    let sc = root().join("scenarios/office.toml");
+    let sc = sc.to_str().expect("utf-8");
+    let plan = |name: &str, extra: &[&str]| {
+        let out = d.join(name);
+        let mut args = vec![
+            "plan",
+            sc,
+            "--strategy",
+            "nn",
+            "--seed",
+            "1",
+            "--quiet",
+            "--plan-out",
+            out.to_str().expect("utf-8"),
+        ];
+        args.extend_from_slice(extra);
+        succeeded(&nngtl(&args));
+        succeeded(&nngtl(["check", sc, out.to_str().expect("utf-8")]));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).expect("plan")).expect("json");
+        (v["prefix"].clone(), v["suffix"].clone())
+    };
+    let paper = plan("paper.json", &[]);
+    let half = plan("half.json", &["--set", "nn.out_of_sight=0.5"]);
+    assert_ne!(half, paper, "the waypoint draws changed the plan");
+    assert_eq!(half, plan("again.json", &["--set", "nn.out_of_sight=0.5"]));
+    assert_eq!(paper, plan("one.json", &["--set", "nn.out_of_sight=1"]));
+    fails_with(
+        &nngtl(["plan", sc, "--strategy", "nn", "--set", "nn.out_of_sight=2"]),
+        &["out_of_sight", "not in [0, 1]"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

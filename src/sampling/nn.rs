@@ -45,6 +45,10 @@ pub struct NnChoices {
     /// C-2: whether the rectangle reached to S-5's waypoint rather than to
     /// `x^L` (`[sampler.nn] rect = "waypoint"`).
     pub to_waypoint: bool,
+    /// C-2 left out: `x^L` was out of sight of `x_closest` and the
+    /// `out_of_sight` coin, which keeps C-2 with this probability
+    /// (`[sampler.nn] out_of_sight`), chose S-6 toward the waypoint.
+    pub out_of_sight: Option<f64>,
 }
 
 /// Every choice an NN-guided draw made: the biased steps, and what the
@@ -122,6 +126,16 @@ impl Decision for NnDecision {
                 );
             }
             out.push_str(".\n");
+            if let Some(p) = nn.out_of_sight {
+                let _ = writeln!(
+                    out,
+                    "- **C-2 · left out.** x^L is out of sight of node #{} (S-5's waypoint is \
+                     an obstacle's corner), and the `out_of_sight` coin (C-2 kept with \
+                     probability {}) chose S-6 toward the waypoint.",
+                    d.closest,
+                    Fixed(p, 2)
+                );
+            }
             if let (Some((lo, hi)), Some((r, c)), Some((v, share))) =
                 (nn.rect, nn.cell, nn.cell_weight)
             {
@@ -184,6 +198,9 @@ pub struct NnSampler {
     heat_power: f64,
     /// C-2's rectangle's far corner (`[sampler.nn] rect`).
     rect: super::settings::HeatRect,
+    /// The probability of keeping C-2 when `x^L` is out of sight
+    /// (`[sampler.nn] out_of_sight`).
+    out_of_sight: f64,
     /// Free (non-obstacle) cells of the `GRID x GRID` raster.
     free: Vec<bool>,
     /// The workspace at the networks' grid and the automaton's encoding,
@@ -250,6 +267,7 @@ impl NnSampler {
             alpha,
             heat_power: settings.heat_power,
             rect: settings.rect,
+            out_of_sight: settings.out_of_sight,
             free,
             raster,
             graph,
@@ -396,17 +414,23 @@ impl Sampler for NnSampler {
             cell: None,
             cell_weight: None,
             to_waypoint,
+            out_of_sight: None,
         });
         if let Some(x) = self.biasing.region_draw(problem, d, rng) {
             return x;
         }
-        let Some(t) = &d.target else {
+        if d.target.is_none() {
             return problem.sample_free(rng);
-        };
+        }
         d.toward_target = rng.random_bool(self.biasing.settings.y_rand);
         if !d.toward_target {
             return problem.sample_free(rng);
         }
+        let heatmap = out_of_sight(&mut self.biasing, last, self.out_of_sight, heatmap, rng);
+        let d = &mut last.steps;
+        let Some(t) = &d.target else {
+            return problem.sample_free(rng);
+        };
         let x_c = aimed.x_closest;
         match heatmap {
             // C-2: x_rand from the heatmap over the rectangle between x^L
@@ -438,6 +462,37 @@ impl Sampler for NnSampler {
         }
         problem.sample_free(rng)
     }
+}
+
+/// `[sampler.nn] out_of_sight` = `p` below 1: where `x^L` is out of sight
+/// of `x_closest` (S-5's waypoint is a corner), C-2's `heatmap` only with
+/// probability `p`, else none (the draw goes toward the waypoint, as S-6
+/// does), noted in `last`. At 1, the paper's C-2: no waypoint looked up, no
+/// coin drawn.
+fn out_of_sight<'h>(
+    biasing: &mut Biasing,
+    last: &mut NnDecision,
+    p: f64,
+    heatmap: Option<&'h Heatmap>,
+    rng: &mut PlannerRng,
+) -> Option<&'h Heatmap> {
+    if p >= 1.0 {
+        return heatmap;
+    }
+    let h = heatmap?;
+    biasing.resolve(&mut last.steps);
+    let hidden = last
+        .steps
+        .target
+        .as_ref()
+        .is_some_and(|t| t.path && t.waypoint != t.point);
+    if hidden && !rng.random_bool(p.max(0.0)) {
+        if let Some(nn) = last.nn.as_mut() {
+            nn.out_of_sight = Some(p);
+        }
+        return None;
+    }
+    Some(h)
 }
 
 #[cfg(test)]
@@ -477,6 +532,7 @@ mod tests {
                 cell: Some((4, 5)),
                 cell_weight: Some((0.75, 0.125)),
                 to_waypoint: false,
+                out_of_sight: None,
             }),
         };
         let point_of = |id: NodeId| NODES.get(id).copied();
@@ -493,5 +549,42 @@ mod tests {
         assert!(matches!(data[3], ("p_succ1", Datum::Number(x)) if x.is_nan()));
         assert_eq!(data[5], ("heatmap_row", Datum::Number(4.0)));
         assert_eq!(data[8], ("heatmap_share", Datum::Number(0.125)));
+    }
+
+    /// A draw whose `out_of_sight` coin left C-2 out says so, and draws
+    /// S-6's wedge instead of a rectangle.
+    #[test]
+    fn a_draw_that_left_c2_out_says_why() {
+        let d = NnDecision {
+            steps: decision(),
+            nn: Some(NnChoices {
+                statenet: false,
+                p_accepting: 0.5,
+                p_closest: 0.25,
+                p_succ: None,
+                rect: None,
+                cell: None,
+                cell_weight: None,
+                to_waypoint: false,
+                out_of_sight: Some(0.5),
+            }),
+        };
+        let names = Names {
+            states: &[],
+            props: &[],
+            regions: &[],
+        };
+        let mut out = String::new();
+        d.details(&names, &mut out);
+        assert!(out.contains("C-2 · left out"), "{out}");
+        assert!(out.contains("probability 0.50"), "{out}");
+        let point_of = |id: NodeId| NODES.get(id).copied();
+        let frame = unit_frame(&point_of);
+        let mut probe = Probe::default();
+        d.sketch(&frame, &mut probe);
+        assert!(
+            probe.lines.iter().all(|l| !l.2.starts_with("C-2")),
+            "no rectangle"
+        );
     }
 }

@@ -125,6 +125,13 @@ pub struct NnSettings {
     /// `x^L` (the paper's algorithm, the default) or S-5's waypoint toward
     /// it (the first corner of the shortest path that `x_closest` sees).
     pub rect: HeatRect,
+    /// The probability that a draw toward the target keeps C-2 when `x^L`
+    /// is out of sight of `x_closest` (S-5's waypoint is an obstacle
+    /// corner); otherwise it samples toward the waypoint as S-6 does. 1,
+    /// the paper's algorithm, by default: C-2 always, no waypoint looked
+    /// up and no random number drawn. 0.5 is measured in
+    /// `docs/real-maps.md` ("C-2 out of sight").
+    pub out_of_sight: f64,
 }
 
 /// Where C-2's rectangle reaches from `x_closest` (`[sampler.nn] rect`).
@@ -153,6 +160,7 @@ impl Default for NnSettings {
             p_region: b.p_region,
             guide: b.guide,
             rect: HeatRect::Target,
+            out_of_sight: 1.0,
         }
     }
 }
@@ -174,6 +182,7 @@ impl NnSettings {
 impl Settings for NnSettings {
     fn validate(&self) -> Result<(), (&'static str, String)> {
         unit("alpha", self.alpha)?;
+        unit("out_of_sight", self.out_of_sight)?;
         if !(self.heat_power.is_finite()
             && self.heat_power > 0.0
             && self.heat_power <= MAX_HEAT_POWER)

@@ -396,18 +396,28 @@ impl Run {
 }
 
 /// The edges that make a node's [`Horizon`] lie within this share of the
-/// shadow radius ([`shadow_radius`]): on the Willow Garage floor (5,907
-/// nodes) the horizons' cost and the segment tests they leave balance
-/// there (one thread, one run each: 265 ms at 1, 209 ms at 0.5, 213 ms at
-/// 0.25; the same edges at every share).
+/// shadow radius ([`shadow_radius`]). The share changes no edge, only the
+/// set-up's time. It was chosen on the Willow Garage floor (5,907 nodes;
+/// one thread, one run each: 265 ms at 1, 209 ms at 0.5, 213 ms at 0.25),
+/// a public map, which this project otherwise keeps for testing only.
+/// This project's own maps do not agree on a better value (graph set-up,
+/// medians of 3 runs, two rounds, 0.25 / 0.5 / 1: the largest generated
+/// floor plan of `docs/real-maps.md`, 1,608 nodes, 35-36 / 36 / 39-40 ms;
+/// `benches/scripts/clutter.py` at 120 and 170 cells a side, 197-203 /
+/// 195 / 177-191 ms and 917-931 / 856-867 / 691-726 ms), so it stays.
 const HORIZON_EDGE_SHARE: f64 = 0.5;
 
 /// From this many nodes on, the pairs are pruned by the nodes' horizons
 /// (their obstacle edges pay off); below, by the convex obstacles'
-/// shadows alone, which cost less to make (the public maps of 332 and 449
-/// nodes set up in 5.3 and 7.5 ms with horizons, 4.6 and 5.5 ms without:
-/// medians of one `bench --maps maps/public` round each, 9 runs a map).
-const HORIZON_NODES: usize = 1000;
+/// shadows alone, which cost less to make. Chosen on this project's own
+/// maps, one thread, shadows only against horizons: generated floor plans
+/// of 461, 707 and 910 nodes set up in 9.6-10.4 / 19.5-20.2 / 29.0 ms
+/// against 7.3 / 11.4-11.7 / 15.8-16.1 ms (`bench --maps`, medians of 3
+/// runs, two rounds); whole `plan` processes on `shared/stress.py` grids
+/// of 200 squares (800 nodes, convex, where the shadows do the pruning),
+/// 22.1-22.2 against 22.5-22.8 ms (20 runs, twice). It was 1,000, chosen
+/// on two public maps.
+const HORIZON_NODES: usize = 300;
 
 /// How the oblique pairs are pruned before their segment test.
 enum Prune {

@@ -34,8 +34,10 @@ fn main() {
     println!("grid set-up {:.1} ms", t.elapsed().as_secs_f64() * 1e3);
     if let Guide::Grid(g) = &grid {
         println!(
-            "grid raster blocks {:.1}% of the free area",
-            100.0 * g.lost_share()
+            "grid raster of {:.3} cells blocks {:.1}% of the free area (at the default resolution {:.1}%)",
+            g.cell_side(),
+            100.0 * g.lost_share(),
+            100.0 * nngtl::workspace::guide::GridGuide::new(ws).lost_share()
         );
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);

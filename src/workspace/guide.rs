@@ -8,7 +8,9 @@
 //! - [`GuideMode::Grid`]: a **grid guide** ([`GridGuide`]): the workspace
 //!   rasterised at most [`GRID_MAX_CELLS`] cells ([`GRID_CELLS`] on its
 //!   longer side; a cell is blocked when its closed square meets an
-//!   obstacle's interior, so a line through unblocked cells is free), and
+//!   obstacle's interior, so a line through unblocked cells is free; where
+//!   that raster blocks more than 15% of the free area, again at twice the
+//!   resolution, up to [`GRID_FINE_MAX_CELLS`]: [`GridGuide::fitted`]), and
 //!   per target a 16-connected Dijkstra over the cells from the cells
 //!   around the target that see it (a shortest-path tree of cell parents).
 //!   A query pulls the string: along the parents from the point's cell,
@@ -23,8 +25,9 @@
 //! [`GuideMode::Auto`], the default, takes the graph on maps of up to
 //! 2,500 corners (every generated instance and floor plan, every shipped
 //! scenario and map) and the grid above, where the graph's set-up would
-//! pass about 100 ms, except where the grid's raster closes much of the
-//! free space (dense clutter) on a map the graph can still afford
+//! pass about 100 ms, except where the grid's raster, even at twice the
+//! resolution, closes much of the free space (dense clutter) on a map the
+//! graph can still afford
 //! ([`AutoLimits`]; `docs/real-maps.md`, "The automatic guide"). Measured against the graph, the grid's set-up is cheaper on
 //! large maps and its iterations are about the same on open floor plans,
 //! but on dense clutter (random occupied cells, passages one map cell
@@ -42,7 +45,7 @@ use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
-use super::visibility::{Key, Waypoints};
+use super::visibility::Waypoints;
 use super::{Geometry, Point, VisibilityGraph, Workspace};
 
 /// Which guide the biased steps use (`[sampler.biased] guide`).
@@ -83,9 +86,11 @@ pub struct AutoLimits {
     /// Up to this many free convex obstacle corners (the visibility
     /// graph's nodes), the graph.
     pub graph_corners: usize,
-    /// Above them, the grid guide, unless its raster blocks more than this
-    /// share of the free area ([`GridGuide::lost_share`]: dense clutter,
-    /// passages closed) ...
+    /// Above them, the grid guide (at twice the resolution where its
+    /// raster blocks more than this share of the free area,
+    /// [`GridGuide::fitted`]), unless even then its raster blocks more
+    /// than this share ([`GridGuide::lost_share`]: dense clutter, passages
+    /// closed) ...
     pub lost_share: f64,
     /// ... and the map has at most this many corners: then the graph after
     /// all (seconds of set-up rather than a guide that misleads).
@@ -120,6 +125,14 @@ pub const GRID_CELLS: usize = 512;
 /// about 362 on a side).
 pub const GRID_MAX_CELLS: usize = 1 << 17;
 
+/// Where the raster at [`GRID_CELLS`] / [`GRID_MAX_CELLS`] blocks more
+/// than [`AutoLimits::lost_share`] of the free area, the grid guide
+/// rasterises again at twice the resolution on each side, up to this many
+/// cells (four times [`GRID_MAX_CELLS`]): a finer raster closes less of
+/// the passages between obstacles (`docs/real-maps.md`, "The finer
+/// raster").
+pub const GRID_FINE_MAX_CELLS: usize = 4 * GRID_MAX_CELLS;
+
 /// Trees toward targets kept by the grid guide beside the precomputed ones.
 const CACHE: usize = 16;
 
@@ -145,7 +158,7 @@ impl Guide {
     /// that they count as set-up).
     pub fn with_targets(ws: &Workspace, mode: GuideMode, targets: &[Point]) -> Guide {
         let grid = || {
-            let mut g = GridGuide::new(ws);
+            let mut g = GridGuide::fitted(ws, AutoLimits::DEFAULT.lost_share);
             g.prepare(targets);
             Guide::Grid(g)
         };
@@ -164,7 +177,7 @@ impl Guide {
             Ok(g) => return Guide::Graph(g),
             Err(corners) => corners,
         };
-        let mut grid = GridGuide::new(ws);
+        let mut grid = GridGuide::fitted(ws, limits.lost_share);
         if grid.lost_share() > limits.lost_share && corners <= limits.fallback_corners {
             return Guide::Graph(VisibilityGraph::with_targets(ws, targets));
         }
@@ -317,12 +330,36 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl GridGuide {
-    /// Rasterises `ws`; the trees toward the region centroids are made on
-    /// their first use.
+    /// Rasterises `ws` at [`GRID_CELLS`] on the longer side and at most
+    /// [`GRID_MAX_CELLS`] cells; the trees toward the region centroids are
+    /// made on their first use.
     pub fn new(ws: &Workspace) -> GridGuide {
+        GridGuide::with_cells(ws, GRID_CELLS, GRID_MAX_CELLS)
+    }
+
+    /// [`GridGuide::new`], and where that raster blocks more than
+    /// `lost_share` of the free area ([`GridGuide::lost_share`]), the
+    /// raster at twice its resolution on each side (at most
+    /// [`GRID_FINE_MAX_CELLS`] cells) if that blocks less.
+    pub fn fitted(ws: &Workspace, lost_share: f64) -> GridGuide {
+        let coarse = GridGuide::new(ws);
+        if coarse.lost <= lost_share {
+            return coarse;
+        }
+        let fine = GridGuide::with_cells(ws, 2 * GRID_CELLS, GRID_FINE_MAX_CELLS);
+        if fine.lost < coarse.lost {
+            fine
+        } else {
+            coarse
+        }
+    }
+
+    /// Rasterises `ws` at `long_side` cells on its longer side and at most
+    /// `max_cells` cells (whichever gives the larger cells).
+    pub fn with_cells(ws: &Workspace, long_side: usize, max_cells: usize) -> GridGuide {
         let (w, hh) = (ws.max.x - ws.min.x, ws.max.y - ws.min.y);
-        let h = (w.max(hh) / GRID_CELLS as f64)
-            .max((w * hh / GRID_MAX_CELLS as f64).sqrt())
+        let h = (w.max(hh) / long_side.max(1) as f64)
+            .max((w * hh / max_cells.max(1) as f64).sqrt())
             .max(f64::MIN_POSITIVE);
         let nx = ((w / h).ceil() as usize).max(1);
         let ny = ((hh / h).ceil() as usize).max(1);
@@ -397,6 +434,11 @@ impl GridGuide {
     /// planner can take.
     pub fn lost_share(&self) -> f64 {
         self.lost
+    }
+
+    /// The side of the raster's square cells.
+    pub fn cell_side(&self) -> f64 {
+        self.h
     }
 
     /// `p` (a pulled waypoint) moved to the free convex corner within a
@@ -560,7 +602,11 @@ impl GridGuide {
         let at_target = n as u32;
         let mut g = vec![f32::INFINITY; n];
         let mut parent = vec![NONE; n];
-        let mut heap: BinaryHeap<Reverse<(Key, u32)>> = BinaryHeap::new();
+        // A heap entry: the distance's bits above the cell's index. The
+        // distances are finite and non-negative, so their bits order as
+        // they do, and entries order as (distance, cell) pairs would.
+        let entry = |d: f32, k: usize| (u64::from(d.to_bits()) << 32) | k as u64;
+        let mut heap: BinaryHeap<Reverse<u64>> = BinaryHeap::new();
         if self.geometry.is_free(target) {
             let t = self.cell(target);
             for k in self.around(t, 2) {
@@ -570,15 +616,13 @@ impl GridGuide {
                     if d < g[k] {
                         g[k] = d;
                         parent[k] = at_target;
-                        heap.push(Reverse((Key(f64::from(d)), k as u32)));
+                        heap.push(Reverse(entry(d, k)));
                     }
                 }
             }
         }
-        while let Some(Reverse((Key(d), s))) = heap.pop() {
-            let s = s as usize;
-            // Keys are the f32 distances widened: exact comparisons hold.
-            let d = d as f32;
+        while let Some(Reverse(e)) = heap.pop() {
+            let (d, s) = (f32::from_bits((e >> 32) as u32), (e & 0xffff_ffff) as usize);
             if d > g[s] {
                 continue;
             }
@@ -587,7 +631,7 @@ impl GridGuide {
                 if c < g[k] {
                     g[k] = c;
                     parent[k] = s as u32;
-                    heap.push(Reverse((Key(f64::from(c)), k as u32)));
+                    heap.push(Reverse(entry(c, k)));
                 }
             });
         }
@@ -881,13 +925,15 @@ mod tests {
         };
         let mode = |l: AutoLimits| Guide::auto(&w, &targets, &l).mode();
         assert_eq!(mode(limits(0.5, 100)), GuideMode::Grid, "little lost");
+        // Even the finer raster loses more than a tenth of the coarse
+        // one's share (about half of it: cells of half the side).
         assert_eq!(
-            mode(limits(lost / 2.0, 100)),
+            mode(limits(lost / 10.0, 100)),
             GuideMode::Graph,
             "too much lost"
         );
         assert_eq!(
-            mode(limits(lost / 2.0, 7)),
+            mode(limits(lost / 10.0, 7)),
             GuideMode::Grid,
             "graph too big"
         );
@@ -914,11 +960,27 @@ mod tests {
             }
         }
         let walls = vec![square(0.2, 0.0, 0.25, 0.8), square(0.6, 0.2, 0.65, 1.0)];
+        let (clutter, walls) = (ws(clutter), ws(walls));
         let (c, r) = (
-            GridGuide::new(&ws(clutter)).lost_share(),
-            GridGuide::new(&ws(walls)).lost_share(),
+            GridGuide::new(&clutter).lost_share(),
+            GridGuide::new(&walls).lost_share(),
         );
         assert!(c > 0.15 && r < 0.05, "clutter {c}, walls {r}");
+        // Past the limit the guide rasterises again at half the cell side,
+        // which closes less; below it, the raster stays.
+        let limit = AutoLimits::DEFAULT.lost_share;
+        let (coarse, fine) = (GridGuide::new(&clutter), GridGuide::fitted(&clutter, limit));
+        assert_eq!(fine.cell_side(), coarse.cell_side() / 2.0);
+        assert!(
+            fine.lost_share() < c / 1.5,
+            "fine {}, coarse {c}",
+            fine.lost_share()
+        );
+        // (Each side rounds up to whole cells.)
+        assert!(fine.nx * fine.ny <= GRID_FINE_MAX_CELLS + fine.nx + fine.ny);
+        let kept = GridGuide::fitted(&walls, limit);
+        assert_eq!(kept.cell_side(), GridGuide::new(&walls).cell_side());
+        assert_eq!(kept.lost_share(), r);
     }
 
     /// A lazy guide is not built until asked, then answers as one built at

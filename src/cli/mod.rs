@@ -1581,6 +1581,27 @@ fn set_up_note(
     settings: &crate::sampling::SettingsTable,
     f: impl FnOnce() -> Result<Box<dyn crate::sampling::Sampler>, StrategyError>,
 ) -> Result<Box<dyn crate::sampling::Sampler>, StrategyError> {
+    let note = |line: String| eprintln!("{line}");
+    set_up_note_after(
+        problem,
+        strategy,
+        settings,
+        std::time::Duration::from_secs(1),
+        note,
+        f,
+    )
+}
+
+/// [`set_up_note`] with its lines passed to `note` once the set-up has
+/// taken `after`.
+fn set_up_note_after(
+    problem: &Problem,
+    strategy: Strategy,
+    settings: &crate::sampling::SettingsTable,
+    after: std::time::Duration,
+    note: impl Fn(String) + Send + Clone + 'static,
+    f: impl FnOnce() -> Result<Box<dyn crate::sampling::Sampler>, StrategyError>,
+) -> Result<Box<dyn crate::sampling::Sampler>, StrategyError> {
     let (tx, rx) = std::sync::mpsc::channel::<()>();
     let vertices: usize = problem
         .workspace
@@ -1597,11 +1618,12 @@ fn set_up_note(
         guide.map_or(String::new(), |g| format!("; guide {g}"))
     );
     let t0 = std::time::Instant::now();
+    let first = note.clone();
     let watcher = std::thread::Builder::new()
         .name("nngtl-setup-note".into())
         .spawn(move || {
-            if rx.recv_timeout(std::time::Duration::from_secs(1)).is_err() {
-                eprintln!("{line} ...");
+            if rx.recv_timeout(after).is_err() {
+                first(format!("{line} ..."));
                 let _ = rx.recv();
                 true
             } else {
@@ -1619,10 +1641,10 @@ fn set_up_note(
             Some(_) => " (S-5's guide: the visibility graph)",
             None => "",
         };
-        eprintln!(
+        note(format!(
             "{strategy}: set up in {:.1} s{chose}",
             t0.elapsed().as_secs_f64()
-        );
+        ));
     }
     out
 }
@@ -1703,4 +1725,47 @@ fn import_map_cmd(a: ImportMapArgs) -> Result<ExitCode, String> {
         im.seconds
     );
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+    use std::time::Duration;
+
+    /// The lines a set-up of `sleep` writes with the note due `after`.
+    fn lines(after: Duration, sleep: Duration) -> Vec<String> {
+        let sc = Scenario::load(Path::new("scenarios/office.toml")).expect("the shipped scenario");
+        let problem = crate::problem::load::problem_of(&sc, None).expect("its problem");
+        let settings = crate::sampling::SettingsTable::new();
+        let seen = Arc::new(Mutex::new(Vec::new()));
+        let sink = Arc::clone(&seen);
+        let note = move |l: String| sink.lock().expect("not poisoned").push(l);
+        let sampler = set_up_note_after(&problem, Strategy::BIASED, &settings, after, note, || {
+            std::thread::sleep(sleep);
+            Strategy::BIASED.sampler_with(&problem, &settings, None)
+        });
+        assert!(sampler.is_ok());
+        seen.lock().expect("not poisoned").clone()
+    }
+
+    /// A slow set-up says what it is setting up, then how long it took and
+    /// which guide it built; a quick one says nothing.
+    #[test]
+    fn a_slow_set_up_has_a_progress_line_and_a_quick_one_none() {
+        let slow = lines(Duration::from_millis(10), Duration::from_millis(300));
+        assert_eq!(slow.len(), 2, "{slow:?}");
+        assert!(
+            slow[0].starts_with("biased: setting up on ") && slow[0].ends_with(" ..."),
+            "{slow:?}"
+        );
+        assert!(slow[0].contains("obstacles (") && slow[0].contains(" vertices"));
+        assert!(
+            slow[1].starts_with("biased: set up in ")
+                && slow[1].ends_with("(S-5's guide: the visibility graph)"),
+            "{slow:?}"
+        );
+        let quick = lines(Duration::from_secs(30), Duration::ZERO);
+        assert!(quick.is_empty(), "{quick:?}");
+    }
 }

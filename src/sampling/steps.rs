@@ -705,4 +705,72 @@ mod heatmap_tests {
         let share = first as f64 / n as f64;
         assert!((share - 0.75).abs() < 0.03, "{share}");
     }
+
+    /// The cells `n` draws over random rectangles pick from `heat`, the
+    /// rectangles' corners and the draws from one seed.
+    fn cells_drawn(p: &Problem, heat: &[f32], n: usize) -> Vec<(usize, usize)> {
+        let cum = row_prefix_sums(heat, &vec![true; GRID * GRID]);
+        let mut rng = PlannerRng::seed_from_u64(11);
+        (0..n)
+            .map(|_| {
+                let a = Point::new(rng.random::<f64>(), rng.random::<f64>());
+                let b = Point::new(rng.random::<f64>(), rng.random::<f64>());
+                let frame = crate::nn::encode::frame(&p.workspace);
+                heatmap_draw(p, heat, frame, &cum, &a, &b, &mut rng).cell
+            })
+            .collect()
+    }
+
+    /// Networks' outputs differ in their last bits between CPUs (tract's
+    /// kernels). A C-2 draw from outputs perturbed by 1 to 4 units in the
+    /// last place picks the same cell unless its random number lands
+    /// within the perturbation of a cell's edge: about 8 in a million
+    /// here. Rounding
+    /// the outputs to a fixed step first (quantising) does not remove
+    /// that, it makes it worse: a value near a rounding edge moves by a
+    /// whole step. (Table I, 480 instances under three x86-64 kernel sets:
+    /// 1 nn run of 480 differed as drawn here, 3-8 with the outputs
+    /// rounded to 1/256 or 1/65,536; README, "Determinism".)
+    #[test]
+    fn draws_from_outputs_perturbed_in_their_last_bits_pick_the_same_cells() {
+        use rand::Rng;
+        let p = problem();
+        let mut rng = PlannerRng::seed_from_u64(5);
+        // Heat skewed toward 0, as the nets' outputs are.
+        let heat: Vec<f32> = (0..GRID * GRID)
+            .map(|_| rng.random::<f32>().powi(3))
+            .collect();
+        let perturbed: Vec<f32> = heat
+            .iter()
+            .map(|&v| {
+                let k: u32 = rng.random_range(1..=4);
+                let bits = if rng.random_bool(0.5) {
+                    v.to_bits() + k
+                } else {
+                    v.to_bits().saturating_sub(k)
+                };
+                f32::from_bits(bits)
+            })
+            .collect();
+        assert!(
+            heat.iter()
+                .zip(&perturbed)
+                .all(|(a, b)| a != b || *a == 0.0)
+        );
+        let n = 500_000;
+        let flips = |a: &[f32], b: &[f32]| {
+            let (x, y) = (cells_drawn(&p, a, n), cells_drawn(&p, b, n));
+            x.iter().zip(&y).filter(|(u, v)| u != v).count()
+        };
+        let raw = flips(&heat, &perturbed);
+        let round = |h: &[f32]| -> Vec<f32> {
+            h.iter()
+                .map(|v| (v * 65_536.0).round() / 65_536.0)
+                .collect()
+        };
+        let quantised = flips(&round(&heat), &round(&perturbed));
+        // Here: 4 of 500,000 draws moved, 33 with the outputs quantised.
+        assert!(raw <= 10, "{raw} of {n} draws moved");
+        assert!(quantised > 4 * raw, "quantised {quantised}, raw {raw}");
+    }
 }

@@ -595,3 +595,97 @@ fn c2_out_of_sight_plans_validly_and_deterministically() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `nngtl [--portable-kernels] models check` with `TRACT_CPU_ISA` = `isa`
+/// (tract's kernels for a CPU with fewer features): the instruction set its
+/// kernels use and the hash of its outputs on the case study.
+fn kernels_and_outputs(isa: &str, portable: bool) -> (String, String) {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"));
+    cmd.current_dir(common::root()).env("TRACT_CPU_ISA", isa);
+    if portable {
+        cmd.arg("--portable-kernels");
+    }
+    let out = cmd.args(["models", "check"]).output().expect("run nngtl");
+    let text = common::succeeded(&out);
+    let after = |key: &str| {
+        let line = text
+            .lines()
+            .find_map(|l| l.strip_prefix(key))
+            .unwrap_or_else(|| panic!("no {key:?} line in:\n{text}"));
+        line.split(' ').next().unwrap_or_default().to_string()
+    };
+    (
+        after("tract kernels: "),
+        after("case study outputs: sha256 "),
+    )
+}
+
+/// With `--portable-kernels` the networks run on tract's generic kernels,
+/// whatever the CPU offers (here as if it had no AVX-512, FMA or AVX2), and
+/// compute the same bits; without it tract takes what the CPU offers, and
+/// where that differs the outputs' last bits do (README, "Determinism").
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn portable_kernels_compute_the_same_outputs_whatever_the_cpu_offers() {
+    let fewer = "-avx512f,-avx512vnni,-avx512fp16,-fma,-avx2";
+    let (k_all, o_all) = kernels_and_outputs("", true);
+    let (k_fewer, o_fewer) = kernels_and_outputs(fewer, true);
+    assert_eq!((k_all.as_str(), k_fewer.as_str()), ("x86_64", "x86_64"));
+    assert_eq!(o_all, o_fewer, "portable kernels, different bits");
+    let (n_all, p_all) = kernels_and_outputs("", false);
+    let (n_fewer, p_fewer) = kernels_and_outputs(fewer, false);
+    assert!(n_all.starts_with("x86_64"), "{n_all}");
+    if n_all.contains("fma") && !n_fewer.contains("fma") {
+        assert_ne!(p_all, p_fewer, "FMA kernels and others gave the same bits");
+    }
+}
+
+/// Elsewhere the flag is refused by name (tract's ARM kernels are the
+/// architecture's baseline and cannot be taken out).
+#[cfg(not(target_arch = "x86_64"))]
+#[test]
+fn portable_kernels_are_refused_off_x86_64() {
+    let out = common::nngtl(["--portable-kernels", "models", "check"]);
+    common::fails_with(&out, &["--portable-kernels is for x86-64 only"]);
+}
+
+/// An nn recording names the kernels its networks ran on, and `reproduce`
+/// on kernels for a CPU with fewer features says so (x86-64, where the
+/// features can be taken out), then reproduces as usual.
+#[cfg(all(feature = "rerun", target_arch = "x86_64"))]
+#[test]
+fn a_recording_names_its_kernels_and_reproduce_notes_others() {
+    let dir = std::env::temp_dir().join(format!("nngtl-kernels-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let rrd = dir.join("nn.rrd");
+    let out = common::nngtl([
+        "plan",
+        "scenarios/case_study.toml",
+        "--strategy",
+        "nn",
+        "--seed",
+        "2",
+        "--quiet",
+        "--record",
+        rrd.to_str().expect("utf-8 path"),
+    ]);
+    common::succeeded(&out);
+    let md = nngtl::recording::read_metadata(&rrd).expect("metadata");
+    let then = md.kernels.clone().expect("kernels recorded");
+    assert_eq!(then, nngtl::nn::kernels::kernels());
+    let fewer = "-avx512f,-avx512vnni,-avx512fp16,-fma,-avx2";
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"))
+        .current_dir(common::root())
+        .env("TRACT_CPU_ISA", fewer)
+        .args(["reproduce", rrd.to_str().expect("utf-8 path")])
+        .output()
+        .expect("run nngtl");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    let (noted, differ) = (
+        text.contains(&format!("note: recorded with tract's kernels for {then}")),
+        then.contains("fma"),
+    );
+    assert_eq!(noted, differ, "{text}");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

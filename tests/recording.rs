@@ -802,6 +802,7 @@ fn a_plan_recording_embeds_what_reproduce_needs() {
     assert_eq!(md.nngtl_version, env!("CARGO_PKG_VERSION"));
     assert_eq!(md.rerun_version, "0.36.3");
     assert!(md.model_hashes.is_empty());
+    assert_eq!(md.kernels, None, "no networks, no kernels");
     assert_eq!(md.automaton_source, None);
     let run = md.run(Strategy::BIASED).expect("run");
     assert_eq!(run.seed, 11);

@@ -50,6 +50,13 @@ pub(crate) use out;
 #[derive(Parser, Debug)]
 #[command(name = "nngtl", version, about, long_about = None)]
 struct Cli {
+    /// Run the networks on tract's generic kernels (x86-64 only): no
+    /// CPU-specific instructions, so every x86-64 machine computes the same
+    /// outputs and the same nn plans, at about 1.5x the networks' time (for
+    /// comparing a plan between machines, as in a bug report).
+    #[cfg(feature = "nn")]
+    #[arg(long, global = true)]
+    portable_kernels: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -904,6 +911,10 @@ fn parse_args(
 }
 
 fn run(cli: Cli, registry: &Registry) -> Result<ExitCode, String> {
+    #[cfg(feature = "nn")]
+    if cli.portable_kernels {
+        crate::nn::kernels::use_portable().map_err(|e| e.to_string())?;
+    }
     match cli.command {
         Command::Nba(a) => nba_cmd(a),
         Command::Plan(a) => plan_cmd(a, registry),
@@ -1093,6 +1104,10 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
     let ModelsCommand::Check { dir } = c;
     let source = ModelSource::resolve(dir.as_deref());
     out!("models: {source}");
+    out!(
+        "tract kernels: {} (the instruction set they use; `--portable-kernels`: x86_64 alone)",
+        crate::nn::kernels::kernels()
+    );
     let t = std::time::Instant::now();
     let models = source.load().map_err(|e| models_error(&e))?;
     out!(
@@ -1117,6 +1132,10 @@ fn models_cmd(c: ModelsCommand) -> Result<ExitCode, String> {
     if !finite {
         return Err(format!("{source}: the models output non-finite values"));
     }
+    out!(
+        "case study outputs: sha256 {} (equal on two machines only if their networks computed the same bits)",
+        p.sha256()
+    );
     for (net, (file, hash)) in [&models.pathnet, &models.statenet]
         .into_iter()
         .zip(models.hashes())

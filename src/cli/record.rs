@@ -46,6 +46,7 @@ pub fn header(
     h.map = scenario_map(sc);
     if let Some(m) = models {
         h.model_hashes = m.hashes();
+        h.kernels = kernels();
     }
     if let Some(a) = automaton {
         h.automaton_source = Some(
@@ -326,6 +327,13 @@ pub fn reproduce_cmd(a: ReproduceArgs, registry: &Registry) -> Result<ExitCode, 
     if let Some(m) = &models {
         m.check_hashes(&md.model_hashes)
             .map_err(|e| models_error(&e))?;
+        if let (Some(then), Some(now)) = (&md.kernels, kernels())
+            && *then != now
+        {
+            super::out!(
+                "  note: recorded with tract's kernels for {then}, run here with those for {now}: the networks' outputs may differ in their last bits, and an nn run then in a rare draw (--portable-kernels on both machines, x86-64, computes the same bits)"
+            );
+        }
     }
     let mut all_same = true;
     for (run, &strategy) in md.runs.iter().zip(&strategies) {
@@ -404,4 +412,13 @@ fn verdict(
             format!("DIFFERENT: recorded no plan, now cost {:.6}", o.plan.total),
         ),
     }
+}
+
+/// The instruction set tract's kernels use in this process (none without
+/// the `nn` feature).
+fn kernels() -> Option<String> {
+    #[cfg(feature = "nn")]
+    return Some(crate::nn::kernels::kernels());
+    #[cfg(not(feature = "nn"))]
+    None
 }

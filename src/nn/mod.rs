@@ -10,6 +10,8 @@ pub mod dataset;
 pub mod encode;
 mod error;
 #[cfg(feature = "nn")]
+pub mod kernels;
+#[cfg(feature = "nn")]
 pub mod model;
 pub mod npy;
 pub mod show;

@@ -529,6 +529,19 @@ pub struct Predictions {
     pub seconds: f64,
 }
 
+impl Predictions {
+    /// The SHA-256 of the outputs' bits (the heatmap, then the state
+    /// probabilities, little-endian): equal on two machines exactly when
+    /// their networks computed the same outputs.
+    pub fn sha256(&self) -> String {
+        let mut h = Sha256::new();
+        for v in self.heatmap.iter().chain(&self.state_prob) {
+            h.update(v.to_le_bytes());
+        }
+        hex(&h.finalize())
+    }
+}
+
 impl Models {
     /// Loads and checks both networks of `dir` (see [`Net::load`]).
     pub fn load(dir: &Path) -> Result<Models, ModelError> {

@@ -161,6 +161,9 @@ pub struct RecordingMetadata {
     pub strategies: Vec<String>,
     /// `(model file, sha256)` pairs.
     pub model_hashes: Vec<(String, String)>,
+    /// The instruction set tract's kernels used for the models, where
+    /// models were used (recordings before it: `None`).
+    pub kernels: Option<String>,
     /// The automaton file (HOA) the runs used instead of translating the formula, if any.
     pub automaton_source: Option<String>,
     /// The runs, in the order of `strategies` (runs that never started are absent).
@@ -186,6 +189,8 @@ struct HeaderJson {
     scenario_path: Option<String>,
     strategies: Vec<String>,
     model_hashes: Vec<(String, String)>,
+    #[serde(default)]
+    kernels: Option<String>,
     #[serde(default)]
     automaton_source: Option<String>,
 }
@@ -230,6 +235,7 @@ pub(crate) fn log_header(
         scenario_path: header.scenario_path.clone(),
         strategies: header.strategies.clone(),
         model_hashes: header.model_hashes.clone(),
+        kernels: header.kernels.clone(),
         automaton_source: header.automaton_source.clone(),
     };
     rec.log_serialized_batches(
@@ -521,6 +527,7 @@ pub fn read_metadata(path: impl AsRef<Path>) -> Result<RecordingMetadata, Record
         scenario_path: h.scenario_path,
         strategies: h.strategies,
         model_hashes: h.model_hashes,
+        kernels: h.kernels,
         automaton_source: h.automaton_source,
         runs,
         complete,

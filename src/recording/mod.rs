@@ -238,6 +238,10 @@ pub struct RecordingHeader {
     pub strategies: Vec<String>,
     /// `(file name, sha256)` of each model file used (NN strategy).
     pub model_hashes: Vec<(String, String)>,
+    /// The instruction set tract's kernels used for those models
+    /// (`nn::kernels::kernels`), where models were used: another machine's
+    /// kernels may give nn runs that differ in rare draws.
+    pub kernels: Option<String>,
     /// The automaton file's text (HOA) when the run used `--automaton` instead
     /// of translating the formula.
     pub automaton_source: Option<String>,
@@ -267,6 +271,7 @@ impl RecordingHeader {
                 .map(|s| s.as_ref().to_string())
                 .collect(),
             model_hashes: Vec::new(),
+            kernels: None,
             automaton_source: None,
             map: None,
             follow_live: false,

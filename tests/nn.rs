@@ -689,3 +689,35 @@ fn a_recording_names_its_kernels_and_reproduce_notes_others() {
     assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `TRACT_CPU_ISA` naming another architecture's feature (which tract
+/// would stop at) is refused by name, with or without the flag; names
+/// tract does not know are ignored, as tract ignores them.
+#[test]
+fn a_foreign_feature_in_tract_cpu_isa_is_refused_by_name() {
+    let foreign = if cfg!(target_arch = "x86_64") {
+        "-fma,+neon"
+    } else {
+        "-avx2"
+    };
+    for portable in [false, true] {
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"));
+        cmd.current_dir(common::root())
+            .env("TRACT_CPU_ISA", foreign);
+        if portable {
+            cmd.arg("--portable-kernels");
+        }
+        let out = cmd.args(["models", "check"]).output().expect("run nngtl");
+        common::fails_with(
+            &out,
+            &["TRACT_CPU_ISA: ", "is a feature of", "this machine is"],
+        );
+    }
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"))
+        .current_dir(common::root())
+        .env("TRACT_CPU_ISA", "-no-such-feature")
+        .args(["models", "check"])
+        .output()
+        .expect("run nngtl");
+    common::succeeded(&out);
+}

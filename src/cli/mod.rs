@@ -912,8 +912,11 @@ fn parse_args(
 
 fn run(cli: Cli, registry: &Registry) -> Result<ExitCode, String> {
     #[cfg(feature = "nn")]
-    if cli.portable_kernels {
-        crate::nn::kernels::use_portable().map_err(|e| e.to_string())?;
+    {
+        crate::nn::kernels::check_env().map_err(|e| e.to_string())?;
+        if cli.portable_kernels {
+            crate::nn::kernels::use_portable().map_err(|e| e.to_string())?;
+        }
     }
     match cli.command {
         Command::Nba(a) => nba_cmd(a),

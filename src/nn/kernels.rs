@@ -38,6 +38,45 @@ pub enum KernelError {
         "--portable-kernels came too late: this process already chose tract's kernels ({0}); ask for them before any network is loaded"
     )]
     AlreadyChosen(String),
+    /// `TRACT_CPU_ISA` names another architecture's feature, which tract
+    /// would stop at.
+    #[error(
+        "TRACT_CPU_ISA: {token:?} is a feature of {arch}, and this machine is {here}; name only {here}'s features (tract's names, e.g. -avx512f,-fma)"
+    )]
+    ForeignFeature {
+        /// The token as written.
+        token: String,
+        /// The architecture whose feature it names.
+        arch: String,
+        /// This machine's architecture.
+        here: String,
+    },
+}
+
+/// Checks `TRACT_CPU_ISA` (tract's edit of the features it detects, e.g.
+/// `-avx512f,-fma`), where set, before tract reads it: a feature of another
+/// architecture is refused by name here (tract would stop at it).
+/// Names tract does not know it ignores, and so does this.
+pub fn check_env() -> Result<(), KernelError> {
+    let Ok(spec) = std::env::var(knobs::TRACT_CPU_ISA.name) else {
+        return Ok(());
+    };
+    let Some(here) = isa::Arch::ALL.into_iter().find(|a| a.is_native()) else {
+        return Ok(()); // no kernels of tract's own here: it edits nothing
+    };
+    for token in spec.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let name = token.strip_prefix(['+', '-']).unwrap_or(token);
+        if let Some(feature) = isa::Isa::ALL.into_iter().find(|i| i.name() == name)
+            && feature.arch() != here
+        {
+            return Err(KernelError::ForeignFeature {
+                token: token.to_string(),
+                arch: feature.arch().to_string(),
+                here: here.to_string(),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The instruction-set features tract's kernels use in this process

@@ -596,16 +596,21 @@ fn c2_out_of_sight_plans_validly_and_deterministically() {
     let _ = std::fs::remove_dir_all(&d);
 }
 
-/// `nngtl [--portable-kernels] models check` with `TRACT_CPU_ISA` = `isa`
-/// (tract's kernels for a CPU with fewer features): the instruction set its
-/// kernels use and the hash of its outputs on the case study.
-fn kernels_and_outputs(isa: &str, portable: bool) -> (String, String) {
+/// `nngtl [--portable-kernels] ARGS...` with `TRACT_CPU_ISA` = `isa`
+/// (tract's kernels for a CPU with fewer features).
+fn nngtl_on(isa: &str, portable: bool, args: &[&str]) -> std::process::Output {
     let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"));
     cmd.current_dir(common::root()).env("TRACT_CPU_ISA", isa);
     if portable {
         cmd.arg("--portable-kernels");
     }
-    let out = cmd.args(["models", "check"]).output().expect("run nngtl");
+    cmd.args(args).output().expect("run nngtl")
+}
+
+/// `models check` as [`nngtl_on`] runs it: the instruction set its kernels
+/// use and the hash of its outputs on the case study.
+fn kernels_and_outputs(isa: &str, portable: bool) -> (String, String) {
+    let out = nngtl_on(isa, portable, &["models", "check"]);
     let text = common::succeeded(&out);
     let after = |key: &str| {
         let line = text
@@ -674,12 +679,11 @@ fn a_recording_names_its_kernels_and_reproduce_notes_others() {
     let then = md.kernels.clone().expect("kernels recorded");
     assert_eq!(then, nngtl::nn::kernels::kernels());
     let fewer = "-avx512f,-avx512vnni,-avx512fp16,-fma,-avx2";
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .current_dir(common::root())
-        .env("TRACT_CPU_ISA", fewer)
-        .args(["reproduce", rrd.to_str().expect("utf-8 path")])
-        .output()
-        .expect("run nngtl");
+    let out = nngtl_on(
+        fewer,
+        false,
+        &["reproduce", rrd.to_str().expect("utf-8 path")],
+    );
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
     let (noted, differ) = (
         text.contains(&format!("note: recorded with tract's kernels for {then}")),
@@ -701,23 +705,11 @@ fn a_foreign_feature_in_tract_cpu_isa_is_refused_by_name() {
         "-avx2"
     };
     for portable in [false, true] {
-        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"));
-        cmd.current_dir(common::root())
-            .env("TRACT_CPU_ISA", foreign);
-        if portable {
-            cmd.arg("--portable-kernels");
-        }
-        let out = cmd.args(["models", "check"]).output().expect("run nngtl");
+        let out = nngtl_on(foreign, portable, &["models", "check"]);
         common::fails_with(
             &out,
             &["TRACT_CPU_ISA: ", "is a feature of", "this machine is"],
         );
     }
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_nngtl"))
-        .current_dir(common::root())
-        .env("TRACT_CPU_ISA", "-no-such-feature")
-        .args(["models", "check"])
-        .output()
-        .expect("run nngtl");
-    common::succeeded(&out);
+    common::succeeded(&nngtl_on("-no-such-feature", false, &["models", "check"]));
 }

@@ -4,7 +4,7 @@
 //! independent of the thread count, the time cap recorded, training instances
 //! refused, and the errors of `bench merge`.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 mod common;
@@ -32,10 +32,8 @@ fn merge(dirs: &[&Path], out: &Path, ok: bool) -> Output {
     nngtl(&args, ok)
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-bench-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("bench-{name}"), false)
 }
 
 fn stderr(o: &Output) -> String {

@@ -9,11 +9,8 @@ use common::{fails_with, root, succeeded};
 
 use nngtl::bench::csv::parse;
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-maps-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("maps-{name}"), true)
 }
 
 /// A folder of maps: the shipped office (in a subfolder), a YAML that does

@@ -5,6 +5,8 @@
 
 use std::process::Command;
 
+mod common;
+
 use nngtl::buchi::{self, TranslateOptions};
 use nngtl::ltl::{CHAIN_RUN, Formula, MAX_DEPTH, parse};
 
@@ -110,19 +112,17 @@ fn nngtl(args: &[&str]) -> (i32, String, String) {
     )
 }
 
-fn scenario(formula: &str) -> std::path::PathBuf {
+/// The scenario of `formula` in a scratch folder of its own (its plan goes
+/// beside it).
+fn scenario(formula: &str) -> common::Scratch {
     let text = format!(
         "formula = \"{formula}\"\n\n[workspace]\nbounds = [[0.0, 0.0], [1.0, 1.0]]\nstart = [0.1, 0.1]\n\n\
          [[workspace.regions]]\nlabel = \"l1\"\npolygon = [[0.8, 0.8], [0.9, 0.8], [0.9, 0.9], [0.8, 0.9]]\n\n\
          [planner]\nallow_unbacked = true\n"
     );
-    let path = std::env::temp_dir().join(format!(
-        "nngtl-chain-{}-{}.toml",
-        std::process::id(),
-        formula.len()
-    ));
-    std::fs::write(&path, text).unwrap();
-    path
+    let dir = common::Scratch::new(&format!("chain-{}", formula.len()), true);
+    std::fs::write(dir.join("scenario.toml"), text).unwrap();
+    dir
 }
 
 #[test]
@@ -131,8 +131,9 @@ fn a_300_clause_conjunction_over_63_propositions_plans() {
     let clauses: Vec<String> = (0..299).map(|i| format!("[] !o{}", i % 62 + 1)).collect();
     let formula = format!("<> l1 && {}", clauses.join(" && "));
     assert_eq!(parse(&formula).unwrap().props().len(), 63);
-    let path = scenario(&formula);
-    let plan = path.with_extension("json");
+    let dir = scenario(&formula);
+    let path = dir.join("scenario.toml");
+    let plan = dir.join("plan.json");
     let (code, out, err) = nngtl(&[
         "plan",
         path.to_str().unwrap(),
@@ -152,7 +153,8 @@ fn propositions_past_the_limits_are_refused_naming_them() {
     // plan: 63.
     let clauses: Vec<String> = (1..64).map(|i| format!("[] !o{i}")).collect();
     let formula = format!("<> l1 && {}", clauses.join(" && "));
-    let path = scenario(&formula);
+    let dir = scenario(&formula);
+    let path = dir.join("scenario.toml");
     let (code, _, err) = nngtl(&["plan", path.to_str().unwrap(), "--quiet"]);
     assert_eq!(code, 1, "{err}");
     assert!(

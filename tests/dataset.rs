@@ -13,10 +13,8 @@ use nngtl::workspace::Point;
 mod common;
 use common::{fails_with, nngtl, root, succeeded};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-dataset-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("dataset-{name}"), false)
 }
 
 fn case_study() -> nngtl::problem::Problem {

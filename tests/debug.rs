@@ -10,7 +10,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command as Process;
 use std::time::{Duration, Instant};
 
@@ -635,19 +635,8 @@ fn whatever_the_breakpoints_the_nn_run_is_the_plain_run() {
 // ---------------------------------------------------------------- the command line
 
 /// A file in this process's temporary directory (with its `.partial`), removed when dropped.
-struct Tmp(PathBuf);
-
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_file(&self.0);
-        let _ = std::fs::remove_file(nngtl::recording::partial_path(&self.0));
-    }
-}
-
-fn tmp(name: &str) -> Tmp {
-    let dir = std::env::temp_dir().join(format!("nngtl-debug-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    Tmp(dir.join(name))
+fn tmp(name: &str) -> common::ScratchFile {
+    common::ScratchFile::new("debug-tests", name)
 }
 
 /// A plan file without its wall-clock figures.

@@ -8,10 +8,8 @@ use std::path::{Path, PathBuf};
 mod common;
 use common::{fails_with, succeeded};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-floor-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("floor-{name}"), false)
 }
 
 fn generate(out: &Path, count: &str, seed: &str) -> std::process::Output {

@@ -7,6 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+
 use nngtl::problem::Scenario;
 use nngtl::problem::import::{ImportError, ImportOptions, import_map};
 use nngtl::workspace::occupancy::{Occupancy, OccupancyMap, TraceOptions};
@@ -14,11 +16,8 @@ use nngtl::workspace::trace::segment_hits_obstacle;
 use nngtl::workspace::{Geometry, Point, Workspace};
 
 /// A fresh folder for one test.
-fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-import-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn dir(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("import-{name}"), true)
 }
 
 /// Grey values of a map drawn as text: `#` occupied (0), `.` free (254),

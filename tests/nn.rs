@@ -167,8 +167,7 @@ fn copy_models(to: &Path) {
 
 #[test]
 fn missing_corrupt_and_incompatible_models_are_named() {
-    let dir = std::env::temp_dir().join(format!("nngtl-models-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::Scratch::new("models", false);
     let e = Models::load(&dir).expect_err("missing");
     assert!(matches!(e, ModelError::Missing { .. }), "{e}");
     assert!(e.to_string().contains(PATHNET_FILE), "{e}");
@@ -252,8 +251,7 @@ fn a_problem_over_the_maxima_is_refused_by_the_nn_strategy() {
 /// `reproduce` checks the recording's model hashes before planning.
 #[test]
 fn reproduce_refuses_models_other_than_the_recorded_ones() {
-    let dir = std::env::temp_dir().join(format!("nngtl-nn-repro-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
+    let dir = common::Scratch::new("nn-repro", false);
     copy_models(&dir);
     let rrd = dir.join("cs.rrd");
     let sc = root().join("scenarios/case_study.toml");
@@ -302,9 +300,7 @@ fn reproduce_refuses_models_other_than_the_recorded_ones() {
 fn a_binary_run_from_anywhere_finds_the_shipped_models() {
     // The built binary copied out of the crate and run from an empty folder,
     // without --models and NNGTL_MODELS: the models embedded in it.
-    let dir = std::env::temp_dir().join(format!("nngtl-anywhere-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("mkdir");
+    let dir = common::Scratch::new("anywhere", true);
     let bin = dir.join("nngtl");
     std::fs::copy(env!("CARGO_BIN_EXE_nngtl"), &bin).expect("copy the binary");
     let run = |args: &[&std::ffi::OsStr], models_env: Option<&Path>| {
@@ -559,9 +555,7 @@ fn the_ablation_arms_swap_out_one_part_each_and_plan_validly() {
 /// paper's C-2; a value out of [0, 1] is refused by name.
 #[test]
 fn c2_out_of_sight_plans_validly_and_deterministically() {
-    let d = std::env::temp_dir().join(format!("nngtl-oos-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
+    let d = common::Scratch::new("oos", true);
     let sc = root().join("scenarios/office.toml");
     let sc = sc.to_str().expect("utf-8");
     let plan = |name: &str, extra: &[&str]| {
@@ -660,8 +654,7 @@ fn portable_kernels_are_refused_off_x86_64() {
 #[cfg(all(feature = "rerun", target_arch = "x86_64"))]
 #[test]
 fn a_recording_names_its_kernels_and_reproduce_notes_others() {
-    let dir = std::env::temp_dir().join(format!("nngtl-kernels-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
+    let dir = common::Scratch::new("kernels", true);
     let rrd = dir.join("nn.rrd");
     let out = common::nngtl([
         "plan",

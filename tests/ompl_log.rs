@@ -30,11 +30,8 @@ fn reader() -> Option<PathBuf> {
     found
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-ompl-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("ompl-{name}"), true)
 }
 
 /// The database's tables as JSON: `runs` and `progress` joined to their

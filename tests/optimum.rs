@@ -262,8 +262,7 @@ fn optimum_is_below_every_refined_biased_plan() {
 
 #[test]
 fn cli_prints_levels_and_writes_a_checked_plan() {
-    let dir = std::env::temp_dir().join(format!("nngtl-optimum-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("tmp");
+    let dir = common::Scratch::new("optimum", true);
     let plan = dir.join("opt.json");
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let out = Command::new(env!("CARGO_BIN_EXE_nngtl"))

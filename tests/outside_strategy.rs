@@ -39,11 +39,8 @@ fn goal_biased(args: &[&str]) -> Output {
         .expect("run the goal_biased example")
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("nngtl-outside-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).expect("temp dir");
-    d
+fn tmp(name: &str) -> common::Scratch {
+    common::Scratch::new(&format!("outside-{name}"), true)
 }
 
 fn s(p: &Path) -> &str {

@@ -2,7 +2,7 @@
 //! plan validated by the independent checker; determinism; the shipped
 //! scenarios; and the command line's plan / check / error paths.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use nngtl::bench::{run_one, summarize};
@@ -279,10 +279,8 @@ fn plan_with_automaton(sc: &Path, hoa: &Path, extra: &[&std::ffi::OsStr]) -> std
         .expect("run")
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("nngtl-planner-test-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("tmp dir");
-    dir.join(name)
+fn tmp(name: &str) -> common::ScratchFile {
+    common::ScratchFile::new("planner-test", name)
 }
 
 fn write(path: &Path, text: &str) {

@@ -10,7 +10,7 @@ use rand::Rng;
 use super::ablation::{Arm, Stand};
 use super::biased::Biasing;
 use super::explain::Names;
-use super::settings::NnSettings;
+use super::settings::{HeatRect, NnSettings};
 use super::sketch::{Datum, Frame, Role, Sketch};
 use super::steps;
 use super::{
@@ -197,7 +197,7 @@ pub struct NnSampler {
     /// C-2's heatmap power (`[sampler.nn] heat_power`).
     heat_power: f64,
     /// C-2's rectangle's far corner (`[sampler.nn] rect`).
-    rect: super::settings::HeatRect,
+    rect: HeatRect,
     /// The probability of keeping C-2 when `x^L` is out of sight
     /// (`[sampler.nn] out_of_sight`).
     out_of_sight: f64,
@@ -254,11 +254,25 @@ impl NnSampler {
             Arm::NoState => 0.0,
             _ => settings.alpha,
         };
-        // The guide is built when S-5 first needs it (the heatmap draws
-        // never do, unless `rect = "waypoint"` or the draws are explained),
-        // so the set-up is the networks' bucket, optimised now.
-        let biasing = Biasing::later(problem, &settings.biased());
-        models.prepare(graph.num_nodes)?;
+        // With the paper's C-2 the guide is built when S-5 first needs it
+        // (the heatmap draws never do, unless the draws are explained), so
+        // the set-up is the networks' bucket, optimised now. Where the
+        // settings send draws toward S-5's waypoint (`out_of_sight` below 1,
+        // `rect = "waypoint"`), nearly every run needs the guide: it is built
+        // now, beside the bucket, as biased builds it in its set-up.
+        let eager = settings.out_of_sight < 1.0 || settings.rect == HeatRect::Waypoint;
+        let biased = settings.biased();
+        let (biasing, prepared) = rayon::join(
+            || {
+                if eager {
+                    Biasing::new(problem, &biased)
+                } else {
+                    Biasing::later(problem, &biased)
+                }
+            },
+            || models.prepare(graph.num_nodes),
+        );
+        prepared?;
         Ok(NnSampler {
             biasing,
             models,
@@ -502,7 +516,8 @@ mod tests {
     use crate::tree::NodeId;
 
     /// nn leaves its guide for S-5's first question; biased builds its
-    /// own at set-up.
+    /// own at set-up, and so does nn where its settings send draws toward
+    /// the waypoint.
     #[test]
     fn the_nn_sampler_builds_its_guide_only_when_asked() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -516,6 +531,21 @@ mod tests {
         assert!(nn.biasing.visibility.built().is_some());
         let biased = Biasing::new(&problem, &crate::sampling::BiasedSettings::default());
         assert!(biased.visibility.built().is_some());
+        for settings in [
+            NnSettings {
+                out_of_sight: 0.5,
+                ..NnSettings::default()
+            },
+            NnSettings {
+                rect: HeatRect::Waypoint,
+                ..NnSettings::default()
+            },
+        ] {
+            let models = crate::nn::Models::shipped().expect("the shipped models");
+            let nn = NnSampler::arm(&problem, models, Arm::Full, &settings).expect("an nn sampler");
+            assert!(nn.biasing.visibility.built().is_some(), "{settings:?}");
+            assert!(nn.guide().is_some());
+        }
     }
 
     #[test]

@@ -325,14 +325,27 @@ class NngtlDataset(torch.utils.data.Dataset):
         }
 
 
-def attach_label(data: DatasetArrays, kind: str) -> DatasetArrays:
+def attach_label(data: DatasetArrays, kind: str, parts: list | None = None) -> DatasetArrays:
     """Computes PathNet's training target `kind` (`labels.LABELS`) for every
-    instance and keeps it in `data` (served as the samples' `label`)."""
+    instance and keeps it in `data` (served as the samples' `label`).
+
+    `parts`, `[((start, end), kind), ...]`, gives index ranges a label of
+    their own (a joined data set's parts, see `join_datasets`); the rest get
+    `kind`. `label_kind` then names each kind with its range."""
     from . import labels as L
 
     data.label = L.label_u8(kind, data.map, data.path)
     data.label_kind = kind
+    for (start, end), k in parts or []:
+        if k != kind:
+            data.label[start:end] = L.label_u8(k, data.map[start:end], data.path[start:end])
+            data.label_kind += f", {k} on {start}..{end}"
     return data
+
+
+def is_floorplans(part: DatasetArrays) -> bool:
+    """Whether a data set was made with `nngtl dataset --floorplans`."""
+    return bool((part.manifest.get("options") or {}).get("floorplans"))
 
 
 def state_node_mask(node_feat: torch.Tensor, states: int) -> torch.Tensor:

@@ -21,6 +21,12 @@ width and floor (`REGION_SD`, `FLOOR`: `BLOB_SD_CELLS` and `BLOB_FLOOR` in
 and the path adds a faint corridor between them. Soft targets, trained with
 plain binary cross entropy: the net's output estimates the target.
 
+The `route` label is the `sharp` label with the corridor at the regions'
+weight (`ROUTE_WEIGHT`, so 1 on the path's cells after squaring): on a
+floor plan the way through the doors matters as much as where the regions
+are, and C-2, which draws in the rectangle between the tree and the
+target, then draws along that way.
+
 The `sharp` label is the target squared, value by value (floor 0.0025,
 corridor peak 0.09, blobs of sd REGION_SD / sqrt 2): C-2 draws in
 proportion to the heatmap, so a net that estimates it puts, against the
@@ -46,7 +52,11 @@ FLOOR = 0.05
 REGION_RADIUS = 9
 PATH_RADIUS = 4
 
-LABELS = ("path", "target", "sharp")
+LABELS = ("path", "target", "sharp", "route")
+
+# The `route` label's corridor weight: the optimal prefix weighs as much as
+# the regions it visits.
+ROUTE_WEIGHT = 1.0
 
 
 def truncated_sq_distance(mask: np.ndarray, radius: int) -> np.ndarray:
@@ -101,12 +111,13 @@ def hand_prior(map_: np.ndarray) -> np.ndarray:
     return np.maximum(FLOOR, blobs(formula_regions(map_))).astype(np.float32)
 
 
-def target_label(map_: np.ndarray, path: np.ndarray) -> np.ndarray:
+def target_label(map_: np.ndarray, path: np.ndarray, path_weight: float = PATH_WEIGHT) -> np.ndarray:
     """The `target` label ([B, H, W] float32 in [FLOOR, 1]) of the module
-    documentation, for a batch of map tensors and path masks."""
+    documentation, for a batch of map tensors and path masks; the corridor
+    peaks at `path_weight`."""
     region = blobs(visited_regions(map_, path))
     dp = truncated_sq_distance(np.asarray(path) > 0, PATH_RADIUS)
-    corridor = np.where(np.isfinite(dp), PATH_WEIGHT * np.exp(-dp / (2 * PATH_SD**2)), 0)
+    corridor = np.where(np.isfinite(dp), path_weight * np.exp(-dp / (2 * PATH_SD**2)), 0)
     return np.maximum(np.maximum(region, corridor), FLOOR).astype(np.float32)
 
 
@@ -123,6 +134,8 @@ def label_u8(kind: str, map_: np.ndarray, path: np.ndarray, batch: int = 256) ->
             v = (np.asarray(p) > 0).astype(np.float32)
         elif kind == "sharp":
             v = np.square(target_label(map_[s:s + batch], p))
+        elif kind == "route":
+            v = np.square(target_label(map_[s:s + batch], p, ROUTE_WEIGHT))
         else:
             v = target_label(map_[s:s + batch], p)
         out[s:s + batch] = np.rint(v * 255).astype(np.uint8)

@@ -265,7 +265,12 @@ def parse_args(argv=None):
     ap.add_argument("--label", choices=list(L.LABELS), default="sharp",
                     help="PathNet's training target: target = blobs on the regions the optimal prefix visits "
                          "plus a faint corridor along it (labels.py), sharp = that target squared (the shipped "
-                         "PathNet's), path = the rasterised optimal prefix (default %(default)s)")
+                         "PathNet's), route = sharp with the corridor as heavy as the regions, path = the rasterised "
+                         "optimal prefix (default %(default)s)")
+    ap.add_argument("--floor-label", choices=list(L.LABELS), default=None,
+                    help="PathNet's target on the data sets made with `nngtl dataset --floorplans` "
+                         "(default: --label's); route = the sharp label with the corridor along the "
+                         "optimal prefix as heavy as the regions")
     ap.add_argument("--statenet", metavar="CKPT",
                     help="reuse this trained StateNet checkpoint (.pt; its .onnx beside it is copied too) "
                          "instead of training one")
@@ -308,8 +313,10 @@ def main(argv=None) -> int:
     data, ranges = D.join_datasets(parts)
     train_idx, held_idx, held_by_part = D.split_ranges(ranges)
     t1 = time.perf_counter()
-    D.attach_label(data, args.label)
-    log(f"pathnet label: {args.label} ({time.perf_counter() - t1:.1f}s)")
+    floor_label = args.floor_label or args.label
+    D.attach_label(data, args.label,
+                   [(r, floor_label) for p, r in zip(parts, ranges) if D.is_floorplans(p)])
+    log(f"pathnet label: {data.label_kind} ({time.perf_counter() - t1:.1f}s)")
     log(f"data: {len(data)} instances from {', '.join(args.data)} ({len(data.shard_files)} shards, "
         f"maxima {data.maxima.as_dict()}), train {len(train_idx)} / held-out {len(held_idx)} "
         f"(last {len(held_idx)} by index), loaded in {time.perf_counter() - t0:.1f}s; device {device}")
@@ -368,7 +375,7 @@ def main(argv=None) -> int:
     wall_path = time.perf_counter() - t0
     torch.save(checkpoint(path, "pathnet", data, args,
                           {"epochs": args.epochs_path, "loss": loss_kind, "pos_weight": pos_weight,
-                           "label": args.label}),
+                           "label": args.label, "floor_label": floor_label}),
                os.path.join(args.out, "pathnet.pt"))
     export_cpu(path, "pathnet", os.path.join(args.out, "pathnet.onnx"), data)
 
@@ -402,9 +409,11 @@ def main(argv=None) -> int:
                         "history": hist_path, "loss": loss_kind, "pos_weight": pos_weight,
                         "loss_reason": reason, "train_positive_fraction": pos_frac,
                         "label": args.label,
+                        "floor_label": floor_label,
                         "label_parameters": {"region_sd_cells": L.REGION_SD, "path_sd_cells": L.PATH_SD,
-                                             "path_weight": L.PATH_WEIGHT, "floor": L.FLOOR}
-                        if args.label in ("target", "sharp") else None,
+                                             "path_weight": L.PATH_WEIGHT, "route_weight": L.ROUTE_WEIGHT,
+                                             "floor": L.FLOOR}
+                        if {args.label, floor_label} & {"target", "sharp", "route"} else None,
                         "initialised_from_statenet": copied, "initialised_from": path_init},
         },
         "batch": args.batch,

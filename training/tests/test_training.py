@@ -591,6 +591,45 @@ def test_sharp_label_is_the_target_squared():
     assert sharp[0, 41, 41] == round(L.FLOOR**2 * 255), "the floor squared"
 
 
+def test_route_label_weighs_the_path_as_the_regions():
+    from nngtl_train import labels as L
+
+    g = 50
+    m = np.zeros((1, 8, g, g), dtype=np.int8)
+    m[0, 1, 10:13, 10:13] = 1
+    path = np.zeros((1, g, g), dtype=np.uint8)
+    path[0, 11, 0:12] = 1
+    route = L.label_u8("route", m, path)
+    sharp = L.label_u8("sharp", m, path)
+    assert route[0, 11, 2] == 255, "on the path, away from the region: as heavy as the region"
+    assert sharp[0, 11, 2] < 30
+    assert route[0, 11, 11] == 255 and route[0, 41, 41] == sharp[0, 41, 41], "regions and floor as sharp's"
+    assert route[0, 14, 2] < route[0, 12, 2] < 255, "the corridor falls off across the path"
+
+
+def test_floor_plan_parts_get_their_own_label(dataset, tmp_path):
+    """--floor-label: the parts made with --floorplans (their manifest says so)
+    get that label, the others --label's."""
+    other = str(tmp_path / "floor")
+    synthetic.write_dataset(other, 4, states=S, transitions=T, grid=GRID, shard_size=4, seed=9)
+    a, b = D.load_dataset(dataset), D.load_dataset(other)
+    assert not D.is_floorplans(a)
+    b.manifest["options"] = {"floorplans": True}
+    assert D.is_floorplans(b)
+    joined, ranges = D.join_datasets([a, b])
+    parts = [(r, "route") for p, r in zip([a, b], ranges) if D.is_floorplans(p)]
+    D.attach_label(joined, "sharp", parts)
+    assert np.array_equal(joined.label[:COUNT], L_u8("sharp", a))
+    assert np.array_equal(joined.label[COUNT:], L_u8("route", b))
+    assert joined.label_kind == f"sharp, route on {COUNT}..{COUNT + 4}"
+
+
+def L_u8(kind, data):
+    from nngtl_train import labels as L
+
+    return L.label_u8(kind, data.map, data.path)
+
+
 def test_two_data_sets_train_together_fine_tuned_and_scored_apart(dataset, trained, tmp_path):
     """--data twice: each keeps its own last 10% held out and metrics.json scores
     each; --init-statenet / --init-pathnet start from trained weights."""

@@ -259,20 +259,17 @@ impl NnSampler {
         // the set-up is the networks' bucket, optimised now. Where the
         // settings send draws toward S-5's waypoint (`out_of_sight` below 1,
         // `rect = "waypoint"`), nearly every run needs the guide: it is built
-        // now, beside the bucket, as biased builds it in its set-up.
+        // now, in the set-up, as biased builds it. (Built beside the bucket
+        // with `rayon::join`, the two contended for the cores: a whole
+        // `plan` on the Willow floor took 118-126 ms against 109-116.)
         let eager = settings.out_of_sight < 1.0 || settings.rect == HeatRect::Waypoint;
         let biased = settings.biased();
-        let (biasing, prepared) = rayon::join(
-            || {
-                if eager {
-                    Biasing::new(problem, &biased)
-                } else {
-                    Biasing::later(problem, &biased)
-                }
-            },
-            || models.prepare(graph.num_nodes),
-        );
-        prepared?;
+        models.prepare(graph.num_nodes)?;
+        let biasing = if eager {
+            Biasing::new(problem, &biased)
+        } else {
+            Biasing::later(problem, &biased)
+        };
         Ok(NnSampler {
             biasing,
             models,

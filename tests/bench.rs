@@ -411,8 +411,8 @@ fn training_instances_are_refused() {
             .expect("models/ lists its training seeds");
     assert_eq!(
         seeds.len(),
-        18_000,
-        "12,000 published instances and 6,000 floor plans"
+        24_000,
+        "12,000 published instances and 12,000 floor plans"
     );
     // The embedded list is the same file.
     let (embedded, _) = nngtl::bench::training_seeds(&nngtl::nn::ModelSource::Shipped)

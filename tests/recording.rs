@@ -14,6 +14,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+mod common;
+
 use nngtl::buchi::{Buchi, Cube, Edge, Guard};
 use nngtl::planner::observer::{
     CONTINUE, Extension, Flow, GuidanceReady, IterationDone, NodeAdded, Observer, Rewired, Sampled,
@@ -123,45 +125,10 @@ fn problem(buchi: Buchi) -> Problem {
     Problem::new(sc.name, sc.formula, sc.workspace, buchi, sc.planner).expect("problem")
 }
 
-/// A file in this process's temporary directory, removed (with its
-/// `.partial`) when dropped, so that test runs do not pile recordings up.
-struct Tmp(PathBuf);
-
-impl Tmp {
-    fn remove(&self) {
-        let _ = std::fs::remove_file(&self.0);
-        let _ = std::fs::remove_file(partial_path(&self.0));
-    }
-}
-
-impl Drop for Tmp {
-    fn drop(&mut self) {
-        self.remove();
-        if let Some(dir) = self.0.parent() {
-            let _ = std::fs::remove_dir(dir); // only once empty
-        }
-    }
-}
-
-impl std::ops::Deref for Tmp {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for Tmp {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-fn tmp(name: &str) -> Tmp {
-    let dir = std::env::temp_dir().join(format!("nngtl-recording-tests-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    let t = Tmp(dir.join(name));
-    t.remove();
-    t
+/// A file in this binary's scratch folder, removed (with its `.partial`)
+/// when dropped, so that test runs do not pile recordings up.
+fn tmp(name: &str) -> common::ScratchFile {
+    common::ScratchFile::new("recording-tests", name)
 }
 
 fn strategy_named(name: &str) -> Strategy {
@@ -2297,7 +2264,7 @@ fn a_recording_stores_why_its_run_stopped() {
     };
     let capped = tmp("capped.rrd");
     run("2200", capped.as_ref());
-    let md = read_metadata(capped.as_ref()).expect("metadata");
+    let md = read_metadata(&capped).expect("metadata");
     let r = &md.runs[0];
     assert_eq!(
         r.stopped,
@@ -2306,6 +2273,6 @@ fn a_recording_stores_why_its_run_stopped() {
     assert!(r.final_plan().is_some());
     let full = tmp("full.rrd");
     run("1000000", full.as_ref());
-    let md = read_metadata(full.as_ref()).expect("metadata");
+    let md = read_metadata(&full).expect("metadata");
     assert_eq!(md.runs[0].stopped, None);
 }

@@ -73,24 +73,32 @@ impl Scratch {
     }
 }
 
-impl Deref for Scratch {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
+/// `Deref` to the path and `AsRef` as a path and an `OsStr`, so that a
+/// scratch name goes wherever a path does.
+macro_rules! path_like {
+    ($t:ty) => {
+        impl Deref for $t {
+            type Target = Path;
+            fn deref(&self) -> &Path {
+                &self.0
+            }
+        }
+
+        impl AsRef<Path> for $t {
+            fn as_ref(&self) -> &Path {
+                &self.0
+            }
+        }
+
+        impl AsRef<OsStr> for $t {
+            fn as_ref(&self) -> &OsStr {
+                self.0.as_os_str()
+            }
+        }
+    };
 }
 
-impl AsRef<Path> for Scratch {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<OsStr> for Scratch {
-    fn as_ref(&self) -> &OsStr {
-        self.0.as_os_str()
-    }
-}
+path_like!(Scratch);
 
 impl Drop for Scratch {
     fn drop(&mut self) {
@@ -125,24 +133,7 @@ impl ScratchFile {
     }
 }
 
-impl Deref for ScratchFile {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for ScratchFile {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<OsStr> for ScratchFile {
-    fn as_ref(&self) -> &OsStr {
-        self.0.as_os_str()
-    }
-}
+path_like!(ScratchFile);
 
 impl Drop for ScratchFile {
     fn drop(&mut self) {

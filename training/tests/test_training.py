@@ -574,14 +574,19 @@ def test_target_label_is_hot_on_the_visited_region_only():
     assert u8.dtype == np.uint8 and u8[0, 11, 11] == 255
 
 
-def test_sharp_label_is_the_target_squared():
-    from nngtl_train import labels as L
-
-    g = 50
+def one_region_and_a_path(g: int = 50):
+    """A map with region l1 at cells 10..12 and a path along row 11 into it."""
     m = np.zeros((1, 8, g, g), dtype=np.int8)
     m[0, 1, 10:13, 10:13] = 1
     path = np.zeros((1, g, g), dtype=np.uint8)
     path[0, 11, 0:12] = 1
+    return m, path
+
+
+def test_sharp_label_is_the_target_squared():
+    from nngtl_train import labels as L
+
+    m, path = one_region_and_a_path()
     target = L.target_label(m, path)
     sharp = L.label_u8("sharp", m, path)
     assert sharp.dtype == np.uint8
@@ -594,11 +599,7 @@ def test_sharp_label_is_the_target_squared():
 def test_route_label_weighs_the_path_as_the_regions():
     from nngtl_train import labels as L
 
-    g = 50
-    m = np.zeros((1, 8, g, g), dtype=np.int8)
-    m[0, 1, 10:13, 10:13] = 1
-    path = np.zeros((1, g, g), dtype=np.uint8)
-    path[0, 11, 0:12] = 1
+    m, path = one_region_and_a_path()
     route = L.label_u8("route", m, path)
     sharp = L.label_u8("sharp", m, path)
     assert route[0, 11, 2] == 255, "on the path, away from the region: as heavy as the region"

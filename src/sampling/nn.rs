@@ -261,7 +261,7 @@ impl NnSampler {
         // `rect = "waypoint"`), nearly every run needs the guide: it is built
         // now, in the set-up, as biased builds it. (Built beside the bucket
         // with `rayon::join`, the two contended for the cores: a whole
-        // `plan` on the Willow floor took 118-126 ms against 109-116.)
+        // `plan` on the Willow floor took 99-121 ms against 94-103.)
         let eager = settings.out_of_sight < 1.0 || settings.rect == HeatRect::Waypoint;
         let biased = settings.biased();
         models.prepare(graph.num_nodes)?;

@@ -334,11 +334,20 @@ def attach_label(data: DatasetArrays, kind: str, parts: list | None = None) -> D
     `kind`. `label_kind` then names each kind with its range."""
     from . import labels as L
 
-    data.label = L.label_u8(kind, data.map, data.path)
+    n = len(data.path)
+    spans, pos = [], 0  # (start, end, kind), in order, covering 0..n once
+    for (start, end), k in sorted(parts or []):
+        if pos < start:
+            spans.append((pos, start, kind))
+        spans.append((start, end, k))
+        pos = end
+    if pos < n:
+        spans.append((pos, n, kind))
+    data.label = np.empty(data.path.shape, dtype=np.uint8)
     data.label_kind = kind
-    for (start, end), k in parts or []:
+    for start, end, k in spans:
+        data.label[start:end] = L.label_u8(k, data.map[start:end], data.path[start:end])
         if k != kind:
-            data.label[start:end] = L.label_u8(k, data.map[start:end], data.path[start:end])
             data.label_kind += f", {k} on {start}..{end}"
     return data
 

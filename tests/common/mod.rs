@@ -108,40 +108,20 @@ impl Drop for Scratch {
     }
 }
 
-/// A file (or folder) `NAME` in the folder `nngtl-GROUP-PID` that a test
-/// binary's tests share. Dropped, it is removed with its `.partial` sibling
-/// (a recording's unfinished name; unless the test is failing), and the shared folder too
-/// once it is empty.
-pub struct ScratchFile(pub PathBuf);
+/// A file (or folder) `NAME` alone in a scratch folder of its own,
+/// `nngtl-GROUP-NAME-PID` (see [`Scratch`]): nothing there yet, and the
+/// folder, with the file and its `.partial` (a recording's unfinished
+/// name), removed when dropped (by its [`Scratch`]) unless the test is failing. (Tests run in
+/// parallel; a folder shared by several tests' files could be removed,
+/// once empty, by one test while another was about to write into it.)
+pub struct ScratchFile(pub PathBuf, Scratch);
 
 impl ScratchFile {
-    /// `NAME` in the group's folder (created), nothing there yet.
+    /// `NAME` in its own folder (created).
     pub fn new(group: &str, name: &str) -> ScratchFile {
-        let dir = std::env::temp_dir().join(format!("nngtl-{group}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("temp dir");
-        let f = ScratchFile(dir.join(name));
-        f.remove();
-        f
-    }
-
-    fn remove(&self) {
-        let _ = std::fs::remove_file(&self.0);
-        let _ = std::fs::remove_dir_all(&self.0);
-        let mut partial = self.0.as_os_str().to_owned();
-        partial.push(".partial");
-        let _ = std::fs::remove_file(PathBuf::from(partial));
+        let dir = Scratch::new(&format!("{group}-{}", name.replace(['/', '\\'], "_")), true);
+        ScratchFile(dir.join(name), dir)
     }
 }
 
 path_like!(ScratchFile);
-
-impl Drop for ScratchFile {
-    fn drop(&mut self) {
-        if !std::thread::panicking() {
-            self.remove();
-            if let Some(dir) = self.0.parent() {
-                let _ = std::fs::remove_dir(dir); // only once empty
-            }
-        }
-    }
-}
